@@ -1,0 +1,58 @@
+# Entry points for people and CI. `make demo` and `make test` work on a fresh Debian 12
+# machine: both install what is missing first (tools/install-deps), then configure and build.
+BUILD      ?= build
+JOBS       ?= $(shell nproc)
+GENERATOR  ?= Ninja
+CMAKE_ARGS ?=
+CTEST_ARGS ?=
+
+.PHONY: all deps configure build test demo bench sanitize sanitize-core fuzz format clean
+
+all: build
+
+deps:
+	@./tools/install-deps
+
+configure: deps
+	@cmake -S . -B $(BUILD) -G $(GENERATOR) -DCMAKE_BUILD_TYPE=RelWithDebInfo $(CMAKE_ARGS) >/dev/null
+
+build: configure
+	@cmake --build $(BUILD) -j $(JOBS)
+
+test: build
+	@ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS) $(CTEST_ARGS)
+
+demo: build
+	@$(BUILD)/tools/linenav demo
+
+# Google Benchmark binaries, each writing build/bench/<name>.json.
+bench: build
+	@mkdir -p $(BUILD)/bench
+	@set -e; for b in $(BUILD)/bench/bin/*; do \
+	  name=$$(basename $$b); echo "== $$name"; \
+	  $$b --benchmark_out=$(BUILD)/bench/$$name.json --benchmark_out_format=json; \
+	done
+
+# ASan+UBSan over every test, TSan over the tests labelled "concurrency".
+sanitize: deps
+	@cmake -S . -B $(BUILD)-asan -G $(GENERATOR) -DCMAKE_BUILD_TYPE=Debug -DLINENAV_SANITIZE=address,undefined -DLINENAV_BUILD_BENCH=OFF >/dev/null
+	@cmake --build $(BUILD)-asan -j $(JOBS)
+	@ctest --test-dir $(BUILD)-asan --output-on-failure -j $(JOBS) -LE no-sanitize
+	@cmake -S . -B $(BUILD)-tsan -G $(GENERATOR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DLINENAV_SANITIZE=thread -DLINENAV_BUILD_BENCH=OFF >/dev/null
+	@cmake --build $(BUILD)-tsan -j $(JOBS)
+	@ctest --test-dir $(BUILD)-tsan --output-on-failure -j $(JOBS) -L concurrency
+
+# What CI runs: the same, for core/ only (its own test binary), to keep CI short.
+sanitize-core: deps
+	@cmake -S . -B $(BUILD)-asan -G $(GENERATOR) -DCMAKE_BUILD_TYPE=Debug -DLINENAV_SANITIZE=address,undefined -DLINENAV_BUILD_BENCH=OFF >/dev/null
+	@cmake --build $(BUILD)-asan -j $(JOBS) --target core_tests core_concurrency_tests
+	@ctest --test-dir $(BUILD)-asan --output-on-failure -j $(JOBS) -L core -LE no-sanitize
+	@cmake -S . -B $(BUILD)-tsan -G $(GENERATOR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DLINENAV_SANITIZE=thread -DLINENAV_BUILD_BENCH=OFF >/dev/null
+	@cmake --build $(BUILD)-tsan -j $(JOBS) --target core_tests core_concurrency_tests
+	@ctest --test-dir $(BUILD)-tsan --output-on-failure -j $(JOBS) -L core -L concurrency
+
+format:
+	@git ls-files '*.cpp' '*.hpp' | xargs clang-format -i
+
+clean:
+	rm -rf $(BUILD) $(BUILD)-asan $(BUILD)-tsan

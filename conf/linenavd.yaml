@@ -1,0 +1,71 @@
+# linenavd configuration. Every key is optional; the value shown is the default unless a
+# comment says otherwise. Unknown keys and out-of-range values stop the daemon with a
+# message naming the key. Units are SI (m, rad, s) unless the name says otherwise.
+
+camera:
+  # Device address: aravis:ID-OR-IP, v4l2:/dev/videoN, replay:RECORDING-DIR, sim:WORLD.
+  uri: "aravis:192.168.1.10"        # this file targets the robot; default sim:corridor
+  width: 640                        # pixels, 16..8192
+  height: 480                       # pixels, 16..8192
+  fps: 30                           # frames per second requested from the camera, > 0
+  calibration: ""                   # OpenCV calibration YAML; empty = the map's intrinsics
+  undistort: true                   # remap frames with the calibration's distortion
+  lost_after_s: 1.0                 # no frame for this long = camera lost (E_STOP), > 0
+
+robot:
+  port: "/dev/ttyS0"                # /dev/ttyS0, /dev/ttyUSB0, tcp:HOST:PORT, sim:; default sim:
+  baud: 9600                        # 9600 19200 38400 57600 115200
+  command_period_s: 0.1             # resend the latest velocity at least this often, 0.01..0.5
+  link_timeout_s: 0.5               # no SIP for this long = robot link lost, > 0
+  reconnect: never                  # never | always
+
+gamepad:
+  device: ""                        # usb:VID:PID, usb:auto, or empty for no gamepad
+  max_v: 0.3                        # m/s at full stick, 0..1.2
+  max_omega: 0.8                    # rad/s at full stick, 0..5.23
+
+navigation:
+  map: ""                           # map directory to load at start (repeat mode); empty = idle
+  min_three_view_matches: 20        # key image criterion of Sec. II-C, >= 13
+  min_inlier_ratio: 0.5             # trifocal RANSAC inlier ratio criterion, 0..1
+  lost_after_frames: 10             # this many poor frames in a row = localization lost, >= 1
+  min_matches: 8                    # a frame with fewer matches counts as poor, >= 1
+
+control:
+  lambda: 0.5                       # IBVS gain of eq. (13)/(14), > 0
+  h1: 0.6                           # weight of (X_a - X_N) in eq. (14), 0..1
+  h2: 0.4                           # weight of (X_a - X_NN); h1 + h2 must be 1
+  epsilon: 0.001                    # keeps J_a +- epsilon away from zero, > 0
+  v_straight: 0.15                  # m/s on straight parts (the paper's corridor speed)
+  v_turn: 0.075                     # m/s while turning, <= v_straight
+  turn_omega: 0.12                  # |omega| above this (rad/s) means turning, > 0
+  max_v: 1.2                        # m/s, Pioneer 3DX limit
+  max_omega: 5.23                   # rad/s (300 deg/s), Pioneer 3DX limit
+  accel: 0.3                        # m/s^2 ramp on v, > 0
+  camera_offset: 0.13               # delta of Fig. 4: camera ahead of the rotation centre, m
+
+pipeline:
+  deadline_s: 0.1666667             # capture time + this = deadline of a command (6 Hz)
+  stall_s: 0.5                      # a stage silent this long latches E_STOP, > 0
+  max_consecutive_misses: 3         # this many missed deadlines in a row latch E_STOP, >= 1
+  ring_capacity: 8                  # items per inter-stage ring, power of two 2..1024
+  frame_pool_slots: 16              # preallocated image buffers, 2..256
+  lock_memory: true                 # mlockall at start (falls back with a warning)
+  watchdog_hz: 100                  # watchdog wake-up rate, 10..1000
+  threads:                          # per stage: cpu to pin to, SCHED_FIFO priority 1..99
+    acquire:  {cpu: 0, priority: 60}
+    extract:  {cpu: 0, priority: 50}
+    match:    {cpu: 1, priority: 50}
+    control:  {cpu: 1, priority: 70}
+    watchdog: {cpu: 1, priority: 80}
+
+status:
+  socket: /run/linenav/linenavd.sock  # Unix socket for linenavctl (JSON lines)
+
+log:
+  level: info                       # trace debug info warn error critical off
+  sink: auto                        # auto (journal under systemd, else console) | console | journal
+  file: ""                          # optional rotating log file
+  file_max_mb: 10                   # rotate at this size, 1..1024
+  file_count: 3                     # files kept, 1..100
+  async: true                       # log through a background thread

@@ -1,0 +1,133 @@
+// Reading and validating DaemonConfig; see config.hpp. Keep conf/linenavd.yaml in step.
+#include "linenav/core/config.hpp"
+
+#include <cmath>
+
+namespace linenav::core {
+
+namespace {
+
+void readThread(YamlReader& parent, const std::string& key, StageThreadConfig& out) {
+  YamlReader r = parent.section(key);
+  r.getOptional<int>("cpu", out.cpu, atLeast(0));
+  r.getOptional<int>("priority", out.priority, inRange(1, 99));
+  r.finish();
+}
+
+}  // namespace
+
+DaemonConfig readConfig(YamlReader& root) {
+  DaemonConfig c;
+  {
+    YamlReader r = root.section("camera");
+    r.get("uri", c.camera.uri, nonEmpty());
+    r.get("width", c.camera.width, inRange(16, 8192));
+    r.get("height", c.camera.height, inRange(16, 8192));
+    r.get("fps", c.camera.fps, greaterThan(0.0));
+    r.get("calibration", c.camera.calibration);
+    r.get("undistort", c.camera.undistort);
+    r.get("lost_after_s", c.camera.lost_after_s, greaterThan(0.0));
+    r.finish();
+  }
+  {
+    YamlReader r = root.section("robot");
+    r.get("port", c.robot.port, nonEmpty());
+    r.get("baud", c.robot.baud, Check<int>([](const int& b) {
+            switch (b) {
+              case 9600: case 19200: case 38400: case 57600: case 115200: return std::string();
+              default: return std::string("must be one of 9600, 19200, 38400, 57600, 115200");
+            }
+          }));
+    r.get("command_period_s", c.robot.command_period_s, inRange(0.01, 0.5));
+    r.get("link_timeout_s", c.robot.link_timeout_s, greaterThan(0.0));
+    r.get("reconnect", c.robot.reconnect, oneOf({"never", "always"}));
+    r.finish();
+  }
+  {
+    YamlReader r = root.section("gamepad");
+    r.get("device", c.gamepad.device);
+    r.get("max_v", c.gamepad.max_v, inRange(0.0, 1.2));
+    r.get("max_omega", c.gamepad.max_omega, inRange(0.0, 5.23));
+    r.finish();
+  }
+  {
+    YamlReader r = root.section("navigation");
+    r.get("map", c.navigation.map);
+    r.get("min_three_view_matches", c.navigation.min_three_view_matches, atLeast(13));
+    r.get("min_inlier_ratio", c.navigation.min_inlier_ratio, inRange(0.0, 1.0));
+    r.get("lost_after_frames", c.navigation.lost_after_frames, atLeast(1));
+    r.get("min_matches", c.navigation.min_matches, atLeast(1));
+    r.finish();
+  }
+  {
+    YamlReader r = root.section("control");
+    r.get("lambda", c.control.lambda, greaterThan(0.0));
+    r.get("h1", c.control.h1, inRange(0.0, 1.0));
+    r.get("h2", c.control.h2, inRange(0.0, 1.0));
+    r.get("epsilon", c.control.epsilon, greaterThan(0.0));
+    r.get("v_straight", c.control.v_straight, inRange(0.0, 1.2));
+    r.get("v_turn", c.control.v_turn, inRange(0.0, 1.2));
+    r.get("turn_omega", c.control.turn_omega, greaterThan(0.0));
+    r.get("max_v", c.control.max_v, inRange(0.0, 1.2));
+    r.get("max_omega", c.control.max_omega, inRange(0.0, 5.24));
+    r.get("accel", c.control.accel, greaterThan(0.0));
+    r.get("camera_offset", c.control.camera_offset, inRange(-1.0, 1.0));
+    if (std::abs(c.control.h1 + c.control.h2 - 1.0) > 1e-9) {
+      r.fail("h2", "h1 + h2 must be 1 (eq. 14), got " + std::to_string(c.control.h1 + c.control.h2));
+    }
+    if (c.control.v_turn > c.control.v_straight) {
+      r.fail("v_turn", "must not exceed control.v_straight");
+    }
+    r.finish();
+  }
+  {
+    YamlReader r = root.section("pipeline");
+    r.get("deadline_s", c.pipeline.deadline_s, inRange(0.01, 2.0));
+    r.get("stall_s", c.pipeline.stall_s, greaterThan(0.0));
+    r.get("max_consecutive_misses", c.pipeline.max_consecutive_misses, atLeast(1));
+    r.get("ring_capacity", c.pipeline.ring_capacity, Check<int>([](const int& n) {
+            return (n >= 2 && n <= 1024 && (n & (n - 1)) == 0) ? std::string()
+                                                                 : std::string("must be a power of two in [2, 1024]");
+          }));
+    r.get("frame_pool_slots", c.pipeline.frame_pool_slots, inRange(2, 256));
+    r.get("lock_memory", c.pipeline.lock_memory);
+    r.get("watchdog_hz", c.pipeline.watchdog_hz, inRange(10.0, 1000.0));
+    YamlReader threads = r.section("threads");
+    readThread(threads, "acquire", c.pipeline.acquire);
+    readThread(threads, "extract", c.pipeline.extract);
+    readThread(threads, "match", c.pipeline.match);
+    readThread(threads, "control", c.pipeline.control);
+    readThread(threads, "watchdog", c.pipeline.watchdog);
+    threads.finish();
+    r.finish();
+  }
+  {
+    YamlReader r = root.section("status");
+    r.get("socket", c.status.socket, nonEmpty());
+    r.finish();
+  }
+  {
+    YamlReader r = root.section("log");
+    r.get("level", c.log.level, oneOf({"trace", "debug", "info", "warn", "error", "critical", "off"}));
+    r.get("sink", c.log.sink, oneOf({"auto", "console", "journal"}));
+    r.get("file", c.log.file);
+    r.get("file_max_mb", c.log.file_max_mb, inRange(1, 1024));
+    r.get("file_count", c.log.file_count, inRange(1, 100));
+    r.get("async", c.log.async);
+    r.finish();
+  }
+  root.finish();
+  return c;
+}
+
+DaemonConfig loadConfig(const std::string& path) {
+  YamlReader root = YamlReader::fromFile(path);
+  return readConfig(root);
+}
+
+DaemonConfig parseConfig(const std::string& yaml_text, const std::string& name) {
+  YamlReader root = YamlReader::fromString(yaml_text, name);
+  return readConfig(root);
+}
+
+}  // namespace linenav::core

@@ -1,0 +1,110 @@
+// The daemon's configuration (conf/linenavd.yaml) as typed structs with defaults.
+// loadConfig() validates everything up front: an unknown key, a wrong type or an
+// out-of-range value is a ConfigError naming the file, the key and what was expected, so
+// the daemon never starts half-configured. conf/linenavd.yaml documents every key.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "linenav/core/yaml_reader.hpp"
+
+namespace linenav::core {
+
+struct StageThreadConfig {
+  std::optional<int> cpu;       // pin to this CPU
+  std::optional<int> priority;  // SCHED_FIFO priority 1..99; absent = normal scheduling
+};
+
+struct CameraConfig {
+  std::string uri = "sim:corridor";  // aravis:ID-OR-IP, v4l2:/dev/videoN, replay:DIR, sim:WORLD
+  int width = 640;
+  int height = 480;
+  double fps = 30.0;
+  std::string calibration;  // OpenCV calibration file; empty = the map's intrinsics
+  bool undistort = true;
+  double lost_after_s = 1.0;  // no frame for this long = camera lost
+};
+
+struct RobotConfig {
+  std::string port = "sim:";  // /dev/ttyS0, /dev/ttyUSB0, tcp:HOST:PORT, sim:
+  int baud = 9600;
+  double command_period_s = 0.1;  // resend the latest command at least this often
+  double link_timeout_s = 0.5;    // no SIP for this long = link lost
+  std::string reconnect = "never";  // never | always
+};
+
+struct GamepadConfig {
+  std::string device;  // usb:VID:PID, usb:auto, or empty for none
+  double max_v = 0.3;      // m/s at full stick
+  double max_omega = 0.8;  // rad/s at full stick
+};
+
+struct NavigationConfig {
+  std::string map;  // map directory loaded at start in repeat mode; empty = idle
+  int min_three_view_matches = 20;   // Sec. II-C key image criterion
+  double min_inlier_ratio = 0.5;     // Sec. II-C key image criterion
+  int lost_after_frames = 10;        // too few matches this many frames = localization lost
+  int min_matches = 8;               // fewer than this in a frame counts towards "lost"
+};
+
+struct ControlConfig {
+  double lambda = 0.5;     // IBVS gain, eq. (13)/(14)
+  double h1 = 0.6;         // weight of X_a - X_N, eq. (14)
+  double h2 = 0.4;         // weight of X_a - X_NN; h1 + h2 = 1
+  double epsilon = 1e-3;   // keeps J_a +- epsilon away from zero
+  double v_straight = 0.15;  // m/s, corridor speed of the paper
+  double v_turn = 0.075;     // m/s in turns
+  double turn_omega = 0.12;  // |omega| above this (rad/s) means "turning"
+  double max_v = 1.2;        // Pioneer 3DX limits
+  double max_omega = 5.23;   // 300 deg/s
+  double accel = 0.3;        // m/s^2 ramp for v
+  double camera_offset = 0.13;  // delta: camera ahead of the rotation centre (m)
+};
+
+struct PipelineConfig {
+  double deadline_s = 1.0 / 6.0;  // capture time + this = deadline of the command
+  double stall_s = 0.5;           // a stage heartbeat older than this latches E_STOP
+  int max_consecutive_misses = 3; // this many missed deadlines in a row latch E_STOP
+  int ring_capacity = 8;          // items per inter-stage ring (power of two)
+  int frame_pool_slots = 16;
+  bool lock_memory = true;
+  double watchdog_hz = 100.0;
+  StageThreadConfig acquire;
+  StageThreadConfig extract;
+  StageThreadConfig match;
+  StageThreadConfig control;
+  StageThreadConfig watchdog;
+};
+
+struct StatusConfig {
+  std::string socket = "/run/linenav/linenavd.sock";
+};
+
+struct LogConfig {
+  std::string level = "info";   // trace debug info warn error critical off
+  std::string sink = "auto";    // auto | console | journal
+  std::string file;             // optional rotating file
+  int file_max_mb = 10;
+  int file_count = 3;
+  bool async = true;
+};
+
+struct DaemonConfig {
+  CameraConfig camera;
+  RobotConfig robot;
+  GamepadConfig gamepad;
+  NavigationConfig navigation;
+  ControlConfig control;
+  PipelineConfig pipeline;
+  StatusConfig status;
+  LogConfig log;
+};
+
+// Throws ConfigError.
+[[nodiscard]] DaemonConfig loadConfig(const std::string& path);
+[[nodiscard]] DaemonConfig parseConfig(const std::string& yaml_text, const std::string& name);
+// Reads every section from a reader; exposed for tools that embed the config in a file.
+[[nodiscard]] DaemonConfig readConfig(YamlReader& root);
+
+}  // namespace linenav::core

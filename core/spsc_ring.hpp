@@ -1,0 +1,173 @@
+// Bounded wait-free single-producer / single-consumer ring: the only way pipeline stages
+// hand items to each other.
+//
+// Invariants:
+// - Exactly one thread calls the producer side (tryPush, dropped) and exactly one thread
+//   calls the consumer side (tryPop, popLatest, skipped). size(), empty() and the counters
+//   may be read from any thread; they are snapshots.
+// - Capacity is a power of two; head_ and tail_ increase monotonically (wrapping at 2^64,
+//   which never happens in practice) and index the buffer masked by capacity - 1.
+// - head_ is written only by the consumer, tail_ only by the producer. Each side keeps a
+//   cached copy of the other side's index on its own cache line and reloads it only when
+//   the cached value says the ring is full (producer) or empty (consumer), so in steady
+//   state a push or pop touches one shared cache line, not two.
+// - A push that finds the ring full never blocks: the new item is dropped and counted.
+#pragma once
+
+#include <atomic>
+#include <cassert>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <new>
+#include <optional>
+#include <stdexcept>
+#include <type_traits>
+#include <utility>
+
+namespace linenav::core {
+
+// 64 bytes on every x86-64 and most ARM64 parts we run on; std::hardware_destructive_
+// interference_size is not stable across GCC versions (it warns), so we fix it here.
+inline constexpr std::size_t kCacheLine = 64;
+
+template <typename T>
+class SpscRing {
+  static_assert(std::is_nothrow_destructible_v<T>, "items must be nothrow destructible");
+  static_assert(std::is_nothrow_move_constructible_v<T>,
+                "items must be nothrow move constructible: a pop must not throw halfway");
+
+ public:
+  // Result of popLatest: the freshest item, and how many older items were discarded.
+  struct Latest {
+    std::optional<T> item;
+    std::size_t skipped = 0;
+  };
+
+  explicit SpscRing(std::size_t capacity) : capacity_(capacity), mask_(capacity - 1) {
+    if (capacity < 2 || (capacity & (capacity - 1)) != 0) {
+      throw std::invalid_argument("SpscRing capacity must be a power of two >= 2");
+    }
+    slots_ = std::allocator<Slot>().allocate(capacity_);
+  }
+
+  SpscRing(const SpscRing&) = delete;
+  SpscRing& operator=(const SpscRing&) = delete;
+
+  ~SpscRing() {
+    const std::uint64_t tail = tail_.load(std::memory_order_relaxed);
+    for (std::uint64_t i = head_.load(std::memory_order_relaxed); i != tail; ++i) {
+      std::destroy_at(slot(i));
+    }
+    std::allocator<Slot>().deallocate(slots_, capacity_);
+  }
+
+  // Producer side. Returns false (and counts a drop) when the ring is full.
+  template <typename... Args>
+  [[nodiscard]] bool tryEmplace(Args&&... args) noexcept(std::is_nothrow_constructible_v<T, Args...>) {
+    const std::uint64_t tail = tail_.load(std::memory_order_relaxed);
+    if (tail - cached_head_ == capacity_) {
+      // acquire: the consumer's destruction of the slot we are about to reuse happened
+      // before it published the new head.
+      cached_head_ = head_.load(std::memory_order_acquire);
+      if (tail - cached_head_ == capacity_) {
+        dropped_.store(dropped_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+        return false;
+      }
+    }
+    ::new (static_cast<void*>(slot(tail))) T(std::forward<Args>(args)...);
+    // release: the item's construction is visible before the consumer sees the new tail.
+    tail_.store(tail + 1, std::memory_order_release);
+    return true;
+  }
+
+  [[nodiscard]] bool tryPush(const T& item) noexcept(std::is_nothrow_copy_constructible_v<T>) {
+    return tryEmplace(item);
+  }
+  [[nodiscard]] bool tryPush(T&& item) noexcept { return tryEmplace(std::move(item)); }
+
+  // Consumer side: the oldest item, or nothing when empty.
+  [[nodiscard]] std::optional<T> tryPop() noexcept {
+    const std::uint64_t head = head_.load(std::memory_order_relaxed);
+    if (head == cached_tail_) {
+      cached_tail_ = tail_.load(std::memory_order_acquire);
+      if (head == cached_tail_) {
+        return std::nullopt;
+      }
+    }
+    T* item = slot(head);
+    std::optional<T> out(std::move(*item));
+    std::destroy_at(item);
+    head_.store(head + 1, std::memory_order_release);
+    return out;
+  }
+
+  // Consumer side: discard everything but the newest item and return it. A vision stage
+  // calls this because a stale frame is worth nothing to a controller.
+  [[nodiscard]] Latest popLatest() noexcept {
+    Latest out;
+    const std::uint64_t head = head_.load(std::memory_order_relaxed);
+    // Always reload: "latest" means what the producer has published now, not what we
+    // saw at the last pop.
+    cached_tail_ = tail_.load(std::memory_order_acquire);
+    if (head == cached_tail_) {
+      return out;
+    }
+    const std::uint64_t last = cached_tail_ - 1;
+    for (std::uint64_t i = head; i != last; ++i) {
+      std::destroy_at(slot(i));
+    }
+    out.skipped = static_cast<std::size_t>(last - head);
+    T* item = slot(last);
+    out.item.emplace(std::move(*item));
+    std::destroy_at(item);
+    head_.store(cached_tail_, std::memory_order_release);
+    if (out.skipped != 0) {
+      skipped_.store(skipped_.load(std::memory_order_relaxed) + out.skipped, std::memory_order_relaxed);
+    }
+    return out;
+  }
+
+  // Any thread; approximate while both sides run.
+  [[nodiscard]] std::size_t size() const noexcept {
+    const std::uint64_t tail = tail_.load(std::memory_order_acquire);
+    const std::uint64_t head = head_.load(std::memory_order_acquire);
+    return static_cast<std::size_t>(tail - head);
+  }
+  [[nodiscard]] bool empty() const noexcept { return size() == 0; }
+  [[nodiscard]] std::size_t capacity() const noexcept { return capacity_; }
+  // Items refused because the ring was full (producer's count).
+  [[nodiscard]] std::uint64_t dropped() const noexcept { return dropped_.load(std::memory_order_relaxed); }
+  // Items discarded by popLatest (consumer's count).
+  [[nodiscard]] std::uint64_t skipped() const noexcept { return skipped_.load(std::memory_order_relaxed); }
+
+ private:
+  struct alignas(T) Slot {
+    std::byte bytes[sizeof(T)];
+  };
+
+  T* slot(std::uint64_t index) noexcept {
+    return std::launder(reinterpret_cast<T*>(&slots_[index & mask_]));
+  }
+
+  const std::size_t capacity_;
+  const std::uint64_t mask_;
+  Slot* slots_ = nullptr;
+
+  // Consumer-owned line: its index, its cached view of the producer, its counter.
+  alignas(kCacheLine) std::atomic<std::uint64_t> head_{0};
+  std::uint64_t cached_tail_ = 0;
+  std::atomic<std::uint64_t> skipped_{0};
+
+  // Producer-owned line.
+  alignas(kCacheLine) std::atomic<std::uint64_t> tail_{0};
+  std::uint64_t cached_head_ = 0;
+  std::atomic<std::uint64_t> dropped_{0};
+
+  // Keeps whatever follows the ring in memory off the producer's line.
+  [[maybe_unused]] std::byte pad_[kCacheLine - 3 * sizeof(std::uint64_t)];
+};
+
+static_assert(std::atomic<std::uint64_t>::is_always_lock_free, "the ring needs lock-free 64-bit atomics");
+
+}  // namespace linenav::core

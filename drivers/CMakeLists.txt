@@ -1,0 +1,1 @@
+linenav_add_subdirectories()

@@ -1,0 +1,1 @@
+install(FILES linenavd.service DESTINATION lib/systemd/system)
