@@ -69,11 +69,14 @@ class SpscRing {
     if (tail - cached_head_ == capacity_) {
       // acquire: the consumer's destruction of the slot we are about to reuse happened
       // before it published the new head.
-      cached_head_ = head_.load(std::memory_order_acquire);
-      if (tail - cached_head_ == capacity_) {
+      const std::uint64_t head = head_.load(std::memory_order_acquire);
+      if (tail - head == capacity_) {
+        // The counter lives on its own line: a producer retrying on a full ring must not
+        // keep dirtying the line the consumer reads tail_ from.
         dropped_.store(dropped_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
         return false;
       }
+      cached_head_ = head;
     }
     ::new (static_cast<void*>(slot(tail))) T(std::forward<Args>(args)...);
     // release: the item's construction is visible before the consumer sees the new tail.
@@ -90,10 +93,11 @@ class SpscRing {
   [[nodiscard]] std::optional<T> tryPop() noexcept {
     const std::uint64_t head = head_.load(std::memory_order_relaxed);
     if (head == cached_tail_) {
-      cached_tail_ = tail_.load(std::memory_order_acquire);
-      if (head == cached_tail_) {
-        return std::nullopt;
+      const std::uint64_t tail = tail_.load(std::memory_order_acquire);
+      if (head == tail) {
+        return std::nullopt;  // nothing written: an idle consumer leaves its line clean
       }
+      cached_tail_ = tail;
     }
     T* item = slot(head);
     std::optional<T> out(std::move(*item));
@@ -142,6 +146,8 @@ class SpscRing {
   [[nodiscard]] std::uint64_t skipped() const noexcept { return skipped_.load(std::memory_order_relaxed); }
 
  private:
+  static_assert(kCacheLine % alignof(std::atomic<std::uint64_t>) == 0);
+
   struct alignas(T) Slot {
     std::byte bytes[sizeof(T)];
   };
@@ -154,18 +160,20 @@ class SpscRing {
   const std::uint64_t mask_;
   Slot* slots_ = nullptr;
 
-  // Consumer-owned line: its index, its cached view of the producer, its counter.
+  // Consumer-owned line: its index and its cached view of the producer's.
   alignas(kCacheLine) std::atomic<std::uint64_t> head_{0};
   std::uint64_t cached_tail_ = 0;
-  std::atomic<std::uint64_t> skipped_{0};
 
   // Producer-owned line.
   alignas(kCacheLine) std::atomic<std::uint64_t> tail_{0};
   std::uint64_t cached_head_ = 0;
-  std::atomic<std::uint64_t> dropped_{0};
 
-  // Keeps whatever follows the ring in memory off the producer's line.
-  [[maybe_unused]] std::byte pad_[kCacheLine - 3 * sizeof(std::uint64_t)];
+  // Counters are read by the status thread at any time; keeping them off the index lines
+  // means neither a reader nor a counting side disturbs the hot path of the other.
+  alignas(kCacheLine) std::atomic<std::uint64_t> dropped_{0};
+  alignas(kCacheLine) std::atomic<std::uint64_t> skipped_{0};
+  // Keeps whatever follows the ring in memory off the last counter's line.
+  [[maybe_unused]] std::byte pad_[kCacheLine - sizeof(std::uint64_t)];
 };
 
 static_assert(std::atomic<std::uint64_t>::is_always_lock_free, "the ring needs lock-free 64-bit atomics");
