@@ -42,14 +42,15 @@ sanitize: deps
 	@cmake --build $(BUILD)-tsan -j $(JOBS)
 	@ctest --test-dir $(BUILD)-tsan --output-on-failure -j $(JOBS) -L concurrency
 
-# What CI runs: the same, for core/ only (its own test binary), to keep CI short.
+# What CI runs: the same, for core/ only (only core's test binaries are built there, so
+# only their tests are discovered), to keep CI short.
 sanitize-core: deps
 	@cmake -S . -B $(BUILD)-asan -G $(GENERATOR) -DCMAKE_BUILD_TYPE=Debug -DLINENAV_SANITIZE=address,undefined -DLINENAV_BUILD_BENCH=OFF >/dev/null
 	@cmake --build $(BUILD)-asan -j $(JOBS) --target core_tests core_concurrency_tests
-	@ctest --test-dir $(BUILD)-asan --output-on-failure -j $(JOBS) -L core -LE no-sanitize
+	@ctest --test-dir $(BUILD)-asan --output-on-failure -j $(JOBS) -L 'core|concurrency' -LE no-sanitize
 	@cmake -S . -B $(BUILD)-tsan -G $(GENERATOR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DLINENAV_SANITIZE=thread -DLINENAV_BUILD_BENCH=OFF >/dev/null
 	@cmake --build $(BUILD)-tsan -j $(JOBS) --target core_tests core_concurrency_tests
-	@ctest --test-dir $(BUILD)-tsan --output-on-failure -j $(JOBS) -L core -L concurrency
+	@ctest --test-dir $(BUILD)-tsan --output-on-failure -j $(JOBS) -L concurrency
 
 format:
 	@git ls-files '*.cpp' '*.hpp' | xargs clang-format -i

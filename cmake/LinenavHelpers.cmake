@@ -99,18 +99,27 @@ function(linenav_install_package)
 endfunction()
 
 # linenav_add_gtest(NAME <name> SOURCES ... DEPS ... [LABELS ...] [TIMEOUT s])
-# One GoogleTest binary; each TEST becomes its own ctest entry.
+# One GoogleTest binary; each TEST becomes its own ctest entry. LABELS takes one label
+# (gtest_discover_tests cannot pass a list through): the library, or "concurrency" for
+# multi-threaded tests that TSan must see (ctest -L takes a regex to select several).
 function(linenav_add_gtest)
-  cmake_parse_arguments(ARG "" "NAME;TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "NAME;TIMEOUT;LABELS" "SOURCES;DEPS" ${ARGN})
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 120)
+  endif()
+  if(NOT ARG_LABELS)
+    set(ARG_LABELS unit)
+  endif()
+  list(LENGTH ARG_LABELS label_count)
+  if(label_count GREATER 1)
+    message(FATAL_ERROR "linenav_add_gtest(${ARG_NAME}): give one label, not '${ARG_LABELS}'")
   endif()
   add_executable(${ARG_NAME} ${ARG_SOURCES})
   target_link_libraries(${ARG_NAME} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gmock GTest::gtest_main)
   linenav_target_warnings(${ARG_NAME})
   linenav_apply_sanitizers(${ARG_NAME})
   gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60
-                       PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT}
+                       PROPERTIES LABELS ${ARG_LABELS} TIMEOUT ${ARG_TIMEOUT}
                        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_property(GLOBAL APPEND PROPERTY LINENAV_TEST_TARGETS ${ARG_NAME})
 endfunction()

@@ -90,17 +90,37 @@ TEST(Thread, RealtimeRefusedRunsAtNormalPriorityAndSaysWhy) {
     if (policy.load() != SCHED_OTHER) code |= 2;                        // must run at normal priority
     if (report.warning.find("SCHED_FIFO priority 50 refused") == std::string::npos) code |= 4;
     if (report.warning.find("RLIMIT_RTPRIO 0") == std::string::npos) code |= 8;
-    const MemoryLockReport mem = lockMemory();
-    if (mem.locked) code |= 16;
-    if (mem.warning.find("mlockall refused") == std::string::npos) code |= 32;
     _exit(code);
   }
   int status = 0;
   ASSERT_EQ(waitpid(pid, &status, 0), pid);
   ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 0) << "bits: 1 realtime granted, 2 wrong policy, 4/8 warning text, "
-                                       "16 mlock granted, 32 mlock warning text";
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "bits: 1 realtime granted, 2 wrong policy, 4/8 warning text";
 }
+
+// AddressSanitizer replaces mlockall with a no-op that reports success, so this test only
+// exists in builds without it.
+#if !defined(__SANITIZE_ADDRESS__)
+TEST(Thread, MemoryLockRefusedReportsWhy) {
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    dropCapabilities({CAP_IPC_LOCK});
+    rlimit zero{0, 0};
+    setrlimit(RLIMIT_MEMLOCK, &zero);
+    const MemoryLockReport mem = lockMemory();
+    int code = 0;
+    if (mem.locked) code |= 1;
+    if (mem.warning.find("mlockall refused") == std::string::npos) code |= 2;
+    if (mem.warning.find("RLIMIT_MEMLOCK 0") == std::string::npos) code |= 4;
+    _exit(code);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "bits: 1 mlock granted, 2/4 warning text";
+}
+#endif
 
 }  // namespace
 }  // namespace linenav::core
