@@ -25,12 +25,13 @@ test: build
 demo: build
 	@$(BUILD)/tools/linenav demo
 
-# Google Benchmark binaries, each writing build/bench/<name>.json.
+# Google Benchmark binaries, each writing build/bench/<name>.json. Random interleaving
+# runs the repetitions of competing benchmarks alternately, so a noisy neighbour hurts both.
 bench: build
 	@mkdir -p $(BUILD)/bench
 	@set -e; for b in $(BUILD)/bench/bin/*; do \
 	  name=$$(basename $$b); echo "== $$name"; \
-	  $$b --benchmark_out=$(BUILD)/bench/$$name.json --benchmark_out_format=json; \
+	  $$b --benchmark_enable_random_interleaving=true --benchmark_out=$(BUILD)/bench/$$name.json --benchmark_out_format=json; \
 	done
 
 # ASan+UBSan over every test, TSan over the tests labelled "concurrency".
