@@ -1,0 +1,6 @@
+# The control law and what shapes its output (linenav::control): line interaction matrix
+# (eq. 8), IBVS law (eq. 9-14), speed profile, safety gate. Knows nothing of cameras or
+# images: it works on (rho, theta) in normalized coordinates.
+linenav_add_library(NAME control FOLDER control
+  SOURCES line_interaction.cpp ibvs_law.cpp speed_profile.cpp safety_gate.cpp
+  PUBLIC_DEPS linenav::core Eigen3::Eigen)

@@ -1,0 +1,146 @@
+// eq. (9)-(14) and the median guard; see ibvs_law.hpp for the rule.
+#include "linenav/control/ibvs_law.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+
+namespace linenav::control {
+namespace {
+
+bool finite(std::span<const ImageLine> lines) noexcept {
+  return std::all_of(lines.begin(), lines.end(),
+                     [](const ImageLine& l) { return std::isfinite(l.rho) && std::isfinite(l.theta); });
+}
+
+void require(bool ok, const std::string& what) {
+  if (!ok) throw std::invalid_argument("IbvsParams: " + what);
+}
+
+}  // namespace
+
+IbvsParams IbvsParams::fromConfig(const core::ControlConfig& c) noexcept {
+  IbvsParams p;
+  p.lambda = c.lambda;
+  p.h1 = c.h1;
+  p.h2 = c.h2;
+  p.epsilon = c.epsilon;
+  return p;
+}
+
+const char* toString(IbvsStatus s) noexcept {
+  switch (s) {
+    case IbvsStatus::ok: return "ok";
+    case IbvsStatus::guarded: return "guarded";
+    case IbvsStatus::too_few_lines: return "too_few_lines";
+    case IbvsStatus::degenerate: return "degenerate";
+    case IbvsStatus::invalid_input: return "invalid_input";
+  }
+  return "unknown";
+}
+
+IbvsLaw::IbvsLaw(IbvsParams params) : params_(params) {
+  require(std::isfinite(params_.lambda) && params_.lambda > 0.0,
+          "lambda = " + std::to_string(params_.lambda) + ": must be > 0");
+  require(params_.h1 >= 0.0 && params_.h1 <= 1.0, "h1 = " + std::to_string(params_.h1) + ": must be in [0, 1]");
+  require(params_.h2 >= 0.0 && params_.h2 <= 1.0, "h2 = " + std::to_string(params_.h2) + ": must be in [0, 1]");
+  require(std::abs(params_.h1 + params_.h2 - 1.0) <= 1e-9,
+          "h1 + h2 = " + std::to_string(params_.h1 + params_.h2) + ": must be 1 (eq. 14)");
+  require(std::isfinite(params_.epsilon) && params_.epsilon > 0.0,
+          "epsilon = " + std::to_string(params_.epsilon) + ": must be > 0");
+  require(std::isfinite(params_.j_a_min) && params_.j_a_min >= 0.0,
+          "j_a_min = " + std::to_string(params_.j_a_min) + ": must be >= 0");
+  require(params_.min_lines >= 1, "min_lines = 0: must be >= 1");
+  errors_.reserve(params_.max_lines);
+  sorted_.reserve(params_.max_lines);
+  order_.reserve(params_.max_lines);
+}
+
+void IbvsLaw::evaluate(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N,
+                       std::span<const ImageLine> I_NN, std::span<const std::size_t> subset,
+                       IbvsResult& out) const noexcept {
+  const bool have_NN = !I_NN.empty();
+  const std::size_t n = subset.empty() ? I_a.size() : subset.size();
+  double sum_a = 0.0;
+  double sum_N = 0.0;
+  double sum_NN = 0.0;
+  double sum_J = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = subset.empty() ? k : subset[k];
+    sum_a += footAbscissa(I_a[i]);  // eq. (9)
+    sum_N += footAbscissa(I_N[i]);
+    if (have_NN) sum_NN += footAbscissa(I_NN[i]);
+    sum_J += jaTerm(I_a[i]);  // eq. (12)
+  }
+  const double inv_n = 1.0 / static_cast<double>(n);
+  out.X_a = sum_a * inv_n;
+  out.X_N = sum_N * inv_n;
+  out.X_NN = have_NN ? sum_NN * inv_n : 0.0;
+  out.J_a = sum_J * inv_n;
+  out.lines_used = n;
+  // eq. (14); without I_NN, eq. (13).
+  out.error = have_NN ? params_.h1 * (out.X_a - out.X_N) + params_.h2 * (out.X_a - out.X_NN) : out.X_a - out.X_N;
+  const double denominator = out.J_a >= 0.0 ? out.J_a + params_.epsilon : out.J_a - params_.epsilon;
+  out.omega = -params_.lambda / denominator * out.error;
+}
+
+IbvsResult IbvsLaw::compute(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N,
+                            std::span<const ImageLine> I_NN) {
+  IbvsResult out;
+  out.lines_matched = I_a.size();
+  if (I_N.size() != I_a.size() || (!I_NN.empty() && I_NN.size() != I_a.size()) || !finite(I_a) || !finite(I_N) ||
+      !finite(I_NN)) {
+    out.status = IbvsStatus::invalid_input;
+    return out;
+  }
+  if (I_a.size() < params_.min_lines) {
+    out.status = IbvsStatus::too_few_lines;
+    return out;
+  }
+  evaluate(I_a, I_N, I_NN, {}, out);
+  out.J_a_full = out.J_a;
+  if (std::abs(out.J_a) >= params_.j_a_min) {
+    out.status = IbvsStatus::ok;
+    return out;
+  }
+
+  // The median guard.
+  const std::size_t n = I_a.size();
+  const std::size_t keep = std::max(params_.min_lines, (n + 1) / 2);
+  if (keep >= n) {
+    out.status = IbvsStatus::degenerate;
+    out.omega = 0.0;
+    return out;
+  }
+  errors_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) errors_[i] = footAbscissa(I_a[i]) - footAbscissa(I_N[i]);
+  sorted_.assign(errors_.begin(), errors_.end());
+  const std::size_t mid = n / 2;
+  std::nth_element(sorted_.begin(), sorted_.begin() + static_cast<std::ptrdiff_t>(mid), sorted_.end());
+  double median = sorted_[mid];
+  if (n % 2 == 0) {
+    const double below = *std::max_element(sorted_.begin(), sorted_.begin() + static_cast<std::ptrdiff_t>(mid));
+    median = 0.5 * (median + below);
+  }
+  order_.resize(n);
+  std::iota(order_.begin(), order_.end(), std::size_t{0});
+  const auto nearer = [&](std::size_t i, std::size_t j) {
+    const double di = std::abs(errors_[i] - median);
+    const double dj = std::abs(errors_[j] - median);
+    return di < dj || (di == dj && i < j);
+  };
+  std::nth_element(order_.begin(), order_.begin() + static_cast<std::ptrdiff_t>(keep), order_.end(), nearer);
+  std::sort(order_.begin(), order_.begin() + static_cast<std::ptrdiff_t>(keep));
+  evaluate(I_a, I_N, I_NN, std::span<const std::size_t>(order_.data(), keep), out);
+  if (std::abs(out.J_a) < params_.j_a_min) {
+    out.status = IbvsStatus::degenerate;
+    out.omega = 0.0;
+    return out;
+  }
+  out.status = IbvsStatus::guarded;
+  return out;
+}
+
+}  // namespace linenav::control

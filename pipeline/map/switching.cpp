@@ -1,0 +1,90 @@
+// See switching.hpp.
+#include "linenav/pipeline/map/switching.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+namespace linenav::map {
+namespace {
+
+void requireCount(int value, const char* name) {
+  if (value < 0) {
+    throw std::invalid_argument(std::string("MatchCounts: ") + name + " = " + std::to_string(value) +
+                                ": must be >= 0");
+  }
+}
+
+}  // namespace
+
+const char* toString(SwitchDecision d) noexcept {
+  switch (d) {
+    case SwitchDecision::stay: return "stay";
+    case SwitchDecision::switch_next: return "switch_next";
+    case SwitchDecision::end_of_map: return "end_of_map";
+    case SwitchDecision::lost: return "lost";
+  }
+  return "unknown";
+}
+
+SwitchingParams SwitchingParams::fromConfig(const core::NavigationConfig& c) noexcept {
+  SwitchingParams p;
+  p.min_matches = c.min_matches;
+  p.lost_after_frames = c.lost_after_frames;
+  return p;
+}
+
+bool criterion1(const MatchCounts& n) noexcept { return n.n_a_N_NN > n.n_P_a_N; }
+
+bool criterion2(const MatchCounts& n) noexcept { return n.n_a_NN > n.n_a_N && n.n_a_NN > n.n_P_a; }
+
+KeySwitcher::KeySwitcher(SwitchingParams params) : params_(params) {
+  if (params_.consecutive < 1) {
+    throw std::invalid_argument("SwitchingParams: consecutive = " + std::to_string(params_.consecutive) +
+                                ": must be >= 1");
+  }
+  if (params_.min_matches < 0) {
+    throw std::invalid_argument("SwitchingParams: min_matches = " + std::to_string(params_.min_matches) +
+                                ": must be >= 0");
+  }
+  if (params_.lost_after_frames < 1) {
+    throw std::invalid_argument("SwitchingParams: lost_after_frames = " + std::to_string(params_.lost_after_frames) +
+                                ": must be >= 1");
+  }
+}
+
+SwitchDecision KeySwitcher::update(const MatchCounts& n) {
+  requireCount(n.n_a_N_NN, "n_a_N_NN");
+  requireCount(n.n_P_a_N, "n_P_a_N");
+  requireCount(n.n_a_NN, "n_a_NN");
+  requireCount(n.n_a_N, "n_a_N");
+  requireCount(n.n_P_a, "n_P_a");
+
+  if (!n.has_NN) {
+    hits_ = 0;
+    return SwitchDecision::end_of_map;
+  }
+
+  const int best = std::max({n.n_P_a, n.n_a_N, n.n_a_NN});
+  poor_ = best < params_.min_matches ? poor_ + 1 : 0;
+  if (poor_ >= params_.lost_after_frames) lost_ = true;
+  if (lost_) {
+    hits_ = 0;
+    return SwitchDecision::lost;
+  }
+
+  hits_ = (criterion1(n) || criterion2(n)) ? hits_ + 1 : 0;
+  if (hits_ >= params_.consecutive) {
+    hits_ = 0;
+    return SwitchDecision::switch_next;
+  }
+  return SwitchDecision::stay;
+}
+
+void KeySwitcher::reset() noexcept {
+  hits_ = 0;
+  poor_ = 0;
+  lost_ = false;
+}
+
+}  // namespace linenav::map
