@@ -2,9 +2,9 @@ linenav_add_gtest(NAME control_tests LABELS control
   SOURCES line_interaction_test.cpp ibvs_law_test.cpp ibvs_closed_loop_test.cpp speed_profile_test.cpp
     safety_gate_test.cpp
   DEPS linenav::control linenav::sim)
-# Replaces the global operator new to count allocations; kept out of the sanitizer runs,
-# whose allocators interpose on the same symbols.
-linenav_add_gtest(NAME control_no_allocation_tests LABELS "control;no-sanitize"
+# Replaces the global operator new to count allocations, so it is a binary of its own
+# (it also passes under ASan/UBSan: the replacement allocates with malloc).
+linenav_add_gtest(NAME control_no_allocation_tests LABELS control
   SOURCES no_allocation_test.cpp
   DEPS linenav::control)
 # GCC flags free() in the replacement operator delete as mismatched with new, although the
