@@ -32,11 +32,16 @@ IbvsParams IbvsParams::fromConfig(const core::ControlConfig& c) noexcept {
 
 const char* toString(IbvsStatus s) noexcept {
   switch (s) {
-    case IbvsStatus::ok: return "ok";
-    case IbvsStatus::guarded: return "guarded";
-    case IbvsStatus::too_few_lines: return "too_few_lines";
-    case IbvsStatus::degenerate: return "degenerate";
-    case IbvsStatus::invalid_input: return "invalid_input";
+    case IbvsStatus::ok:
+      return "ok";
+    case IbvsStatus::guarded:
+      return "guarded";
+    case IbvsStatus::too_few_lines:
+      return "too_few_lines";
+    case IbvsStatus::degenerate:
+      return "degenerate";
+    case IbvsStatus::invalid_input:
+      return "invalid_input";
   }
   return "unknown";
 }
@@ -58,9 +63,8 @@ IbvsLaw::IbvsLaw(IbvsParams params) : params_(params) {
   order_.reserve(params_.max_lines);
 }
 
-void IbvsLaw::evaluate(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N,
-                       std::span<const ImageLine> I_NN, std::span<const std::size_t> subset,
-                       IbvsResult& out) const noexcept {
+void IbvsLaw::evaluate(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N, std::span<const ImageLine> I_NN,
+                       std::span<const std::size_t> subset, IbvsResult& out) const noexcept {
   const bool have_NN = !I_NN.empty();
   const std::size_t n = subset.empty() ? I_a.size() : subset.size();
   double sum_a = 0.0;

@@ -37,8 +37,8 @@ struct IbvsParams {
   // |J_a| below this triggers the median guard; 0 disables it. The paper saw J_a > 1 in most
   // cases; at 0.1 the effective gain lambda / J_a is already ten times the nominal one.
   double j_a_min = 0.1;
-  std::size_t min_lines = 3;      // fewer matched lines: no command (too_few_lines)
-  std::size_t max_lines = 1024;   // scratch capacity; more lines still work but allocate
+  std::size_t min_lines = 3;     // fewer matched lines: no command (too_few_lines)
+  std::size_t max_lines = 1024;  // scratch capacity; more lines still work but allocate
 
   // lambda, h1, h2, epsilon from the config; the guard keeps the defaults above.
   [[nodiscard]] static IbvsParams fromConfig(const core::ControlConfig& c) noexcept;
@@ -62,14 +62,12 @@ struct IbvsResult {
   double X_N = 0.0;
   double X_NN = 0.0;
   double J_a = 0.0;
-  double error = 0.0;       // h1 (X_a - X_N) + h2 (X_a - X_NN)
-  double J_a_full = 0.0;    // J_a over all matched lines (differs from J_a when guarded)
+  double error = 0.0;     // h1 (X_a - X_N) + h2 (X_a - X_NN)
+  double J_a_full = 0.0;  // J_a over all matched lines (differs from J_a when guarded)
   std::size_t lines_matched = 0;
   std::size_t lines_used = 0;
 
-  [[nodiscard]] bool usable() const noexcept {
-    return status == IbvsStatus::ok || status == IbvsStatus::guarded;
-  }
+  [[nodiscard]] bool usable() const noexcept { return status == IbvsStatus::ok || status == IbvsStatus::guarded; }
 };
 
 class IbvsLaw {

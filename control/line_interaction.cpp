@@ -10,8 +10,8 @@
 namespace linenav::control {
 
 LineInteraction lineInteraction(double rho, double theta, double A, double B, double C, double D) {
-  if (!std::isfinite(rho) || !std::isfinite(theta) || !std::isfinite(A) || !std::isfinite(B) ||
-      !std::isfinite(C) || !std::isfinite(D)) {
+  if (!std::isfinite(rho) || !std::isfinite(theta) || !std::isfinite(A) || !std::isfinite(B) || !std::isfinite(C) ||
+      !std::isfinite(D)) {
     throw std::invalid_argument("lineInteraction: arguments must be finite");
   }
   if (D == 0.0) {
@@ -47,8 +47,8 @@ RobotJacobian robotJacobian(std::span<const LineOnPlane> lines, double delta) {
     const double s = std::sin(l.line.theta);
     // eq. (11)
     J.J_v += L.lambda_theta * rho * rho * s - L.lambda_rho * rho * c;
-    J.J_omega += (1.0 + rho * rho) * c * c - rho * rho * s * s +
-                 delta * (L.lambda_theta * rho * s * c - L.lambda_rho * c * c);
+    J.J_omega +=
+        (1.0 + rho * rho) * c * c - rho * rho * s * s + delta * (L.lambda_theta * rho * s * c - L.lambda_rho * c * c);
   }
   const double n = static_cast<double>(lines.size());
   J.J_v /= n;

@@ -15,10 +15,9 @@
 //   u_c = (-delta omega_r, 0, v_r, 0, -omega_r, 0).
 #pragma once
 
+#include <Eigen/Core>
 #include <cmath>
 #include <span>
-
-#include <Eigen/Core>
 
 namespace linenav::control {
 
@@ -55,7 +54,9 @@ struct LineInteraction {
 [[nodiscard]] Vector6 cameraVelocity(double v_r, double omega_r, double delta) noexcept;
 
 // X = rho cos(theta): abscissa of the foot of the normal from the image origin (eq. 9).
-[[nodiscard]] inline double footAbscissa(const ImageLine& l) noexcept { return l.rho * std::cos(l.theta); }
+[[nodiscard]] inline double footAbscissa(const ImageLine& l) noexcept {
+  return l.rho * std::cos(l.theta);
+}
 
 // eq. (10)-(11): d(X_a)/dt = J_v v_r + J_omega omega_r for the centroid X_a of the lines.
 struct RobotJacobian {

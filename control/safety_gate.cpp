@@ -7,13 +7,20 @@ namespace linenav::control {
 
 const char* toString(StopReason r) noexcept {
   switch (r) {
-    case StopReason::none: return "none";
-    case StopReason::operator_request: return "operator_request";
-    case StopReason::watchdog: return "watchdog";
-    case StopReason::end_of_map: return "end_of_map";
-    case StopReason::localization_lost: return "localization_lost";
-    case StopReason::control_degenerate: return "control_degenerate";
-    case StopReason::robot_fault: return "robot_fault";
+    case StopReason::none:
+      return "none";
+    case StopReason::operator_request:
+      return "operator_request";
+    case StopReason::watchdog:
+      return "watchdog";
+    case StopReason::end_of_map:
+      return "end_of_map";
+    case StopReason::localization_lost:
+      return "localization_lost";
+    case StopReason::control_degenerate:
+      return "control_degenerate";
+    case StopReason::robot_fault:
+      return "robot_fault";
   }
   return "unknown";
 }
@@ -45,7 +52,9 @@ void SafetyGate::latchStop(StopReason reason) noexcept {
   reason_.compare_exchange_strong(expected, reason, std::memory_order_acq_rel, std::memory_order_acquire);
 }
 
-void SafetyGate::release() noexcept { reason_.store(StopReason::none, std::memory_order_release); }
+void SafetyGate::release() noexcept {
+  reason_.store(StopReason::none, std::memory_order_release);
+}
 
 GateCounters SafetyGate::counters() const noexcept {
   GateCounters c;

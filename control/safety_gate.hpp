@@ -18,8 +18,8 @@ namespace linenav::control {
 
 enum class StopReason : std::uint8_t {
   none,
-  operator_request,    // e-stop button, linenavctl
-  watchdog,            // a stage stalled or deadline misses persisted
+  operator_request,  // e-stop button, linenavctl
+  watchdog,          // a stage stalled or deadline misses persisted
   end_of_map,
   localization_lost,
   control_degenerate,  // IbvsLaw could not produce a command

@@ -70,6 +70,8 @@ void SpeedProfile::requestStop(StopMode mode) noexcept {
   if (mode == StopMode::immediate) v_ = 0.0;
 }
 
-void SpeedProfile::resume() noexcept { stop_requested_ = false; }
+void SpeedProfile::resume() noexcept {
+  stop_requested_ = false;
+}
 
 }  // namespace linenav::control

@@ -10,8 +10,7 @@ namespace {
 
 void requireCount(int value, const char* name) {
   if (value < 0) {
-    throw std::invalid_argument(std::string("MatchCounts: ") + name + " = " + std::to_string(value) +
-                                ": must be >= 0");
+    throw std::invalid_argument(std::string("MatchCounts: ") + name + " = " + std::to_string(value) + ": must be >= 0");
   }
 }
 
@@ -19,10 +18,14 @@ void requireCount(int value, const char* name) {
 
 const char* toString(SwitchDecision d) noexcept {
   switch (d) {
-    case SwitchDecision::stay: return "stay";
-    case SwitchDecision::switch_next: return "switch_next";
-    case SwitchDecision::end_of_map: return "end_of_map";
-    case SwitchDecision::lost: return "lost";
+    case SwitchDecision::stay:
+      return "stay";
+    case SwitchDecision::switch_next:
+      return "switch_next";
+    case SwitchDecision::end_of_map:
+      return "end_of_map";
+    case SwitchDecision::lost:
+      return "lost";
   }
   return "unknown";
 }
@@ -34,9 +37,13 @@ SwitchingParams SwitchingParams::fromConfig(const core::NavigationConfig& c) noe
   return p;
 }
 
-bool criterion1(const MatchCounts& n) noexcept { return n.n_a_N_NN > n.n_P_a_N; }
+bool criterion1(const MatchCounts& n) noexcept {
+  return n.n_a_N_NN > n.n_P_a_N;
+}
 
-bool criterion2(const MatchCounts& n) noexcept { return n.n_a_NN > n.n_a_N && n.n_a_NN > n.n_P_a; }
+bool criterion2(const MatchCounts& n) noexcept {
+  return n.n_a_NN > n.n_a_N && n.n_a_NN > n.n_P_a;
+}
 
 KeySwitcher::KeySwitcher(SwitchingParams params) : params_(params) {
   if (params_.consecutive < 1) {

@@ -29,11 +29,11 @@
 namespace linenav::map {
 
 struct MatchCounts {
-  int n_a_N_NN = 0;  // n(I_a, I_N, I_NN), three-view
-  int n_P_a_N = 0;   // n(I_P, I_a, I_N), three-view
-  int n_a_NN = 0;    // n(I_a, I_NN)
-  int n_a_N = 0;     // n(I_a, I_N)
-  int n_P_a = 0;     // n(I_P, I_a)
+  int n_a_N_NN = 0;    // n(I_a, I_N, I_NN), three-view
+  int n_P_a_N = 0;     // n(I_P, I_a, I_N), three-view
+  int n_a_NN = 0;      // n(I_a, I_NN)
+  int n_a_N = 0;       // n(I_a, I_N)
+  int n_P_a = 0;       // n(I_P, I_a)
   bool has_NN = true;  // false at the end of the map: I_N is the last key image
 };
 

@@ -37,7 +37,7 @@ using testing::toCamera;
 
 constexpr double kDelta = 0.13;
 constexpr double kHeight = 0.4;
-constexpr double kHalfWidth = 0.64;   // normalized half image: 320 px / fx = 500 px
+constexpr double kHalfWidth = 0.64;  // normalized half image: 320 px / fx = 500 px
 constexpr double kHalfHeight = 0.48;
 
 struct Segment {
@@ -75,8 +75,8 @@ View look(const std::vector<Segment>& world, const core::Pose2& pose) {
     const Line3 l = toCamera(cam, {s.a, s.b - s.a});
     const Eigen::Vector3d mid = cam.R.transpose() * (0.5 * (s.a + s.b) - cam.centre);
     const auto image = project(l);
-    const bool in = image && mid.z() > 0.5 && std::abs(mid.x() / mid.z()) < kHalfWidth &&
-                    std::abs(mid.y() / mid.z()) < kHalfHeight;
+    const bool in =
+        image && mid.z() > 0.5 && std::abs(mid.x() / mid.z()) < kHalfWidth && std::abs(mid.y() / mid.z()) < kHalfHeight;
     v.visible.push_back(in);
     v.lines.push_back(image.value_or(ImageLine{}));
     v.planes.push_back(planeThrough(l, v.lines.back(), Eigen::Vector3d(0.37, 0.81, -0.45)));

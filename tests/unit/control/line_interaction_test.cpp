@@ -69,8 +69,8 @@ TEST(LineInteraction, MatchesFiniteDifferencesOfReprojectedLines) {
     const double theta_dot = core::wrapAngle(plus->theta - minus->theta) / (2.0 * dt);
 
     const LineInteraction L = lineInteraction(image->rho, image->theta, plane.A, plane.B, plane.C, plane.D);
-    const double scale = 1.0 + u_c.norm() * (1.0 + std::abs(L.lambda_rho) + std::abs(L.lambda_theta)) *
-                                   (1.0 + image->rho * image->rho);
+    const double scale =
+        1.0 + u_c.norm() * (1.0 + std::abs(L.lambda_rho) + std::abs(L.lambda_theta)) * (1.0 + image->rho * image->rho);
     EXPECT_NEAR(L.L_rho.dot(u_c), rho_dot, 1e-6 * scale) << "line " << checked;
     EXPECT_NEAR(L.L_theta.dot(u_c), theta_dot, 1e-6 * scale) << "line " << checked;
     worst_rho = std::max(worst_rho, std::abs(L.L_rho.dot(u_c) - rho_dot) / scale);
@@ -90,7 +90,7 @@ TEST(LineInteraction, CameraMovingRightMovesAVerticalLineLeft) {
   EXPECT_DOUBLE_EQ(L.lambda_rho, -0.5);  // -1/Z
   EXPECT_DOUBLE_EQ(L.lambda_theta, 0.0);
   Vector6 u_c = Vector6::Zero();
-  u_c(0) = 1.0;  // 1 m/s to the right
+  u_c(0) = 1.0;                              // 1 m/s to the right
   EXPECT_DOUBLE_EQ(L.L_rho.dot(u_c), -0.5);  // x = X/Z moves by -v/Z
   u_c.setZero();
   u_c(4) = 1.0;  // pan right about +y (y points down): the scene moves left

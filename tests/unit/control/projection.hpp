@@ -4,10 +4,9 @@
 // (x right, y down, z forward), delta ahead of the rotation centre, at a height.
 #pragma once
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <optional>
-
-#include <Eigen/Geometry>
 
 #include "linenav/control/line_interaction.hpp"
 #include "linenav/core/types.hpp"
@@ -61,9 +60,9 @@ inline CameraPose robotCamera(const core::Pose2& robot, double delta, double hei
   const double c = std::cos(robot.theta);
   const double s = std::sin(robot.theta);
   CameraPose cam;
-  cam.R.col(0) = Eigen::Vector3d(s, -c, 0.0);   // right
+  cam.R.col(0) = Eigen::Vector3d(s, -c, 0.0);      // right
   cam.R.col(1) = Eigen::Vector3d(0.0, 0.0, -1.0);  // down
-  cam.R.col(2) = Eigen::Vector3d(c, s, 0.0);    // forward
+  cam.R.col(2) = Eigen::Vector3d(c, s, 0.0);       // forward
   cam.centre = Eigen::Vector3d(robot.x + delta * c, robot.y + delta * s, height);
   return cam;
 }
