@@ -1,0 +1,7 @@
+# The runtime: stages and their wiring, the watchdog, the status snapshot and the control
+# socket (linenav::pipeline).
+file(GLOB runtime_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+linenav_add_library(NAME pipeline FOLDER pipeline/runtime
+  SOURCES ${runtime_sources}
+  PUBLIC_DEPS linenav::core linenav::control nlohmann_json::nlohmann_json
+  PRIVATE_DEPS PkgConfig::SYSTEMD)

@@ -1,0 +1,74 @@
+// The daemon's status as one value: what `linenavctl status` prints as "Key : value" lines
+// (in the manner of chronyc tracking) and `--json` prints as one JSON object. The status
+// server assembles it on request from atomics, histograms and seqlocked snapshots, so a
+// client never blocks a pipeline thread.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "linenav/pipeline/runtime/watchdog.hpp"
+
+namespace linenav::pipeline {
+
+struct LatencySummary {
+  double last_s = 0.0;
+  double p50_s = 0.0;
+  double p99_s = 0.0;
+  double max_s = 0.0;
+  std::uint64_t count = 0;
+};
+
+struct RobotStatus {
+  bool connected = false;
+  bool link_ok = false;
+  bool motors_enabled = false;
+  bool stalled = false;
+  bool estop_pressed = false;
+  double battery_v = 0.0;
+  double x = 0.0;
+  double y = 0.0;
+  double theta = 0.0;
+  std::string port;
+};
+
+struct StatusSnapshot {
+  std::string mode = "idle";  // idle | teach | repeat
+  std::string map;            // map directory in repeat mode
+  std::string recording;      // recording directory in teach mode
+  std::string nav_state;      // e.g. localizing, tracking, end_of_map, lost
+  int key_images = 0;
+  int key_P = -1;
+  int key_N = -1;
+  int key_NN = -1;
+  int matches_a_N = 0;     // n(I_a, I_N)
+  int matches_a_N_NN = 0;  // n(I_a, I_N, I_NN)
+  double v = 0.0;
+  double omega = 0.0;
+  std::array<LatencySummary, kStageCount> stages{};
+  LatencySummary end_to_end;
+  std::uint64_t frames = 0;
+  std::uint64_t commands_sent = 0;
+  std::uint64_t deadline_misses = 0;
+  int consecutive_misses = 0;
+  std::uint64_t drops = 0;    // items refused by full rings
+  std::uint64_t skipped = 0;  // stale items skipped by vision stages
+  bool hold = false;
+  bool estop = false;
+  std::string estop_reason = "none";
+  std::string estop_detail;
+  bool healthy = true;
+  RobotStatus robot;
+  double uptime_s = 0.0;
+};
+
+[[nodiscard]] nlohmann::json toJson(const StatusSnapshot& s);
+// chronyc-like lines: "Mode            : repeat".
+[[nodiscard]] std::string toText(const StatusSnapshot& s);
+// One line for systemd's STATUS=.
+[[nodiscard]] std::string oneLine(const StatusSnapshot& s);
+
+}  // namespace linenav::pipeline

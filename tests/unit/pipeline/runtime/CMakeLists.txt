@@ -1,0 +1,3 @@
+linenav_add_gtest(NAME pipeline_runtime_tests LABELS pipeline
+  SOURCES watchdog_test.cpp control_socket_test.cpp
+  DEPS linenav::pipeline)

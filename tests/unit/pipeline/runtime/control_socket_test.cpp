@@ -1,0 +1,143 @@
+// The status socket: requests and replies as JSON lines, several clients, malformed input
+// answered with an error (not a dropped connection or a crash), and clear client errors
+// when no daemon listens.
+#include "linenav/pipeline/runtime/control_socket.hpp"
+
+#include <gtest/gtest.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstring>
+#include <filesystem>
+
+#include "linenav/pipeline/runtime/status.hpp"
+
+namespace linenav::pipeline {
+namespace {
+
+std::string tempSocket(const char* name) {
+  return (std::filesystem::temp_directory_path() / (std::string(name) + "-" + std::to_string(::getpid()) + ".sock"))
+      .string();
+}
+
+TEST(ControlSocket, StatusRequestGetsTheSnapshot) {
+  const std::string path = tempSocket("ln-status");
+  std::atomic<int> estops{0};
+  ControlServer server(path, [&](const nlohmann::json& req) -> nlohmann::json {
+    if (req["cmd"] == "status") {
+      StatusSnapshot s;
+      s.mode = "repeat";
+      s.key_P = 3;
+      s.estop = estops.load() > 0;
+      return {{"ok", true}, {"status", toJson(s)}};
+    }
+    if (req["cmd"] == "estop") {
+      ++estops;
+      return {{"ok", true}, {"message", "emergency stop latched"}};
+    }
+    return {{"ok", false}, {"error", "unknown command"}};
+  });
+  struct stat st {};
+  ASSERT_EQ(::stat(path.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0660u);
+
+  auto reply = requestOnce(path, {{"cmd", "status"}});
+  EXPECT_TRUE(reply["ok"].get<bool>());
+  EXPECT_EQ(reply["status"]["mode"], "repeat");
+  EXPECT_EQ(reply["status"]["key_P"], 3);
+  EXPECT_FALSE(reply["status"]["estop"].get<bool>());
+
+  reply = requestOnce(path, {{"cmd", "estop"}});
+  EXPECT_EQ(reply["message"], "emergency stop latched");
+  reply = requestOnce(path, {{"cmd", "status"}});
+  EXPECT_TRUE(reply["status"]["estop"].get<bool>());
+  EXPECT_EQ(requestOnce(path, {{"cmd", "fly"}})["error"], "unknown command");
+  EXPECT_EQ(server.requests(), 4u);
+}
+
+TEST(ControlSocket, MalformedLinesGetAnErrorReplyAndTheConnectionSurvives) {
+  const std::string path = tempSocket("ln-bad");
+  ControlServer server(path, [](const nlohmann::json&) -> nlohmann::json { return {{"ok", true}}; });
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::strncpy(addr.sun_path, path.c_str(), sizeof(addr.sun_path) - 1);
+  ASSERT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)), 0);
+  const std::string lines = "not json\n[1,2]\n{\"cmd\":\"status\"}\n";
+  ASSERT_EQ(::write(fd, lines.data(), lines.size()), static_cast<ssize_t>(lines.size()));
+  std::string got;
+  char buf[4096];
+  while (std::count(got.begin(), got.end(), '\n') < 3) {
+    const ssize_t n = ::read(fd, buf, sizeof(buf));
+    ASSERT_GT(n, 0);
+    got.append(buf, static_cast<std::size_t>(n));
+  }
+  ::close(fd);
+  std::istringstream replies(got);
+  std::string line;
+  std::getline(replies, line);
+  auto r1 = nlohmann::json::parse(line);
+  EXPECT_FALSE(r1["ok"].get<bool>());
+  EXPECT_NE(r1["error"].get<std::string>().find("malformed request"), std::string::npos);
+  std::getline(replies, line);
+  EXPECT_EQ(nlohmann::json::parse(line)["error"], "a request is a JSON object with a string \"cmd\"");
+  std::getline(replies, line);
+  EXPECT_TRUE(nlohmann::json::parse(line)["ok"].get<bool>());
+}
+
+TEST(ControlSocket, ClientSaysWhenNoDaemonRuns) {
+  try {
+    (void)requestOnce("/tmp/linenav-nobody-here.sock", {{"cmd", "status"}});
+    FAIL() << "expected an error";
+  } catch (const SocketError& e) {
+    EXPECT_STREQ(e.what(), "linenavd is not running (no socket at /tmp/linenav-nobody-here.sock)");
+  }
+}
+
+TEST(ControlSocket, StaleSocketFileIsReplacedAtStart) {
+  const std::string path = tempSocket("ln-stale");
+  {
+    ControlServer first(path, [](const nlohmann::json&) -> nlohmann::json { return {{"ok", true}}; });
+  }
+  // Simulate a crash that left the file behind: bind a socket and close it without unlink.
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::strncpy(addr.sun_path, path.c_str(), sizeof(addr.sun_path) - 1);
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)), 0);
+  ::close(fd);
+  try {
+    (void)requestOnce(path, {{"cmd", "status"}});
+    FAIL() << "expected an error";
+  } catch (const SocketError& e) {
+    EXPECT_NE(std::string(e.what()).find("stale socket"), std::string::npos) << e.what();
+  }
+  ControlServer second(path, [](const nlohmann::json&) -> nlohmann::json { return {{"ok", true}, {"n", 2}}; });
+  EXPECT_EQ(requestOnce(path, {{"cmd", "status"}})["n"], 2);
+}
+
+TEST(StatusText, KeyValueLinesInTheMannerOfChronyc) {
+  StatusSnapshot s;
+  s.mode = "repeat";
+  s.estop = true;
+  s.estop_reason = "stage_stall";
+  s.estop_detail = "match stage silent for 0.52 s";
+  s.stages[static_cast<std::size_t>(Stage::extract)] = {0.012, 0.011, 0.019, 0.025, 100};
+  const std::string text = toText(s);
+  EXPECT_NE(text.find("Mode                : repeat\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("E-stop              : LATCHED: stage_stall (match stage silent for 0.52 s)\n"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("Latency extract     : last 12.0 ms, p50 11.0 ms, p99 19.0 ms, max 25.0 ms\n"),
+            std::string::npos)
+      << text;
+  const auto j = toJson(s);
+  EXPECT_DOUBLE_EQ(j["stages"]["extract"]["p99_s"].get<double>(), 0.019);
+  EXPECT_EQ(j["estop_reason"], "stage_stall");
+}
+
+}  // namespace
+}  // namespace linenav::pipeline
