@@ -109,6 +109,14 @@ class SpscRing {
   // Consumer side: discard everything but the newest item and return it. A vision stage
   // calls this because a stale frame is worth nothing to a controller.
   [[nodiscard]] Latest popLatest() noexcept {
+    return popLatest([](T&&) noexcept {});
+  }
+
+  // The same, handing each skipped item (oldest first) to on_skip before it is destroyed,
+  // e.g. to return a skipped frame's slot to its pool.
+  template <typename OnSkip>
+  [[nodiscard]] Latest popLatest(OnSkip&& on_skip) noexcept {
+    static_assert(std::is_nothrow_invocable_v<OnSkip, T&&>, "on_skip must be noexcept");
     Latest out;
     const std::uint64_t head = head_.load(std::memory_order_relaxed);
     // Always reload: "latest" means what the producer has published now, not what we
@@ -119,7 +127,9 @@ class SpscRing {
     }
     const std::uint64_t last = cached_tail_ - 1;
     for (std::uint64_t i = head; i != last; ++i) {
-      std::destroy_at(slot(i));
+      T* skipped = slot(i);
+      on_skip(std::move(*skipped));
+      std::destroy_at(skipped);
     }
     out.skipped = static_cast<std::size_t>(last - head);
     T* item = slot(last);

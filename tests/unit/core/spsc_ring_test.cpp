@@ -5,6 +5,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace linenav::core {
 namespace {
@@ -84,6 +85,17 @@ TEST(SpscRing, PopLatestAfterWrapAround) {
   ASSERT_TRUE(latest.item);
   EXPECT_EQ(*latest.item, 13);
   EXPECT_EQ(latest.skipped, 3u);
+}
+
+TEST(SpscRing, PopLatestHandsSkippedItemsBackOldestFirst) {
+  SpscRing<int> ring(8);
+  for (int i = 0; i < 4; ++i) ASSERT_TRUE(ring.tryPush(i * 10));
+  std::vector<int> skipped;
+  auto latest = ring.popLatest([&skipped](int&& v) noexcept { skipped.push_back(v); });
+  ASSERT_TRUE(latest.item);
+  EXPECT_EQ(*latest.item, 30);
+  EXPECT_EQ(skipped, (std::vector<int>{0, 10, 20}));
+  EXPECT_EQ(ring.skipped(), 3u);
 }
 
 TEST(SpscRing, SkippedAndRemainingItemsAreDestroyed) {
