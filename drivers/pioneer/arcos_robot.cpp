@@ -1,0 +1,423 @@
+// The ARCOS client; see arcos_robot.hpp.
+#include "linenav/drivers/pioneer/arcos_robot.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+#include "linenav/core/thread.hpp"
+
+namespace linenav::pioneer {
+
+namespace {
+
+constexpr std::uint32_t kRequestEStop = 1u << 0;
+constexpr std::uint32_t kRequestMotorsOn = 1u << 1;
+constexpr std::uint32_t kRequestMotorsOff = 1u << 2;
+
+// The I/O thread never sleeps longer than this between looks at its requests.
+constexpr core::Duration kPollSlice = std::chrono::milliseconds(5);
+constexpr core::Duration kWriteTimeout = std::chrono::milliseconds(100);
+
+long long toMs(core::Duration d) { return std::chrono::duration_cast<std::chrono::milliseconds>(d).count(); }
+
+void setReason(RobotState& s, const std::string& reason) noexcept {
+  std::snprintf(s.link_reason.data(), s.link_reason.size(), "%s", reason.c_str());
+}
+
+}  // namespace
+
+const char* toString(LinkState s) noexcept {
+  switch (s) {
+    case LinkState::kDisconnected: return "disconnected";
+    case LinkState::kConnecting: return "connecting";
+    case LinkState::kConnected: return "connected";
+    case LinkState::kLost: return "lost";
+  }
+  return "unknown";
+}
+
+void validate(const ArcosOptions& o) {
+  const auto bad = [](const std::string& what) { throw RobotError("robot option " + what); };
+  if (o.command_period <= core::Duration::zero() || o.command_period > std::chrono::milliseconds(500)) {
+    bad("command_period = " + std::to_string(toMs(o.command_period)) +
+        " ms: must be > 0 and <= 500 ms (the controller stops the robot after ~2 s without a command)");
+  }
+  if (o.link_timeout <= o.command_period) {
+    bad("link_timeout = " + std::to_string(toMs(o.link_timeout)) + " ms: must be longer than command_period");
+  }
+  if (o.sync_timeout <= core::Duration::zero()) bad("sync_timeout must be > 0");
+  if (o.sync_attempts < 1) bad("sync_attempts = " + std::to_string(o.sync_attempts) + ": must be >= 1");
+  if (o.first_sip_timeout <= core::Duration::zero()) bad("first_sip_timeout must be > 0");
+  if (o.reconnect_delay < core::Duration::zero()) bad("reconnect_delay must be >= 0");
+}
+
+ArcosRobot::ArcosRobot(std::string address, ArcosOptions options)
+    : address_(std::move(address)), options_(std::move(options)) {
+  validate(options_);
+  if (options_.model) model_ = *options_.model;
+}
+
+ArcosRobot::~ArcosRobot() { disconnect(); }
+
+std::unique_ptr<Transport> ArcosRobot::openLink() {
+  if (options_.open) return options_.open();
+  return openTransport(address_, options_.baud, options_.connect_timeout);
+}
+
+bool ArcosRobot::send(const Frame& frame) noexcept {
+  if (!link_) return false;
+  const IoResult r = link_->write(frame.view(), kWriteTimeout);
+  if (r.status != IoStatus::kOk) {
+    ++st_.write_failures;
+    return false;
+  }
+  ++st_.commands_sent;
+  return true;
+}
+
+bool ArcosRobot::waitFor(Transport& link, std::uint8_t type, core::Duration timeout, Packet& out,
+                         bool close_open_session) {
+  const core::Timestamp deadline = core::now() + timeout;
+  std::uint8_t buf[256];
+  bool found = false;
+  bool saw_sip = false;
+  while (!found && !saw_sip) {
+    const core::Duration left = deadline - core::now();
+    if (left <= core::Duration::zero()) return false;
+    const IoResult r = link.read(buf, left);
+    if (r.status == IoStatus::kClosed || r.status == IoStatus::kError) {
+      throw RobotError(address_ + ": connection closed during the handshake" +
+                       (r.error ? std::string(": ") + std::strerror(r.error) : std::string()));
+    }
+    if (r.status != IoStatus::kOk) continue;
+    decoder_.feed({buf, r.bytes}, [&](const Packet& p) {
+      if (found) return;
+      if (p.type == type) {
+        out = p;
+        found = true;
+      } else if (packet_type::isStandardSip(p.type)) {
+        saw_sip = true;
+      }
+    });
+  }
+  if (!found && saw_sip && close_open_session) {
+    // The controller is still open from an earlier host: SYNC0 reads as PULSE there.
+    // CLOSE ends that session so the next attempt starts from SYNC0.
+    (void)link.write(encodePacket(command::kClose).view(), kWriteTimeout);
+  }
+  return found;
+}
+
+std::string ArcosRobot::handshake(Transport& link, Identity& identity) {
+  decoder_.reset();
+  Packet reply;
+  int attempt = 0;
+  std::uint8_t failed_step = command::kSync0;
+  for (; attempt < options_.sync_attempts; ++attempt) {
+    link.discardInput();
+    decoder_.reset();
+    bool ok = true;
+    for (std::uint8_t step : {command::kSync0, command::kSync1, command::kSync2}) {
+      if (link.write(encodePacket(step).view(), kWriteTimeout).status != IoStatus::kOk) {
+        return "cannot write SYNC" + std::to_string(step);
+      }
+      if (!waitFor(link, step, options_.sync_timeout, reply, step == command::kSync0)) {
+        failed_step = step;
+        ok = false;
+        break;
+      }
+    }
+    if (ok) break;
+  }
+  if (attempt == options_.sync_attempts) {
+    return "no reply to SYNC" + std::to_string(failed_step) + " in " + std::to_string(options_.sync_attempts) +
+           " attempts of " + std::to_string(toMs(options_.sync_timeout)) +
+           " ms (is the robot on, the cable in and the baud right?)";
+  }
+  identity = parseIdentity(reply);
+  if (!options_.model) model_ = modelFor(identity.robot_class.data(), identity.subclass.data());
+  odometry_.setModel(model_);
+  odometry_.reset();
+  if (link.write(encodePacket(command::kOpen).view(), kWriteTimeout).status != IoStatus::kOk) {
+    return "cannot write OPEN";
+  }
+  if (options_.enable_motors && !estop_latched_.load(std::memory_order_acquire)) {
+    (void)link.write(encodePacket(command::kEnable, std::int16_t{1}).view(), kWriteTimeout);
+  }
+  // The first SIP proves the session is really open.
+  Packet sip;
+  const core::Timestamp deadline = core::now() + options_.first_sip_timeout;
+  for (;;) {
+    const core::Duration left = deadline - core::now();
+    if (left <= core::Duration::zero()) {
+      return "handshake done but no SIP within " + std::to_string(toMs(options_.first_sip_timeout)) + " ms of OPEN";
+    }
+    if (waitFor(link, packet_type::kSipStopped, left, sip, false)) break;
+    if (waitFor(link, packet_type::kSipMoving, std::chrono::milliseconds(1), sip, false)) break;
+  }
+  return {};
+}
+
+void ArcosRobot::connect() {
+  if (io_.joinable()) throw RobotError(address_ + ": already connected");
+  st_ = RobotState{};
+  st_.link = LinkState::kConnecting;
+  state_.store(st_);
+  try {
+    link_ = openLink();
+  } catch (const TransportError& e) {
+    st_.link = LinkState::kDisconnected;
+    setReason(st_, e.what());
+    state_.store(st_);
+    throw RobotError(e.what());
+  }
+  Identity id;
+  std::string failure;
+  try {
+    failure = handshake(*link_, id);
+  } catch (const RobotError& e) {
+    failure = e.what();
+  }
+  if (!failure.empty()) {
+    link_.reset();
+    st_.link = LinkState::kDisconnected;
+    setReason(st_, failure);
+    state_.store(st_);
+    throw RobotError(address_ + ": " + failure);
+  }
+  identity_.store(id);
+  st_.link = LinkState::kConnected;
+  last_sip_ = core::now();
+  last_command_sent_ = core::Timestamp{};
+  sent_generation_ = motion_generation_.load(std::memory_order_acquire);
+  state_.store(st_);
+  io_ = core::startThread({"arcos-io", std::nullopt, std::nullopt}, [this](std::stop_token stop) { run(stop); });
+}
+
+void ArcosRobot::disconnect() noexcept {
+  if (io_.joinable()) {
+    io_.request_stop();
+    io_.join();
+  }
+  link_.reset();
+}
+
+void ArcosRobot::publishMotion(Motion::Kind kind, double a, double b) noexcept {
+  while (motion_writer_.test_and_set(std::memory_order_acquire)) {
+  }
+  Motion m;
+  m.kind = kind;
+  m.a = a;
+  m.b = b;
+  m.generation = motion_generation_.fetch_add(1, std::memory_order_acq_rel) + 1;
+  motion_.store(m);
+  motion_writer_.clear(std::memory_order_release);
+}
+
+void ArcosRobot::command(core::VelocityCommand cmd) noexcept {
+  if (estop_latched_.load(std::memory_order_acquire)) {
+    refused_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  if (!std::isfinite(cmd.v) || !std::isfinite(cmd.omega)) cmd = {};  // doubt ends in a stop
+  publishMotion(Motion::Kind::kVelocity, cmd.v, cmd.omega);
+}
+
+void ArcosRobot::commandWheels(double left, double right) noexcept {
+  if (estop_latched_.load(std::memory_order_acquire)) {
+    refused_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  if (!std::isfinite(left) || !std::isfinite(right)) left = right = 0.0;
+  publishMotion(Motion::Kind::kWheels, left, right);
+}
+
+void ArcosRobot::stop() noexcept { publishMotion(Motion::Kind::kVelocity, 0.0, 0.0); }
+
+void ArcosRobot::emergencyStop() noexcept {
+  estop_latched_.store(true, std::memory_order_release);
+  publishMotion(Motion::Kind::kVelocity, 0.0, 0.0);
+  requests_.fetch_or(kRequestEStop, std::memory_order_acq_rel);
+}
+
+void ArcosRobot::enableMotors(bool on) noexcept {
+  if (on) {
+    estop_latched_.store(false, std::memory_order_release);
+    requests_.fetch_or(kRequestMotorsOn, std::memory_order_acq_rel);
+  } else {
+    publishMotion(Motion::Kind::kVelocity, 0.0, 0.0);
+    requests_.fetch_or(kRequestMotorsOff, std::memory_order_acq_rel);
+  }
+}
+
+RobotIdentity ArcosRobot::identity() const {
+  const Identity id = identity_.load();
+  return {id.name.data(), id.robot_class.data(), id.subclass.data(), model_.known};
+}
+
+bool ArcosRobot::sendMotion(const Motion& m) noexcept {
+  bool ok = true;
+  if (m.kind == Motion::Kind::kNone) {
+    ok = send(encodePacket(command::kPulse));
+  } else if (m.kind == Motion::Kind::kWheels || options_.use_vel2) {
+    double left = m.a;
+    double right = m.b;
+    if (m.kind == Motion::Kind::kVelocity) {
+      const double half = 0.5 * m.b * model_.trackWidth();
+      left = m.a - half;
+      right = m.a + half;
+    }
+    ok = send(encodePacket(command::kVel2, vel2Argument(left, right, model_)));
+  } else {
+    ok = send(encodePacket(command::kVel, velocityArgument(m.a, model_)));
+    ok = send(encodePacket(command::kRVel, rotVelocityArgument(m.b, model_))) && ok;
+  }
+  st_.command_time = core::now();
+  return ok;
+}
+
+void ArcosRobot::handlePacket(const Packet& packet, core::Timestamp t) {
+  if (!packet_type::isStandardSip(packet.type)) return;  // CONFIG replies and others: not used
+  const std::optional<Sip> sip = parseSip(packet);
+  if (!sip) {
+    ++st_.malformed_sips;
+    return;
+  }
+  last_sip_ = t;
+  st_.sip_time = t;
+  ++st_.sips;
+  st_.pose = odometry_.update(*sip);
+  const SipVelocities vel = sipVelocities(*sip, model_);
+  st_.v = vel.v;
+  st_.omega = vel.omega;
+  st_.left_wheel = vel.left;
+  st_.right_wheel = vel.right;
+  st_.battery_v = sip->tail_fields >= 2 && sip->battery_x10 != 0 ? sip->battery_x10 / 10.0
+                                                                 : sip->battery_decivolts / 10.0;
+  st_.motors_enabled = sip->motorsEnabled();
+  st_.left_stall = sip->leftStall();
+  st_.right_stall = sip->rightStall();
+  st_.front_bumpers = sip->frontBumpers();
+  st_.rear_bumpers = sip->rearBumpers();
+  for (std::size_t i = 0; i < sip->sonar_count; ++i) {
+    const SonarReading& r = sip->sonar[i];
+    if (r.index < kStateSonar) {
+      st_.sonar_m[r.index] = r.range * model_.range_conv_mm / 1000.0;
+      st_.sonar_seen |= 1u << r.index;
+    }
+  }
+}
+
+void ArcosRobot::publish() noexcept {
+  const DecoderCounters& c = decoder_.counters();
+  st_.bad_packets = c.badPackets();
+  st_.garbage_bytes = c.garbage_bytes;
+  st_.estop_latched = estop_latched_.load(std::memory_order_acquire);
+  state_.store(st_);
+}
+
+void ArcosRobot::markLost(const std::string& reason) noexcept {
+  st_.link = LinkState::kLost;
+  setReason(st_, reason);
+  publish();
+  spdlog::warn("robot {}: link lost: {}", address_, reason);
+}
+
+// One pass of the connected loop; false once the link is lost.
+bool ArcosRobot::serviceLink(std::stop_token& stop) {
+  const std::uint32_t req = requests_.exchange(0, std::memory_order_acq_rel);
+  if (req & kRequestEStop) {
+    (void)send(encodePacket(command::kEStop));
+    (void)send(encodePacket(command::kEnable, std::int16_t{0}));
+  }
+  if (req & kRequestMotorsOff) (void)send(encodePacket(command::kEnable, std::int16_t{0}));
+  if ((req & kRequestMotorsOn) && !estop_latched_.load(std::memory_order_acquire)) {
+    (void)send(encodePacket(command::kEnable, std::int16_t{1}));
+  }
+  const core::Timestamp t = core::now();
+  if (motion_generation_.load(std::memory_order_acquire) != sent_generation_ ||
+      t - last_command_sent_ >= options_.command_period) {
+    Motion m = motion_.load();
+    if (estop_latched_.load(std::memory_order_acquire)) m.kind = Motion::Kind::kNone;  // PULSE only
+    sent_generation_ = m.generation;
+    last_command_sent_ = t;
+    (void)sendMotion(m);
+  }
+  std::uint8_t buf[512];
+  const IoResult r = link_->read(buf, kPollSlice);
+  const core::Timestamp rx = core::now();
+  if (r.status == IoStatus::kOk) {
+    const std::uint64_t before = st_.sips;
+    decoder_.feed({buf, r.bytes}, [&](const Packet& p) { handlePacket(p, rx); });
+    if (st_.sips != before) publish();
+  } else if (r.status == IoStatus::kClosed || r.status == IoStatus::kError) {
+    markLost(r.status == IoStatus::kClosed ? "connection closed by the robot side"
+                                           : std::string("read failed: ") + std::strerror(r.error));
+    return false;
+  }
+  if (rx - last_sip_ > options_.link_timeout) {
+    markLost("no SIP for " + std::to_string(toMs(rx - last_sip_)) + " ms (link_timeout " +
+             std::to_string(toMs(options_.link_timeout)) + " ms)");
+    return false;
+  }
+  (void)stop;
+  return true;
+}
+
+void ArcosRobot::shutdownLink() noexcept {
+  if (!link_) return;
+  // Clean disconnect: zero velocity, motors off, close the session.
+  (void)send(encodePacket(command::kVel, std::int16_t{0}));
+  (void)send(encodePacket(command::kRVel, std::int16_t{0}));
+  (void)send(encodePacket(command::kEnable, std::int16_t{0}));
+  (void)send(encodePacket(command::kClose));
+  link_.reset();
+}
+
+void ArcosRobot::run(std::stop_token stop) {
+  while (!stop.stop_requested()) {
+    if (st_.link == LinkState::kConnected) {
+      if (!serviceLink(stop)) link_.reset();
+      continue;
+    }
+    if (options_.reconnect == ReconnectPolicy::kNever) break;
+    // Lost and told to reconnect: wait, reopen, handshake again.
+    const core::Timestamp resume = core::now() + options_.reconnect_delay;
+    while (!stop.stop_requested() && core::now() < resume) core::sleepUntil(core::now() + kPollSlice);
+    if (stop.stop_requested()) break;
+    try {
+      link_ = openLink();
+      Identity id;
+      const std::string failure = handshake(*link_, id);
+      if (failure.empty()) {
+        identity_.store(id);
+        ++st_.reconnects;
+        st_.link = LinkState::kConnected;
+        setReason(st_, "");
+        last_sip_ = core::now();
+        last_command_sent_ = core::Timestamp{};
+        publish();
+        spdlog::info("robot {}: reconnected", address_);
+      } else {
+        link_.reset();
+        setReason(st_, "reconnect failed: " + failure);
+        publish();
+      }
+    } catch (const std::exception& e) {
+      link_.reset();
+      setReason(st_, std::string("reconnect failed: ") + e.what());
+      publish();
+    }
+  }
+  if (st_.link == LinkState::kConnected) {
+    shutdownLink();
+    st_.link = LinkState::kDisconnected;
+    setReason(st_, "disconnected by the host");
+    publish();
+  }
+}
+
+}  // namespace linenav::pioneer

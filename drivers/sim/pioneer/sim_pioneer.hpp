@@ -1,0 +1,118 @@
+// The simulated Pioneer: the controller's side of ARCOS, on a pseudo-terminal (the host
+// opens the slave like a serial port, so the real driver runs) or on TCP (like MobileSim).
+//
+// It answers SYNC0/1/2 (the SYNC2 reply names the robot), OPEN and CLOSE; moves a
+// sim::Unicycle (acceleration limits) from VEL, RVEL, VEL2, STOP; honours ENABLE and
+// E_STOP (wheels stopped at once); sends a SIP every sip_period; and stops the wheels by
+// itself when no command arrived within its watchdog time (2 s, as ARCOS).
+// Faults can be injected while it runs: outgoing bytes dropped or corrupted, SIPs delayed,
+// a hang (no reading, no SIPs), a disconnect.
+//
+// Ground truth (pose, wheel speeds, commanded velocity) is published through a seqlock,
+// so a test or the simulated camera can read it from any thread at any rate.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "linenav/core/clock.hpp"
+#include "linenav/core/types.hpp"
+#include "linenav/drivers/pioneer/seqlock.hpp"
+#include "linenav/drivers/sim/kinematics.hpp"
+
+namespace linenav::sim {
+
+struct SimPioneerOptions {
+  std::string name = "linenav-sim";
+  std::string robot_class = "Pioneer";
+  std::string subclass = "p3dx-sh";
+  core::Duration sip_period = std::chrono::milliseconds(100);
+  core::Duration watchdog = std::chrono::seconds(2);
+  core::Duration physics_step = std::chrono::milliseconds(5);
+  UnicycleLimits limits;
+  core::Pose2 start;
+  double battery_v = 12.8;
+  int sonar_count = 16;
+  double sonar_range_m = 5.0;  // no world yet: every sonar reads this
+  std::uint32_t seed = 1;      // fault injection randomness
+};
+
+enum class SessionState : std::uint8_t { kWaitSync0, kWaitSync1, kWaitSync2, kWaitOpen, kOpen };
+
+// Ground truth, published every physics step.
+struct SimTruth {
+  core::Pose2 pose;                   // true pose in the world
+  core::VelocityCommand velocity;     // actual (v, omega)
+  core::VelocityCommand commanded;    // what the host asked for last
+  double left_wheel = 0.0;            // m/s
+  double right_wheel = 0.0;           // m/s
+  bool motors_enabled = false;
+  bool host_connected = false;        // TCP client present / pty slave open
+  SessionState session = SessionState::kWaitSync0;
+  core::Timestamp time{};
+  core::Timestamp last_command_time{};
+  core::Timestamp estop_received{};   // receive time of the latest E_STOP
+  core::Timestamp estop_wheels_stopped{};  // first physics step after it with zero wheels
+  core::Timestamp watchdog_tripped_at{};
+  std::uint64_t sips_sent = 0;
+  std::uint64_t commands = 0;
+  std::uint64_t bad_packets = 0;      // bad length or checksum from the host
+  std::uint64_t ignored_commands = 0; // valid but not simulated (SETA, CONFIG, ...)
+  std::uint64_t watchdog_trips = 0;
+  std::uint64_t estops = 0;
+  std::uint64_t sessions = 0;         // handshakes completed (OPEN received)
+  std::uint64_t bytes_dropped = 0;
+  std::uint64_t bytes_corrupted = 0;
+};
+
+class SimulatedPioneer {
+ public:
+  // A pty pair; the host opens slavePath() (or `link`, a symlink to it, when non-empty).
+  [[nodiscard]] static std::unique_ptr<SimulatedPioneer> onPty(const std::string& link, SimPioneerOptions options = {});
+  // A TCP listener on host:port (port 0: any free port, see port()). One client at a time.
+  [[nodiscard]] static std::unique_ptr<SimulatedPioneer> onTcp(const std::string& host, int port,
+                                                              SimPioneerOptions options = {});
+  ~SimulatedPioneer();
+  SimulatedPioneer(const SimulatedPioneer&) = delete;
+  SimulatedPioneer& operator=(const SimulatedPioneer&) = delete;
+
+  // What the host opens: the pty slave (or its symlink), or "tcp:HOST:PORT".
+  [[nodiscard]] const std::string& address() const noexcept { return address_; }
+  [[nodiscard]] const std::string& slavePath() const noexcept { return slave_path_; }
+  [[nodiscard]] int port() const noexcept { return port_; }
+  [[nodiscard]] SimTruth truth() const noexcept { return truth_.load(); }
+
+  // Fault injection, callable from any thread.
+  void setByteDropProbability(double p) noexcept;
+  void setByteCorruptProbability(double p) noexcept;
+  void setSipDelay(core::Duration d) noexcept;
+  void setHang(bool hang) noexcept { hang_.store(hang, std::memory_order_release); }
+  // Drops the connection: TCP closes the client (and keeps listening); the pty is closed
+  // for good (the host sees a hang-up).
+  void disconnect() noexcept { disconnect_.store(true, std::memory_order_release); }
+
+  struct Impl;  // the server's state, owned by its thread (sim_pioneer.cpp)
+
+ private:
+  SimulatedPioneer(SimPioneerOptions options);
+  void start();
+  void run(std::stop_token stop);
+  std::unique_ptr<Impl> impl_;
+  SimPioneerOptions options_;
+  std::string address_;
+  std::string slave_path_;
+  std::string link_;
+  int port_ = 0;
+  pioneer::Seqlock<SimTruth> truth_;
+  std::atomic<std::uint32_t> drop_ppm_{0};
+  std::atomic<std::uint32_t> corrupt_ppm_{0};
+  std::atomic<std::int64_t> sip_delay_ns_{0};
+  std::atomic<bool> hang_{false};
+  std::atomic<bool> disconnect_{false};
+  std::jthread thread_;
+};
+
+}  // namespace linenav::sim
