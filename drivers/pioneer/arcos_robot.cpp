@@ -148,15 +148,14 @@ std::string ArcosRobot::handshake(Transport& link, Identity& identity) {
     (void)link.write(encodePacket(command::kEnable, std::int16_t{1}).view(), kWriteTimeout);
   }
   // The first SIP proves the session is really open.
-  Packet sip;
   const core::Timestamp deadline = core::now() + options_.first_sip_timeout;
   for (;;) {
     const core::Duration left = deadline - core::now();
     if (left <= core::Duration::zero()) {
       return "handshake done but no SIP within " + std::to_string(toMs(options_.first_sip_timeout)) + " ms of OPEN";
     }
-    if (waitFor(link, packet_type::kSipStopped, left, sip, false)) break;
-    if (waitFor(link, packet_type::kSipMoving, std::chrono::milliseconds(1), sip, false)) break;
+    if (waitFor(link, packet_type::kSipStopped, left, first_sip_, false)) break;
+    if (waitFor(link, packet_type::kSipMoving, std::chrono::milliseconds(1), first_sip_, false)) break;
   }
   return {};
 }
@@ -190,10 +189,10 @@ void ArcosRobot::connect() {
   }
   identity_.store(id);
   st_.link = LinkState::kConnected;
-  last_sip_ = core::now();
+  handlePacket(first_sip_, core::now());
   last_command_sent_ = core::Timestamp{};
   sent_generation_ = motion_generation_.load(std::memory_order_acquire);
-  state_.store(st_);
+  publish();
   io_ = core::startThread({"arcos-io", std::nullopt, std::nullopt}, [this](std::stop_token stop) { run(stop); });
 }
 
@@ -397,7 +396,7 @@ void ArcosRobot::run(std::stop_token stop) {
         ++st_.reconnects;
         st_.link = LinkState::kConnected;
         setReason(st_, "");
-        last_sip_ = core::now();
+        handlePacket(first_sip_, core::now());
         last_command_sent_ = core::Timestamp{};
         publish();
         spdlog::info("robot {}: reconnected", address_);

@@ -9,6 +9,9 @@
 //   with a reason; the reconnect policy decides whether to handshake again;
 // - disconnect(): zero velocity, ENABLE 0, CLOSE.
 // Motion and stop requests from other threads are atomics and a seqlock: no mutex.
+//
+// Resolution is the protocol's: VEL in 1 mm/s, RVEL in 1 deg/s (0.0175 rad/s), VEL2 in
+// 20 mm/s wheel steps; commands are rounded to it in the codec.
 #pragma once
 
 #include <atomic>
@@ -111,6 +114,7 @@ class ArcosRobot final : public Robot {
   PacketDecoder decoder_;
   Odometry odometry_;
   RobotState st_;
+  Packet first_sip_;  // the SIP that ended the handshake
   std::uint64_t sent_generation_ = 0;
   core::Timestamp last_command_sent_{};
   core::Timestamp last_sip_{};
