@@ -3,3 +3,9 @@
 linenav_add_gtest(NAME pioneer_bench_tests LABELS "hil;pioneer" TIMEOUT 60
   SOURCES bench_test.cpp
   DEPS linenav::pioneer linenav::sim_pioneer)
+
+# The bring-up commands end to end: `linenav robot info/drive` against `linenav sim robot`.
+add_test(NAME pioneer_cli_robot_info_against_sim
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_robot_test.sh $<TARGET_FILE:linenav>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(pioneer_cli_robot_info_against_sim PROPERTIES LABELS "hil;pioneer" TIMEOUT 60)
