@@ -51,8 +51,18 @@ sanitize-core: deps
 	@cmake --build $(BUILD)-tsan -j $(JOBS) --target core_tests core_concurrency_tests
 	@ctest --test-dir $(BUILD)-tsan --output-on-failure -j $(JOBS) -L core -L concurrency
 
+# libFuzzer on the ARCOS decoder for a bounded time, in its own clang build tree. New
+# inputs go to $(BUILD)-fuzz/corpus; the checked-in seeds (tests/fuzz/corpus/decoder) are
+# only read. Copy a crash or a new interesting input there to keep it as a regression test.
+FUZZ_SECONDS ?= 60
+fuzz: deps
+	@cmake -S . -B $(BUILD)-fuzz -G $(GENERATOR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DLINENAV_FUZZ=ON -DLINENAV_BUILD_BENCH=OFF >/dev/null
+	@cmake --build $(BUILD)-fuzz -j $(JOBS) --target fuzz_arcos_decoder
+	@mkdir -p $(BUILD)-fuzz/corpus
+	@$(BUILD)-fuzz/tests/fuzz/fuzz_arcos_decoder -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 $(BUILD)-fuzz/corpus tests/fuzz/corpus/decoder
+
 format:
 	@git ls-files '*.cpp' '*.hpp' | xargs clang-format -i
 
 clean:
-	rm -rf $(BUILD) $(BUILD)-asan $(BUILD)-tsan
+	rm -rf $(BUILD) $(BUILD)-asan $(BUILD)-tsan $(BUILD)-fuzz
