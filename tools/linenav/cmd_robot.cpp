@@ -1,5 +1,6 @@
 // `linenav robot info PORT` and `linenav robot drive PORT --v 0.1 --w 0.2 --for 2s`: bring
-// up a Pioneer (PORT = /dev/ttyS0, /dev/ttyUSB0 or tcp:HOST:PORT) with the real driver.
+// up a Pioneer (PORT = /dev/ttyS0, /dev/ttyUSB0 or tcp:HOST:PORT, or sim: for the simulated
+// one on an in-process pty) with the real driver.
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -14,6 +15,7 @@
 
 #include "command.hpp"
 #include "linenav/drivers/pioneer/arcos_robot.hpp"
+#include "linenav/drivers/sim/pioneer/open_robot.hpp"
 
 namespace linenav::tools {
 
@@ -63,13 +65,15 @@ pioneer::ArcosOptions optionsFor(const RobotArgs& a, bool enable_motors) {
 }
 
 int runInfo(const RobotArgs& a) {
-  pioneer::ArcosRobot robot(a.port, optionsFor(a, false));  // info never turns the motors on
+  std::unique_ptr<pioneer::Robot> robot_ptr;
   try {
-    robot.connect();
-  } catch (const pioneer::RobotError& e) {
+    robot_ptr = sim::openRobot(a.port, optionsFor(a, false));  // info never turns the motors on
+    robot_ptr->connect();
+  } catch (const std::exception& e) {
     std::fprintf(stderr, "linenav robot info: %s\n", e.what());
     return 1;
   }
+  pioneer::Robot& robot = *robot_ptr;
   const pioneer::RobotIdentity id = robot.identity();
   const pioneer::RobotState s = robot.state();
   std::printf("robot %s\n", a.port.c_str());
@@ -100,13 +104,15 @@ int runInfo(const RobotArgs& a) {
 
 int runDrive(const RobotArgs& a) {
   const double seconds = parseDuration(a.duration);
-  pioneer::ArcosRobot robot(a.port, optionsFor(a, true));
+  std::unique_ptr<pioneer::Robot> robot_ptr;
   try {
-    robot.connect();
-  } catch (const pioneer::RobotError& e) {
+    robot_ptr = sim::openRobot(a.port, optionsFor(a, true));
+    robot_ptr->connect();
+  } catch (const std::exception& e) {
     std::fprintf(stderr, "linenav robot drive: %s\n", e.what());
     return 1;
   }
+  pioneer::Robot& robot = *robot_ptr;
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
   const pioneer::RobotState start = robot.state();
@@ -155,7 +161,7 @@ void register_robot(CLI::App& app) {
   auto args = std::make_shared<RobotArgs>();
 
   auto* info = group.add_subcommand("info", "Connect and print name, class, subclass, battery, pose, motor state");
-  info->add_option("PORT", args->port, "/dev/ttyS0, /dev/ttyUSB0 or tcp:HOST:PORT")->required();
+  info->add_option("PORT", args->port, "/dev/ttyS0, /dev/ttyUSB0, tcp:HOST:PORT or sim:")->required();
   info->add_option("--baud", args->baud, "serial baud rate")->capture_default_str();
   info->callback([args] {
     const int rc = runInfo(*args);
@@ -163,7 +169,7 @@ void register_robot(CLI::App& app) {
   });
 
   auto* drive = group.add_subcommand("drive", "Drive at (v, omega) for a while, then stop and disconnect");
-  drive->add_option("PORT", args->port, "/dev/ttyS0, /dev/ttyUSB0 or tcp:HOST:PORT")->required();
+  drive->add_option("PORT", args->port, "/dev/ttyS0, /dev/ttyUSB0, tcp:HOST:PORT or sim:")->required();
   drive->add_option("--v", args->v, "forward speed, m/s")->capture_default_str();
   drive->add_option("--w", args->w, "yaw rate, rad/s")->capture_default_str();
   drive->add_option("--for", args->duration, "how long: 2s, 500ms, 1.5")->capture_default_str();

@@ -13,6 +13,7 @@
 #include "linenav/drivers/pioneer/codec.hpp"
 #include "linenav/drivers/pioneer/model.hpp"
 #include "linenav/drivers/sim/kinematics.hpp"
+#include "linenav/drivers/sim/pioneer/open_robot.hpp"
 #include "linenav/drivers/sim/pioneer/sim_pioneer.hpp"
 
 namespace linenav::pioneer {
@@ -340,6 +341,22 @@ TEST(PioneerBenchTcp, DriverRunsOverTcpLikeMobileSim) {
   again.connect();
   EXPECT_EQ(again.state().link, LinkState::kConnected);
   EXPECT_EQ(sim->truth().sessions, 2u);
+}
+
+TEST(PioneerBenchSimAddress, SimAddressRunsTheRealDriverOverAPty) {
+  std::unique_ptr<Robot> robot = sim::openRobot("sim:", benchOptions());
+  auto* simulated = dynamic_cast<sim::SimulatedRobot*>(robot.get());
+  ASSERT_NE(simulated, nullptr);
+  EXPECT_EQ(simulated->simulator().address().rfind("/dev/pts/", 0), 0u) << simulated->simulator().address();
+  robot->connect();
+  EXPECT_EQ(robot->identity().name, "linenav-sim");
+  robot->command({0.2, 0.0});
+  // Ground truth readable from this thread while the simulator's thread moves it.
+  EXPECT_TRUE(waitUntil([&] { return simulated->simulator().truth().pose.x > 0.02; }, 2s));
+  EXPECT_NEAR(simulated->simulator().truth().commanded.v, 0.2, 1e-9);
+  robot->disconnect();
+  EXPECT_THROW((void)sim::openRobot("udp:1.2.3.4:5"), RobotError);
+  EXPECT_THROW((void)sim::openRobot("tcp:nohost"), RobotError);
 }
 
 }  // namespace
