@@ -111,7 +111,7 @@ bool ArcosRobot::waitFor(Transport& link, std::uint8_t type, core::Duration time
   return found;
 }
 
-std::string ArcosRobot::handshake(Transport& link, Identity& identity) {
+std::string ArcosRobot::handshake(Transport& link, Identity& identity, ModelParams& model) {
   decoder_.reset();
   Packet reply;
   int attempt = 0;
@@ -138,8 +138,8 @@ std::string ArcosRobot::handshake(Transport& link, Identity& identity) {
            " ms (is the robot on, the cable in and the baud right?)";
   }
   identity = parseIdentity(reply);
-  if (!options_.model) model_ = modelFor(identity.robot_class.data(), identity.subclass.data());
-  odometry_.setModel(model_);
+  model = options_.model ? *options_.model : modelFor(identity.robot_class.data(), identity.subclass.data());
+  odometry_.setModel(model);
   odometry_.reset();
   if (link.write(encodePacket(command::kOpen).view(), kWriteTimeout).status != IoStatus::kOk) {
     return "cannot write OPEN";
@@ -161,7 +161,13 @@ std::string ArcosRobot::handshake(Transport& link, Identity& identity) {
 }
 
 void ArcosRobot::connect() {
-  if (io_.joinable()) throw RobotError(address_ + ": already connected");
+  if (io_.joinable()) {
+    if (state_.load().link == LinkState::kConnected) throw RobotError(address_ + ": already connected");
+    // A lost link whose thread ended (or is retrying): start over from here.
+    io_.request_stop();
+    io_.join();
+    link_.reset();
+  }
   st_ = RobotState{};
   st_.link = LinkState::kConnecting;
   state_.store(st_);
@@ -174,9 +180,10 @@ void ArcosRobot::connect() {
     throw RobotError(e.what());
   }
   Identity id;
+  ModelParams model;
   std::string failure;
   try {
-    failure = handshake(*link_, id);
+    failure = handshake(*link_, id, model);
   } catch (const RobotError& e) {
     failure = e.what();
   }
@@ -188,6 +195,7 @@ void ArcosRobot::connect() {
     throw RobotError(address_ + ": " + failure);
   }
   identity_.store(id);
+  model_ = model;  // only here, before the I/O thread runs: model() needs no lock
   st_.link = LinkState::kConnected;
   handlePacket(first_sip_, core::now());
   last_command_sent_ = core::Timestamp{};
@@ -390,8 +398,16 @@ void ArcosRobot::run(std::stop_token stop) {
     try {
       link_ = openLink();
       Identity id;
-      const std::string failure = handshake(*link_, id);
-      if (failure.empty()) {
+      ModelParams model;
+      const std::string failure = handshake(*link_, id, model);
+      if (failure.empty() && model.subclass != model_.subclass) {
+        // Another robot answered on the same address: its odometry and units are not
+        // the ones this session started with, so do not drive it blind.
+        link_.reset();
+        setReason(st_, "reconnect refused: the robot now reports subclass '" + model.subclass + "', was '" +
+                           model_.subclass + "'");
+        publish();
+      } else if (failure.empty()) {
         identity_.store(id);
         ++st_.reconnects;
         st_.link = LinkState::kConnected;

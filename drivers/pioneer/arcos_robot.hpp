@@ -85,8 +85,9 @@ class ArcosRobot final : public Robot {
 
   void publishMotion(Motion::Kind kind, double a, double b) noexcept;
   std::unique_ptr<Transport> openLink();
-  // Handshake on `link`; returns an empty string on success, else what failed.
-  std::string handshake(Transport& link, Identity& identity);
+  // Handshake on `link`; returns an empty string on success, else what failed. `model`
+  // receives the parameters for the robot that answered.
+  std::string handshake(Transport& link, Identity& identity, ModelParams& model);
   bool waitFor(Transport& link, std::uint8_t type, core::Duration timeout, Packet& out, bool close_open_session);
   void run(std::stop_token stop);
   bool serviceLink(std::stop_token& stop);

@@ -4,7 +4,7 @@
 # - With -DLINENAV_FUZZ=ON and clang: the libFuzzer target fuzz_arcos_decoder (`make fuzz`).
 #   The codec sources are compiled into it directly so they carry the coverage
 #   instrumentation.
-linenav_add_gtest(NAME fuzz_corpus_replay_tests LABELS "fuzz;pioneer"
+linenav_add_gtest(NAME fuzz_corpus_replay_tests LABELS pioneer
   SOURCES corpus_replay_test.cpp decoder_fuzz_body.cpp
   DEPS linenav::pioneer)
 

@@ -258,7 +258,12 @@ struct Server {
       case pio::command::kClose: endSession(); break;
       case pio::command::kEnable:
         tr.motors_enabled = value != 0;
-        if (!tr.motors_enabled) s.robot.halt();
+        if (!tr.motors_enabled) {
+          // Motors off forgets the setpoint: turning them on again must not resume it.
+          s.robot.halt();
+          s.target = {};
+          tr.commanded = {};
+        }
         applyTarget();
         break;
       case pio::command::kVel:
