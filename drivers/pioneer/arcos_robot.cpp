@@ -387,7 +387,15 @@ void ArcosRobot::shutdownLink() noexcept {
 void ArcosRobot::run(std::stop_token stop) {
   while (!stop.stop_requested()) {
     if (st_.link == LinkState::kConnected) {
-      if (!serviceLink(stop)) link_.reset();
+      if (!serviceLink(stop)) {
+        // The SIPs stopped, but commands may still get through: ask for zero velocity
+        // before letting go, rather than leave the last command to the robot's watchdog.
+        const Frame vel = encodePacket(command::kVel, std::int16_t{0});
+        const Frame rvel = encodePacket(command::kRVel, std::int16_t{0});
+        (void)link_->write(vel.view(), std::chrono::milliseconds(20));
+        (void)link_->write(rvel.view(), std::chrono::milliseconds(20));
+        link_.reset();
+      }
       continue;
     }
     if (options_.reconnect == ReconnectPolicy::kNever) break;

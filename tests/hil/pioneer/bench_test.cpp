@@ -270,6 +270,29 @@ TEST_F(PioneerBench, VanishedPeerIsDetectedWithinTheLinkTimeout) {
   EXPECT_NE(s.reason().find("no SIP"), std::string::npos) << s.reason();
 }
 
+TEST_F(PioneerBench, LostLinkAsksTheRobotToStop) {
+  auto robot = connectRobot();
+  robot->command({0.3, 0.0});
+  ASSERT_TRUE(waitUntil([&] { return sim_->truth().velocity.v > 0.2; }, 2s));
+  // SIPs vanish but the simulator still reads: the driver's parting VEL 0 must get through.
+  sim_->setSipDelay(10s);
+  ASSERT_TRUE(waitUntil([&] { return robot->state().link == LinkState::kLost; }, 2s));
+  EXPECT_TRUE(waitUntil([&] { return sim_->truth().commanded.v == 0.0; }, 200ms));
+  EXPECT_EQ(sim_->truth().watchdog_trips, 0u) << "the stop came from the driver, not the watchdog";
+}
+
+TEST_F(PioneerBench, SipsDelayedWithinTheLinkTimeoutAreTolerated) {
+  auto robot = connectRobot();  // link_timeout 500 ms
+  sim_->setSipDelay(300ms);
+  std::this_thread::sleep_for(1500ms);
+  const RobotState s = robot->state();
+  EXPECT_EQ(s.link, LinkState::kConnected) << s.reason();
+  EXPECT_GT(s.sips, 10u);
+  // A longer delay opens a gap longer than the link timeout.
+  sim_->setSipDelay(900ms);
+  EXPECT_TRUE(waitUntil([&] { return robot->state().link == LinkState::kLost; }, 2s));
+}
+
 TEST_F(PioneerBench, ClosedConnectionIsDetectedAtOnce) {
   auto robot = connectRobot();
   const core::Timestamp t0 = core::now();
