@@ -2,8 +2,11 @@
 // ground truth) to any number of readers without a mutex.
 //
 // Invariants: one thread writes; readers retry while a write is in progress or when the
-// sequence changed under them. The payload is copied word by word with relaxed atomic
-// accesses so a torn read is a detected retry, never a data race (TSan stays quiet).
+// sequence changed under them. The payload is copied word by word with atomic accesses,
+// so a torn read is a detected retry, never a data race. No fences (TSan cannot model
+// them): each payload store is a release, so a reader that sees any new word also sees
+// the odd sequence written before it; each payload load is an acquire, so the sequence
+// re-check cannot move ahead of the payload reads. On x86 both are plain moves.
 #pragma once
 
 #include <atomic>
@@ -27,9 +30,7 @@ class Seqlock {
     std::memcpy(words, &value, sizeof(T));
     const std::uint64_t s = seq_.load(std::memory_order_relaxed);
     seq_.store(s + 1, std::memory_order_relaxed);
-    // The odd sequence must be visible before any payload word changes.
-    std::atomic_thread_fence(std::memory_order_release);
-    for (std::size_t i = 0; i < kWords; ++i) data_[i].store(words[i], std::memory_order_relaxed);
+    for (std::size_t i = 0; i < kWords; ++i) data_[i].store(words[i], std::memory_order_release);
     seq_.store(s + 2, std::memory_order_release);
   }
 
@@ -38,9 +39,7 @@ class Seqlock {
     for (;;) {
       const std::uint64_t s1 = seq_.load(std::memory_order_acquire);
       if (s1 & 1) continue;
-      for (std::size_t i = 0; i < kWords; ++i) words[i] = data_[i].load(std::memory_order_relaxed);
-      // The payload reads must complete before the sequence is checked again.
-      std::atomic_thread_fence(std::memory_order_acquire);
+      for (std::size_t i = 0; i < kWords; ++i) words[i] = data_[i].load(std::memory_order_acquire);
       if (seq_.load(std::memory_order_relaxed) == s1) break;
     }
     T value;
