@@ -7,11 +7,13 @@
 #include <cstdio>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <thread>
 
 #include "linenav/drivers/pioneer/arcos_robot.hpp"
 #include "linenav/drivers/pioneer/codec.hpp"
 #include "linenav/drivers/pioneer/model.hpp"
+#include "linenav/drivers/pioneer/sip.hpp"
 #include "linenav/drivers/sim/kinematics.hpp"
 #include "linenav/drivers/sim/pioneer/open_robot.hpp"
 #include "linenav/drivers/sim/pioneer/sim_pioneer.hpp"
@@ -162,29 +164,68 @@ TEST_F(PioneerBench, EmergencyStopHaltsTheWheelsWithinOneSipCycle) {
   EXPECT_TRUE(waitUntil([&] { return sim_->truth().velocity.v > 0.05; }, 1s));
 }
 
-TEST_F(PioneerBench, SilentHostIsStoppedByTheSimulatedWatchdog) {
-  // A host that handshakes, drives, and then says nothing more: written with the codec
-  // directly, since ArcosRobot never falls silent while it runs.
-  auto link = openSerial(sim_->address(), 9600);
-  PacketDecoder decoder;
-  auto expect = [&](std::uint8_t type) {
-    bool got = false;
+// A host written with the codec directly, for what ArcosRobot never does (fall silent,
+// send SETO or SETA).
+class RawHost {
+ public:
+  explicit RawHost(const std::string& device) : link_(openSerial(device, 9600)) {}
+
+  void send(const Frame& f) { ASSERT_EQ(link_->write(f.view(), 100ms).status, IoStatus::kOk); }
+
+  // Waits for a packet of `type`; returns it, or nullopt after `timeout`.
+  std::optional<Packet> expect(std::uint8_t type, core::Duration timeout = 500ms) {
+    std::optional<Packet> got;
     std::uint8_t buf[256];
-    const core::Timestamp deadline = core::now() + 500ms;
+    const core::Timestamp deadline = core::now() + timeout;
     while (!got && core::now() < deadline) {
-      const IoResult r = link->read(buf, 20ms);
-      if (r.status == IoStatus::kOk) decoder.feed({buf, r.bytes}, [&](const Packet& p) { got |= p.type == type; });
+      const IoResult r = link_->read(buf, 20ms);
+      if (r.status == IoStatus::kOk) {
+        decoder_.feed({buf, r.bytes}, [&](const Packet& p) {
+          if (!got && p.type == type) got = p;
+        });
+      }
     }
     return got;
-  };
-  for (std::uint8_t step : {command::kSync0, command::kSync1, command::kSync2}) {
-    ASSERT_EQ(link->write(encodePacket(step).view(), 100ms).status, IoStatus::kOk);
-    ASSERT_TRUE(expect(step)) << "no reply to SYNC" << int(step);
   }
-  ASSERT_EQ(link->write(encodePacket(command::kOpen).view(), 100ms).status, IoStatus::kOk);
-  ASSERT_EQ(link->write(encodePacket(command::kEnable, std::int16_t{1}).view(), 100ms).status, IoStatus::kOk);
-  ASSERT_EQ(link->write(encodePacket(command::kVel, std::int16_t{200}).view(), 100ms).status, IoStatus::kOk);
+
+  void handshake() {
+    for (std::uint8_t step : {command::kSync0, command::kSync1, command::kSync2}) {
+      send(encodePacket(step));
+      ASSERT_TRUE(expect(step).has_value()) << "no reply to SYNC" << int(step);
+    }
+    send(encodePacket(command::kOpen));
+    send(encodePacket(command::kEnable, std::int16_t{1}));
+  }
+
+  // The first standard SIP sent after this call (older ones waiting in the line are
+  // discarded), parsed.
+  std::optional<Sip> nextSip() {
+    link_->discardInput();
+    decoder_.reset();
+    std::optional<Sip> sip;
+    std::uint8_t buf[256];
+    const core::Timestamp deadline = core::now() + 500ms;
+    while (!sip && core::now() < deadline) {
+      const IoResult r = link_->read(buf, 20ms);
+      if (r.status != IoStatus::kOk) continue;
+      decoder_.feed({buf, r.bytes}, [&](const Packet& p) {
+        if (!sip) sip = parseSip(p);
+      });
+    }
+    return sip;
+  }
+
+ private:
+  std::unique_ptr<Transport> link_;
+  PacketDecoder decoder_;
+};
+
+TEST_F(PioneerBench, SilentHostIsStoppedByTheSimulatedWatchdog) {
+  RawHost host(sim_->address());
+  host.handshake();
+  host.send(encodePacket(command::kVel, std::int16_t{200}));
   ASSERT_TRUE(waitUntil([&] { return sim_->truth().velocity.v > 0.19; }, 2s));
+  // From here the host says nothing.
   const core::Timestamp last_command = sim_->truth().last_command_time;
   ASSERT_TRUE(waitUntil([&] { return sim_->truth().watchdog_trips > 0; }, 3s)) << "watchdog never fired";
   const sim::SimTruth tripped = sim_->truth();
@@ -194,6 +235,27 @@ TEST_F(PioneerBench, SilentHostIsStoppedByTheSimulatedWatchdog) {
   EXPECT_LT(silence_ms, 2050.0);  // one 5 ms physics step, plus slack for a loaded machine
   // Decelerating from 0.2 m/s at 0.3 m/s^2: stopped within 0.67 s.
   EXPECT_TRUE(waitUntil([&] { return sim_->truth().velocity.v == 0.0; }, 1s));
+}
+
+TEST_F(PioneerBench, SetoMovesTheReportedOdometryOriginNotTheRobot) {
+  RawHost host(sim_->address());
+  host.handshake();
+  host.send(encodePacket(command::kVel, std::int16_t{300}));
+  ASSERT_TRUE(waitUntil([&] { return sim_->truth().pose.x > 0.2; }, 3s));
+  host.send(encodePacket(command::kStop));
+  ASSERT_TRUE(waitUntil([&] { return sim_->truth().velocity.v == 0.0; }, 3s));
+  const double x_before = sim_->truth().pose.x;
+  host.send(encodePacket(command::kSetO));
+  std::this_thread::sleep_for(250ms);
+  const auto sip = host.nextSip();
+  ASSERT_TRUE(sip.has_value());
+  EXPECT_EQ(sip->x, 0);
+  EXPECT_EQ(sip->y, 0);
+  EXPECT_EQ(sim_->truth().pose.x, x_before);  // the robot did not move
+  // A valid command the simulator does not model is counted, not silently dropped.
+  const std::uint64_t ignored = sim_->truth().ignored_commands;
+  host.send(encodePacket(command::kSetA, std::int16_t{500}));
+  EXPECT_TRUE(waitUntil([&] { return sim_->truth().ignored_commands == ignored + 1; }, 500ms));
 }
 
 TEST_F(PioneerBench, CommandsAreRepeatedWithinTheCommandPeriod) {

@@ -43,4 +43,18 @@ sim_pid=""
 grep -q "simulated Pioneer stopped: 2 sessions" "$work/sim.txt" || fail "the simulator did not count two sessions"
 if "$linenav" robot info "$addr" >"$work/refused.txt" 2>&1; then fail "robot info succeeded with no robot"; fi
 grep -q "cannot connect" "$work/refused.txt" || { cat "$work/refused.txt"; fail "no clear error for a refused connection"; }
+# The pty form: a symlink to the slave side that the driver opens like /dev/ttyUSB0.
+"$linenav" sim robot --pty "$work/robot-tty" >"$work/sim.txt" 2>&1 &
+sim_pid=$!
+for _ in $(seq 200); do
+  [ -L "$work/robot-tty" ] && break
+  sleep 0.05
+done
+[ -L "$work/robot-tty" ] || fail "sim robot --pty did not create its symlink"
+"$linenav" robot info "$work/robot-tty" >"$work/info-pty.txt" 2>&1 || { cat "$work/info-pty.txt"; fail "robot info over the pty exited non-zero"; }
+grep -qF "name: linenav-sim" "$work/info-pty.txt" || fail "robot info over the pty lacks the robot name"
+kill -TERM "$sim_pid"
+wait "$sim_pid" || fail "the pty simulator did not exit cleanly on SIGTERM"
+sim_pid=""
+[ ! -e "$work/robot-tty" ] || fail "the pty symlink was left behind"
 echo "PASS"
