@@ -1,18 +1,15 @@
-// A single-writer seqlock: one thread publishes a trivially copyable snapshot, any number of
-// readers copy it without ever blocking the writer. Used for state that is read whole and
-// often by slower threads (the status server reading the pipeline's counters, the control
-// stage reading the robot driver's latest state).
+// A single-writer seqlock for publishing a trivially copyable snapshot (robot state,
+// ground truth) to any number of readers without a mutex.
 //
-// Invariants:
-// - Only one thread calls store(); load() may be called from any thread.
-// - The sequence is odd while a store is in progress; a reader retries when it saw an odd
-//   sequence or the sequence changed during its copy, so it never returns a torn value.
-// - The payload is copied through relaxed atomic byte-wise accesses bracketed by fences
-//   (the standard seqlock pattern expressed without data races on the payload).
+// Invariants: one thread writes; readers retry while a write is in progress or when the
+// sequence changed under them. The payload is copied word by word with atomic accesses,
+// so a torn read is a detected retry, never a data race. No fences (TSan cannot model
+// them): each payload store is a release, so a reader that sees any new word also sees
+// the odd sequence written before it; each payload load is an acquire, so the sequence
+// re-check cannot move ahead of the payload reads. On x86 both are plain moves.
 #pragma once
 
 #include <atomic>
-#include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <type_traits>
@@ -21,49 +18,41 @@ namespace linenav::core {
 
 template <typename T>
 class Seqlock {
-  static_assert(std::is_trivially_copyable_v<T>, "a seqlock snapshot must be trivially copyable");
+  static_assert(std::is_trivially_copyable_v<T>, "Seqlock copies the payload as raw words");
+  static constexpr std::size_t kWords = (sizeof(T) + sizeof(std::uint64_t) - 1) / sizeof(std::uint64_t);
 
  public:
   Seqlock() noexcept { store(T{}); }
-  explicit Seqlock(const T& initial) noexcept { store(initial); }
 
-  // Writer side only.
+  // Writer only.
   void store(const T& value) noexcept {
-    const std::uint64_t seq = seq_.load(std::memory_order_relaxed);
-    seq_.store(seq + 1, std::memory_order_relaxed);
-    // release fence: the odd sequence is visible before any payload byte changes.
-    std::atomic_thread_fence(std::memory_order_release);
-    copyIn(value);
-    seq_.store(seq + 2, std::memory_order_release);
+    std::uint64_t words[kWords] = {};
+    std::memcpy(words, &value, sizeof(T));
+    const std::uint64_t s = seq_.load(std::memory_order_relaxed);
+    seq_.store(s + 1, std::memory_order_relaxed);
+    for (std::size_t i = 0; i < kWords; ++i) data_[i].store(words[i], std::memory_order_release);
+    seq_.store(s + 2, std::memory_order_release);
   }
 
-  // Any thread. Spins only while a store is in progress (a few hundred nanoseconds).
   [[nodiscard]] T load() const noexcept {
-    T out;
+    std::uint64_t words[kWords];
     for (;;) {
-      const std::uint64_t before = seq_.load(std::memory_order_acquire);
-      if ((before & 1U) != 0) continue;
-      copyOut(out);
-      // acquire fence: the payload reads happen before the second sequence read.
-      std::atomic_thread_fence(std::memory_order_acquire);
-      if (seq_.load(std::memory_order_relaxed) == before) return out;
+      const std::uint64_t s1 = seq_.load(std::memory_order_acquire);
+      if (s1 & 1) continue;
+      for (std::size_t i = 0; i < kWords; ++i) words[i] = data_[i].load(std::memory_order_acquire);
+      if (seq_.load(std::memory_order_relaxed) == s1) break;
     }
+    T value;
+    std::memcpy(&value, words, sizeof(T));
+    return value;
   }
 
+  // Number of completed writes.
   [[nodiscard]] std::uint64_t version() const noexcept { return seq_.load(std::memory_order_acquire) / 2; }
 
  private:
-  void copyIn(const T& value) noexcept {
-    const auto* src = reinterpret_cast<const unsigned char*>(&value);
-    for (std::size_t i = 0; i < sizeof(T); ++i) data_[i].store(src[i], std::memory_order_relaxed);
-  }
-  void copyOut(T& out) const noexcept {
-    auto* dst = reinterpret_cast<unsigned char*>(&out);
-    for (std::size_t i = 0; i < sizeof(T); ++i) dst[i] = data_[i].load(std::memory_order_relaxed);
-  }
-
-  std::atomic<std::uint64_t> seq_{0};
-  std::atomic<unsigned char> data_[sizeof(T)];
+  alignas(64) std::atomic<std::uint64_t> seq_{0};
+  std::atomic<std::uint64_t> data_[kWords];
 };
 
 }  // namespace linenav::core

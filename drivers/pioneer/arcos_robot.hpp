@@ -24,7 +24,7 @@
 #include "linenav/drivers/pioneer/codec.hpp"
 #include "linenav/drivers/pioneer/model.hpp"
 #include "linenav/drivers/pioneer/robot.hpp"
-#include "linenav/drivers/pioneer/seqlock.hpp"
+#include "linenav/core/seqlock.hpp"
 #include "linenav/drivers/pioneer/sip.hpp"
 #include "linenav/drivers/pioneer/transport.hpp"
 
@@ -101,9 +101,9 @@ class ArcosRobot final : public Robot {
   std::string address_;
   ArcosOptions options_;
   ModelParams model_;
-  Seqlock<RobotState> state_;
-  Seqlock<Identity> identity_;
-  Seqlock<Motion> motion_;
+  core::Seqlock<RobotState> state_;
+  core::Seqlock<Identity> identity_;
+  core::Seqlock<Motion> motion_;
   std::atomic_flag motion_writer_ = ATOMIC_FLAG_INIT;  // writers only; readers never wait
   std::atomic<std::uint64_t> motion_generation_{0};
   std::atomic<std::uint32_t> requests_{0};

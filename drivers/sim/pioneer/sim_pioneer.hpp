@@ -20,7 +20,7 @@
 
 #include "linenav/core/clock.hpp"
 #include "linenav/core/types.hpp"
-#include "linenav/drivers/pioneer/seqlock.hpp"
+#include "linenav/core/seqlock.hpp"
 #include "linenav/drivers/sim/kinematics.hpp"
 
 namespace linenav::sim {
@@ -106,7 +106,7 @@ class SimulatedPioneer {
   std::string slave_path_;
   std::string link_;
   int port_ = 0;
-  pioneer::Seqlock<SimTruth> truth_;
+  core::Seqlock<SimTruth> truth_;
   std::atomic<std::uint32_t> drop_ppm_{0};
   std::atomic<std::uint32_t> corrupt_ppm_{0};
   std::atomic<std::int64_t> sip_delay_ns_{0};

@@ -3,5 +3,5 @@ linenav_add_gtest(NAME core_tests LABELS core
   DEPS linenav::core)
 # Multi-threaded tests: also run under TSan by `make sanitize` / `make sanitize-core`.
 linenav_add_gtest(NAME core_concurrency_tests LABELS concurrency TIMEOUT 300
-  SOURCES spsc_ring_stress_test.cpp frame_pool_stress_test.cpp seqlock_stress_test.cpp
+  SOURCES spsc_ring_stress_test.cpp frame_pool_stress_test.cpp seqlock_words_test.cpp
   DEPS linenav::core)

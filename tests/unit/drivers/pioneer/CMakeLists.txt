@@ -1,3 +1,3 @@
 linenav_add_gtest(NAME pioneer_tests LABELS pioneer
-  SOURCES codec_test.cpp sip_test.cpp seqlock_test.cpp transport_test.cpp
+  SOURCES codec_test.cpp sip_test.cpp transport_test.cpp
   DEPS linenav::pioneer)

@@ -4,9 +4,9 @@
 #include <atomic>
 #include <thread>
 
-#include "linenav/drivers/pioneer/seqlock.hpp"
+#include "linenav/core/seqlock.hpp"
 
-namespace linenav::pioneer {
+namespace linenav::core {
 namespace {
 
 struct Wide {
@@ -48,4 +48,4 @@ TEST(Seqlock, ReadersNeverSeeATornSnapshot) {
 }
 
 }  // namespace
-}  // namespace linenav::pioneer
+}  // namespace linenav::core
