@@ -1,5 +1,7 @@
 // Camera address parsing and dispatch to the driver for each scheme.
+#include "linenav/drivers/camera/aravis_camera.hpp"
 #include "linenav/drivers/camera/camera.hpp"
+#include "linenav/drivers/camera/v4l2_camera.hpp"
 
 namespace linenav::camera {
 
@@ -14,8 +16,9 @@ CameraUri parseCameraUri(const std::string& uri) {
 
 std::unique_ptr<Camera> openCamera(const std::string& uri, const OpenOptions& options) {
   const CameraUri parsed = parseCameraUri(uri);
-  (void)options;
   // Each driver adds its scheme here.
+  if (parsed.scheme == "aravis") return std::make_unique<AravisCamera>(parseAravisUri(uri, options));
+  if (parsed.scheme == "v4l2") return std::make_unique<V4l2Camera>(parseV4l2Uri(uri, options));
   throw CameraError("camera address '" + uri + "': unknown scheme '" + parsed.scheme +
                     "' (known: aravis, v4l2, replay, sim)");
 }
