@@ -5,11 +5,11 @@
 #include <arv.h>
 #include <netdb.h>
 #include <netinet/in.h>
-#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <thread>
 
@@ -41,7 +41,9 @@ class Gerr {
   GError* error_ = nullptr;
 };
 
-std::string prefix(const AravisConfig& c) { return "camera aravis:" + c.address + ": "; }
+std::string prefix(const AravisConfig& c) {
+  return "camera aravis:" + c.address + ": ";
+}
 
 void throwIf(Gerr& e, const AravisConfig& c, const std::string& step) {
   if (e.failed()) throw CameraError(prefix(c) + step + ": " + e.message());
@@ -65,11 +67,16 @@ void onStreamEvent(void* /*user_data*/, ArvStreamCallbackType type, ArvBuffer* b
 // second row's colours, so GenICam's RG is OpenCV's BG and so on.
 int bayerToGrayCode(ArvPixelFormat f) {
   switch (f) {
-    case ARV_PIXEL_FORMAT_BAYER_RG_8: return cv::COLOR_BayerBG2GRAY;
-    case ARV_PIXEL_FORMAT_BAYER_GR_8: return cv::COLOR_BayerGB2GRAY;
-    case ARV_PIXEL_FORMAT_BAYER_GB_8: return cv::COLOR_BayerGR2GRAY;
-    case ARV_PIXEL_FORMAT_BAYER_BG_8: return cv::COLOR_BayerRG2GRAY;
-    default: return -1;
+    case ARV_PIXEL_FORMAT_BAYER_RG_8:
+      return cv::COLOR_BayerBG2GRAY;
+    case ARV_PIXEL_FORMAT_BAYER_GR_8:
+      return cv::COLOR_BayerGB2GRAY;
+    case ARV_PIXEL_FORMAT_BAYER_GB_8:
+      return cv::COLOR_BayerGR2GRAY;
+    case ARV_PIXEL_FORMAT_BAYER_BG_8:
+      return cv::COLOR_BayerRG2GRAY;
+    default:
+      return -1;
   }
 }
 
@@ -199,8 +206,8 @@ AravisConfig parseAravisUri(const std::string& uri, const OpenOptions& options) 
   if (c.fps <= 0.0 || !std::isfinite(c.fps)) o.fail("fps", std::to_string(c.fps), "must be > 0");
   if (core::toSeconds(c.lost_after) < 2.0 / c.fps) {
     o.fail("lost_after_s", std::to_string(core::toSeconds(c.lost_after)),
-           "must cover at least two frame periods (" + std::to_string(2.0 / c.fps) + " s at " +
-               std::to_string(c.fps) + " fps)");
+           "must cover at least two frame periods (" + std::to_string(2.0 / c.fps) + " s at " + std::to_string(c.fps) +
+               " fps)");
   }
   if (c.undistort && c.calibration.empty()) o.fail("undistort", "true", "needs a calibration file");
   return c;
@@ -238,7 +245,9 @@ AravisCamera::AravisCamera(AravisConfig config) : config_(std::move(config)) {
   }
 }
 
-AravisCamera::~AravisCamera() { disconnect(); }
+AravisCamera::~AravisCamera() {
+  disconnect();
+}
 
 void AravisCamera::connect() {
   Gerr e;
@@ -346,7 +355,8 @@ void AravisCamera::connect() {
   // Exposure and gain: fixed when given, else the camera's continuous auto mode.
   if (arv_camera_is_exposure_time_available(cam, nullptr)) {
     if (config_.exposure_us) {
-      if (arv_camera_is_exposure_auto_available(cam, nullptr)) arv_camera_set_exposure_time_auto(cam, ARV_AUTO_OFF, nullptr);
+      if (arv_camera_is_exposure_auto_available(cam, nullptr))
+        arv_camera_set_exposure_time_auto(cam, ARV_AUTO_OFF, nullptr);
       double lo = 0.0, hi = 0.0;
       arv_camera_get_exposure_time_bounds(cam, &lo, &hi, nullptr);
       const double v = (hi > lo) ? std::clamp(*config_.exposure_us, lo, hi) : *config_.exposure_us;
@@ -484,8 +494,10 @@ GrabResult AravisCamera::grab(cv::Mat& out, core::Duration timeout) {
     if (streamIsLost(t)) {
       lost_ = true;
       ++base_counters_.losses;
-      lost_reason_ = prefix(config_) + (device_->control_lost.load() ? "control channel lost" : "no frame for " +
-                                            std::to_string(core::toSeconds(t - last_frame_)) + " s");
+      lost_reason_ =
+          prefix(config_) + (device_->control_lost.load()
+                                 ? "control channel lost"
+                                 : "no frame for " + std::to_string(core::toSeconds(t - last_frame_)) + " s");
       last_reconnect_attempt_ = t;  // the teardown and first retry happen on a later grab
       r.status = GrabResult::Status::Lost;
       r.error = lost_reason_;
@@ -497,8 +509,8 @@ GrabResult AravisCamera::grab(cv::Mat& out, core::Duration timeout) {
       return r;
     }
     const core::Timestamp wake = std::min(deadline, last_frame_ + config_.lost_after + std::chrono::milliseconds(1));
-    const auto wait_us = std::max<std::int64_t>(
-        1000, std::chrono::duration_cast<std::chrono::microseconds>(wake - t).count());
+    const auto wait_us =
+        std::max<std::int64_t>(1000, std::chrono::duration_cast<std::chrono::microseconds>(wake - t).count());
     ArvBuffer* buffer = arv_stream_timeout_pop_buffer(device_->stream, static_cast<guint64>(wait_us));
     if (buffer == nullptr) continue;
     if (arv_buffer_get_status(buffer) != ARV_BUFFER_STATUS_SUCCESS ||
@@ -524,7 +536,8 @@ GrabResult AravisCamera::grab(cv::Mat& out, core::Duration timeout) {
     std::size_t size = 0;
     const void* data = arv_buffer_get_image_data(buffer, &size);
     const std::size_t stride = static_cast<std::size_t>(w) + static_cast<std::size_t>(std::max(0, pad_x));
-    if (data == nullptr || w <= 0 || h <= 0 || size < stride * static_cast<std::size_t>(h - 1) + static_cast<std::size_t>(w)) {
+    if (data == nullptr || w <= 0 || h <= 0 ||
+        size < stride * static_cast<std::size_t>(h - 1) + static_cast<std::size_t>(w)) {
       arv_stream_push_buffer(device_->stream, buffer);
       ++base_counters_.failed;
       continue;
@@ -576,9 +589,10 @@ std::string AravisCamera::describe() const {
   std::ostringstream o;
   o << "aravis:" << config_.address << " " << settings_.vendor << " " << settings_.model << " serial "
     << settings_.serial << " (" << settings_.device_id << "), " << settings_.pixel_format << " " << settings_.width
-    << "x" << settings_.height << "+" << settings_.x << "+" << settings_.y << " at " << settings_.fps << " fps, exposure "
-    << (settings_.exposure_auto ? "auto" : std::to_string(settings_.exposure_us) + " us") << ", gain "
-    << (settings_.gain_auto ? "auto" : std::to_string(settings_.gain_db));
+    << "x" << settings_.height << "+" << settings_.x << "+" << settings_.y << " at " << settings_.fps
+    << " fps, exposure "
+    << (settings_.exposure_auto ? "auto" : std::to_string(std::lround(settings_.exposure_us)) + " us") << ", gain "
+    << (settings_.gain_auto ? std::string("auto") : cv::format("%.1f", settings_.gain_db));
   if (settings_.gige) {
     o << ", GigE packet " << settings_.packet_size << " B, socket buffer " << settings_.socket_buffer_bytes << " B";
   }

@@ -35,11 +35,11 @@ struct AravisConfig {
   std::optional<int> offset_x;  // empty = centred on the sensor
   std::optional<int> offset_y;
   double fps = 30.0;
-  std::optional<double> exposure_us;  // empty = ExposureAuto=Continuous when the camera has it
-  std::optional<double> gain_db;      // empty = GainAuto=Continuous when the camera has it
-  int packet_size = 0;                // GigE packet size in bytes; 0 = negotiate the largest that passes
-  int socket_buffer_bytes = 16 << 20; // fixed kernel receive buffer for the GVSP socket
-  int buffers = 8;                    // ArvBuffers in the stream pool
+  std::optional<double> exposure_us;   // empty = ExposureAuto=Continuous when the camera has it
+  std::optional<double> gain_db;       // empty = GainAuto=Continuous when the camera has it
+  int packet_size = 0;                 // GigE packet size in bytes; 0 = negotiate the largest that passes
+  int socket_buffer_bytes = 16 << 20;  // fixed kernel receive buffer for the GVSP socket
+  int buffers = 8;                     // ArvBuffers in the stream pool
   core::Duration lost_after = std::chrono::milliseconds(500);
   core::Duration reconnect_interval = std::chrono::milliseconds(500);
   std::string calibration;  // calibration file; empty = intrinsics unknown (invalid)

@@ -1,12 +1,11 @@
 // Calibration files -> core::Intrinsics, and the precomputed undistortion maps.
 #include "linenav/drivers/camera/calibration.hpp"
 
-#include <opencv2/calib3d.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 #include <vector>
 
 namespace linenav::camera {
@@ -129,8 +128,8 @@ core::Intrinsics loadIntrinsics(const std::string& path, cv::Size fallback_size)
       if (i < 5) {
         in.distortion[i] = d[i];
       } else if (d[i] != 0.0) {
-        fail(path, d_field, "coefficient " + std::to_string(i) +
-                                " is non-zero: only the k1 k2 p1 p2 k3 model is supported");
+        fail(path, d_field,
+             "coefficient " + std::to_string(i) + " is non-zero: only the k1 k2 p1 p2 k3 model is supported");
       }
     }
   }
@@ -152,9 +151,9 @@ core::Intrinsics loadIntrinsics(const std::string& path, cv::Size fallback_size)
     fail(path, "image_width", "missing, and no image size was given by the camera");
   }
   if (in.cx < 0.0 || in.cx > in.width || in.cy < 0.0 || in.cy > in.height) {
-    fail(path, k_field, "principal point (" + std::to_string(in.cx) + ", " + std::to_string(in.cy) +
-                            ") lies outside the " + std::to_string(in.width) + "x" + std::to_string(in.height) +
-                            " image");
+    fail(path, k_field,
+         "principal point (" + std::to_string(in.cx) + ", " + std::to_string(in.cy) + ") lies outside the " +
+             std::to_string(in.width) + "x" + std::to_string(in.height) + " image");
   }
   return in;
 }

@@ -12,12 +12,11 @@
 // device can listen on an address's GVCP port (3956); a second one is refused.
 #pragma once
 
-#include <opencv2/core.hpp>
-
 #include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <string>
 
 namespace linenav::camera {
@@ -27,10 +26,10 @@ using FrameSource = std::function<void(cv::Mat& frame, std::uint64_t frame_index
 struct FakeGigeOptions {
   std::string address = "127.0.0.1";  // interface name or IPv4 address to listen on
   std::string serial = "LINENAV01";
-  std::string genicam_file;           // empty = Aravis's built-in fake camera description
-  int width = 640;                    // initial region (the client may change it)
+  std::string genicam_file;  // empty = Aravis's built-in fake camera description
+  int width = 640;           // initial region (the client may change it)
   int height = 480;
-  double fps = 30.0;                  // initial rate (the client may change it)
+  double fps = 30.0;  // initial rate (the client may change it)
 };
 
 class FakeGigeCamera {

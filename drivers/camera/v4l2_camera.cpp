@@ -9,13 +9,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 
 #include "linenav/drivers/camera/device_options.hpp"
@@ -92,7 +91,8 @@ V4l2Camera::V4l2Camera(V4l2Config config) : config_(std::move(config)) {
   if (fd_ < 0) throw CameraError(where + "cannot open (" + std::strerror(errno) + ")");
   try {
     v4l2_capability cap{};
-    if (xioctl(fd_, VIDIOC_QUERYCAP, &cap) != 0) throw CameraError(where + "not a V4L2 device (VIDIOC_QUERYCAP failed)");
+    if (xioctl(fd_, VIDIOC_QUERYCAP, &cap) != 0)
+      throw CameraError(where + "not a V4L2 device (VIDIOC_QUERYCAP failed)");
     const std::uint32_t caps = (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
     if (!(caps & V4L2_CAP_VIDEO_CAPTURE)) throw CameraError(where + "not a video capture device");
     if (!(caps & V4L2_CAP_STREAMING)) throw CameraError(where + "does not support streaming I/O");
@@ -181,7 +181,8 @@ V4l2Camera::V4l2Camera(V4l2Config config) : config_(std::move(config)) {
       if (xioctl(fd_, VIDIOC_QBUF, &b) != 0) throw CameraError(where + "VIDIOC_QBUF failed");
     }
     v4l2_buf_type type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-    if (xioctl(fd_, VIDIOC_STREAMON, &type) != 0) throw CameraError(where + "VIDIOC_STREAMON failed: " + std::strerror(errno));
+    if (xioctl(fd_, VIDIOC_STREAMON, &type) != 0)
+      throw CameraError(where + "VIDIOC_STREAMON failed: " + std::strerror(errno));
     streaming_ = true;
 
     if (!config_.calibration.empty()) {
@@ -209,7 +210,9 @@ V4l2Camera::V4l2Camera(V4l2Config config) : config_(std::move(config)) {
   }
 }
 
-V4l2Camera::~V4l2Camera() { close(); }
+V4l2Camera::~V4l2Camera() {
+  close();
+}
 
 void V4l2Camera::close() noexcept {
   if (fd_ < 0) return;
@@ -263,7 +266,7 @@ GrabResult V4l2Camera::grab(cv::Mat& out, core::Duration timeout) {
         good = decoded.rows == height_ && decoded.cols == width_;
         if (good) decoded.copyTo(dst);
       } else if (b.bytesused < bytesperline_ * static_cast<std::uint32_t>(height_ - 1) +
-                                    static_cast<std::uint32_t>(width_) * (pixelformat_ == V4L2_PIX_FMT_GREY ? 1U : 2U)) {
+                                   static_cast<std::uint32_t>(width_) * (pixelformat_ == V4L2_PIX_FMT_GREY ? 1U : 2U)) {
         good = false;
       } else if (pixelformat_ == V4L2_PIX_FMT_GREY) {
         cv::Mat(height_, width_, CV_8UC1, const_cast<std::uint8_t*>(data), bytesperline_).copyTo(dst);
@@ -304,8 +307,9 @@ GrabResult V4l2Camera::grab(cv::Mat& out, core::Duration timeout) {
 std::string V4l2Camera::describe() const {
   std::ostringstream o;
   o << "v4l2:" << config_.device << " " << card_ << ", " << fourccName(pixelformat_) << " " << width_ << "x" << height_
-    << " at " << fps_ << " fps, exposure " << (config_.exposure_100us ? std::to_string(*config_.exposure_100us * 100) + " us" : "auto")
-    << ", " << buffers_.size() << " buffers";
+    << " at " << fps_ << " fps, exposure "
+    << (config_.exposure_100us ? std::to_string(*config_.exposure_100us * 100) + " us" : "auto") << ", "
+    << buffers_.size() << " buffers";
   if (undistorter_) o << ", undistorted";
   return o.str();
 }

@@ -22,8 +22,8 @@ struct V4l2Config {
   int width = 640;
   int height = 480;
   double fps = 30.0;
-  std::string fourcc;  // force a format (GREY, YUYV, UYVY, MJPG); empty = best available
-  int buffers = 4;     // driver buffers (mmap)
+  std::string fourcc;                 // force a format (GREY, YUYV, UYVY, MJPG); empty = best available
+  int buffers = 4;                    // driver buffers (mmap)
   std::optional<int> exposure_100us;  // V4L2 absolute exposure (100 us units); empty = auto
   std::string calibration;
   bool undistort = false;

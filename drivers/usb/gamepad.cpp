@@ -22,14 +22,18 @@ Gamepad::~Gamepad() {
   if (thread_.joinable()) thread_.join();
 }
 
-TeleopOutput Gamepad::output(core::Timestamp now) const noexcept { return published_.load().output(now); }
+TeleopOutput Gamepad::output(core::Timestamp now) const noexcept {
+  return published_.load().output(now);
+}
 
 GamepadCounters Gamepad::counters() const noexcept {
   return {reports_.load(std::memory_order_relaxed), not_input_.load(std::memory_order_relaxed),
           malformed_.load(std::memory_order_relaxed), read_errors_.load(std::memory_order_relaxed)};
 }
 
-std::string Gamepad::lastProblem() const { return std::string(problem_.load().text.data()); }
+std::string Gamepad::lastProblem() const {
+  return std::string(problem_.load().text.data());
+}
 
 void Gamepad::run(std::stop_token stop) {
   std::array<std::uint8_t, 64> buffer{};
@@ -40,8 +44,8 @@ void Gamepad::run(std::stop_token stop) {
     problem_.store(p);
   };
   // Short reads keep the stop request and the staleness rule responsive.
-  const core::Duration poll = std::min<core::Duration>(writer_state_.config().report_timeout / 4,
-                                                       std::chrono::milliseconds(50));
+  const core::Duration poll =
+      std::min<core::Duration>(writer_state_.config().report_timeout / 4, std::chrono::milliseconds(50));
   while (!stop.stop_requested()) {
     const ReadResult r = link_->read(buffer, poll);
     switch (r.status) {
@@ -59,7 +63,8 @@ void Gamepad::run(std::stop_token stop) {
         }
         break;
       }
-      case ReadResult::Status::Timeout: break;
+      case ReadResult::Status::Timeout:
+        break;
       case ReadResult::Status::NoDevice:
         writer_state_.onDisconnect();
         published_.store(writer_state_);

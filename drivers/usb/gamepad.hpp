@@ -61,8 +61,8 @@ class Seqlock {
 };
 
 struct GamepadCounters {
-  std::uint64_t reports = 0;     // decoded input reports
-  std::uint64_t not_input = 0;   // well-formed messages that carry no input (LED, rumble status)
+  std::uint64_t reports = 0;    // decoded input reports
+  std::uint64_t not_input = 0;  // well-formed messages that carry no input (LED, rumble status)
   std::uint64_t malformed = 0;
   std::uint64_t read_errors = 0;
 };

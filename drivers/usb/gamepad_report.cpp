@@ -16,7 +16,9 @@ double axis16(std::uint8_t lo, std::uint8_t hi) {
 }
 
 // 0..255 with 0x80 centre -> [-1, 1].
-double axis8(std::uint8_t v) { return std::clamp((static_cast<double>(v) - 128.0) / 127.0, -1.0, 1.0); }
+double axis8(std::uint8_t v) {
+  return std::clamp((static_cast<double>(v) - 128.0) / 127.0, -1.0, 1.0);
+}
 
 std::string hexByte(std::uint8_t b) {
   char s[8];
@@ -32,7 +34,8 @@ DecodedReport malformed(std::string why) {
 }
 
 DecodedReport decodeXbox360(std::span<const std::uint8_t> b) {
-  if (b.size() < 2) return malformed("report of " + std::to_string(b.size()) + " bytes: too short for a message header");
+  if (b.size() < 2)
+    return malformed("report of " + std::to_string(b.size()) + " bytes: too short for a message header");
   if (b[0] != 0x00) {
     DecodedReport r;
     r.kind = DecodedReport::Kind::NotInput;  // LED, rumble, headset status messages
@@ -115,9 +118,12 @@ std::string toString(UsbId id) {
 
 const char* name(GamepadModel model) {
   switch (model) {
-    case GamepadModel::Xbox360Wired: return "Xbox 360 wired controller";
-    case GamepadModel::F710XInput: return "Logitech F710 (XInput)";
-    case GamepadModel::F710DirectInput: return "Logitech F710 (DirectInput)";
+    case GamepadModel::Xbox360Wired:
+      return "Xbox 360 wired controller";
+    case GamepadModel::F710XInput:
+      return "Logitech F710 (XInput)";
+    case GamepadModel::F710DirectInput:
+      return "Logitech F710 (DirectInput)";
   }
   return "?";
 }
@@ -140,8 +146,10 @@ GamepadModel requireModel(UsbId id) {
 DecodedReport decodeReport(GamepadModel model, std::span<const std::uint8_t> bytes) {
   switch (model) {
     case GamepadModel::Xbox360Wired:
-    case GamepadModel::F710XInput: return decodeXbox360(bytes);
-    case GamepadModel::F710DirectInput: return decodeDirectInput(bytes);
+    case GamepadModel::F710XInput:
+      return decodeXbox360(bytes);
+    case GamepadModel::F710DirectInput:
+      return decodeDirectInput(bytes);
   }
   return malformed("unknown model");
 }

@@ -11,7 +11,9 @@ namespace linenav::usb {
 
 namespace {
 
-std::string usbErrorText(int code) { return std::string(libusb_error_name(code)) + " (" + libusb_strerror(code) + ")"; }
+std::string usbErrorText(int code) {
+  return std::string(libusb_error_name(code)) + " (" + libusb_strerror(code) + ")";
+}
 
 bool parseHex16(const std::string& s, std::uint16_t& out) {
   if (s.size() != 4) return false;
@@ -26,11 +28,10 @@ bool parseHex16(const std::string& s, std::uint16_t& out) {
 // nothing changes, so a held dead-man keeps proving the link is alive.
 void setHidIdle(libusb_device_handle* h, int interface_number, int ms) {
   const std::uint16_t duration = static_cast<std::uint16_t>(std::clamp(ms / 4, 1, 255));
-  const auto request_type = static_cast<std::uint8_t>(static_cast<int>(LIBUSB_ENDPOINT_OUT) |
-                                                      static_cast<int>(LIBUSB_REQUEST_TYPE_CLASS) |
-                                                      static_cast<int>(LIBUSB_RECIPIENT_INTERFACE));
-  (void)libusb_control_transfer(h, request_type,
-                                0x0a, static_cast<std::uint16_t>(duration << 8),
+  const auto request_type =
+      static_cast<std::uint8_t>(static_cast<int>(LIBUSB_ENDPOINT_OUT) | static_cast<int>(LIBUSB_REQUEST_TYPE_CLASS) |
+                                static_cast<int>(LIBUSB_RECIPIENT_INTERFACE));
+  (void)libusb_control_transfer(h, request_type, 0x0a, static_cast<std::uint16_t>(duration << 8),
                                 static_cast<std::uint16_t>(interface_number), nullptr, 0, 100);
 }
 
@@ -121,7 +122,9 @@ UsbContext::~UsbContext() {
   if (ctx_ != nullptr) libusb_exit(ctx_);
 }
 
-bool UsbContext::hotplugSupported() const noexcept { return libusb_has_capability(LIBUSB_CAP_HAS_HOTPLUG) != 0; }
+bool UsbContext::hotplugSupported() const noexcept {
+  return libusb_has_capability(LIBUSB_CAP_HAS_HOTPLUG) != 0;
+}
 
 std::vector<UsbDeviceInfo> UsbContext::devices() const {
   libusb_device** list = nullptr;
@@ -178,8 +181,9 @@ std::unique_ptr<GamepadLink> UsbContext::openGamepad(const std::string& uri) {
   }
   libusb_free_device_list(list, 1);
   if (chosen == nullptr) {
-    throw UsbError("gamepad " + uri + ": " + (wanted ? "device " + toString(*wanted) + " is not connected" :
-                                                       std::string("no supported gamepad is connected")) +
+    throw UsbError("gamepad " + uri + ": " +
+                   (wanted ? "device " + toString(*wanted) + " is not connected"
+                           : std::string("no supported gamepad is connected")) +
                    " (USB devices present: " + (seen.empty() ? "none" : seen) + ")");
   }
   try {

@@ -8,12 +8,18 @@ namespace linenav::usb {
 
 const char* name(TeleopReason reason) {
   switch (reason) {
-    case TeleopReason::Moving: return "moving";
-    case TeleopReason::NoReport: return "no report yet";
-    case TeleopReason::DeadmanReleased: return "dead-man released";
-    case TeleopReason::ReportsStale: return "reports stale";
-    case TeleopReason::EstopHeld: return "e-stop held";
-    case TeleopReason::Disconnected: return "disconnected";
+    case TeleopReason::Moving:
+      return "moving";
+    case TeleopReason::NoReport:
+      return "no report yet";
+    case TeleopReason::DeadmanReleased:
+      return "dead-man released";
+    case TeleopReason::ReportsStale:
+      return "reports stale";
+    case TeleopReason::EstopHeld:
+      return "e-stop held";
+    case TeleopReason::Disconnected:
+      return "disconnected";
   }
   return "?";
 }

@@ -20,9 +20,9 @@
 namespace linenav::usb {
 
 struct TeleopConfig {
-  double max_v = 0.3;          // m/s at full stick
-  double max_omega = 0.6;      // rad/s at full stick
-  double dead_zone = 0.12;     // fraction of stick travel ignored around the centre
+  double max_v = 0.3;       // m/s at full stick
+  double max_omega = 0.6;   // rad/s at full stick
+  double dead_zone = 0.12;  // fraction of stick travel ignored around the centre
   core::Duration report_timeout = std::chrono::milliseconds(200);
   std::uint32_t deadman = kLB;
   std::uint32_t estop = kB;

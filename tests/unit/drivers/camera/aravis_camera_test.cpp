@@ -1,19 +1,19 @@
 // AravisCamera against Aravis's own fake GigE Vision camera on 127.0.0.1, in this process:
 // pixel-exact frames, the delivered frame rate, Bayer conversion, ROI / exposure / gain,
 // timestamps, loss within 1 s of the camera stopping and reconnection, bad addresses.
+#include "linenav/drivers/camera/aravis_camera.hpp"
+
 #include <arv.h>
 #include <gtest/gtest.h>
-
-#include <opencv2/imgproc.hpp>
 
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgproc.hpp>
 #include <regex>
 #include <thread>
 
-#include "linenav/drivers/camera/aravis_camera.hpp"
 #include "linenav/drivers/camera/fake_gige.hpp"
 
 namespace linenav::camera {
@@ -108,11 +108,11 @@ TEST_F(AravisFake, Delivers30FramesPerSecondAt640x480) {
   const double seconds = core::toSeconds(core::now() - start);
   const double fps = frames / seconds;
   const AravisCounters c = camera.aravisCounters();
-  std::printf("[ measured ] aravis 640x480 @30: %d frames in %.3f s = %.2f frames/s; missing ids %llu, "
-              "completed %llu failed %llu underruns %llu\n",
-              frames, seconds, fps, static_cast<unsigned long long>(gaps),
-              static_cast<unsigned long long>(c.completed), static_cast<unsigned long long>(c.failed),
-              static_cast<unsigned long long>(c.underruns));
+  std::printf(
+      "[ measured ] aravis 640x480 @30: %d frames in %.3f s = %.2f frames/s; missing ids %llu, "
+      "completed %llu failed %llu underruns %llu\n",
+      frames, seconds, fps, static_cast<unsigned long long>(gaps), static_cast<unsigned long long>(c.completed),
+      static_cast<unsigned long long>(c.failed), static_cast<unsigned long long>(c.underruns));
   EXPECT_GE(fps, 29.0);
   EXPECT_LE(fps, 31.5);  // the camera's rate, not a backlog drained at once
   EXPECT_GE(c.completed, static_cast<std::uint64_t>(frames));
@@ -230,7 +230,8 @@ TEST(AravisBayer, BayerFramesAreConvertedToGrayWithTheRightPattern) {
   const std::regex mono8(R"(<EnumEntry Name="Mono8"[\s\S]*?</EnumEntry>)");
   ASSERT_TRUE(std::regex_search(text, mono8));
   text = std::regex_replace(text, mono8, "");
-  const auto path = std::filesystem::temp_directory_path() / ("linenav-fake-bayer-" + std::to_string(::getpid()) + ".xml");
+  const auto path =
+      std::filesystem::temp_directory_path() / ("linenav-fake-bayer-" + std::to_string(::getpid()) + ".xml");
   std::ofstream(path) << text;
 
   // Colour scene in the RG pattern: R = 200 at (even, even), G = 100, B = 0 at (odd, odd).

@@ -1,15 +1,14 @@
 // Calibration files (OpenCV YAML as the calibration tool writes it, JSON with CameraMatrix /
 // DistortionCoefficients) and undistortion with precomputed maps.
-#include <gtest/gtest.h>
+#include "linenav/drivers/camera/calibration.hpp"
 
-#include <opencv2/calib3d.hpp>
-#include <opencv2/imgproc.hpp>
+#include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
-#include <unistd.h>
-
-#include "linenav/drivers/camera/calibration.hpp"
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 
 namespace linenav::camera {
 namespace {
@@ -48,7 +47,8 @@ TEST(Calibration, ReadsOpenCvCalibrationToolYaml) {
   {
     // Written the way samples/cpp/calibration.cpp saves its result.
     cv::FileStorage out(path, cv::FileStorage::WRITE);
-    out << "calibration_time" << "Sun Dec 13 10:00:00 2026";
+    out << "calibration_time"
+        << "Sun Dec 13 10:00:00 2026";
     out << "image_width" << 640 << "image_height" << 480;
     out << "flags" << 0;
     out << "camera_matrix" << cv::Mat(cv::Matx33d(520.5, 0, 321.25, 0, 519.75, 240.5, 0, 0, 1));
@@ -137,12 +137,14 @@ TEST(Calibration, BadFilesNameTheFileAndTheField) {
   EXPECT_NE(errorOf(neg_f, {640, 480}).find(neg_f + ": CameraMatrix: focal lengths"), std::string::npos)
       << errorOf(neg_f, {640, 480});
 
-  const std::string bad_w = dir.write("bad_w.yaml", "%YAML:1.0\nimage_width: -4\nimage_height: 480\n"
-                                                    "camera_matrix: [300, 0, 320, 0, 300, 240, 0, 0, 1]\n");
+  const std::string bad_w = dir.write("bad_w.yaml",
+                                      "%YAML:1.0\nimage_width: -4\nimage_height: 480\n"
+                                      "camera_matrix: [300, 0, 320, 0, 300, 240, 0, 0, 1]\n");
   EXPECT_NE(errorOf(bad_w).find(bad_w + ": image_width: = -4: must be > 0"), std::string::npos) << errorOf(bad_w);
 
-  const std::string off = dir.write("off.yaml", "%YAML:1.0\nimage_width: 640\nimage_height: 480\n"
-                                                "camera_matrix: [300, 0, 900, 0, 300, 240, 0, 0, 1]\n");
+  const std::string off = dir.write("off.yaml",
+                                    "%YAML:1.0\nimage_width: 640\nimage_height: 480\n"
+                                    "camera_matrix: [300, 0, 900, 0, 300, 240, 0, 0, 1]\n");
   EXPECT_NE(errorOf(off).find("principal point"), std::string::npos) << errorOf(off);
 }
 
@@ -161,7 +163,8 @@ TEST(Undistorter, MovesDistortedPointsToTheirPinholePositions) {
   EXPECT_FALSE(undistort.output().hasDistortion());
   EXPECT_DOUBLE_EQ(undistort.output().fx, in.fx);
 
-  const std::vector<cv::Point2d> ideal = {{120.0, 90.0}, {520.0, 100.0}, {500.0, 400.0}, {150.0, 380.0}, {320.0, 250.0}};
+  const std::vector<cv::Point2d> ideal = {
+      {120.0, 90.0}, {520.0, 100.0}, {500.0, 400.0}, {150.0, 380.0}, {320.0, 250.0}};
   std::vector<cv::Point3d> rays;
   for (const auto& p : ideal) rays.emplace_back((p.x - in.cx) / in.fx, (p.y - in.cy) / in.fy, 1.0);
   std::vector<cv::Point2d> distorted;

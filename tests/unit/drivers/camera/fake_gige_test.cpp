@@ -1,12 +1,13 @@
 // The in-process fake GigE Vision camera: a frame source reaches a GigE Vision client
 // (AravisCamera) pixel for pixel, and the port guard refuses a second device.
+#include "linenav/drivers/camera/fake_gige.hpp"
+
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <thread>
 
 #include "linenav/drivers/camera/aravis_camera.hpp"
-#include "linenav/drivers/camera/fake_gige.hpp"
 
 namespace linenav::camera {
 namespace {

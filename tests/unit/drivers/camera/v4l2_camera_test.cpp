@@ -1,13 +1,14 @@
 // V4L2 camera configuration and error paths (these run everywhere; grabbing from a real
 // device is v4l2_device_test.cpp, registered only where /dev/video* exists).
+#include "linenav/drivers/camera/v4l2_camera.hpp"
+
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
-#include <unistd.h>
 
 #include "linenav/drivers/camera/camera.hpp"
-#include "linenav/drivers/camera/v4l2_camera.hpp"
 
 namespace linenav::camera {
 namespace {
@@ -36,7 +37,8 @@ TEST(V4l2Uri, TakesSizeAndRateFromOpenOptionsAndOverridesFromTheAddress) {
   EXPECT_TRUE(c.fourcc.empty());
   EXPECT_FALSE(c.exposure_100us.has_value());
 
-  c = parseV4l2Uri("v4l2:/dev/video0?width=320&height=240&fps=60&fourcc=MJPG&buffers=6&exposure_100us=150&undistort=1", o);
+  c = parseV4l2Uri("v4l2:/dev/video0?width=320&height=240&fps=60&fourcc=MJPG&buffers=6&exposure_100us=150&undistort=1",
+                   o);
   EXPECT_EQ(c.width, 320);
   EXPECT_EQ(c.height, 240);
   EXPECT_DOUBLE_EQ(c.fps, 60.0);

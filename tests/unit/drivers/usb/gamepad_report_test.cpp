@@ -1,9 +1,10 @@
 // Report decoding on byte sequences as the pads send them.
+#include "linenav/drivers/usb/gamepad_report.hpp"
+
 #include <gtest/gtest.h>
 
 #include <vector>
 
-#include "linenav/drivers/usb/gamepad_report.hpp"
 #include "linenav/drivers/usb/usb_error.hpp"
 
 namespace linenav::usb {
@@ -52,10 +53,10 @@ TEST(Xbox360Report, RestingPadWithStickNoiseDecodes) {
 
 TEST(Xbox360Report, EveryButtonBitMapsToItsButton) {
   const std::pair<std::pair<std::uint8_t, std::uint8_t>, std::uint32_t> cases[] = {
-      {{0x01, 0}, kDpadUp},    {{0x02, 0}, kDpadDown},  {{0x04, 0}, kDpadLeft},  {{0x08, 0}, kDpadRight},
-      {{0x10, 0}, kStart},     {{0x20, 0}, kBack},      {{0x40, 0}, kLeftStick}, {{0x80, 0}, kRightStick},
-      {{0, 0x01}, kLB},        {{0, 0x02}, kRB},        {{0, 0x04}, kGuide},     {{0, 0x10}, kA},
-      {{0, 0x20}, kB},         {{0, 0x40}, kX},         {{0, 0x80}, kY}};
+      {{0x01, 0}, kDpadUp}, {{0x02, 0}, kDpadDown}, {{0x04, 0}, kDpadLeft},  {{0x08, 0}, kDpadRight},
+      {{0x10, 0}, kStart},  {{0x20, 0}, kBack},     {{0x40, 0}, kLeftStick}, {{0x80, 0}, kRightStick},
+      {{0, 0x01}, kLB},     {{0, 0x02}, kRB},       {{0, 0x04}, kGuide},     {{0, 0x10}, kA},
+      {{0, 0x20}, kB},      {{0, 0x40}, kX},        {{0, 0x80}, kY}};
   for (const auto& [bytes, button] : cases) {
     const GamepadState s = decodeState(GamepadModel::Xbox360Wired, xbox(bytes.first, bytes.second, 0, 0, 0, 0, 0, 0));
     EXPECT_EQ(s.buttons, button) << "byte2 " << int(bytes.first) << " byte3 " << int(bytes.second);
@@ -111,15 +112,19 @@ TEST(F710DirectInputReport, NeutralAndFullDeflection) {
 
 TEST(F710DirectInputReport, ButtonsAndHat) {
   const std::pair<std::pair<std::uint8_t, std::uint8_t>, std::uint32_t> cases[] = {
-      {{0x18, 0x00}, kX},  {{0x28, 0x00}, kA},     {{0x48, 0x00}, kB},         {{0x88, 0x00}, kY},
-      {{0x08, 0x01}, kLB}, {{0x08, 0x02}, kRB},    {{0x08, 0x04}, kLT},        {{0x08, 0x08}, kRT},
-      {{0x08, 0x10}, kBack}, {{0x08, 0x20}, kStart}, {{0x08, 0x40}, kLeftStick}, {{0x08, 0x80}, kRightStick},
-      {{0x00, 0x00}, kDpadUp}, {{0x01, 0x00}, kDpadUp | kDpadRight}, {{0x02, 0x00}, kDpadRight},
-      {{0x03, 0x00}, kDpadDown | kDpadRight}, {{0x04, 0x00}, kDpadDown}, {{0x05, 0x00}, kDpadDown | kDpadLeft},
-      {{0x06, 0x00}, kDpadLeft}, {{0x07, 0x00}, kDpadUp | kDpadLeft}};
+      {{0x18, 0x00}, kX},         {{0x28, 0x00}, kA},
+      {{0x48, 0x00}, kB},         {{0x88, 0x00}, kY},
+      {{0x08, 0x01}, kLB},        {{0x08, 0x02}, kRB},
+      {{0x08, 0x04}, kLT},        {{0x08, 0x08}, kRT},
+      {{0x08, 0x10}, kBack},      {{0x08, 0x20}, kStart},
+      {{0x08, 0x40}, kLeftStick}, {{0x08, 0x80}, kRightStick},
+      {{0x00, 0x00}, kDpadUp},    {{0x01, 0x00}, kDpadUp | kDpadRight},
+      {{0x02, 0x00}, kDpadRight}, {{0x03, 0x00}, kDpadDown | kDpadRight},
+      {{0x04, 0x00}, kDpadDown},  {{0x05, 0x00}, kDpadDown | kDpadLeft},
+      {{0x06, 0x00}, kDpadLeft},  {{0x07, 0x00}, kDpadUp | kDpadLeft}};
   for (const auto& [bytes, buttons] : cases) {
-    const GamepadState s =
-        decodeState(GamepadModel::F710DirectInput, Bytes{0x01, 0x80, 0x80, 0x80, 0x80, bytes.first, bytes.second, 0x06});
+    const GamepadState s = decodeState(GamepadModel::F710DirectInput,
+                                       Bytes{0x01, 0x80, 0x80, 0x80, 0x80, bytes.first, bytes.second, 0x06});
     EXPECT_EQ(s.buttons, buttons) << "byte5 " << int(bytes.first) << " byte6 " << int(bytes.second);
   }
 }

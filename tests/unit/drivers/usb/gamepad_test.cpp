@@ -1,4 +1,6 @@
 // The reader thread over a fake link that replays recorded reports and injects errors.
+#include "linenav/drivers/usb/gamepad.hpp"
+
 #include <gtest/gtest.h>
 
 #include <deque>
@@ -6,7 +8,6 @@
 #include <thread>
 #include <vector>
 
-#include "linenav/drivers/usb/gamepad.hpp"
 #include "linenav/drivers/usb/usb_error.hpp"
 
 namespace linenav::usb {

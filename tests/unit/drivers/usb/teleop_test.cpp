@@ -1,7 +1,7 @@
 // The dead-man / staleness / e-stop rules with an injected clock.
-#include <gtest/gtest.h>
-
 #include "linenav/drivers/usb/teleop.hpp"
+
+#include <gtest/gtest.h>
 
 namespace linenav::usb {
 namespace {
