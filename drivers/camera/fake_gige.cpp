@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 #include "linenav/drivers/camera/camera.hpp"
 
@@ -86,6 +87,32 @@ FakeGigeCamera::FakeGigeCamera(FakeGigeOptions options, FrameSource source)
 
 FakeGigeCamera::~FakeGigeCamera() {
   if (impl_ && impl_->gv != nullptr) g_object_unref(impl_->gv);  // joins its thread, closes its sockets
+}
+
+FrameSource frameSourceFrom(std::shared_ptr<Camera> camera, std::chrono::nanoseconds timeout,
+                            std::shared_ptr<std::atomic<std::uint64_t>> misses) {
+  if (!camera) throw CameraError("frame source: no camera");
+  if (camera->imageType() != CV_8UC1) throw CameraError("frame source " + camera->describe() + ": not 8-bit gray");
+  auto scratch = std::make_shared<cv::Mat>();
+  return [camera, timeout, misses, scratch](cv::Mat& frame, std::uint64_t) {
+    const core::Intrinsics& k = camera->intrinsics();
+    const bool direct = frame.type() == CV_8UC1 && frame.cols == k.width && frame.rows == k.height;
+    cv::Mat& target = direct ? frame : *scratch;
+    if (!direct && (target.cols != k.width || target.rows != k.height)) target.create(k.height, k.width, CV_8UC1);
+    const GrabResult r = camera->grab(target, timeout);
+    if (!r.ok()) {
+      frame.setTo(cv::Scalar::all(0));
+      if (misses) misses->fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    if (direct) return;
+    if (frame.type() == CV_8UC1) {
+      cv::resize(target, frame, frame.size(), 0, 0, cv::INTER_AREA);
+    } else {
+      frame.setTo(cv::Scalar::all(0));  // only 8-bit gray formats carry the source's frames
+      if (misses) misses->fetch_add(1, std::memory_order_relaxed);
+    }
+  };
 }
 
 void* FakeGigeCamera::fakeCamera() const noexcept {

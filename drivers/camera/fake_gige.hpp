@@ -13,11 +13,14 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <string>
+
+#include "linenav/drivers/camera/camera.hpp"
 
 namespace linenav::camera {
 
@@ -56,6 +59,14 @@ class FakeGigeCamera {
   std::atomic<std::uint64_t> served_{0};
   std::unique_ptr<Impl> impl_;
 };
+
+// A FrameSource that takes each frame from another camera (the simulated camera, a
+// replay): grab() into the outgoing buffer when the sizes match, else grab and resize.
+// A frame that does not come within `timeout` is sent black and counted in `*misses`.
+// The camera must deliver 8-bit gray; it is only used from the fake camera's thread.
+[[nodiscard]] FrameSource frameSourceFrom(std::shared_ptr<Camera> camera,
+                                          std::chrono::nanoseconds timeout = std::chrono::milliseconds(200),
+                                          std::shared_ptr<std::atomic<std::uint64_t>> misses = nullptr);
 
 // True when nothing listens on ADDRESS:3956 (UDP) so a fake camera could start there.
 [[nodiscard]] bool gvcpPortFree(const std::string& ipv4_address);

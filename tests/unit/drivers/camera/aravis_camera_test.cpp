@@ -219,6 +219,64 @@ TEST_F(AravisFake, LossIsReportedWithinOneSecondAndTheCameraIsReacquired) {
   EXPECT_EQ(camera.aravisCounters().reconnects, 1U);
 }
 
+TEST_F(AravisFake, UndistortsWithTheCalibrationFile) {
+  const auto path =
+      std::filesystem::temp_directory_path() / ("linenav-aravis-calib-" + std::to_string(::getpid()) + ".yaml");
+  core::Intrinsics k;
+  k.fx = 400.0;
+  k.fy = 401.0;
+  k.cx = 320.0;
+  k.cy = 240.0;
+  k.distortion = {-0.25, 0.05, 0.0, 0.0, 0.0};
+  {
+    cv::FileStorage out(path.string(), cv::FileStorage::WRITE);
+    out << "image_width" << 640 << "image_height" << 480;
+    out << "camera_matrix" << cv::Mat(cameraMatrix(k));
+    out << "distortion_coefficients" << cv::Mat(cv::Matx<double, 5, 1>(-0.25, 0.05, 0.0, 0.0, 0.0));
+  }
+  AravisConfig config = parseAravisUri("aravis:127.0.0.1?undistort=true&calibration=" + path.string());
+  AravisCamera camera(config);
+  std::filesystem::remove(path);
+  EXPECT_FALSE(camera.intrinsics().hasDistortion());
+  EXPECT_DOUBLE_EQ(camera.intrinsics().fx, 400.0);
+  cv::Mat out(480, 640, CV_8UC1);
+  const std::uint8_t* buffer = out.data;
+  const GrabResult r = camera.grab(out, 2s);
+  ASSERT_TRUE(r.ok()) << r.error;
+  EXPECT_EQ(out.data, buffer);
+  k.width = 640;
+  k.height = 480;
+  cv::Mat expected;
+  Undistorter(k).apply(expectedPattern(640, 480, r.sequence), expected);
+  EXPECT_EQ(cv::countNonZero(out != expected), 0);
+  EXPECT_GT(cv::countNonZero(out != expectedPattern(640, 480, r.sequence)), 10000);  // it did change the image
+}
+
+TEST_F(AravisFake, CalibrationForAnotherSizeIsRefused) {
+  const auto path =
+      std::filesystem::temp_directory_path() / ("linenav-aravis-calib2-" + std::to_string(::getpid()) + ".yaml");
+  std::ofstream(path) << "%YAML:1.0\nimage_width: 1280\nimage_height: 960\n"
+                         "camera_matrix: [800, 0, 640, 0, 800, 480, 0, 0, 1]\n";
+  AravisConfig config = loopback();
+  config.calibration = path.string();
+  try {
+    AravisCamera camera(config);
+    FAIL() << "accepted a calibration for another image size";
+  } catch (const CameraError& e) {
+    EXPECT_NE(std::string(e.what()).find("calibrated for 1280x960 but the camera delivers 640x480"), std::string::npos)
+        << e.what();
+  }
+  config.calibration = path.string() + ".missing";
+  try {
+    AravisCamera camera(config);
+    FAIL() << "accepted a missing calibration file";
+  } catch (const CameraError& e) {
+    EXPECT_NE(std::string(e.what()).find(config.calibration + ": cannot open calibration file"), std::string::npos)
+        << e.what();
+  }
+  std::filesystem::remove(path);
+}
+
 TEST(AravisBayer, BayerFramesAreConvertedToGrayWithTheRightPattern) {
   ASSERT_TRUE(waitForFreePort());
   // A fake camera whose description offers no Mono8, so the driver must take Bayer RG8.
