@@ -93,29 +93,31 @@ TEST_F(AravisFake, Delivers30FramesPerSecondAt640x480) {
   config.fps = 30.0;
   AravisCamera camera(config);
   cv::Mat out(480, 640, CV_8UC1);
-  ASSERT_TRUE(camera.grab(out, 2s).ok());  // stream running
-  const auto start = core::now();
-  int frames = 0;
+  GrabResult r = camera.grab(out, 2s);  // stream running
+  ASSERT_TRUE(r.ok()) << r.error;
+  // 75 frame intervals (2.5 s at 30 fps), timed by when each frame was complete on the
+  // host, so the figure does not depend on where a wall-clock window happens to cut.
+  const core::Timestamp first = r.receive_time;
   std::uint64_t gaps = 0;
-  std::uint64_t last = 0;
-  while (core::now() - start < 2500ms) {
-    const GrabResult r = camera.grab(out, 1s);
+  std::uint64_t last = r.sequence;
+  constexpr int kIntervals = 75;
+  for (int i = 0; i < kIntervals; ++i) {
+    r = camera.grab(out, 1s);
     ASSERT_TRUE(r.ok()) << r.error;
-    if (last != 0 && r.sequence != last + 1) gaps += r.sequence - last - 1;
+    if (r.sequence != last + 1) gaps += r.sequence - last - 1;
     last = r.sequence;
-    ++frames;
   }
-  const double seconds = core::toSeconds(core::now() - start);
-  const double fps = frames / seconds;
+  const double seconds = core::toSeconds(r.receive_time - first);
+  const double fps = kIntervals / seconds;
   const AravisCounters c = camera.aravisCounters();
   std::printf(
-      "[ measured ] aravis 640x480 @30: %d frames in %.3f s = %.2f frames/s; missing ids %llu, "
-      "completed %llu failed %llu underruns %llu\n",
-      frames, seconds, fps, static_cast<unsigned long long>(gaps), static_cast<unsigned long long>(c.completed),
+      "[ measured ] aravis 640x480 @30: %d frame intervals in %.3f s = %.2f frames/s received; "
+      "missing ids %llu, completed %llu failed %llu underruns %llu\n",
+      kIntervals, seconds, fps, static_cast<unsigned long long>(gaps), static_cast<unsigned long long>(c.completed),
       static_cast<unsigned long long>(c.failed), static_cast<unsigned long long>(c.underruns));
   EXPECT_GE(fps, 29.0);
   EXPECT_LE(fps, 31.5);  // the camera's rate, not a backlog drained at once
-  EXPECT_GE(c.completed, static_cast<std::uint64_t>(frames));
+  EXPECT_GE(c.completed, static_cast<std::uint64_t>(kIntervals + 1));
 }
 
 TEST_F(AravisFake, TimestampsMapCameraClockOntoSteadyClock) {
