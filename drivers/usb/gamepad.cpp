@@ -7,13 +7,13 @@
 
 namespace linenav::usb {
 
-Gamepad::Gamepad(std::unique_ptr<GamepadLink> link, TeleopConfig config)
+Gamepad::Gamepad(std::unique_ptr<GamepadLink> link, TeleopConfig config, std::shared_ptr<TeleopSink> sink)
     : link_(std::move(link)),
       id_(link_->id()),
       model_(requireModel(id_)),
       description_(std::string(name(model_)) + " " + toString(id_) + " " + link_->describe()),
-      writer_state_(config),
-      published_(writer_state_) {
+      published_(sink ? std::move(sink) : std::make_shared<TeleopSink>(Teleop(config))),
+      writer_state_(published_->load()) {
   thread_ = core::startThread({"gamepad", std::nullopt, std::nullopt}, [this](std::stop_token stop) { run(stop); });
 }
 
@@ -23,7 +23,7 @@ Gamepad::~Gamepad() {
 }
 
 TeleopOutput Gamepad::output(core::Timestamp now) const noexcept {
-  return published_.load().output(now);
+  return published_->load().output(now);
 }
 
 GamepadCounters Gamepad::counters() const noexcept {
@@ -53,7 +53,7 @@ void Gamepad::run(std::stop_token stop) {
         const DecodedReport d = decodeReport(model_, std::span<const std::uint8_t>(buffer.data(), r.size));
         if (d.kind == DecodedReport::Kind::State) {
           writer_state_.onReport(d.state, core::now());
-          published_.store(writer_state_);
+          published_->store(writer_state_);
           reports_.fetch_add(1, std::memory_order_relaxed);
         } else if (d.kind == DecodedReport::Kind::NotInput) {
           not_input_.fetch_add(1, std::memory_order_relaxed);
@@ -67,7 +67,7 @@ void Gamepad::run(std::stop_token stop) {
         break;
       case ReadResult::Status::NoDevice:
         writer_state_.onDisconnect();
-        published_.store(writer_state_);
+        published_->store(writer_state_);
         note(r.error.empty() ? "device gone" : r.error);
         running_.store(false, std::memory_order_release);
         return;

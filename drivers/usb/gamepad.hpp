@@ -67,10 +67,17 @@ struct GamepadCounters {
   std::uint64_t read_errors = 0;
 };
 
+// Where a gamepad publishes its Teleop state. Shared by successive Gamepads of one
+// supervisor so the e-stop and release counts survive a re-plug.
+using TeleopSink = Seqlock<Teleop>;
+
 class Gamepad {
  public:
-  // Throws UsbError naming the vendor and product ID when the model is unknown.
-  explicit Gamepad(std::unique_ptr<GamepadLink> link, TeleopConfig config = {});
+  // Throws UsbError naming the vendor and product ID when the model is unknown. With a
+  // sink, the state continues from what the sink holds (its counters) and is published
+  // there (its config applies); otherwise a private one starting from `config`.
+  explicit Gamepad(std::unique_ptr<GamepadLink> link, TeleopConfig config = {},
+                   std::shared_ptr<TeleopSink> sink = nullptr);
   ~Gamepad();
   Gamepad(const Gamepad&) = delete;
   Gamepad& operator=(const Gamepad&) = delete;
@@ -92,8 +99,8 @@ class Gamepad {
   UsbId id_;
   GamepadModel model_;
   std::string description_;
+  std::shared_ptr<TeleopSink> published_;
   Teleop writer_state_;  // owned by the reader thread
-  Seqlock<Teleop> published_;
   std::atomic<std::uint64_t> reports_{0}, not_input_{0}, malformed_{0}, read_errors_{0};
   std::atomic<bool> running_{true};
   // Problem text is written by the reader and read rarely; a seqlock of a fixed buffer.
