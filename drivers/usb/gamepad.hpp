@@ -32,23 +32,25 @@ class Seqlock {
  public:
   explicit Seqlock(const T& initial = T{}) noexcept { store(initial); }
 
+  // Each data word is a release store, so a reader that sees any word of this update
+  // also sees the odd sequence stored before it and retries. (No fences: TSan does not
+  // model them.)
   void store(const T& value) noexcept {
     std::array<std::uint64_t, kWords> words{};
     std::memcpy(words.data(), static_cast<const void*>(&value), sizeof(T));
     const std::uint64_t s = seq_.load(std::memory_order_relaxed);
     seq_.store(s + 1, std::memory_order_relaxed);
-    std::atomic_thread_fence(std::memory_order_release);  // odd sequence visible before the data
-    for (std::size_t i = 0; i < kWords; ++i) data_[i].store(words[i], std::memory_order_relaxed);
+    for (std::size_t i = 0; i < kWords; ++i) data_[i].store(words[i], std::memory_order_release);
     seq_.store(s + 2, std::memory_order_release);
   }
 
+  // Acquire loads of the words keep the re-check of the sequence after them.
   [[nodiscard]] T load() const noexcept {
     std::array<std::uint64_t, kWords> words{};
     for (;;) {
       const std::uint64_t before = seq_.load(std::memory_order_acquire);
-      for (std::size_t i = 0; i < kWords; ++i) words[i] = data_[i].load(std::memory_order_relaxed);
-      std::atomic_thread_fence(std::memory_order_acquire);  // data read before the re-check
-      if ((before & 1) == 0 && seq_.load(std::memory_order_relaxed) == before) break;
+      for (std::size_t i = 0; i < kWords; ++i) words[i] = data_[i].load(std::memory_order_acquire);
+      if ((before & 1) == 0 && seq_.load(std::memory_order_acquire) == before) break;
     }
     T value{};
     std::memcpy(static_cast<void*>(&value), words.data(), sizeof(T));  // T is trivially copyable

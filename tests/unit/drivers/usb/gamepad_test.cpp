@@ -33,18 +33,20 @@ class FakeLink final : public GamepadLink {
 
   ReadResult read(std::span<std::uint8_t> buffer, core::Duration timeout) override {
     std::optional<Step> step;
+    std::optional<Bytes> repeat;
     {
       std::lock_guard lock(mutex_);
       if (!script_.empty()) {
         step = script_.front();
         script_.pop_front();
       }
+      repeat = repeat_;
       ++reads_;
     }
     if (!step) {
-      if (repeat_) {
+      if (repeat) {
         std::this_thread::sleep_for(8ms);  // a HID pad repeating its report
-        step = Step{ReadResult::Status::Ok, *repeat_};
+        step = Step{ReadResult::Status::Ok, *repeat};
       } else {
         std::this_thread::sleep_for(timeout);
         return {};
