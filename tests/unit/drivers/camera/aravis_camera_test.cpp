@@ -30,19 +30,33 @@ bool waitForFreePort() {
   return true;
 }
 
-// Known content per frame: every pixel is a function of (x, y, frame id).
-std::uint8_t patternAt(int x, int y, std::uint64_t id) {
-  return static_cast<std::uint8_t>((x + 3 * y + 7 * static_cast<int>(id % 256)) & 0xff);
-}
-void drawPattern(cv::Mat& frame, std::uint64_t id) {
-  for (int y = 0; y < frame.rows; ++y) {
-    auto* row = frame.ptr<std::uint8_t>(y);
-    for (int x = 0; x < frame.cols; ++x) row[x] = patternAt(x, y, id);
+// Known content per frame: pixel (x, y) of frame `id` is (x + 3 y + 7 id) mod 256. Drawn
+// with a lookup table over a fixed base image (OpenCV's optimised LUT), so the fake
+// camera's thread spends well under a millisecond per frame even in sanitizer builds.
+cv::Mat patternBase(int w, int h) {
+  cv::Mat base(h, w, CV_8UC1);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) base.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>((x + 3 * y) & 0xff);
   }
+  return base;
+}
+void drawPatternInto(const cv::Mat& base, cv::Mat& frame, std::uint64_t id) {
+  cv::Mat lut(1, 256, CV_8UC1);
+  for (int v = 0; v < 256; ++v)
+    lut.at<std::uint8_t>(v) = static_cast<std::uint8_t>((v + 7 * static_cast<int>(id % 256)) & 0xff);
+  cv::LUT(base, lut, frame);
+}
+// For the fake camera's thread: its own base, built once per size.
+void drawPattern(cv::Mat& frame, std::uint64_t id) {
+  thread_local cv::Mat base;
+  if (base.cols != frame.cols || base.rows != frame.rows) base = patternBase(frame.cols, frame.rows);
+  drawPatternInto(base, frame, id);
 }
 cv::Mat expectedPattern(int w, int h, std::uint64_t id) {
   cv::Mat m(h, w, CV_8UC1);
-  drawPattern(m, id);
+  drawPatternInto(patternBase(w, h), m, id);
+  // Spot-check the table against the definition so the test cannot agree with itself.
+  EXPECT_EQ(m.at<std::uint8_t>(h - 1, w - 1), static_cast<std::uint8_t>((w - 1 + 3 * (h - 1) + 7 * (id % 256)) & 0xff));
   return m;
 }
 
