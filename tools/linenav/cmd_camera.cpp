@@ -1,7 +1,8 @@
 // `linenav camera ...`: bring-up of a camera by the same address the daemon's config uses.
 //   linenav camera info DEVICE                 what the device is and what it negotiated
 //   linenav camera grab DEVICE --out f.png     grab frames, save the last, print frames/s
-//   linenav camera fake-gige                   serve a test pattern as a GigE Vision camera
+//   linenav camera fake-gige [--source URI]    serve a test pattern, or another camera's
+//                                              frames (sim:WORLD), as a GigE Vision camera
 #include <CLI/CLI.hpp>
 #include <csignal>
 #include <cstdio>
@@ -122,26 +123,46 @@ int runGrab(const CameraArgs& a) {
 
 volatile std::sig_atomic_t g_stop = 0;
 
-int runFakeGige(const camera::FakeGigeOptions& options, double seconds) {
-  // A moving diagonal ramp with a bright bar, so a viewer sees motion and a grab can be
-  // checked by eye.
-  camera::FakeGigeCamera fake(options, [](cv::Mat& f, std::uint64_t id) {
-    for (int y = 0; y < f.rows; ++y) {
-      auto* row = f.ptr<std::uint8_t>(y);
-      for (int x = 0; x < f.cols; ++x) row[x] = static_cast<std::uint8_t>((x + y + static_cast<int>(id)) & 0xff);
-    }
-    const int bar = static_cast<int>(id * 4 % static_cast<std::uint64_t>(std::max(1, f.cols - 8)));
-    f.colRange(bar, bar + 8).setTo(cv::Scalar(255));
-  });
-  std::printf("fake GigE Vision camera serial %s on %s (open it as aravis:%s); %s\n", options.serial.c_str(),
-              options.address.c_str(), options.address.c_str(),
-              seconds > 0 ? ("serving for " + std::to_string(seconds) + " s").c_str() : "Ctrl-C to stop");
+int runFakeGige(camera::FakeGigeOptions options, const std::string& source_uri, double seconds) {
+  camera::FrameSource source;
+  std::shared_ptr<std::atomic<std::uint64_t>> misses;
+  std::string what = "a moving test pattern";
+  if (!source_uri.empty()) {
+    // Frames of another camera (sim:WORLD, replay:DIR, ...) re-served over GigE Vision.
+    camera::OpenOptions open;
+    open.width = options.width;
+    open.height = options.height;
+    open.fps = options.fps;
+    std::shared_ptr<camera::Camera> cam = camera::openCamera(source_uri, open);
+    options.width = cam->intrinsics().width;
+    options.height = cam->intrinsics().height;
+    misses = std::make_shared<std::atomic<std::uint64_t>>(0);
+    source = camera::frameSourceFrom(cam, std::chrono::milliseconds(200), misses);
+    what = cam->describe();
+  } else {
+    // A moving diagonal ramp with a bright bar, so a viewer sees motion and a grab can be
+    // checked by eye.
+    source = [](cv::Mat& f, std::uint64_t id) {
+      for (int y = 0; y < f.rows; ++y) {
+        auto* row = f.ptr<std::uint8_t>(y);
+        for (int x = 0; x < f.cols; ++x) row[x] = static_cast<std::uint8_t>((x + y + static_cast<int>(id)) & 0xff);
+      }
+      const int bar = static_cast<int>(id * 4 % static_cast<std::uint64_t>(std::max(1, f.cols - 8)));
+      f.colRange(bar, bar + 8).setTo(cv::Scalar(255));
+    };
+  }
+  camera::FakeGigeCamera fake(options, source);
+  std::printf("fake GigE Vision camera serial %s on %s (open it as aravis:%s) serving %s; %s\n", options.serial.c_str(),
+              options.address.c_str(), options.address.c_str(), what.c_str(),
+              seconds > 0 ? ("for " + std::to_string(seconds) + " s").c_str() : "Ctrl-C to stop");
   std::fflush(stdout);
   std::signal(SIGINT, [](int) { g_stop = 1; });
   std::signal(SIGTERM, [](int) { g_stop = 1; });
   const core::Timestamp end = core::now() + core::fromSeconds(seconds);
   while (g_stop == 0 && (seconds <= 0 || core::now() < end)) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  std::printf("served %llu frames\n", static_cast<unsigned long long>(fake.framesServed()));
+  std::printf("served %llu frames", static_cast<unsigned long long>(fake.framesServed()));
+  if (misses) std::printf(", %llu sent black (source late)", static_cast<unsigned long long>(misses->load()));
+  std::printf("\n");
   return 0;
 }
 
@@ -171,15 +192,18 @@ void register_camera(CLI::App& app) {
 
   static camera::FakeGigeOptions fake_options;
   static double fake_seconds = 0.0;
-  CLI::App* fake = group.add_subcommand("fake-gige", "Serve a moving test pattern as a GigE Vision camera");
+  static std::string fake_source;
+  CLI::App* fake =
+      group.add_subcommand("fake-gige", "Serve a test pattern or another camera's frames as a GigE Vision camera");
   fake->add_option("--address", fake_options.address, "interface address or name")->capture_default_str();
   fake->add_option("--serial", fake_options.serial, "serial number")->capture_default_str();
   fake->add_option("--width", fake_options.width, "initial width")->capture_default_str();
   fake->add_option("--height", fake_options.height, "initial height")->capture_default_str();
   fake->add_option("--fps", fake_options.fps, "initial frame rate")->capture_default_str();
   fake->add_option("--seconds", fake_seconds, "stop after this long (0 = until Ctrl-C)")->capture_default_str();
+  fake->add_option("--source", fake_source, "serve this camera's frames (e.g. sim:WORLD) instead of a test pattern");
   fake->callback([] {
-    const int rc = runFakeGige(fake_options, fake_seconds);
+    const int rc = runFakeGige(fake_options, fake_source, fake_seconds);
     if (rc != 0) exitWith(rc);
   });
 }
