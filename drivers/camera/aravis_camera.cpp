@@ -172,6 +172,45 @@ struct AravisCamera::Device {
   ~Device() { close(true); }
 };
 
+// Destroys dead connections on its own thread, in order.
+struct AravisCamera::Reaper {
+  std::mutex mutex;
+  std::condition_variable_any wake;
+  std::vector<std::unique_ptr<Device>> queue;
+  std::jthread thread{[this](std::stop_token stop) {
+    for (;;) {
+      std::vector<std::unique_ptr<Device>> batch;
+      {
+        std::unique_lock lock(mutex);
+        wake.wait(lock, stop, [this] { return !queue.empty(); });
+        batch.swap(queue);
+      }
+      if (batch.empty() && stop.stop_requested()) return;
+      for (auto& d : batch) {
+        d->close(false);  // no stop command: the device is not answering
+        d.reset();
+      }
+    }
+  }};
+
+  void bury(std::unique_ptr<Device> device) {
+    {
+      std::lock_guard lock(mutex);
+      queue.push_back(std::move(device));
+    }
+    wake.notify_one();
+  }
+  ~Reaper() {
+    thread.request_stop();
+    thread.join();  // finishes what is queued
+  }
+};
+
+struct AravisCamera::Opened {
+  std::unique_ptr<Device> device;
+  Settings settings;
+};
+
 AravisConfig parseAravisUri(const std::string& uri, const OpenOptions& options) {
   const CameraUri parsed = parseCameraUri(uri);
   if (parsed.scheme != "aravis") throw CameraError("camera address '" + uri + "': not an aravis: address");
@@ -225,14 +264,13 @@ AravisCamera::AravisCamera(AravisConfig config) : config_(std::move(config)) {
     intrinsics_.width = config_.width;
     intrinsics_.height = config_.height;
   }
-  connect();
+  adopt(openDevice());
   if (!config_.calibration.empty()) {
     if (intrinsics_.width != settings_.width || intrinsics_.height != settings_.height) {
       const std::string what = prefix(config_) + config_.calibration + ": calibrated for " +
                                std::to_string(intrinsics_.width) + "x" + std::to_string(intrinsics_.height) +
                                " but the camera delivers " + std::to_string(settings_.width) + "x" +
                                std::to_string(settings_.height);
-      disconnect();
       throw CameraError(what);
     }
     if (config_.undistort) {
@@ -246,10 +284,15 @@ AravisCamera::AravisCamera(AravisConfig config) : config_(std::move(config)) {
 }
 
 AravisCamera::~AravisCamera() {
-  disconnect();
+  if (reconnector_.joinable()) {
+    reconnector_.request_stop();
+    reconnector_.join();
+  }
+  device_.reset();  // Device's destructor stops acquisition and releases the camera
+  reaper_.reset();  // waits for any dead connection still being torn down
 }
 
-void AravisCamera::connect() {
+AravisCamera::Opened AravisCamera::openDevice() const {
   Gerr e;
   auto dev = std::make_unique<Device>(static_cast<std::size_t>(config_.buffers));
   const std::optional<std::string> name = openableName(config_.address);
@@ -423,23 +466,56 @@ void AravisCamera::connect() {
   throwIf(e, config_, "start acquisition");
   dev->acquiring = true;
 
-  settings_ = s;
-  device_ = std::move(dev);
+  return Opened{std::move(dev), s};
+}
+
+void AravisCamera::adopt(Opened&& opened) {
+  settings_ = opened.settings;
+  device_ = std::move(opened.device);
   lost_ = false;
   lost_reason_.clear();
   last_frame_ = core::now();
-  clock_offset_ns_.reset();
+  clock_offset_ns_.reset();  // a reopened camera may have reset its clock
 }
 
-void AravisCamera::disconnect() noexcept {
-  if (!device_) return;
+void AravisCamera::accumulateCounters() noexcept {
+  if (!device_ || device_->stream == nullptr) return;
   guint64 completed = 0, failures = 0, underruns = 0;
-  if (device_->stream != nullptr) arv_stream_get_statistics(device_->stream, &completed, &failures, &underruns);
+  arv_stream_get_statistics(device_->stream, &completed, &failures, &underruns);
   base_counters_.completed += completed;
   base_counters_.failed += failures;
   base_counters_.underruns += underruns;
-  device_->close(!lost_);
-  device_.reset();
+}
+
+void AravisCamera::startReconnecting() {
+  accumulateCounters();
+  {
+    std::lock_guard lock(reconnect_mutex_);
+    reconnected_.reset();
+    reconnect_error_.clear();
+  }
+  // Tearing the dead connection down can take seconds (Aravis waits through GVCP retries to
+  // release control); it happens on the reaper's thread while reopening goes ahead.
+  if (!reaper_) reaper_ = std::make_unique<Reaper>();
+  reaper_->bury(std::move(device_));
+  reconnector_ = std::jthread([this](std::stop_token stop) {
+    std::condition_variable_any pause;
+    std::mutex pause_mutex;
+    while (!stop.stop_requested()) {
+      try {
+        auto opened = std::make_unique<Opened>(openDevice());
+        std::lock_guard lock(reconnect_mutex_);
+        reconnected_ = std::move(opened);
+        reconnect_cv_.notify_all();
+        return;
+      } catch (const CameraError& e) {
+        std::lock_guard lock(reconnect_mutex_);
+        reconnect_error_ = e.what();
+      }
+      std::unique_lock lock(pause_mutex);
+      pause.wait_for(lock, stop, config_.reconnect_interval, [] { return false; });
+    }
+  });
 }
 
 AravisCounters AravisCamera::aravisCounters() const {
@@ -464,29 +540,23 @@ GrabResult AravisCamera::grab(cv::Mat& out, core::Duration timeout) {
   const core::Timestamp deadline = core::now() + timeout;
 
   if (lost_) {
-    // Reconnection, paced so a dead camera is not hammered.
-    for (;;) {
-      const core::Timestamp t = core::now();
-      if (t - last_reconnect_attempt_ >= config_.reconnect_interval) {
-        last_reconnect_attempt_ = t;
-        disconnect();
-        try {
-          connect();
-          ++base_counters_.reconnects;
-          break;
-        } catch (const CameraError& e) {
-          lost_reason_ = e.what();
-        }
-      }
-      const core::Timestamp next = last_reconnect_attempt_ + config_.reconnect_interval;
-      if (next >= deadline) {
-        core::sleepUntil(deadline);
-        r.status = GrabResult::Status::Lost;
-        r.error = lost_reason_;
-        return r;
-      }
-      core::sleepUntil(next);
+    // The reconnect thread works; wait for it at most until the deadline.
+    std::unique_ptr<Opened> opened;
+    std::string why;
+    {
+      std::unique_lock lock(reconnect_mutex_);
+      reconnect_cv_.wait_until(lock, deadline, [this] { return reconnected_ != nullptr; });
+      opened = std::move(reconnected_);
+      why = reconnect_error_;
     }
+    if (!opened) {
+      r.status = GrabResult::Status::Lost;
+      r.error = why.empty() ? lost_reason_ : lost_reason_ + "; reconnecting: " + why;
+      return r;
+    }
+    reconnector_.join();  // it returned after handing over
+    adopt(std::move(*opened));
+    ++base_counters_.reconnects;
   }
 
   for (;;) {
@@ -498,9 +568,9 @@ GrabResult AravisCamera::grab(cv::Mat& out, core::Duration timeout) {
           prefix(config_) + (device_->control_lost.load()
                                  ? "control channel lost"
                                  : "no frame for " + std::to_string(core::toSeconds(t - last_frame_)) + " s");
-      last_reconnect_attempt_ = t;  // the teardown and first retry happen on a later grab
       r.status = GrabResult::Status::Lost;
       r.error = lost_reason_;
+      startReconnecting();
       return r;
     }
     if (t >= deadline) {

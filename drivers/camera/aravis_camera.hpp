@@ -8,8 +8,12 @@
 //   rate so it follows clock skew); receive_time is the steady time at which Aravis finished
 //   assembling the frame. capture_time <= receive_time always.
 // - A stream that delivers no complete frame for `lost_after` is reported Lost at once (the
-//   robot must stop); each later grab() tries to reopen the camera by its address and
-//   returns frames again once it is back. `reconnects` counts the successes.
+//   robot must stop). A background thread then tears the dead connection down and keeps
+//   reopening the camera by its address every `reconnect_interval` (each attempt on a
+//   vanished GigE device blocks for Aravis's GVCP retries, ~2.5 s, which is why it is not
+//   done in grab()); grab() keeps returning Lost within its timeout until the camera is
+//   back, then frames again. `reconnects` counts the successes.
+// - One thread uses the camera: grab(), counters() and describe() are not synchronised.
 // - Counters: completed / failed buffers and pool underruns as Aravis counts them, plus our
 //   grab timeouts.
 // Buffers: a pool of `buffers` payload-sized ArvBuffers allocated at start; each is pushed
@@ -17,10 +21,13 @@
 #pragma once
 
 #include <atomic>
+#include <condition_variable>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "linenav/drivers/camera/calibration.hpp"
@@ -87,8 +94,12 @@ class AravisCamera final : public Camera {
   struct Device;  // the Aravis objects of one connection (aravis_camera.cpp)
 
  private:
-  void connect();
-  void disconnect() noexcept;
+  struct Opened;
+  struct Reaper;
+  [[nodiscard]] Opened openDevice() const;  // reads only config_: safe on the reconnect thread
+  void adopt(Opened&& opened);
+  void accumulateCounters() noexcept;
+  void startReconnecting();
   [[nodiscard]] bool streamIsLost(core::Timestamp now) const;
 
   AravisConfig config_;
@@ -101,7 +112,13 @@ class AravisCamera final : public Camera {
   bool lost_ = false;
   std::string lost_reason_;
   core::Timestamp last_frame_{};
-  core::Timestamp last_reconnect_attempt_{};
+  // Reconnection (off the frame path): the worker leaves its result here.
+  std::mutex reconnect_mutex_;
+  std::condition_variable reconnect_cv_;
+  std::unique_ptr<Opened> reconnected_;  // guarded by reconnect_mutex_
+  std::string reconnect_error_;          // guarded by reconnect_mutex_
+  std::jthread reconnector_;
+  std::unique_ptr<Reaper> reaper_;
   // Camera-to-steady offset (ns) and when it was last updated.
   std::optional<std::int64_t> clock_offset_ns_;
   core::Timestamp clock_offset_at_{};

@@ -214,8 +214,24 @@ TEST_F(AravisFake, LossIsReportedWithinOneSecondAndTheCameraIsReacquired) {
   EXPECT_FALSE(r.error.empty());
   EXPECT_EQ(camera.aravisCounters().losses, 1U);
 
-  // While it is away, grabs keep saying Lost (the robot stays stopped).
-  EXPECT_EQ(camera.grab(out, 200ms).status, GrabResult::Status::Lost);
+  // While it is away, grabs keep saying Lost (the robot stays stopped), each within its
+  // timeout although every reopening attempt blocks for seconds.
+  for (int i = 0; i < 3; ++i) {
+    const auto before = core::now();
+    EXPECT_EQ(camera.grab(out, 200ms).status, GrabResult::Status::Lost);
+    EXPECT_LT(core::now() - before, 400ms);
+  }
+
+  // A failed reopening attempt shows up in the reason.
+  bool attempt_reported = false;
+  const auto away = core::now();
+  while (!attempt_reported && core::now() - away < 8s) {
+    r = camera.grab(out, 200ms);
+    ASSERT_EQ(r.status, GrabResult::Status::Lost);
+    attempt_reported = r.error.find("reconnecting:") != std::string::npos;
+  }
+  std::printf("[ measured ] while away: %s\n", r.error.c_str());
+  EXPECT_TRUE(attempt_reported);
 
   // It comes back: a later grab reconnects and frames are exact again.
   ASSERT_TRUE(waitForFreePort());
