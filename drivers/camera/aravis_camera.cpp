@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -665,6 +666,15 @@ std::string AravisCamera::describe() const {
     << (settings_.gain_auto ? std::string("auto") : cv::format("%.1f", settings_.gain_db));
   if (settings_.gige) {
     o << ", GigE packet " << settings_.packet_size << " B, socket buffer " << settings_.socket_buffer_bytes << " B";
+    // Linux silently caps SO_RCVBUF at net.core.rmem_max for unprivileged processes.
+    long rmem_max = 0;
+    if (std::FILE* f = std::fopen("/proc/sys/net/core/rmem_max", "r")) {
+      if (std::fscanf(f, "%ld", &rmem_max) != 1) rmem_max = 0;
+      std::fclose(f);
+    }
+    if (rmem_max > 0 && rmem_max < settings_.socket_buffer_bytes) {
+      o << " requested, kernel caps it at net.core.rmem_max = " << rmem_max << " B";
+    }
   }
   o << ", " << config_.buffers << " buffers";
   if (undistorter_) o << ", undistorted";
