@@ -23,6 +23,7 @@ class Seqlock {
 
  public:
   Seqlock() noexcept { store(T{}); }
+  explicit Seqlock(const T& initial) noexcept { store(initial); }
 
   // Writer only.
   void store(const T& value) noexcept {

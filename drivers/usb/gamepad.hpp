@@ -17,50 +17,14 @@
 #include <thread>
 #include <type_traits>
 
+#include "linenav/core/seqlock.hpp"
 #include "linenav/drivers/usb/gamepad_link.hpp"
 #include "linenav/drivers/usb/teleop.hpp"
 
 namespace linenav::usb {
 
-// Single-writer seqlock over a trivially copyable value, stored as relaxed atomic words so
-// concurrent copies are not data races.
-template <typename T>
-class Seqlock {
-  static_assert(std::is_trivially_copyable_v<T>);
-  static constexpr std::size_t kWords = (sizeof(T) + sizeof(std::uint64_t) - 1) / sizeof(std::uint64_t);
-
- public:
-  explicit Seqlock(const T& initial = T{}) noexcept { store(initial); }
-
-  // Each data word is a release store, so a reader that sees any word of this update
-  // also sees the odd sequence stored before it and retries. (No fences: TSan does not
-  // model them.)
-  void store(const T& value) noexcept {
-    std::array<std::uint64_t, kWords> words{};
-    std::memcpy(words.data(), static_cast<const void*>(&value), sizeof(T));
-    const std::uint64_t s = seq_.load(std::memory_order_relaxed);
-    seq_.store(s + 1, std::memory_order_relaxed);
-    for (std::size_t i = 0; i < kWords; ++i) data_[i].store(words[i], std::memory_order_release);
-    seq_.store(s + 2, std::memory_order_release);
-  }
-
-  // Acquire loads of the words keep the re-check of the sequence after them.
-  [[nodiscard]] T load() const noexcept {
-    std::array<std::uint64_t, kWords> words{};
-    for (;;) {
-      const std::uint64_t before = seq_.load(std::memory_order_acquire);
-      for (std::size_t i = 0; i < kWords; ++i) words[i] = data_[i].load(std::memory_order_acquire);
-      if ((before & 1) == 0 && seq_.load(std::memory_order_acquire) == before) break;
-    }
-    T value{};
-    std::memcpy(static_cast<void*>(&value), words.data(), sizeof(T));  // T is trivially copyable
-    return value;
-  }
-
- private:
-  std::atomic<std::uint64_t> seq_{0};
-  std::array<std::atomic<std::uint64_t>, kWords> data_{};
-};
+// The project's single-writer snapshot (core/seqlock.hpp).
+using core::Seqlock;
 
 struct GamepadCounters {
   std::uint64_t reports = 0;    // decoded input reports

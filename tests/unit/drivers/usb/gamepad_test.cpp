@@ -181,32 +181,5 @@ TEST(Gamepad, UnknownModelNamesVendorAndProduct) {
   }
 }
 
-TEST(Seqlock, ReadersNeverSeeATornValue) {
-  struct Pair {
-    std::uint64_t a = 0, b = 0, c = 0;
-  };
-  Seqlock<Pair> lock;
-  std::atomic<bool> done{false};
-  std::uint64_t written = 0;
-  std::thread writer([&] {
-    const auto until = core::now() + 100ms;
-    while (core::now() < until) {
-      ++written;
-      lock.store({written, written * 3, written * 7});
-    }
-    done = true;
-  });
-  std::uint64_t torn = 0, reads = 0;
-  while (!done) {
-    const Pair p = lock.load();
-    if (p.b != p.a * 3 || p.c != p.a * 7) ++torn;
-    ++reads;
-  }
-  writer.join();
-  EXPECT_EQ(torn, 0U) << "of " << reads << " reads";
-  EXPECT_GT(reads, 1000U);
-  EXPECT_EQ(lock.load().a, written);
-}
-
 }  // namespace
 }  // namespace linenav::usb
