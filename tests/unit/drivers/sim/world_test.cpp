@@ -1,0 +1,161 @@
+// World files: the shipped worlds have the promised shape, and bad files are refused with
+// errors that name the file, the line and the field.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "linenav/core/yaml_reader.hpp"
+#include "linenav/drivers/sim/world.hpp"
+
+namespace linenav::sim {
+namespace {
+
+std::string errorOf(const std::string& text) {
+  try {
+    (void)loadWorldFromString(text, "bad.yaml");
+  } catch (const core::ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+const char* kMinimal = R"(name: tiny
+walls:
+  - {from: {x: 0, y: 0}, to: {x: 4, y: 0}}
+floors:
+  - {min: {x: 0, y: -1}, max: {x: 4, y: 1}}
+path:
+  waypoints:
+    - {x: 0.5, y: 0}
+    - {x: 3.5, y: 0}
+)";
+
+TEST(World, CorridorIsLongNarrowAndTurnsTwice) {
+  const WorldDesc world = loadWorld(findWorld("corridor"));
+  const Scene scene = buildScene(world);
+  EXPECT_GE(scene.path.length(), 32.0);
+  ASSERT_EQ(scene.path.waypoints().size(), 4u);
+  int corners = 0;
+  for (double s = 0.0; s <= scene.path.length(); s += 0.05) corners += scene.path.distanceToCorner(s) < 0.025;
+  EXPECT_EQ(corners, 2);
+  // About 2 m wide: the centre line is 1 m from the nearest wall on straight parts.
+  for (double s : {3.0, 10.0, 17.0, 25.0}) {
+    const Eigen::Vector2d p = scene.path.pointAt(s);
+    Scene walls_only = scene;
+    std::erase_if(walls_only.obstacles, [](const Segment2& o) { return o.what.rfind("wall", 0) != 0; });
+    EXPECT_NEAR(clearance(walls_only, p), 1.0, 0.05) << "at " << s << " m";
+  }
+  int doors = 0, posters = 0, lights = 0;
+  for (const Patch& p : scene.patches) {
+    doors += p.tag == "door" || p.tag == "door_open";
+    posters += p.tag == "poster";
+    lights += p.tag.rfind("light:", 0) == 0;
+  }
+  EXPECT_GE(doors, 10);
+  EXPECT_GE(posters, 20);
+  EXPECT_GE(lights, 10);
+}
+
+TEST(World, RoomIsSixByEightWithFurnitureTableAndPillar) {
+  const WorldDesc world = loadWorld(findWorld("room"));
+  double min_x = 1e9, max_x = -1e9, min_y = 1e9, max_y = -1e9;
+  for (const WallDesc& w : world.walls) {
+    for (const Eigen::Vector2d& p : {w.from, w.to}) {
+      min_x = std::min(min_x, p.x());
+      max_x = std::max(max_x, p.x());
+      min_y = std::min(min_y, p.y());
+      max_y = std::max(max_y, p.y());
+    }
+  }
+  EXPECT_DOUBLE_EQ(max_x - min_x, 8.0);
+  EXPECT_DOUBLE_EQ(max_y - min_y, 6.0);
+  int tables = 0, pillars = 0, boxes = 0;
+  for (const BoxDesc& b : world.boxes) {
+    tables += b.kind == "table";
+    pillars += b.kind == "pillar";
+    boxes += b.kind == "box";
+  }
+  EXPECT_EQ(tables, 1);
+  EXPECT_EQ(pillars, 1);
+  EXPECT_GE(boxes, 3);
+}
+
+TEST(World, TaughtPathsKeepClearOfEveryObstacle) {
+  for (const char* name : {"corridor", "room"}) {
+    const Scene scene = buildScene(loadWorld(findWorld(name)));
+    for (double s = 0.0; s <= scene.path.length(); s += 0.1) {
+      const Eigen::Vector2d p = scene.path.pointAt(s);
+      EXPECT_FALSE(checkCollision(scene, {p.x(), p.y(), 0.0}).has_value()) << name << " at " << s << " m";
+    }
+  }
+}
+
+TEST(World, CollisionNamesTheWallTouched) {
+  const Scene scene = buildScene(loadWorldFromString(kMinimal, "tiny.yaml"));
+  const auto hit = checkCollision(scene, {2.0, 0.2, 0.0});
+  ASSERT_TRUE(hit.has_value());
+  EXPECT_EQ(hit->what, "wall 0");
+  EXPECT_NEAR(hit->distance, 0.2, 1e-12);
+  EXPECT_FALSE(checkCollision(scene, {2.0, 0.3, 0.0}).has_value());
+}
+
+TEST(World, PathProjectionGivesSignedLateralDeviation) {
+  const Path path({{0, 0}, {10, 0}, {10, 10}});
+  const auto left = path.project({4.0, 0.3});
+  EXPECT_NEAR(left.along, 4.0, 1e-12);
+  EXPECT_NEAR(left.lateral, 0.3, 1e-12);
+  const auto right = path.project({10.2, 5.0});
+  EXPECT_NEAR(right.along, 15.0, 1e-12);
+  EXPECT_NEAR(right.lateral, -0.2, 1e-12);
+  EXPECT_NEAR(right.heading, M_PI / 2, 1e-12);
+  EXPECT_DOUBLE_EQ(path.length(), 20.0);
+}
+
+TEST(WorldErrors, MissingKeyNamesFileAndField) {
+  const std::string e = errorOf("name: x\nfloors: []\npath: {waypoints: [{x: 0, y: 0}, {x: 1, y: 0}]}\n");
+  EXPECT_NE(e.find("bad.yaml"), std::string::npos) << e;
+  EXPECT_NE(e.find("walls"), std::string::npos) << e;
+}
+
+TEST(WorldErrors, UnknownTextureNamesTheLineAndKey) {
+  std::string text = kMinimal;
+  text.replace(text.find("{x: 4, y: 0}}"), 13, "{x: 4, y: 0}, texture: marble}");
+  const std::string e = errorOf(text);
+  EXPECT_NE(e.find("bad.yaml:3"), std::string::npos) << e;
+  EXPECT_NE(e.find("walls[0].texture = marble"), std::string::npos) << e;
+}
+
+TEST(WorldErrors, TypoInKeyIsAnUnknownKey) {
+  std::string text = kMinimal;
+  text.replace(text.find("name: tiny"), 10, "name: tiny\nwall_hieght: 3");
+  const std::string e = errorOf(text);
+  EXPECT_NE(e.find("wall_hieght: unknown key"), std::string::npos) << e;
+}
+
+TEST(WorldErrors, ItemThatDoesNotFitOnItsWallIsRefused) {
+  std::string text = kMinimal;
+  text.replace(text.find("{x: 4, y: 0}}"), 13, "{x: 4, y: 0}, items: [{kind: door, at: 3.9}]}");
+  const std::string e = errorOf(text);
+  EXPECT_NE(e.find("walls[0].items[0].at"), std::string::npos) << e;
+  EXPECT_NE(e.find("does not fit"), std::string::npos) << e;
+}
+
+TEST(WorldErrors, PathNeedsTwoWaypoints) {
+  std::string text = kMinimal;
+  text.erase(text.find("    - {x: 3.5, y: 0}\n"));
+  const std::string e = errorOf(text);
+  EXPECT_NE(e.find("path.waypoints: need at least 2 waypoints"), std::string::npos) << e;
+}
+
+TEST(WorldErrors, UnknownWorldNameListsWhereItLooked) {
+  try {
+    (void)findWorld("no_such_world");
+    FAIL() << "expected an error";
+  } catch (const core::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("conf/worlds/no_such_world.yaml"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace linenav::sim
