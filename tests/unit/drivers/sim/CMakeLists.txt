@@ -1,3 +1,11 @@
 linenav_add_gtest(NAME sim_tests LABELS sim
   SOURCES world_test.cpp kinematics_test.cpp renderer_test.cpp edge_drawing_test.cpp
   DEPS linenav::sim opencv_ximgproc)
+# The simulated and replay cameras and recordings live in drivers/camera; their tests sit in
+# tests/unit/drivers/camera (sim_*, replay_*, recording_*) and are built here so the
+# camera test folder stays free for the other camera drivers.
+linenav_add_gtest(NAME sim_camera_tests LABELS "sim;camera"
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/../camera/recording_test.cpp
+          ${CMAKE_CURRENT_SOURCE_DIR}/../camera/sim_camera_test.cpp
+          ${CMAKE_CURRENT_SOURCE_DIR}/../camera/replay_camera_test.cpp
+  DEPS linenav::camera linenav::sim)

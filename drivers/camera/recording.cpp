@@ -1,0 +1,250 @@
+// Recording writer and reader; see recording.hpp for the format.
+#include "linenav/drivers/camera/recording.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <sstream>
+
+#include "linenav/core/yaml_reader.hpp"
+
+namespace linenav::camera {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr const char* kHeader = "frame,capture_ns,odom_x,odom_y,odom_theta,v,omega,gt_x,gt_y,gt_theta";
+constexpr const char* kFieldNames[] = {"frame", "capture_ns", "odom_x", "odom_y", "odom_theta",
+                                       "v",     "omega",      "gt_x",   "gt_y",   "gt_theta"};
+
+std::string isoNow() {
+  const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+std::string num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+std::vector<std::string> splitCsv(const std::string& line) {
+  std::vector<std::string> out;
+  std::string field;
+  std::stringstream in(line);
+  while (std::getline(in, field, ',')) out.push_back(field);
+  if (!line.empty() && line.back() == ',') out.emplace_back();
+  return out;
+}
+
+}  // namespace
+
+std::string framePath(const std::string& dir, std::int64_t frame) {
+  char name[32];
+  std::snprintf(name, sizeof name, "%06lld.png", static_cast<long long>(frame));
+  return (fs::path(dir) / "frames" / name).string();
+}
+
+RecordingWriter::RecordingWriter(std::string dir) : dir_(std::move(dir)) {
+  if (fs::exists(fs::path(dir_) / "recording.yaml") || fs::exists(fs::path(dir_) / "index.csv")) {
+    throw RecordingError(dir_ + ": already holds a recording; choose another directory");
+  }
+  std::error_code ec;
+  fs::create_directories(fs::path(dir_) / "frames", ec);
+  if (ec) throw RecordingError(dir_ + ": cannot create the recording directory: " + ec.message());
+  index_.open(fs::path(dir_) / "index.csv");
+  if (!index_) throw RecordingError(dir_ + "/index.csv: cannot create");
+  index_ << kHeader << '\n';
+}
+
+void RecordingWriter::write(const cv::Mat& image, RecordingRow row) {
+  if (finished_) throw RecordingError(dir_ + ": recording already finished");
+  row.frame = next_;
+  const std::string path = framePath(dir_, row.frame);
+  if (!cv::imwrite(path, image, {cv::IMWRITE_PNG_COMPRESSION, 1})) throw RecordingError(path + ": cannot write frame");
+  index_ << row.frame << ',' << row.capture_ns << ',' << num(row.odometry.x) << ',' << num(row.odometry.y) << ','
+         << num(row.odometry.theta) << ',' << num(row.v) << ',' << num(row.omega) << ',';
+  if (row.ground_truth) {
+    index_ << num(row.ground_truth->x) << ',' << num(row.ground_truth->y) << ',' << num(row.ground_truth->theta);
+  } else {
+    index_ << ",,";
+  }
+  index_ << '\n';
+  if (!index_) throw RecordingError(dir_ + "/index.csv: write failed");
+  ++next_;
+}
+
+void RecordingWriter::finish(RecordingMeta meta) {
+  if (finished_) throw RecordingError(dir_ + ": recording already finished");
+  index_.flush();
+  index_.close();
+  if (!index_) throw RecordingError(dir_ + "/index.csv: write failed");
+  meta.frames = next_;
+  if (meta.date.empty()) meta.date = isoNow();
+  YAML::Emitter y;
+  y << YAML::BeginMap;
+  y << YAML::Key << "format" << YAML::Value << meta.format;
+  y << YAML::Key << "source" << YAML::Value << meta.source;
+  y << YAML::Key << "world" << YAML::Value << meta.world;
+  y << YAML::Key << "seed" << YAML::Value << meta.seed;
+  y << YAML::Key << "frames" << YAML::Value << meta.frames;
+  y << YAML::Key << "rate_hz" << YAML::Value << meta.rate_hz;
+  y << YAML::Key << "date" << YAML::Value << meta.date;
+  y << YAML::Key << "perturb" << YAML::Value << meta.perturb;
+  y << YAML::Key << "resolution" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "width"
+    << YAML::Value << meta.intrinsics.width << YAML::Key << "height" << YAML::Value << meta.intrinsics.height
+    << YAML::EndMap;
+  y << YAML::Key << "intrinsics" << YAML::Value << YAML::BeginMap;
+  y << YAML::Key << "fx" << YAML::Value << meta.intrinsics.fx << YAML::Key << "fy" << YAML::Value << meta.intrinsics.fy;
+  y << YAML::Key << "cx" << YAML::Value << meta.intrinsics.cx << YAML::Key << "cy" << YAML::Value << meta.intrinsics.cy;
+  y << YAML::Key << "distortion" << YAML::Value << YAML::Flow << YAML::BeginMap;
+  const char* names[5] = {"k1", "k2", "p1", "p2", "k3"};
+  for (std::size_t i = 0; i < 5; ++i) y << YAML::Key << names[i] << YAML::Value << meta.intrinsics.distortion[i];
+  y << YAML::EndMap << YAML::EndMap;
+  y << YAML::Key << "camera" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "height" << YAML::Value
+    << meta.camera_height << YAML::Key << "delta" << YAML::Value << meta.camera_delta << YAML::Key << "tilt"
+    << YAML::Value << meta.camera_tilt << YAML::EndMap;
+  y << YAML::EndMap;
+  const fs::path tmp = fs::path(dir_) / "recording.yaml.tmp";
+  {
+    std::ofstream out(tmp);
+    out << "# linenav recording metadata, written when the recording finished\n" << y.c_str() << '\n';
+    out.flush();
+    if (!out) throw RecordingError(tmp.string() + ": write failed");
+  }
+  std::error_code ec;
+  fs::rename(tmp, fs::path(dir_) / "recording.yaml", ec);
+  if (ec) throw RecordingError(dir_ + "/recording.yaml: cannot rename into place: " + ec.message());
+  finished_ = true;
+}
+
+RecordingReader::RecordingReader(std::string dir) : dir_(std::move(dir)) {
+  if (!fs::is_directory(dir_)) throw RecordingError(dir_ + ": no such recording directory");
+  const fs::path yaml = fs::path(dir_) / "recording.yaml";
+  if (!fs::exists(yaml)) {
+    throw RecordingError(dir_ + ": incomplete recording: recording.yaml is missing (the recorder did not finish)");
+  }
+  try {
+    core::YamlReader r = core::YamlReader::fromFile(yaml.string());
+    r.require("format", meta_.format, core::inRange(1, 1));
+    r.get("source", meta_.source);
+    r.get("world", meta_.world);
+    r.get("seed", meta_.seed);
+    r.require("frames", meta_.frames, core::atLeast<std::int64_t>(0));
+    r.get("rate_hz", meta_.rate_hz, core::atLeast(0.0));
+    r.get("date", meta_.date);
+    r.get("perturb", meta_.perturb);
+    core::YamlReader res = r.section("resolution");
+    res.require("width", meta_.intrinsics.width, core::inRange(1, 16384));
+    res.require("height", meta_.intrinsics.height, core::inRange(1, 16384));
+    res.finish();
+    core::YamlReader k = r.section("intrinsics");
+    k.require("fx", meta_.intrinsics.fx, core::greaterThan(0.0));
+    k.require("fy", meta_.intrinsics.fy, core::greaterThan(0.0));
+    k.require("cx", meta_.intrinsics.cx);
+    k.require("cy", meta_.intrinsics.cy);
+    core::YamlReader d = k.section("distortion");
+    const char* names[5] = {"k1", "k2", "p1", "p2", "k3"};
+    for (std::size_t i = 0; i < 5; ++i) d.get(names[i], meta_.intrinsics.distortion[i]);
+    d.finish();
+    k.finish();
+    core::YamlReader cam = r.section("camera");
+    cam.get("height", meta_.camera_height);
+    cam.get("delta", meta_.camera_delta);
+    cam.get("tilt", meta_.camera_tilt);
+    cam.finish();
+    r.finish();
+  } catch (const core::ConfigError& e) {
+    throw RecordingError(e.what());
+  }
+
+  const fs::path index = fs::path(dir_) / "index.csv";
+  std::ifstream in(index);
+  if (!in) throw RecordingError(index.string() + ": missing (every recording has an index)");
+  std::string line;
+  int line_no = 0;
+  if (!std::getline(in, line) || line != kHeader) {
+    throw RecordingError(index.string() + ":1: expected the header '" + std::string(kHeader) + "'");
+  }
+  ++line_no;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.empty()) continue;
+    const std::string where = index.string() + ":" + std::to_string(line_no);
+    const std::vector<std::string> f = splitCsv(line);
+    if (f.size() != 10) {
+      throw RecordingError(where + ": expected 10 comma-separated fields, got " + std::to_string(f.size()));
+    }
+    double v[10] = {};
+    for (std::size_t i = 0; i < 10; ++i) {
+      if (i >= 7 && f[i].empty()) continue;
+      try {
+        std::size_t used = 0;
+        v[i] = std::stod(f[i], &used);
+        if (used != f[i].size()) throw std::invalid_argument(f[i]);
+      } catch (const std::exception&) {
+        throw RecordingError(where + ": " + kFieldNames[i] + " = '" + f[i] + "': expected a number");
+      }
+    }
+    RecordingRow row;
+    try {
+      row.frame = std::stoll(f[0]);
+      row.capture_ns = std::stoll(f[1]);
+    } catch (const std::exception&) {
+      throw RecordingError(where + ": frame and capture_ns must be integers");
+    }
+    if (row.frame != static_cast<std::int64_t>(rows_.size())) {
+      throw RecordingError(where + ": frame = " + f[0] + ": expected " + std::to_string(rows_.size()) +
+                           " (frames are numbered consecutively from 0)");
+    }
+    if (!rows_.empty() && row.capture_ns < rows_.back().capture_ns) {
+      throw RecordingError(where + ": capture_ns = " + f[1] + ": goes back in time");
+    }
+    row.odometry = {v[2], v[3], v[4]};
+    row.v = v[5];
+    row.omega = v[6];
+    const bool gt = !f[7].empty() || !f[8].empty() || !f[9].empty();
+    if (gt) {
+      if (f[7].empty() || f[8].empty() || f[9].empty()) {
+        throw RecordingError(where + ": ground truth needs all of gt_x, gt_y, gt_theta or none");
+      }
+      row.ground_truth = core::Pose2{v[7], v[8], v[9]};
+    }
+    rows_.push_back(row);
+    const std::string frame = framePath(dir_, row.frame);
+    if (!fs::exists(frame)) {
+      throw RecordingError(frame + ": missing frame (listed in " + where + ")");
+    }
+  }
+  if (static_cast<std::int64_t>(rows_.size()) != meta_.frames) {
+    throw RecordingError(index.string() + ": has " + std::to_string(rows_.size()) + " rows but " + yaml.string() +
+                         " says frames = " + std::to_string(meta_.frames));
+  }
+}
+
+void RecordingReader::frame(std::size_t i, cv::Mat& out) const {
+  if (i >= rows_.size()) throw RecordingError(dir_ + ": no frame " + std::to_string(i));
+  const std::string path = framePath(dir_, rows_[i].frame);
+  const cv::Mat img = cv::imread(path, cv::IMREAD_UNCHANGED);
+  if (img.empty()) throw RecordingError(path + ": missing or unreadable frame");
+  if (img.cols != meta_.intrinsics.width || img.rows != meta_.intrinsics.height) {
+    throw RecordingError(path + ": is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
+                         " but recording.yaml says " + std::to_string(meta_.intrinsics.width) + "x" +
+                         std::to_string(meta_.intrinsics.height));
+  }
+  if (out.size() == img.size() && out.type() == img.type()) {
+    img.copyTo(out);
+  } else {
+    out = img;
+  }
+}
+
+}  // namespace linenav::camera

@@ -1,0 +1,99 @@
+// Recordings on disk (DESIGN.md, "Data on disk"): a directory holding
+//   frames/NNNNNN.png   lossless frames, numbered from 000000
+//   index.csv           frame,capture_ns,odom_x,odom_y,odom_theta,v,omega,gt_x,gt_y,gt_theta
+//                       (ground-truth columns empty for real recordings)
+//   recording.yaml      written last: format, intrinsics, resolution, source, world, seed,
+//                       frame count, date
+//
+// Guarantees: RecordingWriter writes recording.yaml only in finish(), through a temporary
+// file renamed into place, so a crashed or interrupted recording has none and
+// RecordingReader refuses it as incomplete. RecordingReader validates everything when it
+// opens: a missing recording.yaml, a malformed index row (file:line and field), a row count
+// that disagrees with recording.yaml or a missing frame file is a RecordingError that says so.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+#include <fstream>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "linenav/core/types.hpp"
+
+namespace linenav::camera {
+
+class RecordingError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct RecordingMeta {
+  int format = 1;
+  core::Intrinsics intrinsics;
+  std::string source;  // camera address it was recorded from, e.g. sim:corridor
+  std::string world;   // simulated world name, empty for real cameras
+  std::uint64_t seed = 0;
+  std::int64_t frames = 0;
+  double rate_hz = 0.0;
+  std::string date;     // ISO 8601 UTC, filled by finish() when empty
+  std::string perturb;  // perturbation list of a simulated recording
+  // Camera mount on the robot (m, m, rad).
+  double camera_height = 0.0;
+  double camera_delta = 0.0;
+  double camera_tilt = 0.0;
+};
+
+struct RecordingRow {
+  std::int64_t frame = 0;
+  std::int64_t capture_ns = 0;
+  core::Pose2 odometry;
+  double v = 0.0;
+  double omega = 0.0;
+  std::optional<core::Pose2> ground_truth;
+};
+
+[[nodiscard]] std::string framePath(const std::string& dir, std::int64_t frame);
+
+class RecordingWriter {
+ public:
+  // Creates DIR (and DIR/frames); refuses a directory that already holds a recording.
+  explicit RecordingWriter(std::string dir);
+  RecordingWriter(const RecordingWriter&) = delete;
+  RecordingWriter& operator=(const RecordingWriter&) = delete;
+
+  // Appends one frame; row.frame is assigned here (0, 1, 2, ...).
+  void write(const cv::Mat& image, RecordingRow row);
+  // Writes recording.yaml (frames = number written). Nothing can be written after.
+  void finish(RecordingMeta meta);
+
+  [[nodiscard]] std::int64_t frames() const noexcept { return next_; }
+  [[nodiscard]] const std::string& dir() const noexcept { return dir_; }
+
+ private:
+  std::string dir_;
+  std::ofstream index_;
+  std::int64_t next_ = 0;
+  bool finished_ = false;
+};
+
+class RecordingReader {
+ public:
+  explicit RecordingReader(std::string dir);
+
+  [[nodiscard]] const RecordingMeta& meta() const noexcept { return meta_; }
+  [[nodiscard]] const std::vector<RecordingRow>& rows() const noexcept { return rows_; }
+  [[nodiscard]] std::size_t size() const noexcept { return rows_.size(); }
+  // Loads frame i into `out` (in place when it already has the size and type).
+  void frame(std::size_t i, cv::Mat& out) const;
+  [[nodiscard]] const std::string& dir() const noexcept { return dir_; }
+
+ private:
+  std::string dir_;
+  RecordingMeta meta_;
+  std::vector<RecordingRow> rows_;
+};
+
+}  // namespace linenav::camera

@@ -1,0 +1,59 @@
+// SimCamera: renders the simulated world at the pose source's current robot pose.
+#include "linenav/drivers/camera/sim_camera.hpp"
+
+#include <cstdio>
+
+namespace linenav::sim {
+
+SimCamera::SimCamera(const WorldDesc& world, PoseSource source, SimCameraOptions options)
+    : world_name_(world.name),
+      source_(std::move(source)),
+      options_(std::move(options)),
+      view_(world, options_.perturb, options_.intrinsics, options_.mount) {
+  if (!source_) throw camera::CameraError("sim:" + world.name + ": no pose source");
+  if (!(options_.fps > 0.0)) throw camera::CameraError("sim:" + world.name + ": fps must be > 0");
+}
+
+SimCamera::SimCamera(const WorldDesc& world, const PoseChannel& channel, SimCameraOptions options)
+    : SimCamera(world, [&channel] { return channel.latest(); }, std::move(options)) {}
+
+camera::GrabResult SimCamera::grab(cv::Mat& out, core::Duration timeout) {
+  camera::GrabResult r;
+  if (options_.paced) {
+    const core::Timestamp now = core::now();
+    if (next_due_ == core::Timestamp{}) next_due_ = now;
+    if (next_due_ > now + timeout) {
+      core::sleepUntil(now + timeout);
+      r.status = camera::GrabResult::Status::Timeout;
+      ++counters_.timeouts;
+      return r;
+    }
+    core::sleepUntil(next_due_);
+    const core::Duration period = core::fromSeconds(1.0 / options_.fps);
+    next_due_ += period;
+    // After a long pause, restart the schedule rather than delivering a burst.
+    if (next_due_ < core::now()) {
+      next_due_ = core::now() + period;
+      ++counters_.underruns;
+    }
+  }
+  r.capture_time = core::now();
+  const PoseSample sample = source_();
+  view_.render(sample, out);
+  r.receive_time = core::now();
+  r.status = camera::GrabResult::Status::Ok;
+  r.sequence = sequence_++;
+  r.ground_truth = sample.pose;
+  ++counters_.completed;
+  return r;
+}
+
+std::string SimCamera::describe() const {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "simulated camera in world '%s', %dx%d gray, fx %.1f, %s %.1f fps", world_name_.c_str(),
+                options_.intrinsics.width, options_.intrinsics.height, options_.intrinsics.fx,
+                options_.paced ? "paced at" : "unpaced, nominal", options_.fps);
+  return buf;
+}
+
+}  // namespace linenav::sim

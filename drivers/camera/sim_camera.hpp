@@ -1,0 +1,59 @@
+// The simulated camera: a camera::Camera that renders the simulated world from wherever
+// the robot is, so the daemon, the tests and the demo run the real acquisition path.
+//
+// Guarantees:
+// - grab() asks the pose source for the robot's state at capture time, renders that view
+//   (with the configured perturbations) into `out` in place, stamps capture_time with the
+//   steady clock just before rendering and fills ground_truth with the pose rendered.
+// - Paced (the default) it delivers at most `fps` frames per second on absolute deadlines
+//   and returns Timeout when the next frame is not due within the timeout; unpaced it
+//   renders on every call (tests, offline recording).
+// - It never returns End or Lost: the world does not run out.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "linenav/drivers/camera/camera.hpp"
+#include "linenav/drivers/sim/perturb.hpp"
+#include "linenav/drivers/sim/pose_channel.hpp"
+#include "linenav/drivers/sim/world.hpp"
+
+namespace linenav::sim {
+
+using PoseSource = std::function<PoseSample()>;
+
+struct SimCameraOptions {
+  core::Intrinsics intrinsics = defaultIntrinsics();
+  CameraMount mount;
+  Perturbations perturb;
+  double fps = 30.0;
+  bool paced = true;
+};
+
+class SimCamera final : public camera::Camera {
+ public:
+  SimCamera(const WorldDesc& world, PoseSource source, SimCameraOptions options = {});
+  // Follows a pose channel (e.g. defaultPoseChannel(), fed by the simulated Pioneer).
+  SimCamera(const WorldDesc& world, const PoseChannel& channel, SimCameraOptions options = {});
+
+  [[nodiscard]] camera::GrabResult grab(cv::Mat& out, core::Duration timeout) override;
+  [[nodiscard]] const core::Intrinsics& intrinsics() const override { return options_.intrinsics; }
+  [[nodiscard]] std::string describe() const override;
+  [[nodiscard]] camera::CameraCounters counters() const override { return counters_; }
+
+  [[nodiscard]] PerturbedView& view() noexcept { return view_; }
+
+ private:
+  std::string world_name_;
+  PoseSource source_;
+  SimCameraOptions options_;
+  PerturbedView view_;
+  core::Timestamp next_due_{};
+  std::uint64_t sequence_ = 0;
+  camera::CameraCounters counters_;
+};
+
+}  // namespace linenav::sim

@@ -1,0 +1,80 @@
+// SimCamera renders from the pose its source reports, stamps and labels every frame, and is
+// what `sim:WORLD` opens.
+#include <gtest/gtest.h>
+
+#include "linenav/drivers/camera/sim_camera.hpp"
+
+namespace linenav::sim {
+namespace {
+
+TEST(SimCamera, RendersThePoseTheSourceReportsAndLabelsIt) {
+  const WorldDesc world = loadWorld(findWorld("corridor"));
+  core::Pose2 pose{1.0, 0.0, 0.0};
+  SimCameraOptions o;
+  o.paced = false;
+  SimCamera cam(world, [&] { return PoseSample{pose, {0.15, 0.0}, pose, 0.0}; }, o);
+  cv::Mat a(480, 640, CV_8UC1);
+  const std::uint8_t* buffer = a.data;
+  const core::Timestamp before = core::now();
+  const camera::GrabResult r = cam.grab(a, std::chrono::milliseconds(100));
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(a.data, buffer);
+  EXPECT_GE(r.capture_time, before);
+  EXPECT_GE(r.receive_time, r.capture_time);
+  ASSERT_TRUE(r.ground_truth);
+  EXPECT_DOUBLE_EQ(r.ground_truth->x, 1.0);
+  // The same pose renders the same image; another pose a different one.
+  Renderer reference(buildScene(world), defaultIntrinsics());
+  cv::Mat expected;
+  reference.render(pose, expected);
+  EXPECT_EQ(cv::norm(a, expected, cv::NORM_INF), 0.0);
+  pose = {3.0, 0.2, 0.1};
+  cv::Mat b;
+  const camera::GrabResult r2 = cam.grab(b, std::chrono::milliseconds(100));
+  EXPECT_EQ(r2.sequence, r.sequence + 1);
+  EXPECT_GT(cv::norm(a, b, cv::NORM_L1) / a.total(), 5.0);
+}
+
+TEST(SimCamera, PacedCameraTimesOutBeforeTheNextFrameIsDue) {
+  const WorldDesc world = loadWorld(findWorld("room"));
+  PoseChannel channel({{1.2, 1.2, 0.0}, {}, {}, 0.0});
+  SimCameraOptions o;
+  o.fps = 5.0;
+  SimCamera cam(world, channel, o);
+  cv::Mat img;
+  const camera::GrabResult first = cam.grab(img, std::chrono::milliseconds(50));
+  ASSERT_TRUE(first.ok());
+  EXPECT_EQ(cam.grab(img, std::chrono::milliseconds(20)).status, camera::GrabResult::Status::Timeout);
+  channel.publish({{2.0, 1.2, 0.0}, {}, {}, 0.5});
+  const camera::GrabResult second = cam.grab(img, std::chrono::milliseconds(400));
+  ASSERT_TRUE(second.ok());
+  EXPECT_GE(second.capture_time - first.capture_time, std::chrono::milliseconds(199));
+  EXPECT_DOUBLE_EQ(second.ground_truth->x, 2.0);
+}
+
+TEST(SimCamera, OpenCameraSimSchemeOpensTheNamedWorld) {
+  const auto cam = camera::openCamera("sim:room");
+  EXPECT_NE(cam->describe().find("'room'"), std::string::npos) << cam->describe();
+  EXPECT_THROW((void)camera::openCamera("sim:atlantis"), camera::CameraError);
+}
+
+TEST(SimCamera, PerturbationsChangeTheFrameDeterministically) {
+  const WorldDesc world = loadWorld(findWorld("corridor"));
+  SimCameraOptions o;
+  o.paced = false;
+  o.perturb = parsePerturbations("noise=3,exposure=0.7,vignette=0.3", 5);
+  const PoseSample s{{2.0, 0.0, 0.0}, {}, {}, 1.0};
+  SimCamera a(world, [&] { return s; }, o);
+  SimCamera b(world, [&] { return s; }, o);
+  cv::Mat fa, fb;
+  ASSERT_TRUE(a.grab(fa, {}).ok());
+  ASSERT_TRUE(b.grab(fb, {}).ok());
+  EXPECT_EQ(cv::norm(fa, fb, cv::NORM_INF), 0.0) << "same seed, same frame";
+  Renderer clean(buildScene(world), defaultIntrinsics());
+  cv::Mat ref;
+  clean.render(s.pose, ref);
+  EXPECT_LT(cv::mean(fa)[0], 0.8 * cv::mean(ref)[0]) << "exposure 0.7 darkens";
+}
+
+}  // namespace
+}  // namespace linenav::sim
