@@ -1,30 +1,83 @@
 // `linenav sim view|plot|record`: look at the simulated world and record teach runs in it.
+//   linenav sim view --world corridor --pose X,Y,THETA --out view.png
+//   linenav sim plot --world corridor --out top.png [--recording DIR]
+//   linenav sim record --world corridor --out DIR [--seed N] [--frames N] [--rate HZ] [--perturb LIST]
 #include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
+#include <functional>
+#include <numbers>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "command.hpp"
+#include "linenav/drivers/camera/recording.hpp"
+#include "linenav/drivers/sim/perturb.hpp"
+#include "linenav/drivers/sim/plot.hpp"
 #include "linenav/drivers/sim/renderer.hpp"
+#include "linenav/drivers/sim/teach.hpp"
 #include "linenav/drivers/sim/world.hpp"
 
 namespace linenav::tools {
 
 namespace {
 
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+struct CameraArgs {
+  double height = 0.5;
+  double delta = 0.13;
+  double tilt_deg = 0.0;
+  double fx = 500.0;
+  [[nodiscard]] sim::CameraMount mount() const { return {height, delta, tilt_deg * kDeg}; }
+  [[nodiscard]] core::Intrinsics intrinsics() const {
+    core::Intrinsics k = sim::defaultIntrinsics();
+    k.fx = k.fy = fx;
+    return k;
+  }
+};
+
+void addCameraOptions(CLI::App* cmd, CameraArgs& c) {
+  cmd->add_option("--camera-height", c.height, "camera height above the floor, m")->capture_default_str();
+  cmd->add_option("--delta", c.delta, "camera offset ahead of the rotation centre, m")->capture_default_str();
+  cmd->add_option("--tilt-deg", c.tilt_deg, "camera pitch, degrees, positive up")->capture_default_str();
+  cmd->add_option("--fx", c.fx, "focal length in pixels (fx = fy; 640x480, centred)")->capture_default_str();
+}
+
 struct ViewArgs {
   std::string world = "corridor";
   std::string pose = "0,0,0";
   std::string out = "view.png";
-  double height = 0.5;
-  double delta = 0.13;
-  double tilt_deg = 0.0;
+  std::string perturb;
+  std::uint64_t seed = 1;
+  double time_s = 0.0;
+  CameraArgs camera;
+};
+
+struct PlotArgs {
+  std::string world = "corridor";
+  std::string out = "top.png";
+  std::string recording;
+  double scale = 40.0;
+};
+
+struct RecordArgs {
+  std::string world = "corridor";
+  std::string out;
+  std::uint64_t seed = 1;
+  int frames = 0;
+  double rate = 10.0;
+  std::string perturb;
+  double slip_v = 0.0;
+  double slip_omega = 0.0;
+  double sigma_v = 0.0;
+  double sigma_omega = 0.0;
+  CameraArgs camera;
 };
 
 core::Pose2 parsePose(const std::string& text) {
@@ -37,33 +90,123 @@ core::Pose2 parsePose(const std::string& text) {
       v.push_back(std::stod(item, &used));
       if (used != item.size()) throw std::invalid_argument(item);
     } catch (const std::exception&) {
-      throw CLI::ValidationError("--pose", "'" + text + "': expected X,Y,THETA (metres, metres, radians)");
+      throw std::invalid_argument("--pose '" + text + "': expected X,Y,THETA (metres, metres, radians)");
     }
   }
-  if (v.size() != 3) throw CLI::ValidationError("--pose", "'" + text + "': expected X,Y,THETA (three numbers)");
+  if (v.size() != 3) throw std::invalid_argument("--pose '" + text + "': expected X,Y,THETA (three numbers)");
   return {v[0], v[1], v[2]};
 }
 
 int runView(const ViewArgs& args) {
   const sim::WorldDesc world = sim::loadWorld(sim::findWorld(args.world));
-  sim::CameraMount mount{args.height, args.delta, args.tilt_deg * M_PI / 180.0};
-  sim::Renderer renderer(sim::buildScene(world), sim::defaultIntrinsics(), mount);
+  sim::PerturbedView view(world, sim::parsePerturbations(args.perturb, args.seed), args.camera.intrinsics(),
+                          args.camera.mount());
+  const core::Pose2 pose = parsePose(args.pose);
   cv::Mat image;
-  renderer.render(parsePose(args.pose), image);
+  view.render({pose, {}, pose, args.time_s}, image);
   if (!cv::imwrite(args.out, image)) {
     std::fprintf(stderr, "linenav sim view: cannot write %s\n", args.out.c_str());
     return 1;
   }
-  std::printf("wrote %s (%dx%d, world %s)\n", args.out.c_str(), image.cols, image.rows, world.name.c_str());
+  std::printf("wrote %s (%dx%d gray, world %s, pose %.3f,%.3f,%.3f)\n", args.out.c_str(), image.cols, image.rows,
+              world.name.c_str(), pose.x, pose.y, pose.theta);
+  if (const auto hit = sim::checkCollision(view.scene(), pose)) {
+    std::printf("note: a robot at this pose would touch %s\n", hit->what.c_str());
+  }
   return 0;
 }
 
-void guarded(int (*fn)(const ViewArgs&), const ViewArgs& args) {
+int runPlot(const PlotArgs& args) {
+  const sim::Scene scene = sim::buildScene(sim::loadWorld(sim::findWorld(args.world)));
+  sim::TopView top(scene, args.scale);
+  if (!args.recording.empty()) {
+    const camera::RecordingReader rec(args.recording);
+    std::vector<core::Pose2> truth, odom;
+    for (const camera::RecordingRow& r : rec.rows()) {
+      odom.push_back(r.odometry);
+      if (r.ground_truth) truth.push_back(*r.ground_truth);
+    }
+    top.drawPath(odom, cv::Scalar(0, 0, 220), 1);
+    top.drawPath(truth, cv::Scalar(0, 160, 0), 2);
+    top.label("recording " + args.recording + ": green ground truth, red odometry (" + std::to_string(rec.size()) +
+                  " frames)",
+              1, cv::Scalar(0, 0, 0));
+  }
+  if (!cv::imwrite(args.out, top.image())) {
+    std::fprintf(stderr, "linenav sim plot: cannot write %s\n", args.out.c_str());
+    return 1;
+  }
+  std::printf("wrote %s (%dx%d, world %s, centre line %.1f m)\n", args.out.c_str(), top.image().cols,
+              top.image().rows, scene.name.c_str(), scene.path.length());
+  return 0;
+}
+
+int runRecord(const RecordArgs& args) {
+  if (args.out.empty()) throw std::invalid_argument("--out DIR is required");
+  if (!(args.rate > 0.0 && args.rate <= 100.0)) throw std::invalid_argument("--rate must be in (0, 100] Hz");
+  const std::string world_file = sim::findWorld(args.world);
+  const sim::WorldDesc world = sim::loadWorld(world_file);
+  const sim::Perturbations perturb = sim::parsePerturbations(args.perturb, args.seed);
+  sim::PerturbedView view(world, perturb, args.camera.intrinsics(), args.camera.mount());
+  camera::RecordingWriter writer(args.out);
+  sim::TeachOptions options;
+  options.rate_hz = args.rate;
+  options.seed = args.seed;
+  options.max_frames = args.frames;
+  options.odometry = {args.slip_v, args.slip_omega, args.sigma_v, args.sigma_omega};
+  cv::Mat image;
+  const sim::TeachResult result = sim::runTeach(view.scene(), options, [&](const sim::TeachFrame& f) {
+    view.render(f.sample, image);
+    camera::RecordingRow row;
+    row.capture_ns = static_cast<std::int64_t>(std::llround(f.sample.time_s * 1e9));
+    row.odometry = f.sample.odometry;
+    row.v = f.measured.v;
+    row.omega = f.measured.omega;
+    row.ground_truth = f.sample.pose;
+    writer.write(image, row);
+    if (writer.frames() % 100 == 0) {
+      std::printf("  %lld frames, %.1f s simulated\n", static_cast<long long>(writer.frames()), f.sample.time_s);
+      std::fflush(stdout);
+    }
+    return true;
+  });
+  if (result.collision) {
+    std::fprintf(stderr,
+                 "linenav sim record: FAILED: the robot touched %s at (%.2f, %.2f) after %.1f s; %s left incomplete "
+                 "(no recording.yaml)\n",
+                 result.collision->what.c_str(), result.final_pose.x, result.final_pose.y, result.time_s,
+                 args.out.c_str());
+    return 2;
+  }
+  if (result.timed_out) {
+    std::fprintf(stderr, "linenav sim record: FAILED: did not reach the end of the path in %.0f s\n", result.time_s);
+    return 2;
+  }
+  camera::RecordingMeta meta;
+  meta.intrinsics = view.renderer().intrinsics();
+  meta.source = "sim:" + world.name;
+  meta.world = world.name;
+  meta.seed = args.seed;
+  meta.rate_hz = args.rate;
+  meta.perturb = args.perturb;
+  meta.camera_height = args.camera.height;
+  meta.camera_delta = args.camera.delta;
+  meta.camera_tilt = args.camera.tilt_deg * kDeg;
+  writer.finish(meta);
+  const double drift = std::hypot(result.final_odometry.x - result.final_pose.x, result.final_odometry.y - result.final_pose.y);
+  std::printf(
+      "recorded %lld frames to %s: %s, %.1f s simulated, %.2f m driven, max %.3f m off the centre line, odometry drift "
+      "%.3f m\n",
+      static_cast<long long>(writer.frames()), args.out.c_str(), result.completed ? "path completed" : "stopped early",
+      result.time_s, result.distance, result.max_lateral, drift);
+  return 0;
+}
+
+template <typename Args>
+void guarded(int (*fn)(const Args&), const Args& args) {
   int rc = 1;
   try {
     rc = fn(args);
-  } catch (const CLI::Error&) {
-    throw;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "linenav sim: %s\n", e.what());
     rc = 1;
@@ -75,15 +218,40 @@ void guarded(int (*fn)(const ViewArgs&), const ViewArgs& args) {
 
 void register_sim(CLI::App& app) {
   CLI::App& group = commandGroup(app, "sim", "The simulated world: views, plots and recordings");
+
   static ViewArgs view;
   CLI::App* v = group.add_subcommand("view", "Render the camera view at one robot pose to a PNG");
   v->add_option("--world", view.world, "world name (conf/worlds/NAME.yaml) or file")->capture_default_str();
   v->add_option("--pose", view.pose, "robot pose X,Y,THETA (m, m, rad)")->capture_default_str();
   v->add_option("--out", view.out, "output PNG")->capture_default_str();
-  v->add_option("--camera-height", view.height, "camera height above the floor, m")->capture_default_str();
-  v->add_option("--delta", view.delta, "camera offset ahead of the rotation centre, m")->capture_default_str();
-  v->add_option("--tilt-deg", view.tilt_deg, "camera pitch, degrees, positive up")->capture_default_str();
+  v->add_option("--perturb", view.perturb, "perturbations, e.g. noise=3,dead_light=2,people=2 (see perturb.hpp)");
+  v->add_option("--seed", view.seed, "seed of the perturbations")->capture_default_str();
+  v->add_option("--time", view.time_s, "simulated time, s (moves people, exposure drift)")->capture_default_str();
+  addCameraOptions(v, view.camera);
   v->callback([] { guarded(runView, view); });
+
+  static PlotArgs plot;
+  CLI::App* p = group.add_subcommand("plot", "Draw the world's top view (and a recording's path) to a PNG");
+  p->add_option("--world", plot.world, "world name or file")->capture_default_str();
+  p->add_option("--out", plot.out, "output PNG")->capture_default_str();
+  p->add_option("--recording", plot.recording, "overlay this recording's ground truth and odometry");
+  p->add_option("--scale", plot.scale, "pixels per metre")->capture_default_str();
+  p->callback([] { guarded(runPlot, plot); });
+
+  static RecordArgs rec;
+  CLI::App* r = group.add_subcommand("record", "Drive the world's centre line (teach run) and record it");
+  r->add_option("--world", rec.world, "world name or file")->capture_default_str();
+  r->add_option("--out", rec.out, "recording directory (must not hold a recording)")->required();
+  r->add_option("--seed", rec.seed, "seed of odometry noise and perturbations")->capture_default_str();
+  r->add_option("--frames", rec.frames, "stop after N frames (0 = the whole path)")->capture_default_str();
+  r->add_option("--rate", rec.rate, "frames per second of simulated time")->capture_default_str();
+  r->add_option("--perturb", rec.perturb, "perturbations, e.g. noise=3,blur=0.03,people=2,doors=toggle");
+  r->add_option("--slip-v", rec.slip_v, "odometry: fractional error of measured speed")->capture_default_str();
+  r->add_option("--slip-omega", rec.slip_omega, "odometry: fractional error of measured yaw rate")->capture_default_str();
+  r->add_option("--noise-v", rec.sigma_v, "odometry: white noise on speed, m/s")->capture_default_str();
+  r->add_option("--noise-omega", rec.sigma_omega, "odometry: white noise on yaw rate, rad/s")->capture_default_str();
+  addCameraOptions(r, rec.camera);
+  r->callback([] { guarded(runRecord, rec); });
 }
 
 }  // namespace linenav::tools
