@@ -138,6 +138,36 @@ TEST(Rendering, VerticalEdgeLandsAtItsProjectedSubpixelPosition) {
   EXPECT_NEAR(sum / rows, expected, 0.1) << "mean edge position over " << rows << " rows";
 }
 
+TEST(Rendering, DistortedFrameHasEdgesWhereTheDistortionModelPutsThem) {
+  // With barrel distortion a vertical edge off-centre bends; along it, the rendered step
+  // follows the distorted projection of the edge's 3D points.
+  core::Intrinsics k = defaultIntrinsics();
+  k.distortion = {-0.2, 0.03, 0.0, 0.0, 0.0};
+  const double y_edge = 1.2;  // well left of the image centre
+  Renderer r(wallScene(-1.0, y_edge, 0.1, 1.9), k, CameraMount{1.0, 0.0, 0.0});
+  const core::Pose2 robot{0, 0, 0};
+  cv::Mat img;
+  r.render(robot, img);
+  int checked = 0;
+  for (double z : {0.5, 1.0, 1.5}) {
+    const auto p = r.project({3.99, y_edge, z}, robot);
+    ASSERT_TRUE(p);
+    const int y = static_cast<int>(std::lround(p->y()));
+    const int centre = static_cast<int>(std::lround(p->x()));
+    std::vector<double> v(static_cast<std::size_t>(img.cols));
+    for (int x = 0; x < img.cols; ++x) v[static_cast<std::size_t>(x)] = img.at<std::uint8_t>(y, x);
+    const double bright = meanOver(img, cv::Rect(centre - 14, y, 8, 1));
+    const double dark = meanOver(img, cv::Rect(centre + 7, y, 8, 1));
+    ASSERT_GT(bright - dark, 60.0);
+    EXPECT_NEAR(stepPosition(v, centre - 4, centre + 4, bright, dark), p->x(), 0.35) << "at z = " << z;
+    ++checked;
+  }
+  const auto top = r.project({3.99, y_edge, 1.85}, robot);
+  const auto mid = r.project({3.99, y_edge, 1.0}, robot);
+  EXPECT_GT(std::abs(top->x() - mid->x()), 1.0) << "the edge is visibly curved";
+  EXPECT_EQ(checked, 3);
+}
+
 TEST(Rendering, ObliqueWallEdgeIsOneStraightSegment) {
   // The rectangle's top edge seen from 35 degrees off the wall normal is a slanted line.
   Renderer r(wallScene(-2.0, 1.0, 0.3, 1.5), defaultIntrinsics(), CameraMount{0.5, 0.0, 0.0});
