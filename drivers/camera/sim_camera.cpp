@@ -39,7 +39,11 @@ camera::GrabResult SimCamera::grab(cv::Mat& out, core::Duration timeout) {
   }
   r.capture_time = core::now();
   const PoseSample sample = source_();
-  view_.render(sample, out);
+  if (options_.colour) {
+    view_.renderColour(sample, out);
+  } else {
+    view_.render(sample, out);
+  }
   r.receive_time = core::now();
   r.status = camera::GrabResult::Status::Ok;
   r.sequence = sequence_++;
@@ -50,8 +54,8 @@ camera::GrabResult SimCamera::grab(cv::Mat& out, core::Duration timeout) {
 
 std::string SimCamera::describe() const {
   char buf[160];
-  std::snprintf(buf, sizeof buf, "simulated camera in world '%s', %dx%d gray, fx %.1f, %s %.1f fps", world_name_.c_str(),
-                options_.intrinsics.width, options_.intrinsics.height, options_.intrinsics.fx,
+  std::snprintf(buf, sizeof buf, "simulated camera in world '%s', %dx%d %s, fx %.1f, %s %.1f fps", world_name_.c_str(),
+                options_.intrinsics.width, options_.intrinsics.height, options_.colour ? "colour" : "gray", options_.intrinsics.fx,
                 options_.paced ? "paced at" : "unpaced, nominal", options_.fps);
   return buf;
 }

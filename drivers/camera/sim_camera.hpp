@@ -31,6 +31,7 @@ struct SimCameraOptions {
   Perturbations perturb;
   double fps = 30.0;
   bool paced = true;
+  bool colour = false;  // CV_8UC3 BGR frames instead of gray
 };
 
 class SimCamera final : public camera::Camera {
@@ -41,6 +42,7 @@ class SimCamera final : public camera::Camera {
 
   [[nodiscard]] camera::GrabResult grab(cv::Mat& out, core::Duration timeout) override;
   [[nodiscard]] const core::Intrinsics& intrinsics() const override { return options_.intrinsics; }
+  [[nodiscard]] int imageType() const override { return options_.colour ? CV_8UC3 : CV_8UC1; }
   [[nodiscard]] std::string describe() const override;
   [[nodiscard]] camera::CameraCounters counters() const override { return counters_; }
 

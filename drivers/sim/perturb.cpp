@@ -190,22 +190,20 @@ std::vector<BoxDesc> PerturbedView::people(double t) const {
   return out;
 }
 
-void PerturbedView::render(const PoseSample& sample, cv::Mat& out) {
+const cv::Mat1f& PerturbedView::radiance(const PoseSample& sample) {
   if (p_.people > 0) {
     WorldDesc crowd;
     crowd.boxes = people(sample.time_s);
     renderer_->setDynamic(buildScene(crowd));
   }
-  if (!p_.imageEffects()) {
-    renderer_->render(sample.pose, out);
-    return;
-  }
+  if (!p_.imageEffects()) return renderer_->renderRadiance(sample.pose);
   const core::Intrinsics& k = renderer_->intrinsics();
   const int n = p_.blur_s > 0 ? std::max(2, p_.blur_samples) : 1;
   accum_.create(k.height, k.width);
   accum_.setTo(0.0f);
-  for (int i = 0; i < n; ++i) {
-    // Sub-frames over the exposure that ends at the capture pose.
+  for (int i = n - 1; i >= 0; --i) {
+    // Sub-frames over the exposure that ends at the capture pose (rendered last, so the
+    // surface ids used for colour are the capture pose's).
     const double back = n > 1 ? -p_.blur_s * i / (n - 1) : 0.0;
     const core::Pose2 pose = integrateArc(sample.pose, sample.velocity.v, sample.velocity.omega, back);
     accum_ += renderer_->renderRadiance(pose);
@@ -219,8 +217,22 @@ void PerturbedView::render(const PoseSample& sample, cv::Mat& out) {
     rng_.fill(noise_, cv::RNG::NORMAL, 0.0, p_.noise_sigma);
     accum_ += noise_;
   }
+  return accum_;
+}
+
+void PerturbedView::render(const PoseSample& sample, cv::Mat& out) {
+  const cv::Mat1f& r = radiance(sample);
+  const core::Intrinsics& k = renderer_->intrinsics();
   if (out.rows != k.height || out.cols != k.width || out.type() != CV_8UC1) out.create(k.height, k.width, CV_8UC1);
-  accum_.convertTo(out, CV_8U);
+  r.convertTo(out, CV_8U);
+}
+
+void PerturbedView::renderColour(const PoseSample& sample, cv::Mat& out) {
+  const cv::Mat1f& r = radiance(sample);
+  renderer_->tintLast(r, colour_);
+  const core::Intrinsics& k = renderer_->intrinsics();
+  if (out.rows != k.height || out.cols != k.width || out.type() != CV_8UC3) out.create(k.height, k.width, CV_8UC3);
+  colour_.convertTo(out, CV_8U);
 }
 
 }  // namespace linenav::sim

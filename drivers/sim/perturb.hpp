@@ -71,6 +71,8 @@ class PerturbedView {
   // The frame seen from sample.pose at simulated time sample.time_s, blurred along
   // sample.velocity when blur is on. CV_8UC1, written in place when `out` is sized.
   void render(const PoseSample& sample, cv::Mat& out);
+  // The same in colour (CV_8UC3, BGR).
+  void renderColour(const PoseSample& sample, cv::Mat& out);
 
   [[nodiscard]] Renderer& renderer() noexcept { return *renderer_; }
   [[nodiscard]] const Scene& scene() const noexcept { return renderer_->scene(); }
@@ -83,7 +85,9 @@ class PerturbedView {
   std::unique_ptr<Renderer> renderer_;
   std::vector<double> people_along_;  // where each person crosses the path, m
   std::vector<double> people_phase_;
+  const cv::Mat1f& radiance(const PoseSample& sample);
   cv::Mat1f accum_;
+  cv::Mat3f colour_;
   cv::Mat1f vignette_;
   cv::Mat1f noise_;
   cv::RNG rng_;

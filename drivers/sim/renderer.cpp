@@ -424,6 +424,42 @@ const cv::Mat1f& Renderer::renderRadiance(const core::Pose2& robot) {
   return distorted_;
 }
 
+void Renderer::tintLast(const cv::Mat1f& radiance, cv::Mat3f& out) {
+  // Per-pixel surface tint on the canvas (where the ids are), warped like the gray frame,
+  // times the (possibly perturbed) gray radiance of the output.
+  colour_.create(canvas_h_, canvas_w_);
+  for (int y = 0; y < canvas_h_; ++y) {
+    const int* ids = ids_.ptr<int>(y);
+    cv::Vec3f* c = colour_.ptr<cv::Vec3f>(y);
+    for (int x = 0; x < canvas_w_; ++x) {
+      const int id = ids[x];
+      const std::array<float, 3> t = id >= 0 ? all_[static_cast<std::size_t>(id)]->tint : std::array<float, 3>{1, 1, 1};
+      c[x] = cv::Vec3f(t[0], t[1], t[2]);
+    }
+  }
+  const cv::Mat3f* tint = &colour_;
+  if (intrinsics_.hasDistortion()) {
+    cv::remap(colour_, colour_distorted_, map_x_, map_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(1));
+    tint = &colour_distorted_;
+  }
+  out.create(radiance.rows, radiance.cols);
+  for (int y = 0; y < radiance.rows; ++y) {
+    const float* g = radiance.ptr<float>(y);
+    const cv::Vec3f* t = tint->ptr<cv::Vec3f>(y);
+    cv::Vec3f* o = out.ptr<cv::Vec3f>(y);
+    for (int x = 0; x < radiance.cols; ++x) o[x] = t[x] * g[x];
+  }
+}
+
+void Renderer::renderColour(const core::Pose2& robot, cv::Mat& out) {
+  const cv::Mat1f& radiance = renderRadiance(robot);
+  tintLast(radiance, colour_out_);
+  if (out.rows != intrinsics_.height || out.cols != intrinsics_.width || out.type() != CV_8UC3) {
+    out.create(intrinsics_.height, intrinsics_.width, CV_8UC3);
+  }
+  colour_out_.convertTo(out, CV_8U);
+}
+
 void Renderer::render(const core::Pose2& robot, cv::Mat& out) {
   const cv::Mat1f& radiance = renderRadiance(robot);
   if (out.rows != intrinsics_.height || out.cols != intrinsics_.width || out.type() != CV_8UC1) {

@@ -41,6 +41,11 @@ class Renderer {
 
   // The view from the robot at `robot` as 8-bit gray.
   void render(const core::Pose2& robot, cv::Mat& out);
+  // The same view in colour (CV_8UC3, BGR): the gray frame tinted per surface.
+  void renderColour(const core::Pose2& robot, cv::Mat& out);
+  // Colours a gray radiance of the last rendered frame (e.g. after sensor effects) with
+  // the tint of the surface seen at each pixel: BGR float.
+  void tintLast(const cv::Mat1f& radiance, cv::Mat3f& out);
   // The same view as float radiance (0..255, before clipping) for sensor effects; the
   // reference stays valid until the next call.
   [[nodiscard]] const cv::Mat1f& renderRadiance(const core::Pose2& robot);
@@ -95,6 +100,9 @@ class Renderer {
   cv::Mat1i ids_;
   cv::Mat1f radiance_;
   cv::Mat1f distorted_;
+  cv::Mat3f colour_;
+  cv::Mat3f colour_distorted_;
+  cv::Mat3f colour_out_;
   cv::Mat map_x_;
   cv::Mat map_y_;
   std::vector<float> xf_;  // per-patch plane coefficients of the current frame

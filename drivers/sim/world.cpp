@@ -191,6 +191,28 @@ Patch horizontalPatch(const RectDesc& r, bool facing_up, int texture) {
   return p;
 }
 
+// Colour of a surface kind (B, G, R factors on the gray texture); posters and people get a
+// hue from their seed.
+std::array<float, 3> tintFor(TextureKind kind, std::uint32_t seed) {
+  switch (kind) {
+    case TextureKind::Plaster: return {0.93f, 1.0f, 1.04f};
+    case TextureKind::FloorTiles: return {1.04f, 1.0f, 0.95f};
+    case TextureKind::CeilingTiles: return {1.0f, 1.0f, 1.0f};
+    case TextureKind::Wood: return {0.62f, 0.88f, 1.22f};
+    case TextureKind::DoorFrame: return {1.05f, 1.0f, 0.95f};
+    case TextureKind::Skirting: return {0.9f, 0.95f, 1.08f};
+    case TextureKind::Cardboard: return {0.62f, 0.9f, 1.2f};
+    case TextureKind::Cabinet: return {1.1f, 1.0f, 0.92f};
+    case TextureKind::Tabletop: return {0.75f, 0.95f, 1.15f};
+    case TextureKind::Poster:
+    case TextureKind::Person: {
+      const float h = static_cast<float>((seed * 2654435761u) % 360u) * 3.14159265f / 180.0f;
+      return {1.0f + 0.25f * std::cos(h), 1.0f + 0.25f * std::cos(h - 2.094f), 1.0f + 0.25f * std::cos(h + 2.094f)};
+    }
+    default: return {1.0f, 1.0f, 1.0f};
+  }
+}
+
 void addSegment(Scene& scene, const Eigen::Vector2d& a, const Eigen::Vector2d& b, std::string what) {
   scene.obstacles.push_back(Segment2{a, b, std::move(what)});
 }
@@ -398,6 +420,10 @@ Scene buildScene(const WorldDesc& world) {
     scene.patches.push_back(p);
   }
   for (const BoxDesc& box : world.boxes) addBox(scene, box);
+  for (Patch& p : scene.patches) {
+    const TextureSpec& t = scene.textures[static_cast<std::size_t>(p.texture)];
+    p.tint = tintFor(t.kind, t.seed);
+  }
   return scene;
 }
 

@@ -13,6 +13,8 @@
 
 #include <Eigen/Core>
 
+#include <array>
+
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -125,6 +127,7 @@ struct Patch {
   double tex_s = 0.0;      // texture coordinate offset (m) so tiles line up across patches
   double tex_t = 0.0;
   float shade = 1.0f;      // brightness factor (orientation to the light)
+  std::array<float, 3> tint{1.0f, 1.0f, 1.0f};  // colour factors (B, G, R) for colour renders
   std::string tag;         // "wall", "door:2", "light:4", "box:table1", ...
 
   [[nodiscard]] Eigen::Vector3d normal() const { return u.cross(v); }

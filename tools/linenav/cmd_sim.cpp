@@ -56,6 +56,7 @@ struct ViewArgs {
   std::string perturb;
   std::uint64_t seed = 1;
   double time_s = 0.0;
+  bool colour = false;
   CameraArgs camera;
 };
 
@@ -103,13 +104,17 @@ int runView(const ViewArgs& args) {
                           args.camera.mount());
   const core::Pose2 pose = parsePose(args.pose);
   cv::Mat image;
-  view.render({pose, {}, pose, args.time_s}, image);
+  if (args.colour) {
+    view.renderColour({pose, {}, pose, args.time_s}, image);
+  } else {
+    view.render({pose, {}, pose, args.time_s}, image);
+  }
   if (!cv::imwrite(args.out, image)) {
     std::fprintf(stderr, "linenav sim view: cannot write %s\n", args.out.c_str());
     return 1;
   }
-  std::printf("wrote %s (%dx%d gray, world %s, pose %.3f,%.3f,%.3f)\n", args.out.c_str(), image.cols, image.rows,
-              world.name.c_str(), pose.x, pose.y, pose.theta);
+  std::printf("wrote %s (%dx%d %s, world %s, pose %.3f,%.3f,%.3f)\n", args.out.c_str(), image.cols, image.rows,
+              args.colour ? "colour" : "gray", world.name.c_str(), pose.x, pose.y, pose.theta);
   if (const auto hit = sim::checkCollision(view.scene(), pose)) {
     std::printf("note: a robot at this pose would touch %s\n", hit->what.c_str());
   }
@@ -227,6 +232,7 @@ void register_sim(CLI::App& app) {
   v->add_option("--perturb", view.perturb, "perturbations, e.g. noise=3,dead_light=2,people=2 (see perturb.hpp)");
   v->add_option("--seed", view.seed, "seed of the perturbations")->capture_default_str();
   v->add_option("--time", view.time_s, "simulated time, s (moves people, exposure drift)")->capture_default_str();
+  v->add_flag("--colour", view.colour, "colour (BGR) instead of gray");
   addCameraOptions(v, view.camera);
   v->callback([] { guarded(runView, view); });
 

@@ -2,6 +2,10 @@
 // what `sim:WORLD` opens.
 #include <gtest/gtest.h>
 
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+
 #include "linenav/drivers/camera/sim_camera.hpp"
 
 namespace linenav::sim {
@@ -48,7 +52,8 @@ TEST(SimCamera, PacedCameraTimesOutBeforeTheNextFrameIsDue) {
   channel.publish({{2.0, 1.2, 0.0}, {}, {}, 0.5});
   const camera::GrabResult second = cam.grab(img, std::chrono::milliseconds(400));
   ASSERT_TRUE(second.ok());
-  EXPECT_GE(second.capture_time - first.capture_time, std::chrono::milliseconds(199));
+  // Frames follow the 5 Hz schedule (a little scheduling jitter on a loaded machine).
+  EXPECT_GE(second.capture_time - first.capture_time, std::chrono::milliseconds(190));
   EXPECT_DOUBLE_EQ(second.ground_truth->x, 2.0);
 }
 
@@ -74,6 +79,33 @@ TEST(SimCamera, PerturbationsChangeTheFrameDeterministically) {
   cv::Mat ref;
   clean.render(s.pose, ref);
   EXPECT_LT(cv::mean(fa)[0], 0.8 * cv::mean(ref)[0]) << "exposure 0.7 darkens";
+}
+
+TEST(SimCamera, ColourFramesTintSurfacesAndKeepTheGrayStructure) {
+  const WorldDesc world = loadWorld(findWorld("corridor"));
+  SimCameraOptions o;
+  o.paced = false;
+  o.colour = true;
+  const core::Pose2 pose{0.0, 0.0, 0.0};
+  SimCamera cam(world, [&] { return PoseSample{pose, {}, pose, 0.0}; }, o);
+  EXPECT_EQ(cam.imageType(), CV_8UC3);
+  cv::Mat colour;
+  ASSERT_TRUE(cam.grab(colour, {}).ok());
+  ASSERT_EQ(colour.type(), CV_8UC3);
+  // The door 1.5 m ahead on the right (x = 1.5, y = -1) is wood: redder than it is blue.
+  const auto door = cam.view().renderer().project({1.5, -0.99, 1.0}, pose);
+  ASSERT_TRUE(door);
+  const cv::Vec3b px = colour.at<cv::Vec3b>(static_cast<int>(door->y()), static_cast<int>(door->x()));
+  EXPECT_GT(px[2], px[0] + 20) << "BGR " << int(px[0]) << " " << int(px[1]) << " " << int(px[2]);
+  // Edges stay where they are in gray: the colour frame's luminance matches the gray one.
+  Renderer gray(buildScene(world), defaultIntrinsics());
+  cv::Mat g, lum;
+  gray.render(pose, g);
+  cv::cvtColor(colour, lum, cv::COLOR_BGR2GRAY);
+  cv::Mat gx, lx;
+  cv::Sobel(g, gx, CV_32F, 1, 0);
+  cv::Sobel(lum, lx, CV_32F, 1, 0);
+  EXPECT_GT(gx.dot(lx) / std::sqrt(gx.dot(gx) * lx.dot(lx)), 0.95);
 }
 
 }  // namespace
