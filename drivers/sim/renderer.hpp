@@ -38,6 +38,9 @@ namespace linenav::sim {
 class Renderer {
  public:
   Renderer(Scene scene, core::Intrinsics intrinsics, CameraMount mount = {});
+  // Frame buffers refer into the scene; a renderer stays where it was built.
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
 
   // The view from the robot at `robot` as 8-bit gray.
   void render(const core::Pose2& robot, cv::Mat& out);
