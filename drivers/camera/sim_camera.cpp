@@ -1,6 +1,7 @@
 // SimCamera: renders the simulated world at the pose source's current robot pose.
 #include "linenav/drivers/camera/sim_camera.hpp"
 
+#include <cmath>
 #include <cstdio>
 
 namespace linenav::sim {
@@ -58,6 +59,41 @@ std::string SimCamera::describe() const {
                 options_.intrinsics.width, options_.intrinsics.height, options_.colour ? "colour" : "gray", options_.intrinsics.fx,
                 options_.paced ? "paced at" : "unpaced, nominal", options_.fps);
   return buf;
+}
+
+TeachRecordingResult recordTeachRun(const TeachRecording& spec) {
+  const WorldDesc world = loadWorld(findWorld(spec.world));
+  PerturbedView view(world, parsePerturbations(spec.perturb, spec.teach.seed), spec.intrinsics, spec.mount);
+  camera::RecordingWriter writer(spec.dir);
+  cv::Mat image;
+  TeachRecordingResult out;
+  out.run = runTeach(view.scene(), spec.teach, [&](const TeachFrame& f) {
+    view.render(f.sample, image);
+    camera::RecordingRow row;
+    row.capture_ns = static_cast<std::int64_t>(std::llround(f.sample.time_s * 1e9));
+    row.odometry = f.sample.odometry;
+    row.v = f.measured.v;
+    row.omega = f.measured.omega;
+    row.ground_truth = f.sample.pose;
+    writer.write(image, row);
+    if (spec.progress) spec.progress(writer.frames(), f.sample.time_s);
+    return true;
+  });
+  out.frames = writer.frames();
+  if (out.run.collision || out.run.timed_out) return out;
+  camera::RecordingMeta meta;
+  meta.intrinsics = spec.intrinsics;
+  meta.source = "sim:" + world.name;
+  meta.world = world.name;
+  meta.seed = spec.teach.seed;
+  meta.rate_hz = spec.teach.rate_hz;
+  meta.perturb = spec.perturb;
+  meta.camera_height = spec.mount.height;
+  meta.camera_delta = spec.mount.delta;
+  meta.camera_tilt = spec.mount.tilt;
+  writer.finish(meta);
+  out.finished = true;
+  return out;
 }
 
 }  // namespace linenav::sim

@@ -17,8 +17,10 @@
 #include <string>
 
 #include "linenav/drivers/camera/camera.hpp"
+#include "linenav/drivers/camera/recording.hpp"
 #include "linenav/drivers/sim/perturb.hpp"
 #include "linenav/drivers/sim/pose_channel.hpp"
+#include "linenav/drivers/sim/teach.hpp"
 #include "linenav/drivers/sim/world.hpp"
 
 namespace linenav::sim {
@@ -57,5 +59,26 @@ class SimCamera final : public camera::Camera {
   std::uint64_t sequence_ = 0;
   camera::CameraCounters counters_;
 };
+
+// A teach run recorded to disk: drives the world's centre line (runTeach), renders every
+// frame with the perturbations and writes a recording (frames, index with odometry and
+// ground truth, recording.yaml last). A run that collides or times out is left without
+// recording.yaml, so it is refused as incomplete; the result says why.
+struct TeachRecording {
+  std::string dir;
+  std::string world;  // name or file, as findWorld() takes it
+  TeachOptions teach;
+  std::string perturb;  // perturbation list (perturb.hpp)
+  core::Intrinsics intrinsics = defaultIntrinsics();
+  CameraMount mount;
+  // Called after each frame is written (progress reports); may be empty.
+  std::function<void(std::int64_t frames, double time_s)> progress;
+};
+struct TeachRecordingResult {
+  TeachResult run;
+  std::int64_t frames = 0;
+  bool finished = false;  // recording.yaml written
+};
+[[nodiscard]] TeachRecordingResult recordTeachRun(const TeachRecording& spec);
 
 }  // namespace linenav::sim

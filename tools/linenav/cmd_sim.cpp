@@ -17,6 +17,7 @@
 
 #include "command.hpp"
 #include "linenav/drivers/camera/recording.hpp"
+#include "linenav/drivers/camera/sim_camera.hpp"
 #include "linenav/drivers/sim/perturb.hpp"
 #include "linenav/drivers/sim/plot.hpp"
 #include "linenav/drivers/sim/renderer.hpp"
@@ -149,32 +150,24 @@ int runPlot(const PlotArgs& args) {
 int runRecord(const RecordArgs& args) {
   if (args.out.empty()) throw std::invalid_argument("--out DIR is required");
   if (!(args.rate > 0.0 && args.rate <= 100.0)) throw std::invalid_argument("--rate must be in (0, 100] Hz");
-  const std::string world_file = sim::findWorld(args.world);
-  const sim::WorldDesc world = sim::loadWorld(world_file);
-  const sim::Perturbations perturb = sim::parsePerturbations(args.perturb, args.seed);
-  sim::PerturbedView view(world, perturb, args.camera.intrinsics(), args.camera.mount());
-  camera::RecordingWriter writer(args.out);
-  sim::TeachOptions options;
-  options.rate_hz = args.rate;
-  options.seed = args.seed;
-  options.max_frames = args.frames;
-  options.odometry = {args.slip_v, args.slip_omega, args.sigma_v, args.sigma_omega};
-  cv::Mat image;
-  const sim::TeachResult result = sim::runTeach(view.scene(), options, [&](const sim::TeachFrame& f) {
-    view.render(f.sample, image);
-    camera::RecordingRow row;
-    row.capture_ns = static_cast<std::int64_t>(std::llround(f.sample.time_s * 1e9));
-    row.odometry = f.sample.odometry;
-    row.v = f.measured.v;
-    row.omega = f.measured.omega;
-    row.ground_truth = f.sample.pose;
-    writer.write(image, row);
-    if (writer.frames() % 100 == 0) {
-      std::printf("  %lld frames, %.1f s simulated\n", static_cast<long long>(writer.frames()), f.sample.time_s);
+  sim::TeachRecording spec;
+  spec.dir = args.out;
+  spec.world = args.world;
+  spec.perturb = args.perturb;
+  spec.intrinsics = args.camera.intrinsics();
+  spec.mount = args.camera.mount();
+  spec.teach.rate_hz = args.rate;
+  spec.teach.seed = args.seed;
+  spec.teach.max_frames = args.frames;
+  spec.teach.odometry = {args.slip_v, args.slip_omega, args.sigma_v, args.sigma_omega};
+  spec.progress = [](std::int64_t frames, double t) {
+    if (frames % 100 == 0) {
+      std::printf("  %lld frames, %.1f s simulated\n", static_cast<long long>(frames), t);
       std::fflush(stdout);
     }
-    return true;
-  });
+  };
+  const sim::TeachRecordingResult r = sim::recordTeachRun(spec);
+  const sim::TeachResult& result = r.run;
   if (result.collision) {
     std::fprintf(stderr,
                  "linenav sim record: FAILED: the robot touched %s at (%.2f, %.2f) after %.1f s; %s left incomplete "
@@ -184,25 +177,15 @@ int runRecord(const RecordArgs& args) {
     return 2;
   }
   if (result.timed_out) {
-    std::fprintf(stderr, "linenav sim record: FAILED: did not reach the end of the path in %.0f s\n", result.time_s);
+    std::fprintf(stderr, "linenav sim record: FAILED: did not reach the end of the path in %.0f s; %s left incomplete\n",
+                 result.time_s, args.out.c_str());
     return 2;
   }
-  camera::RecordingMeta meta;
-  meta.intrinsics = view.renderer().intrinsics();
-  meta.source = "sim:" + world.name;
-  meta.world = world.name;
-  meta.seed = args.seed;
-  meta.rate_hz = args.rate;
-  meta.perturb = args.perturb;
-  meta.camera_height = args.camera.height;
-  meta.camera_delta = args.camera.delta;
-  meta.camera_tilt = args.camera.tilt_deg * kDeg;
-  writer.finish(meta);
   const double drift = std::hypot(result.final_odometry.x - result.final_pose.x, result.final_odometry.y - result.final_pose.y);
   std::printf(
       "recorded %lld frames to %s: %s, %.1f s simulated, %.2f m driven, max %.3f m off the centre line, odometry drift "
       "%.3f m\n",
-      static_cast<long long>(writer.frames()), args.out.c_str(), result.completed ? "path completed" : "stopped early",
+      static_cast<long long>(r.frames), args.out.c_str(), result.completed ? "path completed" : "stopped early",
       result.time_s, result.distance, result.max_lateral, drift);
   return 0;
 }

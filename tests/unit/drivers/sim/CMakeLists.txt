@@ -9,4 +9,5 @@ linenav_add_gtest(NAME sim_camera_tests LABELS "sim;camera"
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/../camera/recording_test.cpp
           ${CMAKE_CURRENT_SOURCE_DIR}/../camera/sim_camera_test.cpp
           ${CMAKE_CURRENT_SOURCE_DIR}/../camera/replay_camera_test.cpp
+          ${CMAKE_CURRENT_SOURCE_DIR}/../camera/sim_recording_test.cpp
   DEPS linenav::camera linenav::sim)
