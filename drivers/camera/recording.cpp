@@ -69,7 +69,7 @@ void RecordingWriter::write(const cv::Mat& image, RecordingRow row) {
   if (finished_) throw RecordingError(dir_ + ": recording already finished");
   row.frame = next_;
   const std::string path = framePath(dir_, row.frame);
-  if (!cv::imwrite(path, image, {cv::IMWRITE_PNG_COMPRESSION, 1})) throw RecordingError(path + ": cannot write frame");
+  if (!cv::imwrite(path, image, {cv::IMWRITE_PNG_COMPRESSION, 3})) throw RecordingError(path + ": cannot write frame");
   index_ << row.frame << ',' << row.capture_ns << ',' << num(row.odometry.x) << ',' << num(row.odometry.y) << ','
          << num(row.odometry.theta) << ',' << num(row.v) << ',' << num(row.omega) << ',';
   if (row.ground_truth) {

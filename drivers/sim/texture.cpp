@@ -78,7 +78,7 @@ cv::Mat1f plaster(cv::RNG& rng) {
   cv::Mat1f img(n, n, 196.0f);
   img += smoothNoise(n, n, 24.0, 5.0, rng);
   img += smoothNoise(n, n, 3.0, 2.0, rng);
-  img += fineNoise(n, n, 1.2, rng);
+  // No per-texel noise: it adds no edges, only bytes to every recorded frame.
   return img;
 }
 
@@ -92,7 +92,7 @@ cv::Mat1f floorTiles(cv::RNG& rng, int tile_px, int tiles) {
     }
   }
   img += smoothNoise(n, n, 6.0, 6.0, rng);
-  img += fineNoise(n, n, 2.0, rng);
+  // (no per-texel noise, as for plaster)
   const int grout = std::max(2, tile_px / 40);
   for (int k = 0; k < tiles; ++k) {
     fillRect(img, k * tile_px, 0, k * tile_px + grout, n, 72.0f);
