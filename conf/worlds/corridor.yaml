@@ -111,6 +111,11 @@ boxes:
   - {id: cabinet1, kind: box, texture: cabinet, center: {x: 4.8, y: -0.78}, size: {x: 0.8, y: 0.42, z: 1.1}}
   - {id: bin1, kind: box, texture: cabinet, center: {x: 14.7, y: 3.0}, size: {x: 0.35, y: 0.35, z: 0.6}}
   - {id: boxes1, kind: box, texture: cardboard, center: {x: 20.6, y: 8.7}, size: {x: 0.6, y: 0.45, z: 0.5}, seed: 3}
+  # Radiators where the corridor meets an end wall.
+  - {id: radiator1, kind: box, texture: radiator, center: {x: 14.95, y: -0.72}, size: {x: 0.08, y: 0.45, z: 0.65}}
+  - {id: radiator2, kind: box, texture: radiator, center: {x: 14.55, y: 8.95}, size: {x: 0.8, y: 0.08, z: 0.65}}
+  - {id: radiator3, kind: box, texture: radiator, center: {x: 26.95, y: 7.3}, size: {x: 0.08, y: 0.4, z: 0.65}}
+  - {id: radiator4, kind: box, texture: radiator, center: {x: -0.95, y: 0.0}, size: {x: 0.08, y: 1.0, z: 0.65}}
 path:
   speed: 0.15        # m/s on straight parts (the paper's corridor run)
   turn_speed: 0.075  # m/s within turn_zone of a corner

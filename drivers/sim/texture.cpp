@@ -220,6 +220,16 @@ cv::Mat1f person(cv::RNG& rng, int w, int h) {
   return img;
 }
 
+cv::Mat1f radiator(int w, int h) {
+  // Panel radiator: vertical fins every 4 cm between a top and a bottom header.
+  cv::Mat1f img(h, w, 205.0f);
+  const double fin = std::max(4.0, w / std::max(1.0, w / 8.0));
+  for (double x = fin / 2; x < w; x += fin) fillRect(img, x, h * 0.08, x + fin * 0.35, h * 0.92, 150.0f);
+  fillRect(img, 0, 0, w, h * 0.05, 185.0f);
+  fillRect(img, 0, h * 0.95, w, h, 185.0f);
+  return img;
+}
+
 std::vector<cv::Mat1f> mipmap(cv::Mat1f base, bool wrap) {
   std::vector<cv::Mat1f> levels{std::move(base)};
   while (levels.back().cols > 1 && levels.back().rows > 1 && levels.size() < 12) {
@@ -310,6 +320,7 @@ Texture makeTexture(const TextureSpec& spec) {
       case TextureKind::Concrete: img = concrete(rng, size.width, size.height); break;
       case TextureKind::Tabletop: img = tabletop(rng, size.width, size.height); break;
       case TextureKind::Person: img = person(rng, size.width, size.height); break;
+      case TextureKind::Radiator: img = radiator(size.width, size.height); break;
       default: img = cv::Mat1f(size, 128.0f); break;
     }
     if (!sized) {

@@ -22,7 +22,7 @@ using core::YamlReader;
 const std::vector<std::string> kTextureNames = {"plaster", "floor_tiles", "ceiling_tiles", "wood",
                                                 "door_frame", "opening", "skirting", "poster",
                                                 "light", "cardboard", "cabinet", "concrete",
-                                                "tabletop", "person"};
+                                                "tabletop", "person", "radiator"};
 
 Eigen::Vector2d readPoint(YamlReader& parent, const std::string& key) {
   if (!parent.has(key)) parent.fail(key, "missing required key (expected {x: .., y: ..})");
@@ -204,6 +204,7 @@ std::array<float, 3> tintFor(TextureKind kind, std::uint32_t seed) {
     case TextureKind::Cardboard: return {0.62f, 0.9f, 1.2f};
     case TextureKind::Cabinet: return {1.1f, 1.0f, 0.92f};
     case TextureKind::Tabletop: return {0.75f, 0.95f, 1.15f};
+    case TextureKind::Radiator: return {1.0f, 1.0f, 1.02f};
     case TextureKind::Poster:
     case TextureKind::Person: {
       const float h = static_cast<float>((seed * 2654435761u) % 360u) * 3.14159265f / 180.0f;

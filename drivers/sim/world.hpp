@@ -27,7 +27,7 @@ namespace linenav::sim {
 // Procedural textures (texture.hpp makes the images).
 enum class TextureKind {
   Plaster, FloorTiles, CeilingTiles, Wood, DoorFrame, Opening, Skirting, Poster, Light,
-  Cardboard, Cabinet, Concrete, Tabletop, Person
+  Cardboard, Cabinet, Concrete, Tabletop, Person, Radiator
 };
 [[nodiscard]] const std::vector<std::string>& textureNames();
 [[nodiscard]] TextureKind textureFromName(const std::string& name);  // throws std::invalid_argument
