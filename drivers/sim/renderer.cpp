@@ -38,6 +38,40 @@ struct Xf {
 constexpr std::size_t kXfFloats = sizeof(Xf) / sizeof(float);
 static_assert(sizeof(Xf) % sizeof(float) == 0);
 
+// Mild fall-off with distance, as from ceiling lights far ahead: 1 / (1 + (Z / 20 m)^2).
+constexpr float kAtten = 1.0f / (20.0f * 20.0f);
+
+// round(log2(fp)) from the float's exponent bits (std::ilogb is a library call).
+inline int mipLevel(float fp) noexcept {
+  if (fp < 1.41421f) return 0;
+  std::uint32_t bits = 0;
+  const float scaled = fp * 1.41421f;
+  std::memcpy(&bits, &scaled, sizeof bits);
+  return static_cast<int>((bits >> 23) & 0xffu) - 127;
+}
+
+// Shading of a pixel well inside one patch: the hot loop. `xf` is a local copy so the
+// compiler keeps it in registers across the stores to the output row.
+inline float interiorValue(const Xf& xf, const Texture& tex, float x, float y) noexcept {
+  const float iz = xf.iz[0] + xf.iz[1] * x + xf.iz[2] * y;
+  // One division for both 1/iz and the fall-off 1 / (1 + k / iz^2) = iz^2 / (iz^2 + k).
+  const float d = iz * iz + kAtten;
+  const float r = 1.0f / (iz * d);
+  const float inv = r * d;
+  const float atten = r * iz * iz * iz;
+  float s = (xf.ss[0] + xf.ss[1] * x + xf.ss[2] * y) * inv;
+  float t = (xf.tt[0] + xf.tt[1] * x + xf.tt[2] * y) * inv;
+  const float dsdx = (xf.ss[1] - s * xf.iz[1]) * inv;
+  const float dsdy = (xf.ss[2] - s * xf.iz[2]) * inv;
+  const float dtdx = (xf.tt[1] - t * xf.iz[1]) * inv;
+  const float dtdy = (xf.tt[2] - t * xf.iz[2]) * inv;
+  s = std::clamp(s, 0.0f, xf.w);
+  t = std::clamp(t, 0.0f, xf.h);
+  const float fp =
+      std::max((std::abs(dsdx) + std::abs(dsdy)) * xf.dens_x, (std::abs(dtdx) + std::abs(dtdy)) * xf.dens_y) * 0.8f;
+  return tex.sample((s + xf.tex_s) * xf.dens_x, (t + xf.tex_t) * xf.dens_y, mipLevel(fp)) * xf.gain * atten;
+}
+
 struct Sample {
   float iz = 0.0f;
   float value = 0.0f;
@@ -294,8 +328,6 @@ void Renderer::rasterise(const core::Pose2& robot) {
 void Renderer::shade() {
   const float background = 0.0f;
   const bool dims = !dim_spots_.empty();
-  // Mild fall-off with distance, as from ceiling lights far ahead.
-  constexpr float kAtten = 1.0f / (20.0f * 20.0f);
 
   auto sampleAt = [&](int id, float x, float y, bool need_coverage) -> Sample {
     Sample out;
@@ -321,14 +353,7 @@ void Renderer::shade() {
     s = std::clamp(s, 0.0f, xf.w);
     t = std::clamp(t, 0.0f, xf.h);
     const float fp = std::max((std::abs(dsdx) + std::abs(dsdy)) * xf.dens_x, (std::abs(dtdx) + std::abs(dtdy)) * xf.dens_y) * 0.8f;
-    // round(log2(fp)) from the float's exponent bits (std::ilogb is a library call).
-    int level = 0;
-    if (fp >= 1.41421f) {
-      std::uint32_t bits = 0;
-      const float scaled = fp * 1.41421f;
-      std::memcpy(&bits, &scaled, sizeof bits);
-      level = static_cast<int>((bits >> 23) & 0xffu) - 127;
-    }
+    const int level = mipLevel(fp);
     const Texture& tex = textures_[static_cast<std::size_t>(xf.texture)];
     float v = tex.sample((s + xf.tex_s) * xf.dens_x, (t + xf.tex_t) * xf.dens_y, level);
     v *= xf.gain / (1.0f + inv * inv * kAtten);
@@ -346,6 +371,9 @@ void Renderer::shade() {
 
   const int w = canvas_w_;
   const int h = canvas_h_;
+  Xf cached{};
+  const Texture* cached_tex = nullptr;
+  int cached_id = -1;
   for (int y = 0; y < h; ++y) {
     const int* row = ids_.ptr<int>(y);
     const int* up = ids_.ptr<int>(std::max(0, y - 1));
@@ -360,7 +388,18 @@ void Renderer::shade() {
                         up[xr] != id || down[xl] != id || down[xr] != id;
       const float fx = static_cast<float>(x);
       if (!edge) {
-        out[x] = id < 0 ? background : sampleAt(id, fx, fy, false).value;
+        if (id < 0) {
+          out[x] = background;
+        } else if (dims) {
+          out[x] = sampleAt(id, fx, fy, false).value;
+        } else {
+          if (id != cached_id) {
+            cached = *reinterpret_cast<const Xf*>(&xf_[static_cast<std::size_t>(id) * kXfFloats]);
+            cached_tex = &textures_[static_cast<std::size_t>(cached.texture)];
+            cached_id = id;
+          }
+          out[x] = interiorValue(cached, *cached_tex, fx, fy);
+        }
         continue;
       }
       // Distinct neighbouring patches.
