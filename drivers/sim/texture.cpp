@@ -333,9 +333,13 @@ Texture makeTexture(const TextureSpec& spec) {
     }
   }
   cv::min(cv::max(img, 0.0), 255.0, img);
-  tex.levels = mipmap(img, tex.wrap);
-  for (const cv::Mat1f& level : tex.levels) {
-    tex.views.push_back({level.ptr<float>(0), level.cols, level.rows, static_cast<int>(level.step1())});
+  for (const cv::Mat1f& level : mipmap(img, tex.wrap)) {
+    cv::Mat1b bytes;
+    level.convertTo(bytes, CV_8U);  // rounds and saturates
+    tex.levels.push_back(bytes);
+  }
+  for (const cv::Mat1b& level : tex.levels) {
+    tex.views.push_back({level.ptr<std::uint8_t>(0), level.cols, level.rows, static_cast<int>(level.step1())});
   }
   return tex;
 }

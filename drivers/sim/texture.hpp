@@ -8,6 +8,8 @@
 
 #include <opencv2/core.hpp>
 
+#include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "linenav/drivers/sim/world.hpp"
@@ -16,13 +18,15 @@ namespace linenav::sim {
 
 struct Texture {
   struct Level {
-    const float* data = nullptr;
+    const std::uint8_t* data = nullptr;
     int cols = 0;
     int rows = 0;
-    int stride = 0;  // floats per row
+    int stride = 0;  // bytes per row
   };
-  std::vector<cv::Mat1f> levels;  // levels[0] full resolution; gray 0..255
-  std::vector<Level> views;       // raw views of `levels` for the sampling loop
+  // levels[0] full resolution; gray 0..255, stored as bytes: a quarter of the cache
+  // footprint of floats, and the frames are 8-bit anyway.
+  std::vector<cv::Mat1b> levels;
+  std::vector<Level> views;  // raw views of `levels` for the sampling loop
   double texels_per_m_x = 128.0;  // at level 0, along the patch's u
   double texels_per_m_y = 128.0;  // at level 0, along the patch's v
   bool wrap = true;               // repeat (power-of-two sizes) or clamp to the edge
@@ -64,10 +68,11 @@ inline float Texture::sample(float x, float y, int level) const noexcept {
     y0 = y0 < 0 ? 0 : (y0 > my ? my : y0);
     y1 = y1 < 0 ? 0 : (y1 > my ? my : y1);
   }
-  const float* r0 = img.data + static_cast<std::ptrdiff_t>(y0) * img.stride;
-  const float* r1 = img.data + static_cast<std::ptrdiff_t>(y1) * img.stride;
-  const float top = r0[x0] + ax * (r0[x1] - r0[x0]);
-  const float bottom = r1[x0] + ax * (r1[x1] - r1[x0]);
+  const std::uint8_t* r0 = img.data + static_cast<std::ptrdiff_t>(y0) * img.stride;
+  const std::uint8_t* r1 = img.data + static_cast<std::ptrdiff_t>(y1) * img.stride;
+  const float a = r0[x0], b = r0[x1], c = r1[x0], d = r1[x1];
+  const float top = a + ax * (b - a);
+  const float bottom = c + ax * (d - c);
   return top + ay * (bottom - top);
 }
 
