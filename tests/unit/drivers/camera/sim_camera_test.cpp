@@ -43,18 +43,21 @@ TEST(SimCamera, PacedCameraTimesOutBeforeTheNextFrameIsDue) {
   const WorldDesc world = loadWorld(findWorld("room"));
   PoseChannel channel({{1.2, 1.2, 0.0}, {}, {}, 0.0});
   SimCameraOptions o;
-  o.fps = 5.0;
+  o.fps = 2.0;
   SimCamera cam(world, channel, o);
   cv::Mat img;
+  const core::Timestamp schedule_start = core::now();
   const camera::GrabResult first = cam.grab(img, std::chrono::milliseconds(50));
   ASSERT_TRUE(first.ok());
+  // The next frame is due 500 ms after the first call: a 20 ms wait is a Timeout.
   EXPECT_EQ(cam.grab(img, std::chrono::milliseconds(20)).status, camera::GrabResult::Status::Timeout);
   channel.publish({{2.0, 1.2, 0.0}, {}, {}, 0.5});
-  const camera::GrabResult second = cam.grab(img, std::chrono::milliseconds(400));
+  const camera::GrabResult second = cam.grab(img, std::chrono::seconds(2));
   ASSERT_TRUE(second.ok());
-  // Frames follow the 5 Hz schedule (a little scheduling jitter on a loaded machine).
-  EXPECT_GE(second.capture_time - first.capture_time, std::chrono::milliseconds(190));
+  // Absolute schedule: never before its tick, whatever the first frame's jitter.
+  EXPECT_GE(second.capture_time - schedule_start, std::chrono::milliseconds(500));
   EXPECT_DOUBLE_EQ(second.ground_truth->x, 2.0);
+  EXPECT_EQ(cam.counters().timeouts, 1u);
 }
 
 TEST(SimCamera, OpenCameraSimSchemeOpensTheNamedWorld) {
