@@ -17,7 +17,7 @@ std::string makeRecording(const std::string& name, int frames, bool finish = tru
   RecordingWriter w(dir);
   for (int i = 0; i < frames; ++i) {
     RecordingRow row;
-    row.capture_ns = 5'000'000'000LL + i * 20'000'000LL;
+    row.capture_ns = 5'000'000'000LL + i * 100'000'000LL;
     row.ground_truth = core::Pose2{0.01 * i, 0.0, 0.0};
     w.write(cv::Mat(24, 32, CV_8UC1, cv::Scalar(i * 20)), row);
   }
@@ -48,6 +48,19 @@ TEST(ReplayCamera, DeliversFramesInOrderWithGroundTruthThenEnd) {
   fs::remove_all(dir);
 }
 
+TEST(ReplayCamera, LoopingStartsOverWithTimeMovingOn) {
+  const std::string dir = makeRecording("loop", 2);
+  ReplayCamera cam(dir, {false, true});
+  cv::Mat img;
+  ASSERT_TRUE(cam.grab(img, {}).ok());
+  ASSERT_TRUE(cam.grab(img, {}).ok());
+  const GrabResult again = cam.grab(img, {});
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again.sequence, 0u);
+  EXPECT_EQ(img.at<std::uint8_t>(0, 0), 0);
+  fs::remove_all(dir);
+}
+
 TEST(ReplayCamera, PacedReplayKeepsRecordedIntervals) {
   const std::string dir = makeRecording("paced", 3);
   ReplayCamera cam(dir, {true, false});
@@ -55,8 +68,8 @@ TEST(ReplayCamera, PacedReplayKeepsRecordedIntervals) {
   const GrabResult a = cam.grab(img, std::chrono::seconds(1));
   const GrabResult b = cam.grab(img, std::chrono::seconds(1));
   ASSERT_TRUE(a.ok() && b.ok());
-  EXPECT_EQ(b.capture_time - a.capture_time, std::chrono::milliseconds(20));
-  // The next frame is due in 20 ms: a 1 ms timeout is a Timeout, not an error.
+  EXPECT_EQ(b.capture_time - a.capture_time, std::chrono::milliseconds(100));
+  // The next frame is due in 100 ms: a 1 ms timeout is a Timeout, not an error.
   EXPECT_EQ(cam.grab(img, std::chrono::milliseconds(1)).status, GrabResult::Status::Timeout);
   fs::remove_all(dir);
 }
