@@ -1,0 +1,77 @@
+// Per-frame line features: EDLines segments (cv::ximgproc::EdgeDrawing), oriented by edge
+// polarity, with their normalized (rho, theta) and a binary line band descriptor per segment.
+// An Extractor is made once per camera and keeps its buffers across frames; the Features it
+// fills are computed once per frame and then matched many times (against I_P, I_N, I_NN).
+#pragma once
+
+#include <memory>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "linenav/core/types.hpp"
+#include "linenav/pipeline/features/fast_lbd.hpp"
+#include "linenav/pipeline/features/line_geometry.hpp"
+
+namespace linenav::features {
+
+enum class DescriptorKind {
+  OpenCvLbd,  // cv::line_descriptor::BinaryDescriptor::compute, 32 bytes
+  FastLbd,    // FastLbd (fast_lbd.hpp), 36 bytes
+};
+
+struct Features {
+  std::vector<Segment> segments;  // sorted by decreasing length
+  cv::Mat descriptors;            // CV_8U, one row per segment
+  DescriptorKind kind = DescriptorKind::FastLbd;
+  int width = 0;   // image size, px
+  int height = 0;
+
+  [[nodiscard]] std::size_t size() const noexcept { return segments.size(); }
+  [[nodiscard]] bool empty() const noexcept { return segments.empty(); }
+};
+
+struct ExtractorOptions {
+  float min_length_px = 20.0F;   // shorter segments are dropped (EdgeDrawing MinLineLength too)
+  int max_lines = 0;             // keep only the longest ones; 0 keeps all
+  DescriptorKind descriptor = DescriptorKind::FastLbd;
+  // EdgeDrawing parameters (see cv::ximgproc::EdgeDrawing::Params).
+  int gradient_threshold = 20;
+  int anchor_threshold = 0;
+  int scan_interval = 1;
+  float sigma = 1.0F;
+  bool nfa_validation = true;
+  double line_fit_error = 1.0;
+  FastLbdOptions fast_lbd;
+};
+
+class Extractor {
+ public:
+  // Throws std::invalid_argument naming the field when the intrinsics or options are unusable.
+  Extractor(const core::Intrinsics& K, ExtractorOptions options = {});
+  ~Extractor();
+  Extractor(const Extractor&) = delete;
+  Extractor& operator=(const Extractor&) = delete;
+  Extractor(Extractor&&) noexcept;
+  Extractor& operator=(Extractor&&) noexcept;
+
+  // Detects, orients and describes the segments of an undistorted 8-bit grey image whose size
+  // matches the intrinsics, into `out` (its buffers are reused).
+  void extract(const cv::Mat& gray, Features& out);
+  [[nodiscard]] Features extract(const cv::Mat& gray);
+
+  // The three steps separately, for benchmarks: detection + orientation + geometry, then
+  // description of the segments already in `out`.
+  void detect(const cv::Mat& gray, Features& out);
+  void describe(const cv::Mat& gray, Features& out);
+
+  [[nodiscard]] const core::Intrinsics& intrinsics() const noexcept { return K_; }
+  [[nodiscard]] const ExtractorOptions& options() const noexcept { return options_; }
+
+ private:
+  struct Impl;
+  core::Intrinsics K_;
+  ExtractorOptions options_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace linenav::features

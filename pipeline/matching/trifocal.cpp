@@ -1,0 +1,469 @@
+// Normalized linear trifocal tensor from lines and its RANSAC wrapper (see trifocal.hpp).
+#include "linenav/pipeline/matching/trifocal.hpp"
+
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+namespace linenav::matching {
+
+namespace {
+
+using Vector27 = Eigen::Matrix<double, 27, 1>;
+using Row27 = Eigen::Matrix<double, 1, 27>;
+
+// Point similarity x' = s (x - t) of one view, chosen from the lines themselves: t is the
+// point closest (least squares) to all lines and s makes the RMS distance of the lines to it 1,
+// the line analogue of Hartley's point normalization.
+struct Normalization {
+  double s = 1.0;
+  Eigen::Vector2d t = Eigen::Vector2d::Zero();
+
+  [[nodiscard]] Eigen::Vector3d line(const Eigen::Vector3d& l) const {
+    // l' = H^-T l, up to scale, with H = [s 0 -s tx; 0 s -s ty; 0 0 1].
+    const double n = std::hypot(l.x(), l.y());
+    const Eigen::Vector3d u = l / n;
+    return {u.x(), u.y(), s * (u.z() + u.x() * t.x() + u.y() * t.y())};
+  }
+  [[nodiscard]] Eigen::Vector2d point(const Eigen::Vector2d& x) const { return s * (x - t); }
+  [[nodiscard]] Eigen::Matrix3d H() const {
+    Eigen::Matrix3d h;
+    h << s, 0.0, -s * t.x(), 0.0, s, -s * t.y(), 0.0, 0.0, 1.0;
+    return h;
+  }
+};
+
+template <typename Get>
+Normalization normalizationOf(std::size_t n, Get get) {
+  Eigen::Matrix2d M = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d r = Eigen::Vector2d::Zero();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d& l = get(i);
+    const double norm = std::hypot(l.x(), l.y());
+    const Eigen::Vector3d u = l / norm;
+    M += u.head<2>() * u.head<2>().transpose();
+    r -= u.head<2>() * u.z();
+  }
+  Normalization out;
+  // Nearly parallel lines leave t undetermined along their direction; the pseudo-inverse picks
+  // the smallest shift.
+  Eigen::JacobiSVD<Eigen::Matrix2d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  svd.setThreshold(1e-9);
+  out.t = svd.solve(r);
+  double sum = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d& l = get(i);
+    const double norm = std::hypot(l.x(), l.y());
+    const double c = (l.z() + l.x() * out.t.x() + l.y() * out.t.y()) / norm;
+    sum += c * c;
+  }
+  const double rms = std::sqrt(sum / static_cast<double>(n));
+  out.s = rms > 1e-12 ? 1.0 / rms : 1.0;
+  return out;
+}
+
+// The two best-conditioned rows of [l1]_x (l2 (x) l3) for one triplet: drop the row k of
+// l1's largest |component|, whose row of [l1]_x has the smallest norm.
+void tripletRows(const Eigen::Vector3d& l1, const Eigen::Vector3d& l2, const Eigen::Vector3d& l3, Row27& r0,
+                 Row27& r1) {
+  Eigen::Matrix3d X;
+  X << 0.0, -l1.z(), l1.y(), l1.z(), 0.0, -l1.x(), -l1.y(), l1.x(), 0.0;
+  int drop = 0;
+  l1.cwiseAbs().maxCoeff(&drop);
+  Eigen::Matrix3d outer = l2 * l3.transpose();  // (j, m) -> l2_j l3_m
+  Row27* rows[2] = {&r0, &r1};
+  int out = 0;
+  for (int k = 0; k < 3; ++k) {
+    if (k == drop) continue;
+    Row27& row = *rows[out++];
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) {
+        for (int m = 0; m < 3; ++m) row(i * 9 + j * 3 + m) = X(k, i) * outer(j, m);
+      }
+    }
+  }
+}
+
+TrifocalTensor tensorFromVector(const Vector27& t) {
+  TrifocalTensor T;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      for (int m = 0; m < 3; ++m) T.T[i](j, m) = t(i * 9 + j * 3 + m);
+    }
+  }
+  return T;
+}
+
+// T_k = sum_i H1(i,k) H2^-1 T'_i H3^-T, from l = H^T l' in each view; then unit Frobenius norm.
+TrifocalTensor denormalize(const TrifocalTensor& Tn, const Normalization& n1, const Normalization& n2,
+                           const Normalization& n3) {
+  const Eigen::Matrix3d H1 = n1.H();
+  const Eigen::Matrix3d H2inv = n2.H().inverse();
+  const Eigen::Matrix3d H3invT = n3.H().inverse().transpose();
+  TrifocalTensor T;
+  double norm2 = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    Eigen::Matrix3d acc = Eigen::Matrix3d::Zero();
+    for (int i = 0; i < 3; ++i) acc += H1(i, k) * Tn.T[i];
+    T.T[k] = H2inv * acc * H3invT;
+    norm2 += T.T[k].squaredNorm();
+  }
+  const double inv = 1.0 / std::sqrt(norm2);
+  for (auto& m : T.T) m *= inv;
+  return T;
+}
+
+double pointLineRms(const Eigen::Vector3d& l, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  const double n = std::hypot(l.x(), l.y());
+  if (!(n > 1e-300)) return std::numeric_limits<double>::infinity();
+  const double da = (l.x() * a.x() + l.y() * a.y() + l.z()) / n;
+  const double db = (l.x() * b.x() + l.y() * b.y() + l.z()) / n;
+  return std::sqrt(0.5 * (da * da + db * db));
+}
+
+// Null vector of a rank-2 3x3 matrix: the largest cross product of two of its rows.
+Eigen::Vector3d nullOfRank2(const Eigen::Matrix3d& M) {
+  const Eigen::Vector3d c0 = M.row(0).transpose().cross(M.row(1).transpose());
+  const Eigen::Vector3d c1 = M.row(0).transpose().cross(M.row(2).transpose());
+  const Eigen::Vector3d c2 = M.row(1).transpose().cross(M.row(2).transpose());
+  const double n0 = c0.squaredNorm();
+  const double n1 = c1.squaredNorm();
+  const double n2 = c2.squaredNorm();
+  if (n0 >= n1 && n0 >= n2) return c0;
+  return n1 >= n2 ? c1 : c2;
+}
+
+Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d X;
+  X << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
+  return X;
+}
+
+double median3(double a, double b, double c) { return std::max(std::min(a, b), std::min(std::max(a, b), c)); }
+
+// Endpoints and lines of one triplet in the three normalized frames.
+struct NormalizedTriplet {
+  Eigen::Vector3d l[3];
+  Eigen::Vector2d a[3];
+  Eigen::Vector2d b[3];
+};
+
+// The three transfer errors in original units (each view's distances divided by its scale).
+std::array<double, 3> errorsNormalized(const TrifocalTensor& T, const NormalizedTriplet& t, const double inv_s[3]) {
+  return {pointLineRms(T.transfer(t.l[1], t.l[2]), t.a[0], t.b[0]) * inv_s[0],
+          pointLineRms(T.transferTo2(t.l[0], t.l[2]), t.a[1], t.b[1]) * inv_s[1],
+          pointLineRms(T.transferTo3(t.l[0], t.l[1]), t.a[2], t.b[2]) * inv_s[2]};
+}
+
+double medianErrorNormalized(const TrifocalTensor& T, const NormalizedTriplet& t, const double inv_s[3]) {
+  const auto e = errorsNormalized(T, t, inv_s);
+  return median3(e[0], e[1], e[2]);
+}
+
+// Algebraic minimization with the epipoles of `Tn` held fixed (Hartley and Zisserman,
+// Alg. 16.2): T_i = a_i e''^T - e' b_i^T is linear in the cameras' 18 entries, so the tensor
+// minimizing the algebraic error t^T AtA t over |t| = 1 among geometrically valid tensors is an
+// eigenvector of a 15 x 15 matrix. The linear solution alone is not a valid tensor and, with
+// noise, its transfers into views 2 and 3 are far off; this one is valid by construction.
+std::optional<TrifocalTensor> constrainToEpipoles(const TrifocalTensor& Tn, const Eigen::Matrix<double, 27, 27>& AtA) {
+  Eigen::Matrix3d U;
+  Eigen::Matrix3d V;
+  for (int i = 0; i < 3; ++i) {
+    Eigen::JacobiSVD<Eigen::Matrix3d> svd(Tn.T[i], Eigen::ComputeFullU | Eigen::ComputeFullV);
+    U.row(i) = svd.matrixU().col(2).transpose();
+    V.row(i) = svd.matrixV().col(2).transpose();
+  }
+  const Eigen::Vector3d e2 = Eigen::JacobiSVD<Eigen::Matrix3d>(U, Eigen::ComputeFullV).matrixV().col(2);
+  const Eigen::Vector3d e3 = Eigen::JacobiSVD<Eigen::Matrix3d>(V, Eigen::ComputeFullV).matrixV().col(2);
+  Eigen::Matrix<double, 27, 18> E = Eigen::Matrix<double, 27, 18>::Zero();
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      for (int k = 0; k < 3; ++k) {
+        const int t = i * 9 + j * 3 + k;
+        E(t, j * 3 + i) += e3(k);
+        E(t, 9 + k * 3 + i) -= e2(j);
+      }
+    }
+  }
+  Eigen::JacobiSVD<Eigen::Matrix<double, 27, 18>> svd(E, Eigen::ComputeThinU);
+  const auto& sv = svd.singularValues();
+  int rank = 0;
+  while (rank < 18 && sv(rank) > 1e-10 * sv(0)) ++rank;
+  if (rank == 0) return std::nullopt;
+  const Eigen::MatrixXd Ur = svd.matrixU().leftCols(rank);
+  const Eigen::MatrixXd G = Ur.transpose() * AtA * Ur;
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(G);
+  const Vector27 t = Ur * eig.eigenvectors().col(0);
+  return tensorFromVector(t);
+}
+
+// Small deterministic generator (splitmix64), so results do not depend on the standard
+// library's distributions.
+struct SplitMix64 {
+  std::uint64_t state;
+  std::uint64_t next() {
+    std::uint64_t z = (state += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    return z ^ (z >> 31);
+  }
+  std::size_t below(std::size_t n) { return static_cast<std::size_t>(next() % n); }
+};
+
+}  // namespace
+
+Eigen::Vector3d TrifocalTensor::transfer(const Eigen::Vector3d& l2, const Eigen::Vector3d& l3) const {
+  return {l2.dot(T[0] * l3), l2.dot(T[1] * l3), l2.dot(T[2] * l3)};
+}
+
+Eigen::Vector3d TrifocalTensor::transferTo2(const Eigen::Vector3d& l1, const Eigen::Vector3d& l3) const {
+  // l2^T T_i l3 = (T_i l3) . l2, so the system is [l1]_x M l2 = 0 with rows of M = (T_i l3)^T.
+  Eigen::Matrix3d M;
+  for (int i = 0; i < 3; ++i) M.row(i) = (T[i] * l3).transpose();
+  return nullOfRank2(skew(l1) * M);
+}
+
+Eigen::Vector3d TrifocalTensor::transferTo3(const Eigen::Vector3d& l1, const Eigen::Vector3d& l2) const {
+  Eigen::Matrix3d M;
+  for (int i = 0; i < 3; ++i) M.row(i) = l2.transpose() * T[i];
+  return nullOfRank2(skew(l1) * M);
+}
+
+double TrifocalTensor::relationResidual(const Eigen::Vector3d& l1, const Eigen::Vector3d& l2,
+                                        const Eigen::Vector3d& l3) const {
+  const Eigen::Vector3d v = transfer(l2.normalized(), l3.normalized());
+  const double n = v.norm();
+  if (!(n > 0.0)) return std::numeric_limits<double>::infinity();
+  return v.cross(l1.normalized()).norm() / n;
+}
+
+std::optional<TrifocalTensor> trifocalFromLines(std::span<const Eigen::Vector3d> l1,
+                                                std::span<const Eigen::Vector3d> l2,
+                                                std::span<const Eigen::Vector3d> l3) {
+  const std::size_t n = l1.size();
+  if (n < kTrifocalMinLines || l2.size() != n || l3.size() != n) return std::nullopt;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(std::hypot(l1[i].x(), l1[i].y()) > 0.0) || !(std::hypot(l2[i].x(), l2[i].y()) > 0.0) ||
+        !(std::hypot(l3[i].x(), l3[i].y()) > 0.0)) {
+      return std::nullopt;  // a line at infinity carries no image measurement
+    }
+  }
+  const Normalization n1 = normalizationOf(n, [&](std::size_t i) -> const Eigen::Vector3d& { return l1[i]; });
+  const Normalization n2 = normalizationOf(n, [&](std::size_t i) -> const Eigen::Vector3d& { return l2[i]; });
+  const Normalization n3 = normalizationOf(n, [&](std::size_t i) -> const Eigen::Vector3d& { return l3[i]; });
+
+  Eigen::Matrix<double, Eigen::Dynamic, 27> A(static_cast<Eigen::Index>(2 * n), 27);
+  for (std::size_t i = 0; i < n; ++i) {
+    Row27 r0;
+    Row27 r1;
+    tripletRows(n1.line(l1[i]), n2.line(l2[i]), n3.line(l3[i]), r0, r1);
+    A.row(static_cast<Eigen::Index>(2 * i)) = r0;
+    A.row(static_cast<Eigen::Index>(2 * i + 1)) = r1;
+  }
+  // With 13 lines A is 26 x 27; pad with a zero row so the SVD yields the full V.
+  if (A.rows() < 27) {
+    A.conservativeResize(27, Eigen::NoChange);
+    A.row(26).setZero();
+  }
+  Eigen::JacobiSVD<Eigen::Matrix<double, Eigen::Dynamic, 27>> svd(A, Eigen::ComputeFullV);
+  const auto& sv = svd.singularValues();
+  // A null space of dimension > 1 means the lines do not determine the tensor.
+  if (!(sv(25) > 1e-10 * sv(0))) return std::nullopt;
+  const Vector27 t = svd.matrixV().col(26);
+  return denormalize(tensorFromVector(t), n1, n2, n3);
+}
+
+std::optional<TrifocalTensor> trifocalFromLines(std::span<const LineTriplet> triplets) {
+  std::vector<Eigen::Vector3d> a(triplets.size());
+  std::vector<Eigen::Vector3d> b(triplets.size());
+  std::vector<Eigen::Vector3d> c(triplets.size());
+  for (std::size_t i = 0; i < triplets.size(); ++i) {
+    a[i] = triplets[i].l1;
+    b[i] = triplets[i].l2;
+    c[i] = triplets[i].l3;
+  }
+  return trifocalFromLines(a, b, c);
+}
+
+std::array<double, 3> transferErrors(const TrifocalTensor& T, const LineTriplet& t) {
+  return {pointLineRms(T.transfer(t.l2, t.l3), t.a1, t.b1), pointLineRms(T.transferTo2(t.l1, t.l3), t.a2, t.b2),
+          pointLineRms(T.transferTo3(t.l1, t.l2), t.a3, t.b3)};
+}
+
+double transferError(const TrifocalTensor& T, const LineTriplet& t) {
+  const auto e = transferErrors(T, t);
+  return median3(e[0], e[1], e[2]);
+}
+
+std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets, const RansacOptions& options) {
+  const std::size_t n = triplets.size();
+  if (n < kTrifocalMinLines) return std::nullopt;
+  for (const LineTriplet& t : triplets) {
+    if (!(std::hypot(t.l1.x(), t.l1.y()) > 0.0) || !(std::hypot(t.l2.x(), t.l2.y()) > 0.0) ||
+        !(std::hypot(t.l3.x(), t.l3.y()) > 0.0)) {
+      return std::nullopt;
+    }
+  }
+
+  // One normalization from all triplets; hypotheses are estimated and scored in the normalized
+  // frames, where view-k distances are scaled by nk.s.
+  const Normalization nv[3] = {
+      normalizationOf(n, [&](std::size_t i) -> const Eigen::Vector3d& { return triplets[i].l1; }),
+      normalizationOf(n, [&](std::size_t i) -> const Eigen::Vector3d& { return triplets[i].l2; }),
+      normalizationOf(n, [&](std::size_t i) -> const Eigen::Vector3d& { return triplets[i].l3; })};
+  const double inv_s[3] = {1.0 / nv[0].s, 1.0 / nv[1].s, 1.0 / nv[2].s};
+  std::vector<Row27> rows(2 * n);
+  std::vector<NormalizedTriplet> m(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const LineTriplet& t = triplets[i];
+    const Eigen::Vector3d* l[3] = {&t.l1, &t.l2, &t.l3};
+    const Eigen::Vector2d* a[3] = {&t.a1, &t.a2, &t.a3};
+    const Eigen::Vector2d* b[3] = {&t.b1, &t.b2, &t.b3};
+    for (int k = 0; k < 3; ++k) {
+      m[i].l[k] = nv[k].line(*l[k]);
+      m[i].a[k] = nv[k].point(*a[k]);
+      m[i].b[k] = nv[k].point(*b[k]);
+    }
+    tripletRows(m[i].l[0], m[i].l[1], m[i].l[2], rows[2 * i], rows[2 * i + 1]);
+  }
+  const double threshold = options.threshold;
+
+  struct Score {
+    bool valid = false;  // passed the every-view check
+    std::size_t count = 0;
+    double cost = std::numeric_limits<double>::infinity();
+  };
+  // A tensor that ignores one view (e.g. explains views 1 and 2 by a homography when they are
+  // close) can pass the median test on wrong triplets; a real tensor explains every view, so a
+  // hypothesis whose inliers mostly fail one view's transfer scores nothing.
+  auto score = [&](const TrifocalTensor& Tn, bool check_views = true) {
+    Score sc;
+    sc.cost = 0.0;
+    std::array<std::size_t, 3> per_view{0, 0, 0};
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto e = errorsNormalized(Tn, m[i], inv_s);
+      const double err = median3(e[0], e[1], e[2]);
+      if (err < threshold) {
+        ++sc.count;
+        sc.cost += err * err;
+        for (int k = 0; k < 3; ++k) per_view[k] += e[k] < threshold ? 1 : 0;
+      } else {
+        sc.cost += threshold * threshold;
+      }
+    }
+    sc.valid = true;
+    for (int k = 0; k < 3; ++k) {
+      if (2 * per_view[k] < sc.count) {
+        if (check_views) return Score{};
+        sc.valid = false;
+      }
+    }
+    return sc;
+  };
+  auto better = [](const Score& x, const Score& y) {
+    return x.count > y.count || (x.count == y.count && x.cost < y.cost);
+  };
+  // Least squares on the current inliers (normal equations of the stacked rows), the local
+  // optimization that turns a rough minimal-sample hypothesis into a usable one.
+  auto refit = [&](const TrifocalTensor& Tn, double wide) -> std::optional<TrifocalTensor> {
+    Eigen::Matrix<double, 27, 27> AtA = Eigen::Matrix<double, 27, 27>::Zero();
+    std::size_t used = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (medianErrorNormalized(Tn, m[i], inv_s) < wide) {
+        AtA.noalias() += rows[2 * i].transpose() * rows[2 * i];
+        AtA.noalias() += rows[2 * i + 1].transpose() * rows[2 * i + 1];
+        ++used;
+      }
+    }
+    if (used < kTrifocalMinLines) return std::nullopt;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 27, 27>> eig(AtA);
+    return constrainToEpipoles(tensorFromVector(eig.eigenvectors().col(0)), AtA);
+  };
+
+  SplitMix64 rng{options.seed};
+  std::array<std::size_t, kTrifocalMinLines> sample{};
+  Eigen::Matrix<double, 27, 26> At;
+  Score best;
+  best.cost = std::numeric_limits<double>::infinity();
+  TrifocalTensor best_normalized{};
+  int iterations = 0;
+  double needed = options.max_iterations;
+  const double log_fail = std::log(1.0 - std::clamp(options.confidence, 0.0, 1.0 - 1e-12));
+
+  while (iterations < options.max_iterations && (iterations < options.min_iterations || iterations < needed)) {
+    ++iterations;
+    for (std::size_t k = 0; k < kTrifocalMinLines; ++k) {
+      bool fresh = false;
+      while (!fresh) {
+        sample[k] = rng.below(n);
+        fresh = std::find(sample.begin(), sample.begin() + static_cast<std::ptrdiff_t>(k), sample[k]) ==
+                sample.begin() + static_cast<std::ptrdiff_t>(k);
+      }
+    }
+    for (std::size_t k = 0; k < kTrifocalMinLines; ++k) {
+      At.col(static_cast<Eigen::Index>(2 * k)) = rows[2 * sample[k]].transpose();
+      At.col(static_cast<Eigen::Index>(2 * k + 1)) = rows[2 * sample[k] + 1].transpose();
+    }
+    // The null vector of the 26 x 27 system is the last column of Q in A^T = Q R.
+    Eigen::HouseholderQR<Eigen::Matrix<double, 27, 26>> qr(At);
+    Vector27 e = Vector27::Zero();
+    e(26) = 1.0;
+    const Vector27 t = qr.householderQ() * e;
+    TrifocalTensor Tn = tensorFromVector(t);
+    // A minimal sample's linear tensor transfers poorly into views 2 and 3 even when all 13
+    // lines are right, so it is judged without the every-view check, optimized, then judged.
+    Score sc = score(Tn, false);
+    if (sc.count < kTrifocalMinLines || sc.count + kTrifocalMinLines < best.count) continue;
+    // Local optimization: least squares on the inliers under a threshold shrinking from 3x to
+    // 1x, since a minimal sample's tensor is too rough to find all inliers at 1x.
+    for (const double factor : {3.0, 2.0, 1.5, 1.0, 1.0}) {
+      const auto Tr = refit(Tn, factor * threshold);
+      if (!Tr) break;
+      const Score sr = score(*Tr);
+      if (better(sr, sc) || !sc.valid) {
+        Tn = *Tr;
+        sc = sr;
+      }
+    }
+    if (!sc.valid || !better(sc, best)) continue;
+    best = sc;
+    best_normalized = Tn;
+    const double w = static_cast<double>(sc.count) / static_cast<double>(n);
+    const double p_good = std::pow(w, static_cast<double>(kTrifocalMinLines));
+    if (p_good >= 1.0 - 1e-15) {
+      needed = 0.0;
+    } else if (p_good > 0.0) {
+      needed = log_fail / std::log(1.0 - p_good);
+    }
+  }
+  if (best.count < kTrifocalMinLines) return std::nullopt;
+
+  // Final estimate: linear least squares plus the epipolar constraint on the final inliers,
+  // kept when it does not lose any.
+  if (const auto final_fit = refit(best_normalized, threshold)) {
+    if (!better(best, score(*final_fit))) best_normalized = *final_fit;
+  }
+  RansacResult result;
+  result.tensor = denormalize(best_normalized, nv[0], nv[1], nv[2]);
+  std::size_t count = 0;
+  result.inliers.assign(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (transferError(result.tensor, triplets[i]) < threshold) {
+      result.inliers[i] = 1;
+      ++count;
+    }
+  }
+  if (count < kTrifocalMinLines) return std::nullopt;
+  result.inlier_count = count;
+  result.inlier_ratio = static_cast<double>(count) / static_cast<double>(n);
+  result.iterations = iterations;
+  return result;
+}
+
+}  // namespace linenav::matching
