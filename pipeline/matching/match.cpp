@@ -241,15 +241,27 @@ void Matcher::match3(const features::Features& a, const features::Features& b, c
                      std::vector<TripletMatch>& out) {
   out.clear();
   match2(a, b, ab_);
+  ab_rotation_ = stats_.dominant_rotation;
   subset_.clear();
   for (const Match& m : ab_) subset_.push_back(m.a);
   if (subset_.empty()) return;
   match2(a, c, ac_, subset_);
-  // Both lists are in increasing order of a (rows are visited in order).
+  // Both lists are in increasing order of a (rows are visited in order). A triplet also has to
+  // close the loop: the b and c segments must look alike (descriptor distance within the cap)
+  // and turn by the difference of the two dominant rotations.
+  const int bytes = a.descriptors.cols;
+  const int max_d = static_cast<int>(options_.max_distance_fraction * 8.0 * bytes);
+  const double rot_ab = ab_rotation_;
+  const double rot_ac = stats_.dominant_rotation;
   std::size_t j = 0;
   for (const Match& m : ab_) {
     while (j < ac_.size() && ac_[j].a < m.a) ++j;
-    if (j < ac_.size() && ac_[j].a == m.a) out.push_back({m.a, m.b, ac_[j].b});
+    if (j >= ac_.size() || ac_[j].a != m.a) continue;
+    const int c_idx = ac_[j].b;
+    if (hamming(b.descriptors.ptr<std::uint8_t>(m.b), c.descriptors.ptr<std::uint8_t>(c_idx), bytes) > max_d) continue;
+    const double turn = wrap(angleOf(c.segments[c_idx]) - angleOf(b.segments[m.b]));
+    if (std::abs(wrap(turn - (rot_ac - rot_ab))) > options_.rotation_tolerance) continue;
+    out.push_back({m.a, m.b, c_idx});
   }
 }
 

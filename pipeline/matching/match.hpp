@@ -10,7 +10,8 @@
 // all agree with most. Everything is deterministic: ties go to the lower index.
 //
 // Three views: a is matched to b, then only a's matched lines are matched to c, and the lines
-// matched in both are returned as index triplets.
+// matched in both are returned as index triplets, when the b and c segments also agree
+// (descriptor distance and direction change).
 #pragma once
 
 #include <cstdint>
@@ -82,6 +83,7 @@ class Matcher {
   std::vector<int> col_best_d_;
   std::vector<Match> cand_;
   std::vector<Match> ab_;
+  double ab_rotation_ = 0.0;
   std::vector<Match> ac_;
   std::vector<int> subset_;
   std::vector<double> delta_;
