@@ -61,18 +61,24 @@ void FastLbd::describe(const Segment& s, std::uint8_t* out) {
   std::fill(rows_.begin(), rows_.end(), 0.0F);
 
   const cv::Point2f step = (s.b - s.a) * (1.0F / static_cast<float>(cols));
+  const float max_x = static_cast<float>(width) - 0.5F;
+  const float max_y = static_cast<float>(height) - 0.5F;
+  const short* gx0 = gx_.ptr<short>(0);
+  const short* gy0 = gy_.ptr<short>(0);
+  const std::size_t stride = gx_.step1();
   cv::Point2f q = s.a + step * 0.5F;
   for (int c = 0; c < cols; ++c, q += step) {
     cv::Point2f p = q - n * half;
-    for (int r = 0; r < rows; ++r, p += n) {
-      const int ix = static_cast<int>(std::lround(p.x));
-      const int iy = static_cast<int>(std::lround(p.y));
-      if (ix < 0 || iy < 0 || ix >= width || iy >= height) continue;
-      const float gx = gx_.ptr<short>(iy)[ix];
-      const float gy = gy_.ptr<short>(iy)[ix];
+    float* acc = rows_.data();
+    for (int r = 0; r < rows; ++r, p += n, acc += 4) {
+      // Nearest pixel; the bounds test in float keeps the truncation below a rounding.
+      if (p.x < -0.5F || p.y < -0.5F || p.x >= max_x || p.y >= max_y) continue;
+      const std::size_t off = static_cast<std::size_t>(static_cast<int>(p.y + 0.5F)) * stride +
+                              static_cast<std::size_t>(static_cast<int>(p.x + 0.5F));
+      const float gx = gx0[off];
+      const float gy = gy0[off];
       const float gd = gx * d.x + gy * d.y;
       const float gn = gx * n.x + gy * n.y;
-      float* acc = &rows_[static_cast<std::size_t>(r) * 4];
       acc[0] += std::max(gd, 0.0F);
       acc[1] += std::max(-gd, 0.0F);
       acc[2] += std::max(gn, 0.0F);

@@ -390,7 +390,6 @@ std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets
   std::array<std::size_t, kTrifocalMinLines> sample{};
   Eigen::Matrix<double, 27, 26> At;
   Score best;
-  best.cost = std::numeric_limits<double>::infinity();
   TrifocalTensor best_normalized{};
   int iterations = 0;
   double needed = options.max_iterations;
@@ -418,11 +417,14 @@ std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets
     TrifocalTensor Tn = tensorFromVector(t);
     // A minimal sample's linear tensor transfers poorly into views 2 and 3 even when all 13
     // lines are right, so it is judged without the every-view check, optimized, then judged.
+    // A minimal sample's linear tensor transfers poorly into views 2 and 3 even when all 13
+    // lines are right, so it is judged without the every-view check and locally optimized
+    // (LO-RANSAC) unless it is clearly worse than the best so far.
     Score sc = score(Tn, false);
     if (sc.count < kTrifocalMinLines || sc.count + kTrifocalMinLines < best.count) continue;
     // Local optimization: least squares on the inliers under a threshold shrinking from 3x to
     // 1x, since a minimal sample's tensor is too rough to find all inliers at 1x.
-    for (const double factor : {3.0, 2.0, 1.5, 1.0, 1.0}) {
+    for (const double factor : {3.0, 2.0, 1.0}) {
       const auto Tr = refit(Tn, factor * threshold);
       if (!Tr) break;
       const Score sr = score(*Tr);
