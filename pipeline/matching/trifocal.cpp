@@ -191,12 +191,14 @@ std::optional<TrifocalTensor> constrainToEpipoles(const TrifocalTensor& Tn, cons
       }
     }
   }
-  Eigen::JacobiSVD<Eigen::Matrix<double, 27, 18>> svd(E, Eigen::ComputeThinU);
-  const auto& sv = svd.singularValues();
-  int rank = 0;
-  while (rank < 18 && sv(rank) > 1e-10 * sv(0)) ++rank;
+  // Orthonormal basis of E's range (rank 15 in general) from a rank-revealing QR, much cheaper
+  // than an SVD and as good for a basis.
+  Eigen::ColPivHouseholderQR<Eigen::Matrix<double, 27, 18>> qr(E);
+  qr.setThreshold(1e-10);
+  const int rank = static_cast<int>(qr.rank());
   if (rank == 0) return std::nullopt;
-  const Eigen::MatrixXd Ur = svd.matrixU().leftCols(rank);
+  const Eigen::Matrix<double, 27, 27> Q = qr.householderQ();
+  const Eigen::MatrixXd Ur = Q.leftCols(rank);
   const Eigen::MatrixXd G = Ur.transpose() * AtA * Ur;
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(G);
   const Vector27 t = Ur * eig.eigenvectors().col(0);
@@ -431,6 +433,8 @@ std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets
       if (better(sr, sc) || !sc.valid) {
         Tn = *Tr;
         sc = sr;
+      } else if (sc.valid) {
+        break;  // no gain at this threshold, none to expect at a tighter one
       }
     }
     if (!sc.valid || !better(sc, best)) continue;
