@@ -1,0 +1,3 @@
+linenav_add_gtest(NAME features_tests LABELS features
+  SOURCES features_test.cpp
+  DEPS linenav::features opencv_imgproc)
