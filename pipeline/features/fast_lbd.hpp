@@ -20,7 +20,10 @@ namespace linenav::features {
 struct FastLbdOptions {
   int bands = 9;        // m
   int band_width = 7;   // w, px
-  int columns = 16;     // samples along the segment
+  // Samples along the segment. Measured on the synthetic corridor (tests/unit/pipeline/matching):
+  // 8 columns describe 261 lines in 2.9 ms but give 553 correct-ish matches where 16 give 762
+  // (5.4 ms) and OpenCV's every-pixel LBD 1002 (14 ms), all at 98-99% two-view precision.
+  int columns = 16;
 };
 
 class FastLbd {
