@@ -1,0 +1,95 @@
+// Initial and successive localization (Sec. II-D); see localizer.hpp.
+#include "linenav/pipeline/map/localizer.hpp"
+
+#include <stdexcept>
+
+namespace linenav::map {
+
+Localizer::Localizer(const Map& map, LocalizerParams params)
+    : map_(map), params_(params), matcher_(params.match), switcher_(params.switching) {
+  if (map.size() < 2) {
+    throw std::invalid_argument("localizer: the map has " + std::to_string(map.size()) +
+                                " key image(s); navigation needs at least two");
+  }
+}
+
+InitialResult Localizer::initial(const features::Features& I_a) {
+  InitialResult r;
+  const int n = static_cast<int>(map_.size());
+  initial_counts_.assign(static_cast<std::size_t>(n), 0);
+  for (int k = 0; k < n; ++k) {
+    matcher_.match2(I_a, map_.key(k).features, scratch_);
+    initial_counts_[static_cast<std::size_t>(k)] = static_cast<int>(scratch_.size());
+    // Ties go to the earlier key image: the robot is assumed not to have passed it.
+    if (r.best < 0 || initial_counts_[static_cast<std::size_t>(k)] > r.best_matches) {
+      r.best = k;
+      r.best_matches = initial_counts_[static_cast<std::size_t>(k)];
+    }
+  }
+  if (r.best_matches < params_.min_matches) return r;
+  int second = -1;
+  for (int nb : map_.neighbours(r.best)) {
+    const int c = initial_counts_[static_cast<std::size_t>(nb)];
+    if (second < 0 || c > r.second_matches) {
+      second = nb;
+      r.second_matches = c;
+    }
+  }
+  if (second < 0) return r;
+  // In teach order: the earlier of the two is I_P.
+  const bool second_is_next = map_.previous(second) == r.best;
+  r.placement.I_P = second_is_next ? r.best : second;
+  r.placement.I_N = second_is_next ? second : r.best;
+  r.placement.I_NN = map_.next(r.placement.I_N);
+  r.ok = true;
+  return r;
+}
+
+void Localizer::place(const Placement& p) {
+  placement_ = p;
+  switcher_.reset();
+}
+
+SuccessiveResult Localizer::successive(const features::Features& I_a) {
+  SuccessiveResult r;
+  r.used = placement_;
+  const Placement& p = placement_;
+  if (!p.valid()) throw std::logic_error("localizer: successive() before the robot was placed");
+
+  matcher_.match2(I_a, map_.key(p.I_P).features, m_aP_);
+  matcher_.match2(I_a, map_.key(p.I_N).features, m_aN_);
+  if (p.I_NN >= 0) {
+    matcher_.match2(I_a, map_.key(p.I_NN).features, m_aNN_);
+  } else {
+    m_aNN_.clear();
+  }
+
+  in_P_.assign(I_a.size(), -1);
+  in_NN_.assign(I_a.size(), -1);
+  for (const matching::Match& m : m_aP_) in_P_[static_cast<std::size_t>(m.a)] = m.b;
+  for (const matching::Match& m : m_aNN_) in_NN_[static_cast<std::size_t>(m.a)] = m.b;
+  triplets_.clear();
+  int n_P_a_N = 0;
+  for (const matching::Match& m : m_aN_) {
+    const int nn = in_NN_[static_cast<std::size_t>(m.a)];
+    if (in_P_[static_cast<std::size_t>(m.a)] >= 0) ++n_P_a_N;
+    if (nn >= 0) triplets_.push_back({m.a, m.b, nn});
+  }
+
+  r.counts.n_P_a = static_cast<int>(m_aP_.size());
+  r.counts.n_a_N = static_cast<int>(m_aN_.size());
+  r.counts.n_a_NN = static_cast<int>(m_aNN_.size());
+  r.counts.n_a_N_NN = static_cast<int>(triplets_.size());
+  r.counts.n_P_a_N = n_P_a_N;
+  r.counts.has_NN = p.I_NN >= 0;
+  r.decision = switcher_.update(r.counts);
+  if (r.decision == SwitchDecision::switch_next) {
+    // I_N becomes I_P, I_NN becomes I_N, the key image after I_NN becomes I_NN.
+    placement_.I_P = p.I_N;
+    placement_.I_N = p.I_NN;
+    placement_.I_NN = map_.next(placement_.I_N);
+  }
+  return r;
+}
+
+}  // namespace linenav::map

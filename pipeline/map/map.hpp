@@ -1,0 +1,97 @@
+// The map of a taught path (Sec. II-C, Fig. 2): key images with their line features, the
+// adjacency graph that orders them, and the intrinsics and parameters it was built with.
+//
+// Guarantees:
+// - Key image ids are their indices in keyImages(), 0..size()-1, in the order they were
+//   added (teach order).
+// - The graph is directed (teach direction) and may branch; the paper's linear map is the
+//   special case where every key image has at most one successor and one predecessor.
+//   next()/previous() follow the first edge, which is all a linear map needs.
+// - A Map holds no OpenCV state beyond cv::Mat buffers, so it can be moved between threads
+//   before navigation starts; it is not modified while navigating.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "linenav/core/types.hpp"
+#include "linenav/pipeline/features/features.hpp"
+
+namespace linenav::map {
+
+class MapError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// What the map was built with; saved in map.yaml so a map explains itself.
+struct MapParams {
+  int min_three_view_matches = 20;  // Sec. II-C
+  double min_inlier_ratio = 0.5;    // Sec. II-C
+  features::DescriptorKind descriptor = features::DescriptorKind::FastLbd;
+  double min_length_px = 20.0;      // extractor's shortest segment
+  std::string source;               // recording or world the frames came from
+};
+
+struct KeyImage {
+  int id = 0;
+  int frame = 0;                     // index of the frame in the teach sequence
+  double time_s = 0.0;               // capture time relative to the first frame
+  std::optional<core::Pose2> pose;   // odometry or ground truth at capture, when known
+  features::Features features;
+  cv::Mat image;                     // 8-bit gray; may be empty (not stored)
+};
+
+struct Edge {
+  int from = 0;
+  int to = 0;
+  bool operator==(const Edge&) const = default;
+};
+
+class Map {
+ public:
+  Map() = default;
+  Map(core::Intrinsics intrinsics, MapParams params) : intrinsics_(intrinsics), params_(std::move(params)) {}
+
+  // Appends a key image, giving it the next id (returned).
+  int addKeyImage(KeyImage key);
+  // Throws MapError for an unknown id or a duplicate edge.
+  void connect(int from, int to);
+  // Appends a key image and connects the previous last one to it (linear teach).
+  int appendKeyImage(KeyImage key);
+
+  [[nodiscard]] std::size_t size() const noexcept { return keys_.size(); }
+  [[nodiscard]] bool empty() const noexcept { return keys_.empty(); }
+  [[nodiscard]] const KeyImage& key(int id) const { return keys_.at(static_cast<std::size_t>(id)); }
+  [[nodiscard]] KeyImage& key(int id) { return keys_.at(static_cast<std::size_t>(id)); }
+  [[nodiscard]] const std::vector<KeyImage>& keyImages() const noexcept { return keys_; }
+  [[nodiscard]] const std::vector<Edge>& edges() const noexcept { return edges_; }
+
+  // First successor / predecessor of a key image in the graph, -1 if none.
+  [[nodiscard]] int next(int id) const noexcept;
+  [[nodiscard]] int previous(int id) const noexcept;
+  // Key images adjacent to id in either direction.
+  [[nodiscard]] std::vector<int> neighbours(int id) const;
+
+  [[nodiscard]] const core::Intrinsics& intrinsics() const noexcept { return intrinsics_; }
+  [[nodiscard]] const MapParams& params() const noexcept { return params_; }
+  void setParams(MapParams p) { params_ = std::move(p); }
+
+ private:
+  core::Intrinsics intrinsics_;
+  MapParams params_;
+  std::vector<KeyImage> keys_;
+  std::vector<Edge> edges_;
+};
+
+// Throws MapError when `camera` differs from the map's intrinsics (size exactly; focal
+// lengths, principal point and distortion within a relative 1e-6), naming the field.
+void checkIntrinsics(const core::Intrinsics& map, const core::Intrinsics& camera, const std::string& where);
+
+[[nodiscard]] const char* toString(features::DescriptorKind kind) noexcept;
+
+}  // namespace linenav::map

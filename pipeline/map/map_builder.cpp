@@ -1,0 +1,64 @@
+// Online map building; see map_builder.hpp.
+#include "linenav/pipeline/map/map_builder.hpp"
+
+namespace linenav::map {
+
+MapBuilderOptions MapBuilderOptions::fromConfig(const core::NavigationConfig& c) {
+  MapBuilderOptions o;
+  o.selector.min_three_view_matches = c.min_three_view_matches;
+  o.selector.min_inlier_ratio = c.min_inlier_ratio;
+  return o;
+}
+
+namespace {
+
+MapParams paramsOf(const MapBuilderOptions& o) {
+  MapParams p;
+  p.min_three_view_matches = o.selector.min_three_view_matches;
+  p.min_inlier_ratio = o.selector.min_inlier_ratio;
+  p.descriptor = o.extractor.descriptor;
+  p.min_length_px = o.extractor.min_length_px;
+  p.source = o.source;
+  return p;
+}
+
+}  // namespace
+
+MapBuilder::MapBuilder(const core::Intrinsics& K, MapBuilderOptions options)
+    : options_(std::move(options)),
+      extractor_(K, options_.extractor),
+      selector_(options_.selector),
+      map_(K, paramsOf(options_)) {}
+
+std::optional<int> MapBuilder::addFrame(const cv::Mat& gray, double time_s, std::optional<core::Pose2> pose) {
+  MapFrame f;
+  f.index = frames_++;
+  f.time_s = time_s;
+  f.pose = pose;
+  extractor_.extract(gray, f.features);
+  // Every frame may become I_c-1 and thus a key image, so its pixels are kept until then.
+  if (options_.keep_images) f.image = gray.clone();
+  std::optional<SelectedKey> key = selector_.feed(std::move(f));
+  if (!key) return std::nullopt;
+  store(std::move(*key));
+  return static_cast<int>(map_.size()) - 1;
+}
+
+void MapBuilder::store(SelectedKey key) {
+  KeyImage k;
+  k.frame = key.frame.index;
+  k.time_s = key.frame.time_s;
+  k.pose = key.frame.pose;
+  k.features = std::move(key.frame.features);
+  k.image = std::move(key.frame.image);
+  map_.appendKeyImage(std::move(k));
+}
+
+Map MapBuilder::finish() {
+  if (std::optional<SelectedKey> last = selector_.finish()) store(std::move(*last));
+  Map out = std::move(map_);
+  map_ = Map(out.intrinsics(), out.params());
+  return out;
+}
+
+}  // namespace linenav::map

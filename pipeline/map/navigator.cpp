@@ -1,0 +1,201 @@
+// The repeat phase per frame; see navigator.hpp.
+#include "linenav/pipeline/map/navigator.hpp"
+
+#include <stdexcept>
+
+#include "linenav/pipeline/map/map_store.hpp"
+
+namespace linenav {
+
+const char* toString(NavState s) noexcept {
+  switch (s) {
+    case NavState::initializing: return "initializing";
+    case NavState::navigating: return "navigating";
+    case NavState::lost: return "lost";
+    case NavState::end_of_map: return "end_of_map";
+  }
+  return "unknown";
+}
+
+NavigatorOptions NavigatorOptions::fromConfig(const core::DaemonConfig& c) {
+  NavigatorOptions o;
+  o.navigation = c.navigation;
+  o.control = c.control;
+  return o;
+}
+
+namespace {
+
+map::LocalizerParams localizerParams(const NavigatorOptions& o) {
+  map::LocalizerParams p;
+  p.match = o.match;
+  p.switching = map::SwitchingParams::fromConfig(o.navigation);
+  p.min_matches = o.navigation.min_matches;
+  return p;
+}
+
+features::ExtractorOptions extractorFor(const map::Map& m, features::ExtractorOptions o) {
+  // Descriptors must be of the map's kind or nothing would match.
+  o.descriptor = m.params().descriptor;
+  return o;
+}
+
+}  // namespace
+
+Navigator::Navigator(map::Map map, NavigatorOptions options)
+    : map_(std::make_unique<map::Map>(std::move(map))),
+      options_(options),
+      extractor_(map_->intrinsics(), extractorFor(*map_, options.extractor)),
+      localizer_(*map_, localizerParams(options)),
+      law_(control::IbvsParams::fromConfig(options.control)),
+      speed_(control::SpeedProfileParams::fromConfig(options.control)) {
+  if (options_.initial_agreement < 1) {
+    throw std::invalid_argument("NavigatorOptions: initial_agreement = " + std::to_string(options_.initial_agreement) +
+                                ": must be >= 1");
+  }
+  const std::size_t reserve = 1024;
+  l_a_.reserve(reserve);
+  l_N_.reserve(reserve);
+  l_NN_.reserve(reserve);
+  speed_.requestStop(control::StopMode::immediate);
+}
+
+Navigator::~Navigator() = default;
+
+std::unique_ptr<Navigator> Navigator::load(const std::filesystem::path& dir, const core::Intrinsics& camera,
+                                           NavigatorOptions options) {
+  map::LoadOptions lo;
+  lo.camera = camera;
+  lo.images = false;
+  return std::make_unique<Navigator>(map::loadMap(dir, lo), options);
+}
+
+void Navigator::restart() {
+  state_ = NavState::initializing;
+  agreement_ = 0;
+  pending_ = {};
+  speed_.requestStop(control::StopMode::immediate);
+}
+
+const NavStep& Navigator::feed(const cv::Mat& gray, core::Timestamp capture_time) {
+  const core::Timestamp start = core::now();
+  extractor_.extract(gray, features_);
+  const NavStep& s = feed(features_, capture_time);
+  step_.diag.processing_s = core::toSeconds(core::now() - start);
+  return s;
+}
+
+void Navigator::localizeInitially(const features::Features& I_a, NavDiagnostics& d) {
+  const map::InitialResult r = localizer_.initial(I_a);
+  d.initial_best = r.best;
+  d.initial_matches = r.best_matches;
+  if (!r.ok) {
+    agreement_ = 0;
+    return;
+  }
+  const bool same = r.placement.I_P == pending_.I_P && r.placement.I_N == pending_.I_N;
+  agreement_ = same ? agreement_ + 1 : 1;
+  pending_ = r.placement;
+  if (agreement_ < options_.initial_agreement) return;
+  localizer_.place(r.placement);
+  state_ = NavState::navigating;
+  agreement_ = 0;
+  speed_.resume();
+}
+
+void Navigator::control(const features::Features& I_a, const map::Placement& used, NavDiagnostics& d) {
+  const std::span<const map::ControlTriplet> triplets = localizer_.triplets();
+  l_a_.clear();
+  l_N_.clear();
+  l_NN_.clear();
+  const features::Features& N = map_->key(used.I_N).features;
+  if (triplets.size() >= law_.params().min_lines) {
+    const features::Features& NN = map_->key(used.I_NN).features;
+    for (const map::ControlTriplet& t : triplets) {
+      const features::Segment& a = I_a.segments[static_cast<std::size_t>(t.a)];
+      const features::Segment& n = N.segments[static_cast<std::size_t>(t.N)];
+      const features::Segment& nn = NN.segments[static_cast<std::size_t>(t.NN)];
+      l_a_.push_back({a.rho, a.theta});
+      l_N_.push_back({n.rho, n.theta});
+      l_NN_.push_back({nn.rho, nn.theta});
+    }
+    d.three_view = true;
+  } else {
+    // eq. (13): I_N alone, when I_NN shares too few lines with I_a (or does not exist).
+    for (const matching::Match& m : localizer_.matchesN()) {
+      const features::Segment& a = I_a.segments[static_cast<std::size_t>(m.a)];
+      const features::Segment& n = N.segments[static_cast<std::size_t>(m.b)];
+      l_a_.push_back({a.rho, a.theta});
+      l_N_.push_back({n.rho, n.theta});
+    }
+    d.three_view = false;
+  }
+  const control::IbvsResult r = law_.compute(l_a_, l_N_, l_NN_);
+  d.ibvs = r.status;
+  d.control_lines = static_cast<int>(r.lines_used);
+  d.X_a = r.X_a;
+  d.X_N = r.X_N;
+  d.X_NN = d.three_view ? r.X_NN : 0.0;
+  d.J_a = r.J_a;
+  d.omega_law = r.omega;
+}
+
+const NavStep& Navigator::feed(const features::Features& I_a, core::Timestamp capture_time) {
+  const core::Timestamp start = core::now();
+  double dt = 0.0;
+  if (last_capture_) dt = core::toSeconds(capture_time - *last_capture_);
+  last_capture_ = capture_time;
+
+  NavDiagnostics d;
+  d.frame = frames_++;
+  d.lines = static_cast<int>(I_a.size());
+  double omega = 0.0;
+
+  if (state_ == NavState::initializing || state_ == NavState::lost) {
+    localizeInitially(I_a, d);
+  }
+  if (state_ == NavState::navigating) {
+    const map::SuccessiveResult r = localizer_.successive(I_a);
+    d.counts = r.counts;
+    d.decision = r.decision;
+    d.I_P = r.used.I_P;
+    d.I_N = r.used.I_N;
+    d.I_NN = r.used.I_NN;
+    switch (r.decision) {
+      case map::SwitchDecision::end_of_map:
+        state_ = NavState::end_of_map;
+        speed_.requestStop(control::StopMode::ramp);
+        break;
+      case map::SwitchDecision::lost:
+        state_ = NavState::lost;
+        speed_.requestStop(control::StopMode::immediate);
+        break;
+      case map::SwitchDecision::switch_next:
+        d.switched = true;
+        [[fallthrough]];
+      case map::SwitchDecision::stay:
+        control(I_a, r.used, d);
+        if (d.ibvs == control::IbvsStatus::ok || d.ibvs == control::IbvsStatus::guarded) {
+          omega = d.omega_law;
+          if (speed_.stopRequested()) speed_.resume();
+        } else {
+          speed_.requestStop(d.ibvs == control::IbvsStatus::too_few_lines ? control::StopMode::ramp
+                                                                           : control::StopMode::immediate);
+        }
+        break;
+    }
+  } else {
+    const map::Placement& p = localizer_.placement();
+    d.I_P = p.I_P;
+    d.I_N = p.I_N;
+    d.I_NN = p.I_NN;
+  }
+  d.state = state_;
+  step_.command = speed_.update(omega, dt);
+  d.command = step_.command;
+  d.processing_s = core::toSeconds(core::now() - start);
+  step_.diag = d;
+  return step_;
+}
+
+}  // namespace linenav

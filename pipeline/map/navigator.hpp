@@ -1,0 +1,140 @@
+// linenav::Navigator: the repeat phase of teach and repeat behind one call per frame.
+//
+// Load a map, feed frames (8-bit gray, undistorted, of the map's intrinsics, with their
+// capture time), get (v, omega) and a diagnostic record. Per frame:
+//   1. lines of I_a are extracted (or passed in by a separate extraction stage);
+//   2. localization (Sec. II-D): initial (all key images) until placed, then successive
+//      (I_P, I_N, I_NN) with map::KeySwitcher deciding switch / end of map / lost;
+//   3. omega from control::IbvsLaw over the lines matched in I_a, I_N and I_NN (eq. 14;
+//      eq. 13 with I_N alone when fewer than three lines reach I_NN), v from
+//      control::SpeedProfile (turn detection from |omega|, ramps).
+// Stops, each ending in (0, 0):
+//   - end of the map (I_N is the last key image): v ramps down, the state stays end_of_map;
+//   - lost localization (too few matches for lost_after_frames frames): immediate stop,
+//     then initial localization runs again on every frame; once it succeeds the robot
+//     resumes (v ramps up from 0);
+//   - no usable control law (too few lines, degenerate J_a): v ramps down with omega = 0
+//     while it lasts; it counts towards "lost" through the switcher.
+// Before initial localization succeeds the command is (0, 0).
+//
+// Threads: one thread calls feed(). After the first frames the per-frame path reuses its
+// buffers (features, matches, line arrays); OpenCV's line detector may still allocate.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "linenav/control/ibvs_law.hpp"
+#include "linenav/control/speed_profile.hpp"
+#include "linenav/core/clock.hpp"
+#include "linenav/core/config.hpp"
+#include "linenav/core/types.hpp"
+#include "linenav/pipeline/features/features.hpp"
+#include "linenav/pipeline/map/localizer.hpp"
+#include "linenav/pipeline/map/map.hpp"
+
+namespace linenav {
+
+struct NavigatorOptions {
+  core::NavigationConfig navigation;
+  core::ControlConfig control;
+  features::ExtractorOptions extractor;
+  matching::Match2Options match;
+  // Frames in a row initial localization must agree on the same (I_P, I_N) before the
+  // robot moves; 1 trusts a single frame as the paper does.
+  int initial_agreement = 2;
+
+  [[nodiscard]] static NavigatorOptions fromConfig(const core::DaemonConfig& c);
+};
+
+enum class NavState : std::uint8_t {
+  initializing,  // initial localization has not succeeded yet; stopped
+  navigating,    // following the map
+  lost,          // localization lost; stopped, re-running initial localization
+  end_of_map,    // reached the end; stopping / stopped
+};
+[[nodiscard]] const char* toString(NavState s) noexcept;
+
+struct NavDiagnostics {
+  std::uint64_t frame = 0;
+  NavState state = NavState::initializing;
+  int lines = 0;  // segments detected in I_a
+  int I_P = -1;
+  int I_N = -1;
+  int I_NN = -1;
+  map::MatchCounts counts;
+  int initial_best = -1;     // key image with most matches in the last initial localization
+  int initial_matches = 0;
+  map::SwitchDecision decision = map::SwitchDecision::stay;
+  bool switched = false;
+  control::IbvsStatus ibvs = control::IbvsStatus::too_few_lines;
+  int control_lines = 0;     // lines the law was computed from
+  bool three_view = false;   // eq. (14) over (I_a, I_N, I_NN); false = eq. (13) on I_N
+  double X_a = 0.0;
+  double X_N = 0.0;
+  double X_NN = 0.0;
+  double J_a = 0.0;
+  double omega_law = 0.0;    // the law's omega before the speed profile
+  core::VelocityCommand command;
+  double processing_s = 0.0;  // time spent in feed()
+};
+
+struct NavStep {
+  core::VelocityCommand command;
+  NavDiagnostics diag;
+};
+
+class Navigator {
+ public:
+  // Throws std::invalid_argument for a map with fewer than two key images or bad options.
+  explicit Navigator(map::Map map, NavigatorOptions options = {});
+  // Loads and validates a map; throws map::MapError when it was built for other intrinsics.
+  [[nodiscard]] static std::unique_ptr<Navigator> load(const std::filesystem::path& dir,
+                                                       const core::Intrinsics& camera,
+                                                       NavigatorOptions options = {});
+  ~Navigator();
+  Navigator(const Navigator&) = delete;
+  Navigator& operator=(const Navigator&) = delete;
+
+  // One frame. The reference stays valid until the next call.
+  const NavStep& feed(const cv::Mat& gray, core::Timestamp capture_time);
+  // The same with the lines already extracted (features of the map's intrinsics).
+  const NavStep& feed(const features::Features& I_a, core::Timestamp capture_time);
+
+  // Back to initial localization, stopped (e.g. after the robot was moved by hand).
+  void restart();
+
+  [[nodiscard]] const map::Map& map() const noexcept { return *map_; }
+  [[nodiscard]] NavState state() const noexcept { return state_; }
+  [[nodiscard]] const NavStep& last() const noexcept { return step_; }
+  [[nodiscard]] const NavigatorOptions& options() const noexcept { return options_; }
+
+ private:
+  void localizeInitially(const features::Features& I_a, NavDiagnostics& d);
+  // The law on the lines this frame matched with the key images it was compared with.
+  void control(const features::Features& I_a, const map::Placement& used, NavDiagnostics& d);
+
+  std::unique_ptr<map::Map> map_;  // stable address: the localizer refers to it
+  NavigatorOptions options_;
+  features::Extractor extractor_;
+  features::Features features_;
+  map::Localizer localizer_;
+  control::IbvsLaw law_;
+  control::SpeedProfile speed_;
+  NavState state_ = NavState::initializing;
+  NavStep step_;
+  std::uint64_t frames_ = 0;
+  std::optional<core::Timestamp> last_capture_;
+  map::Placement pending_;  // initial localization candidate awaiting agreement
+  int agreement_ = 0;
+  std::vector<control::ImageLine> l_a_;
+  std::vector<control::ImageLine> l_N_;
+  std::vector<control::ImageLine> l_NN_;
+};
+
+}  // namespace linenav

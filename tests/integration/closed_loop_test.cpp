@@ -1,0 +1,153 @@
+// Closed-loop teach and repeat in the simulated world (issue #5, "Done when"): one teach run
+// per binary (the world is LINENAV_WORLD), shared by every test; each repeat renders the view
+// at the simulated robot's ground-truth pose, feeds linenav::Navigator and drives the
+// unicycle with its (v, omega). Deviations are measured against the taught trajectory.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <numbers>
+#include <random>
+
+#include "linenav/pipeline/map/localizer.hpp"
+#include "linenav/pipeline/map/sim_loop/closed_loop.hpp"
+
+namespace linenav::sim_loop {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+const std::string kWorld = LINENAV_WORLD;
+// The bounds of the issue: max lateral deviation after convergence.
+const double kMaxDeviation = kWorld == "room" ? 0.05 : 0.10;
+
+struct Taught {
+  sim::WorldDesc world;
+  sim::Scene scene;
+  core::Intrinsics K;
+  sim::CameraMount mount;
+  TeachResult teach;
+  sim::Path reference;
+};
+
+const Taught& taught() {
+  static const Taught t = [] {
+    Taught r;
+    r.world = sim::loadWorld(sim::findWorld(kWorld));
+    r.scene = sim::buildScene(r.world);
+    r.K = sim::defaultIntrinsics();
+    TeachOptions o;
+    o.builder.keep_images = false;
+    r.teach = teach(r.scene, r.K, r.mount, o);
+    r.reference = referencePath(r.teach.trajectory);
+    std::printf("[%s] teach: %d frames over %.1f m -> %zu key images (%.1f s)\n", kWorld.c_str(), r.teach.frames,
+                r.teach.length_m, r.teach.map.size(), r.teach.seconds);
+    return r;
+  }();
+  return t;
+}
+
+RepeatResult run(const std::string& name, RepeatOptions o, const sim::Scene* scene = nullptr) {
+  const Taught& t = taught();
+  const RepeatResult r = repeat(scene ? *scene : t.scene, t.K, t.mount, t.teach.map, t.reference, o);
+  std::printf(
+      "[%s] %-18s frames %4d completed %d collision %s converge %s m | after 3 m: mean %.3f rms %.3f max %.3f m | "
+      "stopped %.2f m before the end | lost %d | %.1f Hz\n",
+      kWorld.c_str(), name.c_str(), r.frames, r.completed, r.collision ? r.collision->what.c_str() : "none",
+      r.converge_m ? std::to_string(*r.converge_m).c_str() : "never", r.lateral_mean_m, r.lateral_rms_m,
+      r.lateral_max_m, r.remaining_m, r.lost_events, r.rate_hz);
+  ::testing::Test::RecordProperty(name + "_max_m", std::to_string(r.lateral_max_m));
+  ::testing::Test::RecordProperty(name + "_rms_m", std::to_string(r.lateral_rms_m));
+  return r;
+}
+
+RepeatOptions offsetStart() {
+  RepeatOptions o;
+  o.start = sim_loop::offsetStart(taught().reference, 2.0, 0.25, 8.0 * kDeg);
+  return o;
+}
+
+void expectCompletedWithoutTouching(const RepeatResult& r) {
+  EXPECT_TRUE(r.stopped_at_end) << "the Navigator did not stop at the end of the map (state " << r.end_state << ")";
+  EXPECT_FALSE(r.collision.has_value()) << "touched " << (r.collision ? r.collision->what : "");
+  EXPECT_LT(r.remaining_m, 1.5) << "stopped too early";
+}
+
+TEST(ClosedLoop, TaughtMapHasKeyImagesAlongThePath) {
+  const Taught& t = taught();
+  EXPECT_FALSE(t.teach.collision.has_value());
+  EXPECT_GE(t.teach.map.size(), 5U);
+  if (kWorld == "corridor") {
+    EXPECT_GE(t.teach.length_m, 32.0);
+  }
+}
+
+TEST(ClosedLoop, RepeatFromOffsetStartConvergesWithin3mAndStaysClose) {
+  const RepeatResult r = run("offset start", offsetStart());
+  expectCompletedWithoutTouching(r);
+  ASSERT_TRUE(r.converge_m.has_value()) << "lateral error never fell below 5 cm";
+  EXPECT_LE(*r.converge_m, 3.0);
+  EXPECT_LE(r.lateral_max_m, kMaxDeviation);
+}
+
+TEST(ClosedLoop, InitialLocalizationPicksTheRightSegmentFrom19Of20Starts) {
+  const Taught& t = taught();
+  std::vector<double> key_along;
+  for (const map::KeyImage& k : t.teach.map.keyImages()) key_along.push_back(t.reference.project({k.pose->x, k.pose->y}).along);
+  sim::Renderer renderer(t.scene, t.K, t.mount);
+  features::Extractor extractor(t.K);
+  map::Localizer localizer(t.teach.map);
+  std::mt19937 rng(32);
+  std::uniform_real_distribution<double> along(0.3, t.reference.length() - 0.3);
+  std::uniform_real_distribution<double> lateral(-0.1, 0.1);
+  std::uniform_real_distribution<double> heading(-3.0 * kDeg, 3.0 * kDeg);
+  cv::Mat gray;
+  features::Features f;
+  int hits = 0;
+  for (int i = 0; i < 20; ++i) {
+    const double s = along(rng);
+    renderer.render(sim_loop::offsetStart(t.reference, s, lateral(rng), heading(rng)), gray);
+    extractor.extract(gray, f);
+    const map::InitialResult r = localizer.initial(f);
+    const bool hit = r.ok && key_along[static_cast<std::size_t>(r.placement.I_P)] - 0.25 <= s &&
+                     s <= key_along[static_cast<std::size_t>(r.placement.I_N)] + 0.25;
+    hits += hit ? 1 : 0;
+    if (!hit) {
+      std::printf("[%s] initial localization miss at %.2f m: I_P %d I_N %d (%d matches)\n", kWorld.c_str(), s,
+                  r.placement.I_P, r.placement.I_N, r.best_matches);
+    }
+  }
+  std::printf("[%s] initial localization: %d of 20 starts in the right segment\n", kWorld.c_str(), hits);
+  EXPECT_GE(hits, 19);
+}
+
+TEST(ClosedLoop, PerturbedRepeatsComplete) {
+  struct Case {
+    std::string name;
+    Perturbations p;
+    bool furniture = false;
+  };
+  std::vector<Case> cases(5);
+  cases[0].name = "people crossing";
+  cases[0].p.people = 3;
+  cases[1].name = "lighting +30%";
+  cases[1].p.gain = 1.3;
+  cases[2].name = "lighting -30%";
+  cases[2].p.gain = 0.7;
+  cases[3].name = "motion blur";
+  cases[3].p.blur_px = 5.0;
+  cases[3].p.noise_sigma = 2.0;
+  cases[4].name = "furniture moved";
+  cases[4].furniture = true;
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    RepeatOptions o;
+    o.start = sim_loop::offsetStart(taught().reference, 0.5, 0.0, 0.0);
+    o.perturb = c.p;
+    o.fps = 5.0;  // affordable: five repeats in one test
+    const sim::Scene moved = sim::buildScene(moveFurniture(taught().world, 0.3, 0.2));
+    const RepeatResult r = run(c.name, o, c.furniture ? &moved : nullptr);
+    expectCompletedWithoutTouching(r);
+  }
+}
+
+}  // namespace
+}  // namespace linenav::sim_loop

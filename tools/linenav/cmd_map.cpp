@@ -1,0 +1,179 @@
+// `linenav map build RECORDING MAP`: key image selection (Sec. II-C) over a teach recording,
+// saved as a map directory. `linenav map show MAP --out sheet.png`: a contact sheet of the
+// key images with their lines drawn, and the map's graph.
+#include <CLI/CLI.hpp>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "command.hpp"
+#include "linenav/core/config.hpp"
+#include "linenav/drivers/camera/camera.hpp"
+#include "linenav/pipeline/map/map_builder.hpp"
+#include "linenav/pipeline/map/map_store.hpp"
+
+namespace linenav::tools {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+int countFrames(const fs::path& recording) {
+  int n = 0;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(recording / "frames", ec)) {
+    if (e.path().extension() == ".png") ++n;
+  }
+  return n;
+}
+
+void progressBar(int done, int total, std::size_t keys) {
+  const int width = 40;
+  const double f = total > 0 ? std::min(1.0, static_cast<double>(done) / total) : 0.0;
+  const int filled = static_cast<int>(f * width);
+  std::fprintf(stderr, "\r  [%.*s%*s] %5d/%d frames, %zu key images", filled,
+               "########################################", width - filled, "", done, total, keys);
+  std::fflush(stderr);
+}
+
+int buildMap(const std::string& recording, const std::string& out, const std::string& config_path, bool no_images) {
+  core::NavigationConfig nav;
+  if (!config_path.empty()) nav = core::loadConfig(config_path).navigation;
+  std::unique_ptr<camera::Camera> cam = camera::openCamera("replay:" + recording);
+  const core::Intrinsics K = cam->intrinsics();
+  map::MapBuilderOptions options = map::MapBuilderOptions::fromConfig(nav);
+  options.keep_images = !no_images;
+  options.source = fs::absolute(recording).string();
+  map::MapBuilder builder(K, options);
+  const int total = countFrames(recording);
+  cv::Mat gray(K.height, K.width, CV_8UC1);
+  std::optional<core::Timestamp> first;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (;;) {
+    const camera::GrabResult g = cam->grab(gray, std::chrono::seconds(5));
+    if (g.status == camera::GrabResult::Status::End) break;
+    if (g.status == camera::GrabResult::Status::Lost) {
+      std::fprintf(stderr, "\nlinenav map build: %s: %s\n", recording.c_str(), g.error.c_str());
+      return 1;
+    }
+    if (!g.ok()) continue;
+    if (!first) first = g.capture_time;
+    (void)builder.addFrame(gray, core::toSeconds(g.capture_time - *first), g.ground_truth);
+    if (builder.frames() % 10 == 0) progressBar(builder.frames(), total, builder.keyImages());
+  }
+  const int frames = builder.frames();
+  const map::Map m = builder.finish();
+  progressBar(frames, std::max(total, frames), m.size());
+  std::fprintf(stderr, "\n");
+  if (m.size() < 2) {
+    std::fprintf(stderr, "linenav map build: %s: %d frames gave %zu key image(s); a map needs two\n", recording.c_str(),
+                 frames, m.size());
+    return 1;
+  }
+  map::saveMap(m, out);
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("%d frames -> %zu key images (%.1f s), saved to %s\n", frames, m.size(), secs, out.c_str());
+  std::printf("  id  frame   time_s  segments  pose (x, y, theta)\n");
+  for (const map::KeyImage& k : m.keyImages()) {
+    std::printf("  %3d %6d %8.2f %9zu", k.id, k.frame, k.time_s, k.features.size());
+    if (k.pose) std::printf("  (%.2f, %.2f, %.1f deg)", k.pose->x, k.pose->y, k.pose->theta * 180.0 / M_PI);
+    std::printf("\n");
+  }
+  return 0;
+}
+
+int showMap(const std::string& dir, const std::string& out, int columns) {
+  const map::Map m = map::loadMap(dir);
+  const int tw = 320;
+  const int th = 240;
+  const int cols = std::max(1, std::min(columns, static_cast<int>(m.size())));
+  const int rows = static_cast<int>((m.size() + cols - 1) / cols);
+  const int label_h = 22;
+  const int graph_h = 40 + 50 * ((static_cast<int>(m.size()) + 19) / 20);
+  cv::Mat sheet(rows * (th + label_h) + graph_h, cols * tw, CV_8UC3, cv::Scalar(255, 255, 255));
+  const double sx = static_cast<double>(tw) / m.intrinsics().width;
+  const double sy = static_cast<double>(th) / m.intrinsics().height;
+  for (std::size_t i = 0; i < m.size(); ++i) {
+    const map::KeyImage& k = m.keyImages()[i];
+    const int x0 = static_cast<int>(i % cols) * tw;
+    const int y0 = static_cast<int>(i / cols) * (th + label_h);
+    cv::Mat tile = sheet(cv::Rect(x0, y0 + label_h, tw, th));
+    if (!k.image.empty()) {
+      cv::Mat small;
+      cv::resize(k.image, small, {tw, th}, 0, 0, cv::INTER_AREA);
+      cv::cvtColor(small, tile, cv::COLOR_GRAY2BGR);
+    } else {
+      tile.setTo(cv::Scalar(40, 40, 40));
+    }
+    for (const features::Segment& s : k.features.segments) {
+      // Colour by orientation: vertical-ish red, horizontal-ish green, others blue.
+      const double c = std::abs(std::cos(s.theta));
+      const cv::Scalar colour = c > 0.8 ? cv::Scalar(0, 0, 255) : (c < 0.3 ? cv::Scalar(0, 200, 0) : cv::Scalar(255, 80, 0));
+      cv::line(tile, {static_cast<int>(s.a.x * sx), static_cast<int>(s.a.y * sy)},
+               {static_cast<int>(s.b.x * sx), static_cast<int>(s.b.y * sy)}, colour, 1, cv::LINE_AA);
+    }
+    char label[96];
+    std::snprintf(label, sizeof label, "#%d  frame %d  %zu lines", k.id, k.frame, k.features.size());
+    cv::putText(sheet, label, {x0 + 4, y0 + 16}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  }
+  // The graph: one node per key image, in rows of 20, an arrow per edge.
+  const int gy = rows * (th + label_h) + 30;
+  const int step = std::max(20, (cols * tw - 40) / 20);
+  auto node = [&](int id) { return cv::Point(20 + (id % 20) * step, gy + 50 * (id / 20)); };
+  cv::putText(sheet, "graph (" + std::to_string(m.size()) + " key images, " + std::to_string(m.edges().size()) + " edges)",
+              {10, gy - 14}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  for (const map::Edge& e : m.edges()) {
+    cv::arrowedLine(sheet, node(e.from), node(e.to), cv::Scalar(120, 120, 120), 1, cv::LINE_AA, 0, 0.15);
+  }
+  for (const map::KeyImage& k : m.keyImages()) {
+    cv::circle(sheet, node(k.id), 7, cv::Scalar(0, 0, 200), cv::FILLED, cv::LINE_AA);
+    cv::putText(sheet, std::to_string(k.id), node(k.id) + cv::Point(-6, 22), cv::FONT_HERSHEY_SIMPLEX, 0.35,
+                cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  }
+  if (!cv::imwrite(out, sheet)) {
+    std::fprintf(stderr, "linenav map show: %s: cannot write\n", out.c_str());
+    return 1;
+  }
+  std::printf("%zu key images, %zu edges; contact sheet written to %s\n", m.size(), m.edges().size(), out.c_str());
+  return 0;
+}
+
+}  // namespace
+
+void register_map(CLI::App& app) {
+  CLI::App& group = commandGroup(app, "map", "Build and inspect maps of taught paths");
+
+  auto* build = group.add_subcommand("build", "Select key images from a teach recording and save the map");
+  static std::string recording;
+  static std::string out;
+  static std::string config;
+  static bool no_images = false;
+  build->add_option("RECORDING", recording, "teach recording directory")->required();
+  build->add_option("MAP", out, "map directory to write (replaced atomically)")->required();
+  build->add_option("--config", config, "daemon config whose navigation section gives the key image criteria");
+  build->add_flag("--no-images", no_images, "do not store the key image pixels");
+  build->callback([] {
+    const int rc = buildMap(recording, out, config, no_images);
+    if (rc != 0) exitWith(rc);
+  });
+
+  auto* show = group.add_subcommand("show", "Draw the key images with their lines, and the graph");
+  static std::string dir;
+  static std::string sheet = "sheet.png";
+  static int columns = 6;
+  show->add_option("MAP", dir, "map directory")->required();
+  show->add_option("--out", sheet, "PNG to write")->capture_default_str();
+  show->add_option("--columns", columns, "key images per row")->capture_default_str()->check(CLI::Range(1, 64));
+  show->callback([] {
+    const int rc = showMap(dir, sheet, columns);
+    if (rc != 0) exitWith(rc);
+  });
+}
+
+}  // namespace linenav::tools
