@@ -1,6 +1,8 @@
 // Key image selection (Sec. II-C, Fig. 1); see key_image_selector.hpp.
 #include "linenav/pipeline/map/key_image_selector.hpp"
 
+#include <algorithm>
+
 namespace linenav::map {
 
 const char* toString(KeyReason r) noexcept {
@@ -60,7 +62,20 @@ std::optional<SelectedKey> KeyImageSelector::feed(MapFrame frame) {
 
   bool low_ratio = false;
   const bool few = stats_.three_view < params_.min_three_view_matches;
-  if (!few) {
+  if (!few && !triplets_.empty()) {
+    motion_.clear();
+    for (const matching::TripletMatch& t : triplets_) {
+      const features::Segment& k = key_->features.segments[static_cast<std::size_t>(t.a)];
+      const features::Segment& c = frame.features.segments[static_cast<std::size_t>(t.c)];
+      motion_.push_back(cv::norm(0.5 * (k.a + k.b) - 0.5 * (c.a + c.b)));
+    }
+    std::nth_element(motion_.begin(), motion_.begin() + static_cast<std::ptrdiff_t>(motion_.size() / 2), motion_.end());
+    stats_.motion_px = motion_[motion_.size() / 2];
+  }
+  if (!few && !triplets_.empty() && stats_.motion_px < params_.min_motion_px) {
+    stats_.inliers = stats_.three_view;
+    stats_.inlier_ratio = 1.0;
+  } else if (!few) {
     line_triplets_ = matching::lineTriplets(key_->features, prev_->features, frame.features, triplets_);
     const auto ransac = matching::ransacTrifocal(line_triplets_, params_.ransac);
     if (ransac) {

@@ -29,6 +29,12 @@ namespace linenav::map {
 struct SelectorParams {
   int min_three_view_matches = 20;  // Sec. II-C "less than 20"
   double min_inlier_ratio = 0.5;    // Sec. II-C "less than 0.5"
+  // Three views that have barely moved (median displacement of the tracked segments'
+  // midpoints between I_k and I_c below this, px) define no well-conditioned trifocal tensor:
+  // RANSAC then finds few inliers at its ~2 px threshold although the lines are tracked. Such
+  // a frame counts as tracked without RANSAC, so a robot that stands still or creeps (start,
+  // end of the path) does not fill the map with key images.
+  double min_motion_px = 4.0;
   matching::Match2Options match;
   matching::RansacOptions ransac;
 };
@@ -61,6 +67,7 @@ struct TrackStats {
   int three_view = 0;   // triplets (I_k, I_c-1, I_c)
   int inliers = 0;
   double inlier_ratio = 0.0;
+  double motion_px = 0.0;  // median midpoint displacement I_k -> I_c of the triplets
 };
 
 class KeyImageSelector {
@@ -93,6 +100,7 @@ class KeyImageSelector {
   std::vector<int> prev_of_key_;  // I_k segment -> matched I_c-1 segment, -1 if none
   std::vector<matching::TripletMatch> triplets_;
   std::vector<matching::LineTriplet> line_triplets_;
+  std::vector<double> motion_;
   TrackStats stats_;
   int frames_ = 0;
 };

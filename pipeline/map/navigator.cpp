@@ -105,12 +105,14 @@ void Navigator::localizeInitially(const features::Features& I_a, NavDiagnostics&
 
 void Navigator::control(const features::Features& I_a, const map::Placement& used, NavDiagnostics& d) {
   const std::span<const map::ControlTriplet> triplets = localizer_.triplets();
-  l_a_.clear();
-  l_N_.clear();
-  l_NN_.clear();
   const features::Features& N = map_->key(used.I_N).features;
-  if (triplets.size() >= law_.params().min_lines) {
+  control::IbvsResult r;
+  if (used.I_NN >= 0 && triplets.size() >= law_.params().min_lines) {
+    // eq. (14) over the lines matched in I_a, I_N and I_NN.
     const features::Features& NN = map_->key(used.I_NN).features;
+    l_a_.clear();
+    l_N_.clear();
+    l_NN_.clear();
     for (const map::ControlTriplet& t : triplets) {
       const features::Segment& a = I_a.segments[static_cast<std::size_t>(t.a)];
       const features::Segment& n = N.segments[static_cast<std::size_t>(t.N)];
@@ -119,18 +121,23 @@ void Navigator::control(const features::Features& I_a, const map::Placement& use
       l_N_.push_back({n.rho, n.theta});
       l_NN_.push_back({nn.rho, nn.theta});
     }
+    r = law_.compute(l_a_, l_N_, l_NN_);
     d.three_view = true;
-  } else {
-    // eq. (13): I_N alone, when I_NN shares too few lines with I_a (or does not exist).
+  }
+  if (!r.usable()) {
+    // eq. (13) on I_N alone, when I_NN shares too few lines with I_a or their law failed.
+    l_a_.clear();
+    l_N_.clear();
+    l_NN_.clear();
     for (const matching::Match& m : localizer_.matchesN()) {
       const features::Segment& a = I_a.segments[static_cast<std::size_t>(m.a)];
       const features::Segment& n = N.segments[static_cast<std::size_t>(m.b)];
       l_a_.push_back({a.rho, a.theta});
       l_N_.push_back({n.rho, n.theta});
     }
+    r = law_.compute(l_a_, l_N_, l_NN_);
     d.three_view = false;
   }
-  const control::IbvsResult r = law_.compute(l_a_, l_N_, l_NN_);
   d.ibvs = r.status;
   d.control_lines = static_cast<int>(r.lines_used);
   d.X_a = r.X_a;
@@ -177,7 +184,13 @@ const NavStep& Navigator::feed(const features::Features& I_a, core::Timestamp ca
         control(I_a, r.used, d);
         if (d.ibvs == control::IbvsStatus::ok || d.ibvs == control::IbvsStatus::guarded) {
           omega = d.omega_law;
+          unusable_ = 0;
           if (speed_.stopRequested()) speed_.resume();
+        } else if (++unusable_ >= options_.navigation.lost_after_frames) {
+          // No usable law for this long: as lost as too few matches.
+          state_ = NavState::lost;
+          unusable_ = 0;
+          speed_.requestStop(control::StopMode::immediate);
         } else {
           speed_.requestStop(d.ibvs == control::IbvsStatus::too_few_lines ? control::StopMode::ramp
                                                                            : control::StopMode::immediate);

@@ -13,8 +13,9 @@
 //   - lost localization (too few matches for lost_after_frames frames): immediate stop,
 //     then initial localization runs again on every frame; once it succeeds the robot
 //     resumes (v ramps up from 0);
-//   - no usable control law (too few lines, degenerate J_a): v ramps down with omega = 0
-//     while it lasts; it counts towards "lost" through the switcher.
+//   - no usable control law (too few lines, degenerate J_a, on I_N and I_NN and on I_N
+//     alone): v ramps down with omega = 0 (immediately for a degenerate J_a) while it lasts;
+//     lost_after_frames such frames in a row count as lost localization.
 // Before initial localization succeeds the command is (0, 0).
 //
 // Threads: one thread calls feed(). After the first frames the per-frame path reuses its
@@ -132,6 +133,7 @@ class Navigator {
   std::optional<core::Timestamp> last_capture_;
   map::Placement pending_;  // initial localization candidate awaiting agreement
   int agreement_ = 0;
+  int unusable_ = 0;  // frames in a row without a usable control law
   std::vector<control::ImageLine> l_a_;
   std::vector<control::ImageLine> l_N_;
   std::vector<control::ImageLine> l_NN_;

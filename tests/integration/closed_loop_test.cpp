@@ -36,7 +36,7 @@ const Taught& taught() {
     r.K = sim::defaultIntrinsics();
     TeachOptions o;
     o.builder.keep_images = false;
-    r.teach = teach(r.scene, r.K, r.mount, o);
+    r.teach = teach(r.world, r.K, r.mount, o);
     r.reference = referencePath(r.teach.trajectory);
     std::printf("[%s] teach: %d frames over %.1f m -> %zu key images (%.1f s)\n", kWorld.c_str(), r.teach.frames,
                 r.teach.length_m, r.teach.map.size(), r.teach.seconds);
@@ -45,9 +45,9 @@ const Taught& taught() {
   return t;
 }
 
-RepeatResult run(const std::string& name, RepeatOptions o, const sim::Scene* scene = nullptr) {
+RepeatResult run(const std::string& name, const RepeatOptions& o) {
   const Taught& t = taught();
-  const RepeatResult r = repeat(scene ? *scene : t.scene, t.K, t.mount, t.teach.map, t.reference, o);
+  const RepeatResult r = repeat(t.world, t.K, t.mount, t.teach.map, t.reference, o);
   std::printf(
       "[%s] %-18s frames %4d completed %d collision %s converge %s m | after 3 m: mean %.3f rms %.3f max %.3f m | "
       "stopped %.2f m before the end | lost %d | %.1f Hz\n",
@@ -120,31 +120,23 @@ TEST(ClosedLoop, InitialLocalizationPicksTheRightSegmentFrom19Of20Starts) {
 }
 
 TEST(ClosedLoop, PerturbedRepeatsComplete) {
-  struct Case {
-    std::string name;
-    Perturbations p;
-    bool furniture = false;
+  // Furniture moved between teach and repeat: each world's movable boxes, by tens of cm.
+  const std::string moved = kWorld == "room" ? "move=table:0.3:0.2,move=box1:-0.3:0.2,move=cabinet2:0.4:0"
+                                             : "move=cabinet1:0.6:0,move=boxes1:-0.5:0,move=bin1:0:0.4";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"people crossing", "people=3"},
+      {"lighting +30%", "exposure=1.3"},
+      {"lighting -30%", "exposure=0.7"},
+      {"motion blur", "blur=0.04,noise=2"},
+      {"furniture moved", moved},
   };
-  std::vector<Case> cases(5);
-  cases[0].name = "people crossing";
-  cases[0].p.people = 3;
-  cases[1].name = "lighting +30%";
-  cases[1].p.gain = 1.3;
-  cases[2].name = "lighting -30%";
-  cases[2].p.gain = 0.7;
-  cases[3].name = "motion blur";
-  cases[3].p.blur_px = 5.0;
-  cases[3].p.noise_sigma = 2.0;
-  cases[4].name = "furniture moved";
-  cases[4].furniture = true;
-  for (const Case& c : cases) {
-    SCOPED_TRACE(c.name);
+  for (const auto& [name, list] : cases) {
+    SCOPED_TRACE(name);
     RepeatOptions o;
     o.start = sim_loop::offsetStart(taught().reference, 0.5, 0.0, 0.0);
-    o.perturb = c.p;
+    o.perturb = sim::parsePerturbations(list, 7);
     o.fps = 5.0;  // affordable: five repeats in one test
-    const sim::Scene moved = sim::buildScene(moveFurniture(taught().world, 0.3, 0.2));
-    const RepeatResult r = run(c.name, o, c.furniture ? &moved : nullptr);
+    const RepeatResult r = run(name, o);
     expectCompletedWithoutTouching(r);
   }
 }

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "command.hpp"
+#include "linenav/drivers/camera/recording.hpp"
 #include "linenav/pipeline/map/map_store.hpp"
 #include "linenav/pipeline/map/sim_loop/closed_loop.hpp"
 
@@ -33,87 +34,65 @@ struct DemoArgs {
   double fps = 10.0;
   double lateral = 0.25;
   double heading_deg = 8.0;
-  double start_along = 3.0;
-  double gain = 1.0;
-  double blur = 0.0;
-  double noise = 0.0;
-  int people = 0;
-  bool furniture = false;
-};
-
-// The teach run as a recording (DESIGN.md, "Data on disk"): frames/NNNNNN.png, index.csv,
-// then recording.yaml last.
-class RecordingWriter {
- public:
-  RecordingWriter(fs::path dir, const core::Intrinsics& K, std::string world)
-      : dir_(std::move(dir)), K_(K), world_(std::move(world)) {
-    fs::create_directories(dir_ / "frames");
-    index_.open(dir_ / "index.csv");
-    if (!index_) throw std::runtime_error((dir_ / "index.csv").string() + ": cannot create");
-    index_ << "frame,capture_time_ns,odom_x,odom_y,odom_theta,v,omega,gt_x,gt_y,gt_theta\n";
-  }
-  void add(int frame, double t, const core::Pose2& p, core::VelocityCommand cmd, const cv::Mat& gray) {
-    char name[32];
-    std::snprintf(name, sizeof name, "%06d.png", frame);
-    if (!cv::imwrite((dir_ / "frames" / name).string(), gray)) {
-      throw std::runtime_error((dir_ / "frames" / name).string() + ": cannot write");
-    }
-    char row[256];
-    std::snprintf(row, sizeof row, "%d,%lld,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f\n", frame,
-                  static_cast<long long>(std::llround(t * 1e9)), p.x, p.y, p.theta, cmd.v, cmd.omega, p.x, p.y, p.theta);
-    index_ << row;
-    ++frames_;
-  }
-  void finish() {
-    index_.close();
-    std::ofstream y(dir_ / "recording.yaml");
-    y << "source: sim:" << world_ << "\nworld: " << world_ << "\nframes: " << frames_ << "\nresolution: {width: "
-      << K_.width << ", height: " << K_.height << "}\nintrinsics: {width: " << K_.width << ", height: " << K_.height
-      << ", fx: " << K_.fx << ", fy: " << K_.fy << ", cx: " << K_.cx << ", cy: " << K_.cy << "}\n";
-  }
-
- private:
-  fs::path dir_;
-  core::Intrinsics K_;
-  std::string world_;
-  std::ofstream index_;
-  int frames_ = 0;
+  double start_along = 2.0;
+  std::string perturb;  // sim::parsePerturbations list, applied to the repeat only
 };
 
 int runDemo(const DemoArgs& a) {
   const sim::WorldDesc world = sim::loadWorld(sim::findWorld(a.world));
-  const sim::Scene scene = sim::buildScene(world);
   const core::Intrinsics K = sim::defaultIntrinsics();
   const sim::CameraMount mount;
   const bool quiet = a.json;
+  const sim::Perturbations perturb = sim::parsePerturbations(a.perturb);
 
   sim_loop::TeachOptions teach;
   teach.fps = a.teach_fps;
   teach.builder.source = "sim:" + a.world;
-  std::optional<RecordingWriter> recording;
+  std::optional<camera::RecordingWriter> recording;
   if (!a.keep.empty()) {
-    recording.emplace(a.keep, K, a.world);
-    teach.on_frame = [&](int frame, double t, const core::Pose2& p, core::VelocityCommand cmd, const cv::Mat& gray) {
-      recording->add(frame, t, p, cmd, gray);
+    recording.emplace(a.keep);
+    teach.on_frame = [&](const sim::PoseSample& s, const cv::Mat& gray) {
+      camera::RecordingRow row;
+      row.capture_ns = static_cast<std::int64_t>(std::llround(s.time_s * 1e9));
+      row.odometry = s.odometry;
+      row.v = s.velocity.v;
+      row.omega = s.velocity.omega;
+      row.ground_truth = s.pose;
+      recording->write(gray, row);
     };
   }
   if (!quiet) {
     std::printf("linenav demo: %s (%s)\n", world.name.c_str(), world.description.c_str());
-    teach.on_progress = [](int frame, double along, double length) {
+    teach.on_progress = [](int frame, double t) {
       if (frame % 50 == 0) {
-        std::fprintf(stderr, "\r  teach: %5.1f / %.1f m, %d frames", along, length, frame + 1);
+        std::fprintf(stderr, "\r  teach: t %6.1f s, %d frames", t, frame);
         std::fflush(stderr);
       }
     };
   }
-  const sim_loop::TeachResult taught = sim_loop::teach(scene, K, mount, teach);
-  if (recording) recording->finish();
+  const sim_loop::TeachResult taught = sim_loop::teach(world, K, mount, teach);
+  if (recording) {
+    camera::RecordingMeta meta;
+    meta.intrinsics = K;
+    meta.source = "sim:" + a.world;
+    meta.world = a.world;
+    meta.rate_hz = a.teach_fps;
+    meta.camera_height = mount.height;
+    meta.camera_delta = mount.delta;
+    meta.camera_tilt = mount.tilt;
+    recording->finish(meta);
+  }
+  if (!taught.completed || taught.collision) {
+    std::fprintf(stderr, "linenav demo: the teach run did not reach the end of the path%s%s\n",
+                 taught.collision ? ": touched " : "", taught.collision ? taught.collision->what.c_str() : "");
+    return 1;
+  }
   if (!a.save_map.empty()) map::saveMap(taught.map, a.save_map);
   if (!quiet) {
     std::fprintf(stderr, "\n");
-    std::printf("teach: %d frames at %.0f fps over %.1f m -> %zu key images (%.1f s incl. mapping)%s\n", taught.frames,
-                a.teach_fps, taught.length_m, taught.map.size(), taught.seconds,
-                taught.collision ? (" TOUCHED " + taught.collision->what).c_str() : "");
+    std::printf("teach: %d frames at %.0f fps over %.1f m -> %zu key images (%.1f s incl. mapping)\n", taught.frames,
+                a.teach_fps, taught.length_m, taught.map.size(), taught.seconds);
+    if (!a.keep.empty()) std::printf("       recording kept in %s\n", a.keep.c_str());
     std::printf("       (paper: 1208 images -> 45 key images over 32 m of corridor)\n");
   }
 
@@ -121,10 +100,7 @@ int runDemo(const DemoArgs& a) {
   sim_loop::RepeatOptions rep;
   rep.start = sim_loop::offsetStart(reference, a.start_along, a.lateral, a.heading_deg * std::numbers::pi / 180.0);
   rep.fps = a.fps;
-  rep.perturb.gain = a.gain;
-  rep.perturb.blur_px = a.blur;
-  rep.perturb.noise_sigma = a.noise;
-  rep.perturb.people = a.people;
+  rep.perturb = perturb;
   if (!quiet) {
     rep.on_step = [](const NavStep& s, const core::Pose2&, double t) {
       if (s.diag.frame % 20 == 0) {
@@ -134,8 +110,8 @@ int runDemo(const DemoArgs& a) {
       }
     };
   }
-  const sim::Scene repeat_scene = a.furniture ? sim::buildScene(sim_loop::moveFurniture(world, 0.3, 0.2)) : scene;
-  const sim_loop::RepeatResult r = sim_loop::repeat(repeat_scene, K, mount, taught.map, reference, rep);
+  const sim_loop::RepeatResult r = sim_loop::repeat(world, K, mount, taught.map, reference, rep);
+  const sim::Scene repeat_scene = sim::buildScene(sim::applyWorldEdits(world, perturb));
   const std::string plot = a.plot.empty() ? "demo_" + a.world + ".png" : a.plot;
   sim_loop::plotTopView(repeat_scene, taught.map, taught.trajectory, r.trajectory, plot);
 
@@ -153,12 +129,14 @@ int runDemo(const DemoArgs& a) {
     j["lateral_dev_max_m"] = r.lateral_max_m;
     j["remaining_m"] = r.remaining_m;
     j["rate_hz"] = r.rate_hz;
+    j["perturb"] = a.perturb;
     j["plot"] = plot;
     std::printf("%s\n", j.dump().c_str());
   } else {
     std::fprintf(stderr, "\n");
-    std::printf("repeat: start %.2f m lateral, %.0f deg heading, %.1f m along; %d frames at %.0f fps\n", a.lateral,
-                a.heading_deg, a.start_along, r.frames, a.fps);
+    std::printf("repeat: start %.2f m lateral, %.0f deg heading, %.1f m along; %d frames at %.0f fps%s%s\n", a.lateral,
+                a.heading_deg, a.start_along, r.frames, a.fps, a.perturb.empty() ? "" : "; perturbed: ",
+                a.perturb.c_str());
     std::printf("  key image switches %d, lost %d time(s), final state %s\n", r.switches, r.lost_events,
                 r.end_state.c_str());
     if (r.converge_m) {
@@ -193,11 +171,8 @@ void register_demo(CLI::App& app) {
   cmd->add_option("--lateral", a.lateral, "start offset to the left of the taught path, m")->capture_default_str();
   cmd->add_option("--heading", a.heading_deg, "start heading offset, deg")->capture_default_str();
   cmd->add_option("--start-along", a.start_along, "start this far along the taught path, m")->capture_default_str();
-  cmd->add_option("--gain", a.gain, "repeat exposure factor (0.7..1.3 = +-30 %)")->capture_default_str();
-  cmd->add_option("--blur", a.blur, "repeat motion blur, px")->capture_default_str();
-  cmd->add_option("--noise", a.noise, "repeat sensor noise sigma, grey levels")->capture_default_str();
-  cmd->add_option("--people", a.people, "people crossing during the repeat")->capture_default_str();
-  cmd->add_flag("--furniture", a.furniture, "move the furniture between teach and repeat");
+  cmd->add_option("--perturb", a.perturb,
+                  "perturbations of the repeat, e.g. people=3,exposure=1.3,blur=0.03,move=table:0.3:0.2");
   cmd->callback([] {
     const int rc = runDemo(a);
     if (rc != 0) exitWith(rc);

@@ -14,7 +14,7 @@
 
 #include "command.hpp"
 #include "linenav/core/config.hpp"
-#include "linenav/drivers/camera/camera.hpp"
+#include "linenav/drivers/camera/recording.hpp"
 #include "linenav/pipeline/map/map_builder.hpp"
 #include "linenav/pipeline/map/map_store.hpp"
 
@@ -23,15 +23,6 @@ namespace linenav::tools {
 namespace {
 
 namespace fs = std::filesystem;
-
-int countFrames(const fs::path& recording) {
-  int n = 0;
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator(recording / "frames", ec)) {
-    if (e.path().extension() == ".png") ++n;
-  }
-  return n;
-}
 
 void progressBar(int done, int total, std::size_t keys) {
   const int width = 40;
@@ -45,26 +36,23 @@ void progressBar(int done, int total, std::size_t keys) {
 int buildMap(const std::string& recording, const std::string& out, const std::string& config_path, bool no_images) {
   core::NavigationConfig nav;
   if (!config_path.empty()) nav = core::loadConfig(config_path).navigation;
-  std::unique_ptr<camera::Camera> cam = camera::openCamera("replay:" + recording);
-  const core::Intrinsics K = cam->intrinsics();
+  const camera::RecordingReader rec(recording);
+  const core::Intrinsics K = rec.meta().intrinsics;
   map::MapBuilderOptions options = map::MapBuilderOptions::fromConfig(nav);
   options.keep_images = !no_images;
   options.source = fs::absolute(recording).string();
   map::MapBuilder builder(K, options);
-  const int total = countFrames(recording);
+  const int total = static_cast<int>(rec.size());
   cv::Mat gray(K.height, K.width, CV_8UC1);
-  std::optional<core::Timestamp> first;
   const auto t0 = std::chrono::steady_clock::now();
-  for (;;) {
-    const camera::GrabResult g = cam->grab(gray, std::chrono::seconds(5));
-    if (g.status == camera::GrabResult::Status::End) break;
-    if (g.status == camera::GrabResult::Status::Lost) {
-      std::fprintf(stderr, "\nlinenav map build: %s: %s\n", recording.c_str(), g.error.c_str());
-      return 1;
-    }
-    if (!g.ok()) continue;
-    if (!first) first = g.capture_time;
-    (void)builder.addFrame(gray, core::toSeconds(g.capture_time - *first), g.ground_truth);
+  const std::int64_t first_ns = rec.rows().empty() ? 0 : rec.rows().front().capture_ns;
+  for (std::size_t i = 0; i < rec.size(); ++i) {
+    const camera::RecordingRow& row = rec.rows()[i];
+    rec.frame(i, gray);
+    // Ground truth when the recording has it (simulated), else odometry: either only
+    // places the key images for people and plots; navigation never uses it.
+    (void)builder.addFrame(gray, 1e-9 * static_cast<double>(row.capture_ns - first_ns),
+                           row.ground_truth ? *row.ground_truth : row.odometry);
     if (builder.frames() % 10 == 0) progressBar(builder.frames(), total, builder.keyImages());
   }
   const int frames = builder.frames();

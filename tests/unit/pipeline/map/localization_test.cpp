@@ -13,6 +13,7 @@ namespace linenav::map {
 namespace {
 
 struct Taught {
+  sim::WorldDesc world;
   sim::Scene scene;
   core::Intrinsics K;
   sim::CameraMount mount;
@@ -24,11 +25,12 @@ struct Taught {
 const Taught& room() {
   static const Taught t = [] {
     Taught r;
-    r.scene = sim::buildScene(sim::loadWorld(sim::findWorld("room")));
+    r.world = sim::loadWorld(sim::findWorld("room"));
+    r.scene = sim::buildScene(r.world);
     r.K = sim::defaultIntrinsics();
     sim_loop::TeachOptions o;
     o.builder.keep_images = false;
-    r.teach = sim_loop::teach(r.scene, r.K, r.mount, o);
+    r.teach = sim_loop::teach(r.world, r.K, r.mount, o);
     r.reference = sim_loop::referencePath(r.teach.trajectory);
     for (const KeyImage& k : r.teach.map.keyImages()) {
       r.key_along.push_back(r.reference.project({k.pose->x, k.pose->y}).along);
@@ -80,12 +82,16 @@ TEST(SuccessiveLocalization, AdvancesThroughTheKeyImagesInOrderAlongTheTaughtFra
   features::Features f;
   int last_N = 1;
   bool ended = false;
-  // Replaying the teach trajectory itself: the switches must follow the key images.
-  for (std::size_t i = 0; i < t.teach.trajectory.size(); i += 2) {
+  // Replaying the teach frames themselves: the switches must follow the key images. Every
+  // frame is needed, as a switch takes two frames and the key images lie a frame or two
+  // apart in the turns.
+  for (std::size_t i = 0; i < t.teach.trajectory.size(); ++i) {
     renderer.render(t.teach.trajectory[i], gray);
     extractor.extract(gray, f);
     const SuccessiveResult r = localizer.successive(f);
-    ASSERT_NE(r.decision, SwitchDecision::lost) << "frame " << i;
+    ASSERT_NE(r.decision, SwitchDecision::lost)
+        << "frame " << i << " of " << t.teach.trajectory.size() << ", I_N " << localizer.placement().I_N << " of "
+        << t.teach.map.size() << ", n(I_P, I_a) " << r.counts.n_P_a << ", n(I_a, I_N) " << r.counts.n_a_N;
     EXPECT_GE(localizer.placement().I_N, last_N);
     EXPECT_LE(localizer.placement().I_N, last_N + 1) << "skipped a key image at frame " << i;
     last_N = localizer.placement().I_N;
