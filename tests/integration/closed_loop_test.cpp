@@ -119,6 +119,9 @@ TEST(ClosedLoop, InitialLocalizationPicksTheRightSegmentFrom19Of20Starts) {
   EXPECT_GE(hits, 19);
 }
 
+// Five more repeats of the 34 m corridor would take most of the suite's time budget; the
+// perturbed repeats are built into the room binary only (LINENAV_PERTURBED).
+#if LINENAV_PERTURBED
 TEST(ClosedLoop, PerturbedRepeatsComplete) {
   // Furniture moved between teach and repeat: each world's movable boxes, by tens of cm.
   const std::string moved = kWorld == "room" ? "move=table:0.3:0.2,move=box1:-0.3:0.2,move=cabinet2:0.4:0"
@@ -135,11 +138,12 @@ TEST(ClosedLoop, PerturbedRepeatsComplete) {
     RepeatOptions o;
     o.start = sim_loop::offsetStart(taught().reference, 0.5, 0.0, 0.0);
     o.perturb = sim::parsePerturbations(list, 7);
-    o.fps = 5.0;  // affordable: five repeats in one test
+    o.fps = 10.0;  // affordable: five repeats in one test
     const RepeatResult r = run(name, o);
     expectCompletedWithoutTouching(r);
   }
 }
+#endif
 
 }  // namespace
 }  // namespace linenav::sim_loop

@@ -31,11 +31,12 @@ struct DemoArgs {
   std::string plot;
   std::string save_map;
   double teach_fps = 6.0;
-  double fps = 10.0;
+  double fps = 20.0;
   double lateral = 0.25;
   double heading_deg = 8.0;
   double start_along = 2.0;
   std::string perturb;  // sim::parsePerturbations list, applied to the repeat only
+  double lambda = sim_loop::repeatNavigatorOptions().control.lambda;
 };
 
 int runDemo(const DemoArgs& a) {
@@ -101,6 +102,7 @@ int runDemo(const DemoArgs& a) {
   rep.start = sim_loop::offsetStart(reference, a.start_along, a.lateral, a.heading_deg * std::numbers::pi / 180.0);
   rep.fps = a.fps;
   rep.perturb = perturb;
+  rep.navigator.control.lambda = a.lambda;
   if (!quiet) {
     rep.on_step = [](const NavStep& s, const core::Pose2&, double t) {
       if (s.diag.frame % 20 == 0) {
@@ -171,6 +173,7 @@ void register_demo(CLI::App& app) {
   cmd->add_option("--lateral", a.lateral, "start offset to the left of the taught path, m")->capture_default_str();
   cmd->add_option("--heading", a.heading_deg, "start heading offset, deg")->capture_default_str();
   cmd->add_option("--start-along", a.start_along, "start this far along the taught path, m")->capture_default_str();
+  cmd->add_option("--lambda", a.lambda, "IBVS gain of eq. (14)")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--perturb", a.perturb,
                   "perturbations of the repeat, e.g. people=3,exposure=1.3,blur=0.03,move=table:0.3:0.2");
   cmd->callback([] {

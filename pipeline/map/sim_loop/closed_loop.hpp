@@ -64,7 +64,9 @@ struct TeachResult {
 
 struct RepeatOptions {
   core::Pose2 start;
-  double fps = 10.0;             // camera rate of the repeat run
+  // Camera rate of the repeat run: a key image switch takes two frames, and in turns the
+  // key images lie one or two teach frames apart, so the repeat camera must run faster.
+  double fps = 20.0;
   double max_time_s = 900.0;     // simulated time limit
   double give_up_lost_s = 20.0;  // end the run when localization stays lost this long
   double skip_m = 3.0;           // deviation statistics start after this distance

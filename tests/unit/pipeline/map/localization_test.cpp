@@ -82,18 +82,25 @@ TEST(SuccessiveLocalization, AdvancesThroughTheKeyImagesInOrderAlongTheTaughtFra
   features::Features f;
   int last_N = 1;
   bool ended = false;
-  // Replaying the teach frames themselves: the switches must follow the key images. Every
-  // frame is needed, as a switch takes two frames and the key images lie a frame or two
-  // apart in the turns.
-  for (std::size_t i = 0; i < t.teach.trajectory.size(); ++i) {
-    renderer.render(t.teach.trajectory[i], gray);
+  // Replaying the teach run at three times its frame rate (poses interpolated between teach
+  // frames), as the repeat camera runs faster than the teach one: a switch takes two frames
+  // and in the turns the key images lie a teach frame or two apart.
+  const std::vector<core::Pose2>& path = t.teach.trajectory;
+  for (std::size_t j = 0; j + 1 < 3 * path.size(); ++j) {
+    const std::size_t i = j / 3;
+    const double u = (j % 3) / 3.0;
+    const core::Pose2& p0 = path[i];
+    const core::Pose2& p1 = path[std::min(i + 1, path.size() - 1)];
+    const core::Pose2 pose{p0.x + u * (p1.x - p0.x), p0.y + u * (p1.y - p0.y),
+                           p0.theta + u * core::wrapAngle(p1.theta - p0.theta)};
+    renderer.render(pose, gray);
     extractor.extract(gray, f);
     const SuccessiveResult r = localizer.successive(f);
     ASSERT_NE(r.decision, SwitchDecision::lost)
-        << "frame " << i << " of " << t.teach.trajectory.size() << ", I_N " << localizer.placement().I_N << " of "
+        << "view " << j << " of " << 3 * path.size() << ", I_N " << localizer.placement().I_N << " of "
         << t.teach.map.size() << ", n(I_P, I_a) " << r.counts.n_P_a << ", n(I_a, I_N) " << r.counts.n_a_N;
     EXPECT_GE(localizer.placement().I_N, last_N);
-    EXPECT_LE(localizer.placement().I_N, last_N + 1) << "skipped a key image at frame " << i;
+    EXPECT_LE(localizer.placement().I_N, last_N + 1) << "skipped a key image at view " << j;
     last_N = localizer.placement().I_N;
     if (r.decision == SwitchDecision::end_of_map) {
       ended = true;
