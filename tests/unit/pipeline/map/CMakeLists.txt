@@ -4,4 +4,5 @@ linenav_add_gtest(NAME map_tests LABELS map
 # Map store, key image selection, localization and the Navigator (issue #5).
 linenav_add_gtest(NAME navigation_tests LABELS map
   SOURCES map_store_test.cpp key_image_selector_test.cpp localization_test.cpp
-  DEPS linenav::map linenav::sim_loop opencv_imgproc)
+  DEPS linenav::map linenav::sim_loop opencv_imgproc
+  TIMEOUT 300)

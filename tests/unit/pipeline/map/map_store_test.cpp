@@ -12,6 +12,7 @@
 #include "linenav/core/yaml_reader.hpp"
 #include "linenav/pipeline/features/line_geometry.hpp"
 #include "linenav/pipeline/map/map_store.hpp"
+#include "linenav/pipeline/map/navigator.hpp"
 
 namespace linenav::map {
 namespace {
@@ -245,6 +246,30 @@ TEST_F(MapStoreTest, LoadRefusesAnEdgeToAMissingKeyImage) {
   const std::string e = loadError();
   EXPECT_NE(e.find("edges[0]"), std::string::npos) << e;
   EXPECT_NE(e.find("out of range"), std::string::npos) << e;
+}
+
+TEST_F(MapStoreTest, NavigatorLoadRefusesAMapBuiltForOtherIntrinsics) {
+  saveMap(testMap(3, false), map_dir_);
+  core::Intrinsics other = testIntrinsics();
+  other.cy = 250.0;
+  EXPECT_THROW((void)Navigator::load(map_dir_, other), MapError);
+  const auto nav = Navigator::load(map_dir_, testIntrinsics());
+  EXPECT_EQ(nav->map().size(), 3U);
+}
+
+TEST_F(MapStoreTest, NavigatorCommandsNothingUntilInitialLocalizationSucceeds) {
+  saveMap(testMap(3, false), map_dir_);
+  const auto nav = Navigator::load(map_dir_, testIntrinsics());
+  const cv::Mat blank(480, 640, CV_8UC1, cv::Scalar(128));
+  core::Timestamp t{};
+  for (int i = 0; i < 5; ++i) {
+    t += std::chrono::milliseconds(100);
+    const NavStep& s = nav->feed(blank, t);
+    EXPECT_EQ(s.command.v, 0.0);
+    EXPECT_EQ(s.command.omega, 0.0);
+    EXPECT_EQ(s.diag.state, NavState::initializing);
+    EXPECT_EQ(s.diag.lines, 0);
+  }
 }
 
 TEST(Fnv1a64, MatchesTheReferenceValues) {
