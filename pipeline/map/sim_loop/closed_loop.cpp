@@ -86,6 +86,8 @@ RepeatResult repeat(const sim::WorldDesc& world, const core::Intrinsics& K, cons
   int counted = 0;
   bool was_lost = false;
   double lost_since = 0.0;
+  double progress_t = 0.0;  // simulated time and odometer of the last progress check
+  double progress_d = 0.0;
   for (double t = 0.0;; t += dt) {
     const core::Pose2 truth = robot.pose();
     out.trajectory.push_back(truth);
@@ -129,8 +131,14 @@ RepeatResult repeat(const sim::WorldDesc& world, const core::Intrinsics& K, cons
       break;
     }
     if (t > options.max_time_s) break;
-    // A robot that stays lost does not find its way alone; the run has failed.
+    // A robot that stays lost, or keeps getting lost without getting anywhere, does not find
+    // its way alone; the run has failed.
     if (lost && t - lost_since > options.give_up_lost_s) break;
+    if (t - progress_t > options.give_up_lost_s) {
+      if (robot.distance() - progress_d < 0.1) break;
+      progress_t = t;
+      progress_d = robot.distance();
+    }
     double left = dt;
     while (left > 1e-9) {
       const double h = std::min(kSubstep, left);

@@ -68,7 +68,7 @@ struct RepeatOptions {
   // key images lie one or two teach frames apart, so the repeat camera must run faster.
   double fps = 20.0;
   double max_time_s = 900.0;     // simulated time limit
-  double give_up_lost_s = 20.0;  // end the run when localization stays lost this long
+  double give_up_lost_s = 20.0;  // end the run when lost this long, or < 0.1 m driven in this long
   double skip_m = 3.0;           // deviation statistics start after this distance
   double converge_m = 0.05;      // |lateral| below this = converged
   double end_tolerance_m = 1.5;  // completed = stopped at the end of the map this close to its end
