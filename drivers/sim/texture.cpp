@@ -78,7 +78,7 @@ cv::Mat1f plaster(cv::RNG& rng) {
   cv::Mat1f img(n, n, 196.0f);
   img += smoothNoise(n, n, 24.0, 5.0, rng);
   img += smoothNoise(n, n, 3.0, 2.0, rng);
-  img += fineNoise(n, n, 1.2, rng);
+  // No per-texel noise: it adds no edges, only bytes to every recorded frame.
   return img;
 }
 
@@ -92,7 +92,7 @@ cv::Mat1f floorTiles(cv::RNG& rng, int tile_px, int tiles) {
     }
   }
   img += smoothNoise(n, n, 6.0, 6.0, rng);
-  img += fineNoise(n, n, 2.0, rng);
+  // (no per-texel noise, as for plaster)
   const int grout = std::max(2, tile_px / 40);
   for (int k = 0; k < tiles; ++k) {
     fillRect(img, k * tile_px, 0, k * tile_px + grout, n, 72.0f);
@@ -220,6 +220,16 @@ cv::Mat1f person(cv::RNG& rng, int w, int h) {
   return img;
 }
 
+cv::Mat1f radiator(int w, int h) {
+  // Panel radiator: vertical fins every 4 cm between a top and a bottom header.
+  cv::Mat1f img(h, w, 205.0f);
+  const double fin = std::max(4.0, w / std::max(1.0, w / 8.0));
+  for (double x = fin / 2; x < w; x += fin) fillRect(img, x, h * 0.08, x + fin * 0.35, h * 0.92, 150.0f);
+  fillRect(img, 0, 0, w, h * 0.05, 185.0f);
+  fillRect(img, 0, h * 0.95, w, h, 185.0f);
+  return img;
+}
+
 std::vector<cv::Mat1f> mipmap(cv::Mat1f base, bool wrap) {
   std::vector<cv::Mat1f> levels{std::move(base)};
   while (levels.back().cols > 1 && levels.back().rows > 1 && levels.size() < 12) {
@@ -310,6 +320,7 @@ Texture makeTexture(const TextureSpec& spec) {
       case TextureKind::Concrete: img = concrete(rng, size.width, size.height); break;
       case TextureKind::Tabletop: img = tabletop(rng, size.width, size.height); break;
       case TextureKind::Person: img = person(rng, size.width, size.height); break;
+      case TextureKind::Radiator: img = radiator(size.width, size.height); break;
       default: img = cv::Mat1f(size, 128.0f); break;
     }
     if (!sized) {
@@ -322,9 +333,13 @@ Texture makeTexture(const TextureSpec& spec) {
     }
   }
   cv::min(cv::max(img, 0.0), 255.0, img);
-  tex.levels = mipmap(img, tex.wrap);
-  for (const cv::Mat1f& level : tex.levels) {
-    tex.views.push_back({level.ptr<float>(0), level.cols, level.rows, static_cast<int>(level.step1())});
+  for (const cv::Mat1f& level : mipmap(img, tex.wrap)) {
+    cv::Mat1b bytes;
+    level.convertTo(bytes, CV_8U);  // rounds and saturates
+    tex.levels.push_back(bytes);
+  }
+  for (const cv::Mat1b& level : tex.levels) {
+    tex.views.push_back({level.ptr<std::uint8_t>(0), level.cols, level.rows, static_cast<int>(level.step1())});
   }
   return tex;
 }

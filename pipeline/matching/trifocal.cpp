@@ -191,12 +191,14 @@ std::optional<TrifocalTensor> constrainToEpipoles(const TrifocalTensor& Tn, cons
       }
     }
   }
-  Eigen::JacobiSVD<Eigen::Matrix<double, 27, 18>> svd(E, Eigen::ComputeThinU);
-  const auto& sv = svd.singularValues();
-  int rank = 0;
-  while (rank < 18 && sv(rank) > 1e-10 * sv(0)) ++rank;
+  // Orthonormal basis of E's range (rank 15 in general) from a rank-revealing QR, much cheaper
+  // than an SVD and as good for a basis.
+  Eigen::ColPivHouseholderQR<Eigen::Matrix<double, 27, 18>> qr(E);
+  qr.setThreshold(1e-10);
+  const int rank = static_cast<int>(qr.rank());
   if (rank == 0) return std::nullopt;
-  const Eigen::MatrixXd Ur = svd.matrixU().leftCols(rank);
+  const Eigen::Matrix<double, 27, 27> Q = qr.householderQ();
+  const Eigen::MatrixXd Ur = Q.leftCols(rank);
   const Eigen::MatrixXd G = Ur.transpose() * AtA * Ur;
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(G);
   const Vector27 t = Ur * eig.eigenvectors().col(0);
@@ -390,7 +392,6 @@ std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets
   std::array<std::size_t, kTrifocalMinLines> sample{};
   Eigen::Matrix<double, 27, 26> At;
   Score best;
-  best.cost = std::numeric_limits<double>::infinity();
   TrifocalTensor best_normalized{};
   int iterations = 0;
   double needed = options.max_iterations;
@@ -418,17 +419,22 @@ std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets
     TrifocalTensor Tn = tensorFromVector(t);
     // A minimal sample's linear tensor transfers poorly into views 2 and 3 even when all 13
     // lines are right, so it is judged without the every-view check, optimized, then judged.
+    // A minimal sample's linear tensor transfers poorly into views 2 and 3 even when all 13
+    // lines are right, so it is judged without the every-view check and locally optimized
+    // (LO-RANSAC) unless it is clearly worse than the best so far.
     Score sc = score(Tn, false);
     if (sc.count < kTrifocalMinLines || sc.count + kTrifocalMinLines < best.count) continue;
     // Local optimization: least squares on the inliers under a threshold shrinking from 3x to
     // 1x, since a minimal sample's tensor is too rough to find all inliers at 1x.
-    for (const double factor : {3.0, 2.0, 1.5, 1.0, 1.0}) {
+    for (const double factor : {3.0, 2.0, 1.0}) {
       const auto Tr = refit(Tn, factor * threshold);
       if (!Tr) break;
       const Score sr = score(*Tr);
       if (better(sr, sc) || !sc.valid) {
         Tn = *Tr;
         sc = sr;
+      } else if (sc.valid) {
+        break;  // no gain at this threshold, none to expect at a tighter one
       }
     }
     if (!sc.valid || !better(sc, best)) continue;
