@@ -1,0 +1,23 @@
+# linenavd in the simulated world, out of the box: the simulated camera renders the corridor
+# from the simulated Pioneer's true pose, and the simulated Pioneer answers ARCOS on a pty,
+# so the real ARCOS driver runs (a hardware-in-the-loop bench on one machine).
+#   linenavd --config conf/linenavd-sim.yaml
+#   linenavctl --socket /tmp/linenavd-sim.sock repeat MAP
+camera:
+  uri: "sim:corridor"
+  fps: 30
+robot:
+  port: "sim:"
+pipeline:
+  lock_memory: false
+  threads:
+    acquire:  {cpu: 0}
+    extract:  {cpu: 0}
+    match:    {cpu: 1}
+    control:  {cpu: 1}
+    watchdog: {cpu: 1}
+status:
+  socket: /tmp/linenavd-sim.sock
+log:
+  sink: console
+  async: false

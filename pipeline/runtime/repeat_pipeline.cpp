@@ -1,0 +1,307 @@
+// The threaded repeat pipeline; see repeat_pipeline.hpp.
+#include "linenav/pipeline/runtime/repeat_pipeline.hpp"
+
+#include <systemd/sd-daemon.h>
+
+#include <algorithm>
+#include <cstring>
+
+namespace linenav::pipeline {
+
+namespace {
+
+using namespace std::chrono_literals;
+
+core::ThreadOptions threadOptions(const char* name, const core::StageThreadConfig& c) {
+  return core::ThreadOptions{name, c.cpu, c.priority};
+}
+
+control::StopReason toStopReason(FaultReason r) noexcept {
+  switch (r) {
+    case FaultReason::operator_request: return control::StopReason::operator_request;
+    case FaultReason::localization_lost: return control::StopReason::localization_lost;
+    case FaultReason::end_of_map: return control::StopReason::end_of_map;
+    case FaultReason::robot_estop:
+    case FaultReason::robot_link_lost: return control::StopReason::robot_fault;
+    default: return control::StopReason::watchdog;
+  }
+}
+
+// Idle stages poll their input ring this often; small against the 167 ms deadline.
+constexpr auto kPoll = 500us;
+
+}  // namespace
+
+RepeatPipeline::RepeatPipeline(const core::DaemonConfig& config, camera::Camera& camera, pioneer::Robot& robot,
+                               Navigator& navigator, std::function<void(FaultReason, const std::string&)> on_fault)
+    : config_(config),
+      camera_(camera),
+      robot_(robot),
+      navigator_(navigator),
+      on_fault_(std::move(on_fault)),
+      pool_(static_cast<std::size_t>(config.pipeline.frame_pool_slots),
+            core::ImageFormat{camera.intrinsics().width, camera.intrinsics().height, 1}),
+      frames_ring_(static_cast<std::size_t>(config.pipeline.ring_capacity)),
+      features_ring_(kFeatureSlots),
+      features_free_(kFeatureSlots),
+      commands_ring_(static_cast<std::size_t>(config.pipeline.ring_capacity)) {
+  for (std::uint32_t i = 0; i < kFeatureSlots; ++i) {
+    if (!features_free_.tryPush(i)) throw std::logic_error("features free ring too small");
+  }
+}
+
+RepeatPipeline::~RepeatPipeline() { stop(); }
+
+void RepeatPipeline::beat(Stage s) noexcept {
+  heartbeat_ns_[static_cast<std::size_t>(s)].store(core::toNs(core::now()), std::memory_order_release);
+}
+
+void RepeatPipeline::start() {
+  started_ = core::now();
+  for (std::size_t i = 0; i < kStageCount; ++i) beat(static_cast<Stage>(i));
+  last_frame_ns_.store(core::toNs(started_), std::memory_order_release);
+  last_command_capture_ns_.store(core::toNs(started_), std::memory_order_release);
+  const auto& p = config_.pipeline;
+  control_ = core::startThread(threadOptions("ln-control", p.control), [this](std::stop_token s) { controlLoop(s); });
+  match_ = core::startThread(threadOptions("ln-match", p.match), [this](std::stop_token s) { matchLoop(s); });
+  extract_ = core::startThread(threadOptions("ln-extract", p.extract), [this](std::stop_token s) { extractLoop(s); });
+  acquire_ = core::startThread(threadOptions("ln-acquire", p.acquire), [this](std::stop_token s) { acquireLoop(s); });
+  watchdog_ =
+      core::startThread(threadOptions("ln-watchdog", p.watchdog), [this](std::stop_token s) { watchdogLoop(s); });
+}
+
+void RepeatPipeline::stop() {
+  for (std::jthread* t : {&watchdog_, &acquire_, &extract_, &match_, &control_}) {
+    t->request_stop();
+  }
+  for (std::jthread* t : {&watchdog_, &acquire_, &extract_, &match_, &control_}) {
+    if (t->joinable()) t->join();
+  }
+  robot_.stop();
+}
+
+void RepeatPipeline::release() {
+  estop_requested_.store(false, std::memory_order_release);
+  localization_lost_.store(false, std::memory_order_release);
+  consecutive_misses_.store(0, std::memory_order_release);
+  fault_.store(FaultPublished{});
+  navigator_restart_pending_.store(true, std::memory_order_release);
+  robot_.enableMotors(true);
+  gate_.release();
+}
+
+void RepeatPipeline::acquireLoop(std::stop_token stop) {
+  std::optional<core::FrameRef> held;  // a slot we own and may grab into again
+  core::Timestamp previous{};
+  while (!stop.stop_requested()) {
+    beat(Stage::acquire);
+    if (!held) held = pool_.acquire();
+    if (!held) {  // every slot is downstream: the consumers are behind
+      core::sleepUntil(core::now() + kPoll);
+      continue;
+    }
+    const core::FrameRef ref = *held;
+    cv::Mat image(ref->format.height, ref->format.width, CV_8UC1, ref->pixels);
+    const camera::GrabResult got = camera_.grab(image, 100ms);
+    if (!got.ok()) continue;  // timeouts and loss are judged by the watchdog
+    const core::Timestamp t = core::now();
+    ref->capture_time = got.capture_time;
+    ref->sequence = got.sequence;
+    last_frame_ns_.store(core::toNs(t), std::memory_order_release);
+    frames_.fetch_add(1, std::memory_order_relaxed);
+    if (previous != core::Timestamp{}) period_jitter_.record(core::toSeconds(t - previous));
+    previous = t;
+    stage_latency_[static_cast<std::size_t>(Stage::acquire)].record(core::toSeconds(t - got.capture_time));
+    if (frames_ring_.tryPush(ref)) held.reset();  // else keep the slot and grab into it again
+  }
+  if (held) (void)pool_.release(*held);  // only legal because extract has stopped too? see stop()
+}
+
+void RepeatPipeline::extractLoop(std::stop_token stop) {
+  features::Extractor extractor(camera_.intrinsics(), navigator_.options().extractor);
+  while (!stop.stop_requested()) {
+    beat(Stage::extract);
+    auto latest = frames_ring_.popLatest([this](core::FrameRef&& skipped) noexcept { (void)pool_.release(skipped); });
+    if (!latest.item) {
+      core::sleepUntil(core::now() + kPoll);
+      continue;
+    }
+    const core::FrameRef ref = *latest.item;
+    std::optional<std::uint32_t> slot = features_free_.tryPop();
+    if (!slot) {  // match stage holds every slot: drop this frame
+      (void)pool_.release(ref);
+      continue;
+    }
+    const core::Timestamp acquired = core::now();
+    const cv::Mat image(ref->format.height, ref->format.width, CV_8UC1, ref->pixels);
+    extractor.extract(image, feature_slots_[*slot]);
+    const core::Timestamp capture = ref->capture_time;
+    (void)pool_.release(ref);
+    const core::Timestamp done = core::now();
+    stage_latency_[static_cast<std::size_t>(Stage::extract)].record(core::toSeconds(done - acquired));
+    if (!features_ring_.tryPush(FeaturesItem{*slot, capture, acquired, done})) {
+      // Cannot happen (kFeatureSlots items at most), but never lose a slot.
+      while (!features_free_.tryPush(*slot)) {
+      }
+    }
+  }
+}
+
+void RepeatPipeline::matchLoop(std::stop_token stop) {
+  while (!stop.stop_requested()) {
+    beat(Stage::match);
+    if (navigator_restart_pending_.exchange(false)) navigator_.restart();
+    auto latest = features_ring_.popLatest([this](FeaturesItem&& skipped) noexcept {
+      while (!features_free_.tryPush(skipped.slot)) {
+      }
+    });
+    if (!latest.item) {
+      core::sleepUntil(core::now() + kPoll);
+      continue;
+    }
+    const FeaturesItem item = *latest.item;
+    if (const std::int64_t stall = stall_ns_.exchange(0); stall > 0) {
+      core::sleepUntil(core::now() + core::Duration(stall));  // injected fault
+    }
+    const NavStep& step = navigator_.feed(feature_slots_[item.slot], item.capture);
+    while (!features_free_.tryPush(item.slot)) {
+    }
+    const core::Timestamp done = core::now();
+    stage_latency_[static_cast<std::size_t>(Stage::match)].record(core::toSeconds(done - item.extracted));
+    const NavDiagnostics& d = step.diag;
+    localization_lost_.store(d.state == NavState::lost, std::memory_order_release);
+    nav_.store(NavPublished{d.I_P, d.I_N, d.I_NN, d.counts.n_a_N, d.counts.n_a_N_NN, d.state, step.command.v,
+                            step.command.omega});
+    (void)commands_ring_.tryPush(CommandItem{step.command, item.capture, done, d.state == NavState::end_of_map});
+  }
+}
+
+void RepeatPipeline::controlLoop(std::stop_token stop) {
+  int run = 0;
+  while (!stop.stop_requested()) {
+    beat(Stage::control);
+    auto latest = commands_ring_.popLatest();
+    if (!latest.item) {
+      core::sleepUntil(core::now() + kPoll);
+      continue;
+    }
+    const CommandItem& c = *latest.item;
+    const core::Deadline deadline{c.capture, core::fromSeconds(config_.pipeline.deadline_s)};
+    const control::GateOutput out = gate_.admit(c.command, deadline, core::now());
+    if (out.verdict == control::GateVerdict::refused_late) {
+      misses_.fetch_add(1, std::memory_order_relaxed);
+      ++run;
+      consecutive_misses_.store(run, std::memory_order_release);
+      longest_miss_run_.store(std::max(run, longest_miss_run_.load(std::memory_order_relaxed)),
+                              std::memory_order_relaxed);
+      continue;
+    }
+    if (!out.passed()) continue;  // latched: the watchdog owns the robot now
+    run = 0;
+    consecutive_misses_.store(0, std::memory_order_release);
+    robot_.command(out.command);
+    const core::Timestamp sent = core::now();
+    sent_.fetch_add(1, std::memory_order_relaxed);
+    last_command_capture_ns_.store(core::toNs(c.capture), std::memory_order_release);
+    stage_latency_[static_cast<std::size_t>(Stage::control)].record(core::toSeconds(sent - c.matched));
+    end_to_end_.record(core::toSeconds(sent - c.capture));
+  }
+}
+
+void RepeatPipeline::watchdogLoop(std::stop_token stop) {
+  WatchdogParams params;
+  params.deadline = core::fromSeconds(config_.pipeline.deadline_s);
+  params.stall = core::fromSeconds(config_.pipeline.stall_s);
+  params.camera_lost_after = core::fromSeconds(config_.camera.lost_after_s);
+  params.max_consecutive_misses = config_.pipeline.max_consecutive_misses;
+  core::PeriodicTimer timer(core::fromSeconds(1.0 / config_.pipeline.watchdog_hz));
+  bool holding = false;
+  while (!stop.stop_requested()) {
+    const core::Timestamp now = timer.wait();
+    WatchdogInputs in;
+    for (std::size_t i = 0; i < kStageCount; ++i) {
+      in.heartbeat[i] = core::fromNs(heartbeat_ns_[i].load(std::memory_order_acquire));
+      in.stage_running[i] = true;
+    }
+    in.last_frame = core::fromNs(last_frame_ns_.load(std::memory_order_acquire));
+    in.last_command_capture = core::fromNs(last_command_capture_ns_.load(std::memory_order_acquire));
+    in.moving_mode = nav_.load().state == NavState::navigating;
+    in.camera_expected = true;
+    in.consecutive_misses = consecutive_misses_.load(std::memory_order_acquire);
+    const pioneer::RobotState robot = robot_.state();
+    in.robot_link_ok = robot.link == pioneer::LinkState::kConnected;
+    in.localization_lost = localization_lost_.load(std::memory_order_acquire);
+    in.estop_requested = estop_requested_.load(std::memory_order_acquire);
+    if (in.localization_lost) in.moving_mode = true;  // lost is judged as a moving fault
+
+    const WatchdogVerdict v = judge(params, in, now);
+    healthy_.store(v.healthy, std::memory_order_release);
+    if (v.latch != FaultReason::none && !gate_.latched()) {
+      gate_.latchStop(toStopReason(v.latch));
+      robot_.emergencyStop();
+      FaultPublished f;
+      f.reason = v.latch;
+      std::strncpy(f.detail.data(), v.detail.c_str(), f.detail.size() - 1);
+      fault_.store(f);
+      if (on_fault_) on_fault_(v.latch, v.detail);
+    }
+    if (v.hold && !holding && !gate_.latched()) robot_.command({0.0, 0.0});
+    holding = v.hold;
+    hold_.store(v.hold, std::memory_order_release);
+    if (v.healthy) sd_notify(0, "WATCHDOG=1");
+  }
+}
+
+std::uint64_t RepeatPipeline::drops() const noexcept {
+  return frames_ring_.dropped() + features_ring_.dropped() + commands_ring_.dropped() + pool_.exhausted();
+}
+
+std::uint64_t RepeatPipeline::skipped() const noexcept {
+  return frames_ring_.skipped() + features_ring_.skipped() + commands_ring_.skipped();
+}
+
+StatusSnapshot RepeatPipeline::status() const {
+  StatusSnapshot s;
+  s.mode = "repeat";
+  const NavPublished nav = nav_.load();
+  s.nav_state = toString(nav.state);
+  s.key_images = static_cast<int>(navigator_.map().size());
+  s.key_P = nav.I_P;
+  s.key_N = nav.I_N;
+  s.key_NN = nav.I_NN;
+  s.matches_a_N = nav.n_a_N;
+  s.matches_a_N_NN = nav.n_a_N_NN;
+  s.v = nav.v;
+  s.omega = nav.omega;
+  auto summary = [](const core::LatencyHistogram& h) {
+    return LatencySummary{h.last(), h.quantile(0.5), h.quantile(0.99), h.max(), h.count()};
+  };
+  for (std::size_t i = 0; i < kStageCount; ++i) s.stages[i] = summary(stage_latency_[i]);
+  s.end_to_end = summary(end_to_end_);
+  s.frames = frames();
+  s.commands_sent = commandsSent();
+  s.deadline_misses = deadlineMisses();
+  s.consecutive_misses = consecutive_misses_.load(std::memory_order_relaxed);
+  s.drops = drops();
+  s.skipped = skipped();
+  s.hold = hold_.load(std::memory_order_relaxed);
+  s.estop = gate_.latched();
+  const FaultPublished f = fault_.load();
+  s.estop_reason = s.estop ? toString(f.reason) : "none";
+  s.estop_detail = s.estop ? std::string(f.detail.data()) : std::string();
+  s.healthy = healthy();
+  const pioneer::RobotState r = robot_.state();
+  s.robot.connected = r.link != pioneer::LinkState::kDisconnected;
+  s.robot.link_ok = r.link == pioneer::LinkState::kConnected;
+  s.robot.motors_enabled = r.motors_enabled;
+  s.robot.stalled = r.left_stall || r.right_stall;
+  s.robot.estop_pressed = r.estop_latched;
+  s.robot.battery_v = r.battery_v;
+  s.robot.x = r.pose.x;
+  s.robot.y = r.pose.y;
+  s.robot.theta = r.pose.theta;
+  s.uptime_s = core::toSeconds(core::now() - started_);
+  return s;
+}
+
+}  // namespace linenav::pipeline

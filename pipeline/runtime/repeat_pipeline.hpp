@@ -1,0 +1,162 @@
+// The repeat phase as the design card's threaded pipeline (DESIGN.md, "The data path"):
+//
+//   [acquire] --FrameRef--> [extract] --features slot--> [match] --Command--> [control] -> robot
+//                                 [watchdog] judges heartbeats, deadlines, camera, robot
+//
+// - Each stage is one thread, pinned and optionally SCHED_FIFO from PipelineConfig.
+// - Stages talk only through core::SpscRing. Frames live in a core::FramePool and feature
+//   sets in a fixed array of slots; each comes back to its producer through a return ring,
+//   so the steady state copies no image and allocates no buffer between stages.
+// - Vision stages take the freshest item (stale ones are skipped, counted and returned).
+// - Every item carries its frame's capture time; the control stage sends a command only
+//   before capture + deadline (control::SafetyGate), else counts a miss.
+// - The watchdog thread (watchdog.hpp) holds the robot at zero velocity when no fresh
+//   command came within the deadline and latches an emergency stop (motors off) on a stall,
+//   persistent misses, camera or robot loss, lost localization or an operator request.
+//   Only release() clears a latched stop.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "linenav/control/safety_gate.hpp"
+#include "linenav/core/config.hpp"
+#include "linenav/core/frame_pool.hpp"
+#include "linenav/core/latency_histogram.hpp"
+#include "linenav/core/seqlock.hpp"
+#include "linenav/core/spsc_ring.hpp"
+#include "linenav/core/thread.hpp"
+#include "linenav/drivers/camera/camera.hpp"
+#include "linenav/drivers/pioneer/robot.hpp"
+#include "linenav/pipeline/features/features.hpp"
+#include "linenav/pipeline/map/navigator.hpp"
+#include "linenav/pipeline/runtime/status.hpp"
+#include "linenav/pipeline/runtime/watchdog.hpp"
+
+namespace linenav::pipeline {
+
+// What the match stage publishes about navigation for status (seqlocked).
+struct NavPublished {
+  int I_P = -1;
+  int I_N = -1;
+  int I_NN = -1;
+  int n_a_N = 0;
+  int n_a_N_NN = 0;
+  NavState state = NavState::initializing;
+  double v = 0.0;
+  double omega = 0.0;
+};
+
+// The latched fault, for status and logs.
+struct FaultPublished {
+  FaultReason reason = FaultReason::none;
+  std::array<char, 120> detail{};
+};
+
+class RepeatPipeline {
+ public:
+  // Borrows the camera, robot and navigator; they must outlive the pipeline. on_fault is
+  // called from the watchdog thread once per latch (for logging outside the data path).
+  RepeatPipeline(const core::DaemonConfig& config, camera::Camera& camera, pioneer::Robot& robot,
+                 Navigator& navigator, std::function<void(FaultReason, const std::string&)> on_fault = {});
+  ~RepeatPipeline();
+  RepeatPipeline(const RepeatPipeline&) = delete;
+  RepeatPipeline& operator=(const RepeatPipeline&) = delete;
+
+  void start();
+  // Stops every thread and leaves the robot at zero velocity.
+  void stop();
+
+  void requestEstop() noexcept { estop_requested_.store(true, std::memory_order_release); }
+  // Clears a latched stop; the robot's motors are enabled again.
+  void release();
+
+  // Fault injection for bench tests: the match stage sleeps this long once.
+  void injectStall(core::Duration d) noexcept { stall_ns_.store(d.count(), std::memory_order_release); }
+
+  [[nodiscard]] StatusSnapshot status() const;
+  [[nodiscard]] bool healthy() const noexcept { return healthy_.load(std::memory_order_acquire); }
+  [[nodiscard]] bool latched() const noexcept { return gate_.latched(); }
+  [[nodiscard]] FaultReason faultReason() const noexcept { return fault_.load().reason; }
+  [[nodiscard]] const core::LatencyHistogram& endToEnd() const noexcept { return end_to_end_; }
+  [[nodiscard]] const core::LatencyHistogram& stageLatency(Stage s) const noexcept {
+    return stage_latency_[static_cast<std::size_t>(s)];
+  }
+  [[nodiscard]] std::uint64_t frames() const noexcept { return frames_.load(std::memory_order_relaxed); }
+  [[nodiscard]] std::uint64_t deadlineMisses() const noexcept { return misses_.load(std::memory_order_relaxed); }
+  [[nodiscard]] int longestMissRun() const noexcept { return longest_miss_run_.load(std::memory_order_relaxed); }
+  [[nodiscard]] std::uint64_t drops() const noexcept;
+  [[nodiscard]] std::uint64_t skipped() const noexcept;
+  [[nodiscard]] std::uint64_t commandsSent() const noexcept { return sent_.load(std::memory_order_relaxed); }
+  [[nodiscard]] const core::LatencyHistogram& periodJitter() const noexcept { return period_jitter_; }
+
+ private:
+  static constexpr std::size_t kFeatureSlots = 4;
+
+  struct FeaturesItem {
+    std::uint32_t slot = 0;
+    core::Timestamp capture{};
+    core::Timestamp acquired{};
+    core::Timestamp extracted{};
+  };
+  struct CommandItem {
+    core::VelocityCommand command;
+    core::Timestamp capture{};
+    core::Timestamp matched{};
+    bool stop = false;  // the navigator asks for a stop (end of map)
+  };
+
+  void acquireLoop(std::stop_token stop);
+  void extractLoop(std::stop_token stop);
+  void matchLoop(std::stop_token stop);
+  void controlLoop(std::stop_token stop);
+  void watchdogLoop(std::stop_token stop);
+  void beat(Stage s) noexcept;
+
+  core::DaemonConfig config_;
+  camera::Camera& camera_;
+  pioneer::Robot& robot_;
+  Navigator& navigator_;
+  std::function<void(FaultReason, const std::string&)> on_fault_;
+
+  core::FramePool pool_;
+  core::SpscRing<core::FrameRef> frames_ring_;
+  std::array<features::Features, kFeatureSlots> feature_slots_;
+  core::SpscRing<FeaturesItem> features_ring_;
+  core::SpscRing<std::uint32_t> features_free_;
+  core::SpscRing<CommandItem> commands_ring_;
+  control::SafetyGate gate_;
+
+  std::array<std::atomic<std::int64_t>, kStageCount> heartbeat_ns_{};
+  std::array<core::LatencyHistogram, kStageCount> stage_latency_{};
+  core::LatencyHistogram end_to_end_;
+  core::LatencyHistogram period_jitter_;
+  std::atomic<std::int64_t> last_frame_ns_{0};
+  std::atomic<std::int64_t> last_command_capture_ns_{0};
+  std::atomic<std::uint64_t> frames_{0};
+  std::atomic<std::uint64_t> sent_{0};
+  std::atomic<std::uint64_t> misses_{0};
+  std::atomic<int> consecutive_misses_{0};
+  std::atomic<int> longest_miss_run_{0};
+  std::atomic<bool> estop_requested_{false};
+  std::atomic<bool> localization_lost_{false};
+  std::atomic<bool> healthy_{true};
+  std::atomic<bool> hold_{false};
+  std::atomic<std::int64_t> stall_ns_{0};
+  std::atomic<bool> navigator_restart_pending_{false};  // set by release(), done by match
+  core::Seqlock<NavPublished> nav_;
+  core::Seqlock<FaultPublished> fault_;
+  core::Timestamp started_{};
+
+  std::jthread acquire_;
+  std::jthread extract_;
+  std::jthread match_;
+  std::jthread control_;
+  std::jthread watchdog_;
+};
+
+}  // namespace linenav::pipeline
