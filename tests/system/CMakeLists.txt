@@ -1,0 +1,20 @@
+# Whole-binary checks of the daemon: the systemd unit verifies, a broken config is refused
+# with the key named, and a valid one passes --check.
+find_program(SYSTEMD_ANALYZE systemd-analyze REQUIRED)
+add_test(NAME SystemdUnitVerifies
+  COMMAND ${CMAKE_COMMAND} -DUNIT=${PROJECT_SOURCE_DIR}/systemd/linenavd.service
+          -DDAEMON=$<TARGET_FILE:linenavd> -DANALYZE=${SYSTEMD_ANALYZE} -DWORK=${CMAKE_CURRENT_BINARY_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/verify_unit.cmake)
+set_tests_properties(SystemdUnitVerifies PROPERTIES LABELS system)
+
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/bad-lambda.yaml "control:\n  lambda: -0.4\n")
+add_test(NAME LinenavdRefusesBadConfigNamingTheKey
+  COMMAND $<TARGET_FILE:linenavd> --config ${CMAKE_CURRENT_BINARY_DIR}/bad-lambda.yaml)
+set_tests_properties(LinenavdRefusesBadConfigNamingTheKey PROPERTIES LABELS system WILL_FAIL TRUE)
+add_test(NAME LinenavdBadConfigMessage
+  COMMAND ${CMAKE_COMMAND} -DDAEMON=$<TARGET_FILE:linenavd> -DCONFIG=${CMAKE_CURRENT_BINARY_DIR}/bad-lambda.yaml
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_config_error.cmake)
+set_tests_properties(LinenavdBadConfigMessage PROPERTIES LABELS system)
+add_test(NAME LinenavdAcceptsShippedConfigs
+  COMMAND ${CMAKE_COMMAND} -E env $<TARGET_FILE:linenavd> --check --config ${PROJECT_SOURCE_DIR}/conf/linenavd-sim.yaml)
+set_tests_properties(LinenavdAcceptsShippedConfigs PROPERTIES LABELS system PASS_REGULAR_EXPRESSION "is valid")
