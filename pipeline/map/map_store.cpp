@@ -265,6 +265,29 @@ void removeQuietly(const fs::path& p) {
   fs::remove_all(p, ec);
 }
 
+// A file next to map.yaml with its size and checksum, as map.yaml refers to it.
+struct BlobRef {
+  std::string file;
+  std::uint64_t bytes = 0;
+  std::string fnv1a64;
+};
+
+BlobRef readBlobRef(core::YamlReader& parent, const std::string& key) {
+  BlobRef b;
+  core::YamlReader r = parent.section(key);
+  r.require("file", b.file, core::nonEmpty());
+  r.require("bytes", b.bytes);
+  r.require("fnv1a64", b.fnv1a64, core::nonEmpty());
+  r.finish();
+  return b;
+}
+
+std::vector<std::uint8_t> readVerified(const fs::path& path, const BlobRef& ref, const std::string& field) {
+  std::vector<std::uint8_t> data = readFile(path, field + ".file");
+  verify(path, data, ref.bytes, ref.fnv1a64, field);
+  return data;
+}
+
 }  // namespace
 
 void saveMap(const Map& map, const fs::path& dir_in, const SaveOptions& options) {
@@ -397,39 +420,21 @@ Map loadMap(const fs::path& dir, const LoadOptions& options) {
     }
     int segments = 0;
     r.require("segments", segments, core::atLeast(0));
-    std::string file;
-    std::uint64_t bytes = 0;
-    std::string sum;
-    {
-      core::YamlReader lr = r.section("lines");
-      lr.require("file", file, core::nonEmpty());
-      lr.require("bytes", bytes);
-      lr.require("fnv1a64", sum, core::nonEmpty());
-      lr.finish();
-    }
     const std::string lines_field = "key_images[" + std::to_string(i) + "].lines";
-    const fs::path lines_path = dir / file;
-    const std::vector<std::uint8_t> data = readFile(lines_path, lines_field + ".file");
-    verify(lines_path, data, bytes, sum, lines_field);
+    const BlobRef lines = readBlobRef(r, "lines");
+    const fs::path lines_path = dir / lines.file;
+    const std::vector<std::uint8_t> data = readVerified(lines_path, lines, lines_field);
     k.features = decodeLines(data, K, static_cast<std::size_t>(segments), lines_path.string());
     if (k.features.kind != p.descriptor) {
       throw MapError(lines_path.string() + ": descriptor kind differs from map.yaml parameters.descriptor = " +
                      std::string(toString(p.descriptor)));
     }
     if (r.has("image")) {
-      std::string image_file;
-      std::uint64_t image_bytes = 0;
-      std::string image_sum;
-      core::YamlReader ir = r.section("image");
-      ir.require("file", image_file, core::nonEmpty());
-      ir.require("bytes", image_bytes);
-      ir.require("fnv1a64", image_sum, core::nonEmpty());
-      ir.finish();
+      const BlobRef image = readBlobRef(r, "image");
       if (options.images) {
         const std::string image_field = "key_images[" + std::to_string(i) + "].image";
-        const fs::path image_path = dir / image_file;
-        const std::vector<std::uint8_t> png = readFile(image_path, image_field + ".file");
-        verify(image_path, png, image_bytes, image_sum, image_field);
+        const fs::path image_path = dir / image.file;
+        const std::vector<std::uint8_t> png = readVerified(image_path, image, image_field);
         k.image = cv::imdecode(png, cv::IMREAD_GRAYSCALE);
         if (k.image.empty()) throw MapError(image_path.string() + ": not a decodable PNG");
       }

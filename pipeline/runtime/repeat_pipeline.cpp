@@ -114,7 +114,8 @@ void RepeatPipeline::acquireLoop(std::stop_token stop) {
     stage_latency_[static_cast<std::size_t>(Stage::acquire)].record(core::toSeconds(t - got.capture_time));
     if (frames_ring_.tryPush(ref)) held.reset();  // else keep the slot and grab into it again
   }
-  if (held) (void)pool_.release(*held);  // only legal because extract has stopped too? see stop()
+  // A slot still held here is not released: only the extract thread may return slots (the
+  // pool's free ring has one producer), and the pool goes away with the pipeline.
 }
 
 void RepeatPipeline::extractLoop(std::stop_token stop) {

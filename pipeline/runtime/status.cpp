@@ -71,6 +71,64 @@ nlohmann::json toJson(const StatusSnapshot& s) {
   };
 }
 
+StatusSnapshot fromJson(const nlohmann::json& j) {
+  StatusSnapshot s;
+  s.mode = j.value("mode", "");
+  s.map = j.value("map", "");
+  s.recording = j.value("recording", "");
+  s.nav_state = j.value("nav_state", "");
+  s.key_images = j.value("key_images", 0);
+  s.key_P = j.value("key_P", -1);
+  s.key_N = j.value("key_N", -1);
+  s.key_NN = j.value("key_NN", -1);
+  s.matches_a_N = j.value("matches_a_N", 0);
+  s.matches_a_N_NN = j.value("matches_a_N_NN", 0);
+  s.v = j.value("v", 0.0);
+  s.omega = j.value("omega", 0.0);
+  auto lat = [](const nlohmann::json& l) {
+    LatencySummary out;
+    out.last_s = l.value("last_s", 0.0);
+    out.p50_s = l.value("p50_s", 0.0);
+    out.p99_s = l.value("p99_s", 0.0);
+    out.max_s = l.value("max_s", 0.0);
+    out.count = l.value("count", std::uint64_t{0});
+    return out;
+  };
+  if (j.contains("stages")) {
+    for (std::size_t i = 0; i < kStageCount; ++i) {
+      const char* name = toString(static_cast<Stage>(i));
+      if (j["stages"].contains(name)) s.stages[i] = lat(j["stages"][name]);
+    }
+  }
+  if (j.contains("end_to_end")) s.end_to_end = lat(j["end_to_end"]);
+  s.frames = j.value("frames", std::uint64_t{0});
+  s.commands_sent = j.value("commands_sent", std::uint64_t{0});
+  s.deadline_misses = j.value("deadline_misses", std::uint64_t{0});
+  s.consecutive_misses = j.value("consecutive_misses", 0);
+  s.drops = j.value("drops", std::uint64_t{0});
+  s.skipped = j.value("skipped", std::uint64_t{0});
+  s.hold = j.value("hold", false);
+  s.estop = j.value("estop", false);
+  s.estop_reason = j.value("estop_reason", "none");
+  s.estop_detail = j.value("estop_detail", "");
+  s.healthy = j.value("healthy", true);
+  if (j.contains("robot")) {
+    const nlohmann::json& r = j["robot"];
+    s.robot.connected = r.value("connected", false);
+    s.robot.link_ok = r.value("link_ok", false);
+    s.robot.motors_enabled = r.value("motors_enabled", false);
+    s.robot.stalled = r.value("stalled", false);
+    s.robot.estop_pressed = r.value("estop_pressed", false);
+    s.robot.battery_v = r.value("battery_v", 0.0);
+    s.robot.x = r.value("x", 0.0);
+    s.robot.y = r.value("y", 0.0);
+    s.robot.theta = r.value("theta", 0.0);
+    s.robot.port = r.value("port", "");
+  }
+  s.uptime_s = j.value("uptime_s", 0.0);
+  return s;
+}
+
 std::string toText(const StatusSnapshot& s) {
   std::ostringstream out;
   auto line = [&out](const std::string& key, const std::string& value) {

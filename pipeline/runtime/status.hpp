@@ -66,6 +66,8 @@ struct StatusSnapshot {
 };
 
 [[nodiscard]] nlohmann::json toJson(const StatusSnapshot& s);
+// The inverse, for clients; missing keys keep their defaults.
+[[nodiscard]] StatusSnapshot fromJson(const nlohmann::json& j);
 // chronyc-like lines: "Mode            : repeat".
 [[nodiscard]] std::string toText(const StatusSnapshot& s);
 // One line for systemd's STATUS=.
