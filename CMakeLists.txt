@@ -19,6 +19,14 @@ option(LINENAV_WERROR "Treat warnings in linenav's own code as errors" ON)
 set(LINENAV_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address,undefined' or 'thread'")
 option(LINENAV_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 
+# A compiler cache only when one is installed: rebuilds of several checkouts on a 2-core
+# machine are the slowest part of a change. Nothing depends on it.
+find_program(LINENAV_CCACHE ccache)
+if(LINENAV_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_C_COMPILER_LAUNCHER ${LINENAV_CCACHE})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${LINENAV_CCACHE})
+endif()
+
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
