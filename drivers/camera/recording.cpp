@@ -4,6 +4,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -18,6 +19,7 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr const char* kHeader = "frame,capture_ns,odom_x,odom_y,odom_theta,v,omega,gt_x,gt_y,gt_theta";
+constexpr const char* kPosesHeader = "frame,r00,r01,r02,t0,r10,r11,r12,t1,r20,r21,r22,t2";
 constexpr const char* kFieldNames[] = {"frame", "capture_ns", "odom_x", "odom_y", "odom_theta",
                                        "v",     "omega",      "gt_x",   "gt_y",   "gt_theta"};
 
@@ -68,6 +70,11 @@ RecordingWriter::RecordingWriter(std::string dir) : dir_(std::move(dir)) {
 void RecordingWriter::write(const cv::Mat& image, RecordingRow row) {
   if (finished_) throw RecordingError(dir_ + ": recording already finished");
   row.frame = next_;
+  if (next_ > 0 && row.camera_to_world.has_value() != poses_.is_open()) {
+    throw RecordingError(dir_ + ": frame " + std::to_string(next_) +
+                         (row.camera_to_world ? " has a camera_to_world pose but the frames before it have none"
+                                              : " has no camera_to_world pose but the frames before it have one"));
+  }
   const std::string path = framePath(dir_, row.frame);
   if (!cv::imwrite(path, image, {cv::IMWRITE_PNG_COMPRESSION, 3})) throw RecordingError(path + ": cannot write frame");
   index_ << row.frame << ',' << row.capture_ns << ',' << num(row.odometry.x) << ',' << num(row.odometry.y) << ','
@@ -79,6 +86,23 @@ void RecordingWriter::write(const cv::Mat& image, RecordingRow row) {
   }
   index_ << '\n';
   if (!index_) throw RecordingError(dir_ + "/index.csv: write failed");
+  if (row.camera_to_world) {
+    if (!poses_.is_open()) {
+      poses_.open(fs::path(dir_) / "poses.csv");
+      if (!poses_) throw RecordingError(dir_ + "/poses.csv: cannot create");
+      poses_ << kPosesHeader << '\n';
+    }
+    char buf[32];
+    poses_ << row.frame;
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 4; ++c) {
+        std::snprintf(buf, sizeof buf, "%.17g", (*row.camera_to_world)(r, c));
+        poses_ << ',' << buf;
+      }
+    }
+    poses_ << '\n';
+    if (!poses_) throw RecordingError(dir_ + "/poses.csv: write failed");
+  }
   ++next_;
 }
 
@@ -87,6 +111,11 @@ void RecordingWriter::finish(RecordingMeta meta) {
   index_.flush();
   index_.close();
   if (!index_) throw RecordingError(dir_ + "/index.csv: write failed");
+  if (poses_.is_open()) {
+    poses_.flush();
+    poses_.close();
+    if (!poses_) throw RecordingError(dir_ + "/poses.csv: write failed");
+  }
   meta.frames = next_;
   if (meta.date.empty()) meta.date = isoNow();
   YAML::Emitter y;
@@ -227,6 +256,55 @@ RecordingReader::RecordingReader(std::string dir) : dir_(std::move(dir)) {
   if (static_cast<std::int64_t>(rows_.size()) != meta_.frames) {
     throw RecordingError(index.string() + ": has " + std::to_string(rows_.size()) + " rows but " + yaml.string() +
                          " says frames = " + std::to_string(meta_.frames));
+  }
+  readPoses();
+}
+
+void RecordingReader::readPoses() {
+  const fs::path file = fs::path(dir_) / "poses.csv";
+  if (!fs::exists(file)) return;
+  std::ifstream in(file);
+  std::string line;
+  if (!in || !std::getline(in, line) || line != kPosesHeader) {
+    throw RecordingError(file.string() + ":1: expected the header '" + std::string(kPosesHeader) + "'");
+  }
+  int line_no = 1;
+  std::size_t next = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.empty()) continue;
+    const std::string where = file.string() + ":" + std::to_string(line_no);
+    const std::vector<std::string> f = splitCsv(line);
+    if (f.size() != 13) {
+      throw RecordingError(where + ": expected 13 comma-separated fields (frame and 12 matrix entries), got " +
+                           std::to_string(f.size()));
+    }
+    if (f[0] != std::to_string(next)) {
+      throw RecordingError(where + ": frame = '" + f[0] + "': expected " + std::to_string(next) +
+                           " (one pose per frame of index.csv, in order)");
+    }
+    if (next >= rows_.size()) {
+      throw RecordingError(where + ": pose for frame " + f[0] + " but index.csv has " + std::to_string(rows_.size()) +
+                           " frames");
+    }
+    cv::Matx44d m = cv::Matx44d::eye();
+    for (int i = 0; i < 12; ++i) {
+      const std::string& text = f[static_cast<std::size_t>(i) + 1];
+      double v = 0.0;
+      try {
+        std::size_t used = 0;
+        v = std::stod(text, &used);
+        if (used != text.size() || !std::isfinite(v)) throw std::invalid_argument(text);
+      } catch (const std::exception&) {
+        throw RecordingError(where + ": field " + std::to_string(i + 2) + " = '" + text + "': expected a finite number");
+      }
+      m(i / 4, i % 4) = v;
+    }
+    rows_[next++].camera_to_world = m;
+  }
+  if (next != rows_.size()) {
+    throw RecordingError(file.string() + ": has " + std::to_string(next) + " poses but index.csv has " +
+                         std::to_string(rows_.size()) + " frames");
   }
 }
 

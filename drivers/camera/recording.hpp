@@ -2,6 +2,10 @@
 //   frames/NNNNNN.png   lossless frames, numbered from 000000
 //   index.csv           frame,capture_ns,odom_x,odom_y,odom_theta,v,omega,gt_x,gt_y,gt_theta
 //                       (ground-truth columns empty for real recordings)
+//   poses.csv           optional, written before recording.yaml: frame, then the 3x4 top of
+//                       each frame's 4x4 camera-to-world matrix row by row (r00 r01 r02 t0
+//                       r10 .. t2), for imported sequences that come with reference poses.
+//                       Readers that predate it ignore the file; the format number stays 1.
 //   recording.yaml      written last: format, intrinsics, resolution, source, world, seed,
 //                       frame count, date
 //
@@ -9,7 +13,8 @@
 // file renamed into place, so a crashed or interrupted recording has none and
 // RecordingReader refuses it as incomplete. RecordingReader validates everything when it
 // opens: a missing recording.yaml, a malformed index row (file:line and field), a row count
-// that disagrees with recording.yaml or a missing frame file is a RecordingError that says so.
+// that disagrees with recording.yaml or a missing frame file is a RecordingError that says so;
+// so is a poses.csv whose rows do not match index.csv one for one.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -53,6 +58,9 @@ struct RecordingRow {
   double v = 0.0;
   double omega = 0.0;
   std::optional<core::Pose2> ground_truth;
+  // Full reference pose (camera to world, OpenCV camera axes), when the source had one;
+  // written to poses.csv. Either every row of a recording has one or none has.
+  std::optional<cv::Matx44d> camera_to_world;
 };
 
 [[nodiscard]] std::string framePath(const std::string& dir, std::int64_t frame);
@@ -75,6 +83,7 @@ class RecordingWriter {
  private:
   std::string dir_;
   std::ofstream index_;
+  std::ofstream poses_;  // opened with the first row that has camera_to_world
   std::int64_t next_ = 0;
   bool finished_ = false;
 };
@@ -91,6 +100,8 @@ class RecordingReader {
   [[nodiscard]] const std::string& dir() const noexcept { return dir_; }
 
  private:
+  void readPoses();
+
   std::string dir_;
   RecordingMeta meta_;
   std::vector<RecordingRow> rows_;

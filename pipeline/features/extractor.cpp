@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/line_descriptor.hpp>
 #include <opencv2/ximgproc/edge_drawing.hpp>
@@ -9,6 +10,7 @@
 #include <string>
 
 #include "linenav/pipeline/features/features.hpp"
+#include "linenav/pipeline/features/undistort.hpp"
 
 namespace linenav::features {
 
@@ -19,6 +21,7 @@ struct Extractor::Impl {
   std::vector<cv::Vec4f> raw;
   std::vector<int> order;
   std::vector<cv::line_descriptor::KeyLine> keylines;
+  std::optional<LensUndistortion> lens;  // set when the intrinsics carry distortion
 
   explicit Impl(const FastLbdOptions& o) : fast_lbd(o) {}
 };
@@ -73,6 +76,7 @@ Extractor::Extractor(const core::Intrinsics& K, ExtractorOptions options)
   p.NFAValidation = options_.nfa_validation;
   p.LineFitErrorThreshold = options_.line_fit_error;
   impl_->ed->setParams(p);
+  if (K_.hasDistortion()) impl_->lens.emplace(K_);
   if (options_.descriptor == DescriptorKind::OpenCvLbd) {
     impl_->lbd = cv::line_descriptor::BinaryDescriptor::createBinaryDescriptor();
   }
@@ -90,12 +94,16 @@ void Extractor::detect(const cv::Mat& gray, Features& out) {
                                 std::to_string(K_.height));
   }
   Impl& im = *impl_;
-  im.ed->detectEdges(gray);
+  // Lines are detected on the undistorted image; its camera keeps K_'s fx, fy, cx, cy, so
+  // makeSegment(.., K_) below gives (rho, theta) of the undistorted model (undistort.hpp).
+  const cv::Mat& image = im.lens ? im.lens->apply(gray) : gray;
+  im.ed->detectEdges(image);
   im.ed->detectLines(im.raw);
 
   im.order.clear();
   for (std::size_t i = 0; i < im.raw.size(); ++i) {
     const cv::Vec4f& r = im.raw[i];
+    if (im.lens && !im.lens->covers({r[0], r[1]}, {r[2], r[3]})) continue;
     if (std::hypot(r[2] - r[0], r[3] - r[1]) >= options_.min_length_px) im.order.push_back(static_cast<int>(i));
   }
   auto length = [&](int i) { return std::hypot(im.raw[i][2] - im.raw[i][0], im.raw[i][3] - im.raw[i][1]); };
@@ -111,13 +119,15 @@ void Extractor::detect(const cv::Mat& gray, Features& out) {
   for (int i : im.order) {
     cv::Point2f a(im.raw[i][0], im.raw[i][1]);
     cv::Point2f b(im.raw[i][2], im.raw[i][3]);
-    if (polarity(gray, a, b) < 0.0) std::swap(a, b);
+    if (polarity(image, a, b) < 0.0) std::swap(a, b);
     out.segments.push_back(makeSegment(a, b, K_));
   }
 }
 
-void Extractor::describe(const cv::Mat& gray, Features& out) {
+void Extractor::describe(const cv::Mat& input, Features& out) {
   Impl& im = *impl_;
+  // The segments were detected on the undistorted image of the last detect().
+  const cv::Mat& gray = im.lens ? im.lens->last() : input;
   if (out.segments.empty()) {
     out.descriptors.create(0, options_.descriptor == DescriptorKind::FastLbd ? im.fast_lbd.descriptorBytes() : 32,
                            CV_8UC1);

@@ -54,8 +54,10 @@ class Extractor {
   Extractor(Extractor&&) noexcept;
   Extractor& operator=(Extractor&&) noexcept;
 
-  // Detects, orients and describes the segments of an undistorted 8-bit grey image whose size
-  // matches the intrinsics, into `out` (its buffers are reused).
+  // Detects, orients and describes the segments of an 8-bit grey image whose size matches the
+  // intrinsics, into `out` (its buffers are reused). When the intrinsics carry distortion the
+  // image is undistorted first (undistort.hpp) and the segments are those of the undistorted
+  // image; describe() then uses the image undistorted by the last detect().
   void extract(const cv::Mat& gray, Features& out);
   [[nodiscard]] Features extract(const cv::Mat& gray);
 
