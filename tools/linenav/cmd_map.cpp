@@ -10,11 +10,13 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "command.hpp"
 #include "linenav/core/config.hpp"
 #include "linenav/drivers/camera/recording.hpp"
+#include "linenav/pipeline/features/undistort.hpp"
 #include "linenav/pipeline/map/map_builder.hpp"
 #include "linenav/pipeline/map/map_store.hpp"
 
@@ -87,6 +89,10 @@ int showMap(const std::string& dir, const std::string& out, int columns) {
   cv::Mat sheet(rows * (th + label_h) + graph_h, cols * tw, CV_8UC3, cv::Scalar(255, 255, 255));
   const double sx = static_cast<double>(tw) / m.intrinsics().width;
   const double sy = static_cast<double>(th) / m.intrinsics().height;
+  // Key images are stored as the camera saw them; with a distorted lens the lines are in
+  // undistorted pixels, so the image is undistorted the way the extractor did it.
+  std::optional<features::LensUndistortion> lens;
+  if (m.intrinsics().hasDistortion()) lens.emplace(m.intrinsics());
   for (std::size_t i = 0; i < m.size(); ++i) {
     const map::KeyImage& k = m.keyImages()[i];
     const int x0 = static_cast<int>(i % cols) * tw;
@@ -94,7 +100,7 @@ int showMap(const std::string& dir, const std::string& out, int columns) {
     cv::Mat tile = sheet(cv::Rect(x0, y0 + label_h, tw, th));
     if (!k.image.empty()) {
       cv::Mat small;
-      cv::resize(k.image, small, {tw, th}, 0, 0, cv::INTER_AREA);
+      cv::resize(lens ? lens->apply(k.image) : k.image, small, {tw, th}, 0, 0, cv::INTER_AREA);
       cv::cvtColor(small, tile, cv::COLOR_GRAY2BGR);
     } else {
       tile.setTo(cv::Scalar(40, 40, 40));

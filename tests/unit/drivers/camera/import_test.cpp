@@ -177,6 +177,61 @@ TEST(ImageImport, PosesArePairedByFrameNumberAndKeptInFull) {
   EXPECT_NEAR(core::wrapAngle(p2.theta - p0.theta), -0.6, 1e-7);
 }
 
+std::string readerErrorOf(const fs::path& dir) {
+  try {
+    (void)RecordingReader(dir.string());
+  } catch (const RecordingError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(RecordingPoses, ReaderRefusesAPosesFileThatDoesNotMatchTheIndex) {
+  TempDir d("posesfile");
+  for (int n = 0; n < 3; ++n) {
+    cv::imwrite((d.images() / ("f" + std::to_string(n) + ".png")).string(), colourFrame(10 * n));
+    d.write(fs::path("poses") / ("f" + std::to_string(n) + ".txt"), poseText(0, n, 0));
+  }
+  ImportOptions o = optionsFor(d);
+  o.poses = d.poses();
+  (void)importImages(o);
+  const fs::path csv = d.out() / "poses.csv";
+  std::vector<std::string> lines;
+  {
+    std::ifstream in(csv);
+    for (std::string l; std::getline(in, l);) lines.push_back(l);
+  }
+  ASSERT_EQ(lines.size(), 4U);
+  auto rewrite = [&](const std::vector<std::string>& ls) {
+    std::ofstream out(csv);
+    for (const std::string& l : ls) out << l << '\n';
+  };
+  rewrite({lines[0], lines[1], lines[2]});
+  std::string e = readerErrorOf(d.out());
+  EXPECT_NE(e.find("poses.csv: has 2 poses but index.csv has 3 frames"), std::string::npos) << e;
+  rewrite({lines[0], lines[1], lines[3], lines[2]});
+  e = readerErrorOf(d.out());
+  EXPECT_NE(e.find("poses.csv:3: frame = '2': expected 1"), std::string::npos) << e;
+  std::string bad = lines[2];
+  bad.replace(bad.find(','), 2, ",x");
+  rewrite({lines[0], lines[1], bad, lines[3]});
+  e = readerErrorOf(d.out());
+  EXPECT_NE(e.find("poses.csv:3: field 2 = 'x"), std::string::npos) << e;
+  rewrite(lines);
+  EXPECT_EQ(readerErrorOf(d.out()), "no error");
+}
+
+TEST(RecordingPoses, WriterRefusesRowsWithAndWithoutPosesMixed) {
+  TempDir d("posesmix");
+  RecordingWriter w((d.root() / "mixed").string());
+  const cv::Mat img(8, 8, CV_8UC1, cv::Scalar(0));
+  RecordingRow row;
+  row.camera_to_world = cv::Matx44d::eye();
+  w.write(img, row);
+  row.camera_to_world.reset();
+  EXPECT_THROW(w.write(img, row), RecordingError);
+}
+
 TEST(ImageImport, RefusesAnEmptyFolderNamingIt) {
   TempDir d("empty");
   d.write("images/readme.txt", "no images here");
