@@ -13,4 +13,8 @@ if(DEFINED ENV{LINENAV_REAL_DATA} AND NOT "$ENV{LINENAV_REAL_DATA}" STREQUAL "")
     SOURCES hallway_test.cpp
     DEPS linenav::camera linenav::map)
   target_compile_definitions(real_data_tests PRIVATE LINENAV_REAL_DATA_DIR="${real_data}")
+  add_test(NAME RealHallwayThroughTheLinenavTool
+    COMMAND ${CMAKE_COMMAND} -DLINENAV=$<TARGET_FILE:linenav> -DDATA=${real_data}/mononav-hallway
+            -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_hallway.cmake)
+  set_tests_properties(RealHallwayThroughTheLinenavTool PROPERTIES LABELS real_data TIMEOUT 300)
 endif()
