@@ -3,15 +3,14 @@
 
 #include <unistd.h>
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 
 #include "linenav/drivers/camera/calibration.hpp"
@@ -33,9 +32,13 @@ bool isImage(const fs::path& p) {
   return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".pgm";
 }
 
-bool isDigit(char c) { return c >= '0' && c <= '9'; }
+bool isDigit(char c) {
+  return c >= '0' && c <= '9';
+}
 
-std::string sizeText(cv::Size s) { return std::to_string(s.width) + "x" + std::to_string(s.height); }
+std::string sizeText(cv::Size s) {
+  return std::to_string(s.width) + "x" + std::to_string(s.height);
+}
 
 // Any 8- or 16-bit image as 8-bit grey.
 cv::Mat toGray(const cv::Mat& img, const fs::path& file) {
@@ -49,9 +52,15 @@ cv::Mat toGray(const cv::Mat& img, const fs::path& file) {
   }
   cv::Mat gray;
   switch (eight.channels()) {
-    case 1: gray = eight; break;
-    case 3: cv::cvtColor(eight, gray, cv::COLOR_BGR2GRAY); break;
-    case 4: cv::cvtColor(eight, gray, cv::COLOR_BGRA2GRAY); break;
+    case 1:
+      gray = eight;
+      break;
+    case 3:
+      cv::cvtColor(eight, gray, cv::COLOR_BGR2GRAY);
+      break;
+    case 4:
+      cv::cvtColor(eight, gray, cv::COLOR_BGRA2GRAY);
+      break;
     default:
       throw ImportError(file.string() + ": " + std::to_string(eight.channels()) +
                         " channels (expected grey, colour or colour with alpha)");
@@ -64,10 +73,13 @@ std::map<std::int64_t, fs::path> byNumber(const std::vector<fs::path>& files, co
   std::map<std::int64_t, fs::path> out;
   for (const fs::path& f : files) {
     const std::optional<std::int64_t> n = frameNumber(f);
-    if (!n) throw ImportError(f.string() + ": no frame number in the " + what + " file name (needed to pair images and poses)");
+    if (!n)
+      throw ImportError(f.string() + ": no frame number in the " + what +
+                        " file name (needed to pair images and poses)");
     const auto [it, inserted] = out.emplace(*n, f);
     if (!inserted) {
-      throw ImportError(f.string() + ": frame number " + std::to_string(*n) + " also belongs to " + it->second.string());
+      throw ImportError(f.string() + ": frame number " + std::to_string(*n) + " also belongs to " +
+                        it->second.string());
     }
   }
   return out;
@@ -80,8 +92,9 @@ std::vector<cv::Matx44d> readPoses(const fs::path& dir, const std::vector<fs::pa
   for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
     if (e.is_regular_file() && e.path().filename().string().front() != '.') files.push_back(e.path());
   }
-  std::sort(files.begin(), files.end(),
-            [](const fs::path& a, const fs::path& b) { return naturalLess(a.filename().string(), b.filename().string()); });
+  std::sort(files.begin(), files.end(), [](const fs::path& a, const fs::path& b) {
+    return naturalLess(a.filename().string(), b.filename().string());
+  });
   if (files.size() != images.size()) {
     throw ImportError(dir.string() + ": " + std::to_string(files.size()) + " pose files for " +
                       std::to_string(images.size()) + " images (one 4x4 matrix per image)");
@@ -150,8 +163,9 @@ std::vector<fs::path> listImages(const fs::path& dir) {
   for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
     if (e.is_regular_file() && isImage(e.path())) out.push_back(e.path());
   }
-  std::sort(out.begin(), out.end(),
-            [](const fs::path& a, const fs::path& b) { return naturalLess(a.filename().string(), b.filename().string()); });
+  std::sort(out.begin(), out.end(), [](const fs::path& a, const fs::path& b) {
+    return naturalLess(a.filename().string(), b.filename().string());
+  });
   return out;
 }
 
@@ -175,7 +189,8 @@ cv::Matx44d readPoseMatrix(const fs::path& file) {
   }
   cv::Matx44d m;
   for (int i = 0; i < 16; ++i) m(i / 4, i % 4) = v[static_cast<std::size_t>(i)];
-  if (std::abs(m(3, 0)) > 1e-9 || std::abs(m(3, 1)) > 1e-9 || std::abs(m(3, 2)) > 1e-9 || std::abs(m(3, 3) - 1.0) > 1e-9) {
+  if (std::abs(m(3, 0)) > 1e-9 || std::abs(m(3, 1)) > 1e-9 || std::abs(m(3, 2)) > 1e-9 ||
+      std::abs(m(3, 3) - 1.0) > 1e-9) {
     throw ImportError(file.string() + ": bottom row must be 0 0 0 1 (a rigid transform)");
   }
   const cv::Matx33d r = m.get_minor<3, 3>(0, 0);

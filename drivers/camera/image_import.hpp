@@ -19,10 +19,9 @@
 // Every problem is an ImportError naming the file (and line or field) at fault.
 #pragma once
 
-#include <opencv2/core.hpp>
-
 #include <cstdint>
 #include <filesystem>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <stdexcept>
 #include <string>

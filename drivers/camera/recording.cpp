@@ -296,7 +296,8 @@ void RecordingReader::readPoses() {
         v = std::stod(text, &used);
         if (used != text.size() || !std::isfinite(v)) throw std::invalid_argument(text);
       } catch (const std::exception&) {
-        throw RecordingError(where + ": field " + std::to_string(i + 2) + " = '" + text + "': expected a finite number");
+        throw RecordingError(where + ": field " + std::to_string(i + 2) + " = '" + text +
+                             "': expected a finite number");
       }
       m(i / 4, i % 4) = v;
     }

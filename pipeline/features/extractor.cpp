@@ -2,10 +2,10 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
-#include <optional>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/line_descriptor.hpp>
 #include <opencv2/ximgproc/edge_drawing.hpp>
+#include <optional>
 #include <stdexcept>
 #include <string>
 

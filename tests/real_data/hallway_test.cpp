@@ -78,7 +78,8 @@ Hallway& hallway() {
 map::Map buildMap(const std::vector<int>& frames) {
   Hallway& h = hallway();
   map::MapBuilder builder(h.import.intrinsics, builderOptions());
-  for (int f : frames) (void)builder.addFrame(h.frames[static_cast<std::size_t>(f)], h.times[static_cast<std::size_t>(f)]);
+  for (int f : frames)
+    (void)builder.addFrame(h.frames[static_cast<std::size_t>(f)], h.times[static_cast<std::size_t>(f)]);
   return builder.finish();
 }
 
@@ -92,7 +93,8 @@ struct Score {
 
 // Initial localization of `queries` against `m`, whose key image k came from sequence frame
 // teach[key(k).frame].
-Score localizeAll(const map::Map& m, const std::vector<int>& teach, const std::vector<int>& queries, const char* label) {
+Score localizeAll(const map::Map& m, const std::vector<int>& teach, const std::vector<int>& queries,
+                  const char* label) {
   Hallway& h = hallway();
   map::Localizer localizer(m);
   const int last = static_cast<int>(m.size()) - 1;
@@ -113,12 +115,14 @@ Score localizeAll(const map::Map& m, const std::vector<int>& teach, const std::v
     const bool near = seqFrame(P - 1) <= f && f <= seqFrame(N + 1);
     s.bracketed += in ? 1 : 0;
     s.adjacent += near ? 1 : 0;
-    if (!near) misses += " " + std::to_string(f) + "->[" + std::to_string(seqFrame(P)) + "," + std::to_string(seqFrame(N)) + "]";
+    if (!near)
+      misses += " " + std::to_string(f) + "->[" + std::to_string(seqFrame(P)) + "," + std::to_string(seqFrame(N)) + "]";
   }
-  std::printf("%s: %zu key images, %d frames localized: %d/%d (%.1f %%), bracketed %d (%.1f %%), "
-              "bracketed or adjacent %d (%.1f %%)\n",
-              label, m.size(), s.frames, s.localized, s.frames, s.pct(s.localized), s.bracketed, s.pct(s.bracketed),
-              s.adjacent, s.pct(s.adjacent));
+  std::printf(
+      "%s: %zu key images, %d frames localized: %d/%d (%.1f %%), bracketed %d (%.1f %%), "
+      "bracketed or adjacent %d (%.1f %%)\n",
+      label, m.size(), s.frames, s.localized, s.frames, s.pct(s.localized), s.bracketed, s.pct(s.bracketed), s.adjacent,
+      s.pct(s.adjacent));
   std::printf("  key image frames:");
   for (const map::KeyImage& k : m.keyImages()) std::printf(" %d", teach[static_cast<std::size_t>(k.frame)]);
   std::printf("\n  neither bracketed nor adjacent:%s\n", misses.empty() ? " none" : misses.c_str());

@@ -5,13 +5,11 @@
 // frame: key(I_P).frame <= frame <= key(I_N).frame; and how often it is that pair or one of
 // its two neighbouring pairs ("adjacent": key(I_P - 1).frame <= frame <= key(I_N + 1).frame).
 #include <CLI/CLI.hpp>
-
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "command.hpp"
@@ -72,8 +70,12 @@ int localize(const std::string& map_dir, const std::string& recording, bool json
       adjacent += near_pair ? 1 : 0;
     }
     if (json) {
-      nlohmann::json j{{"frame", frame},        {"lines", f.size()},          {"ok", r.ok},
-                       {"best", r.best},        {"best_matches", r.best_matches}, {"second_matches", r.second_matches}};
+      nlohmann::json j{{"frame", frame},
+                       {"lines", f.size()},
+                       {"ok", r.ok},
+                       {"best", r.best},
+                       {"best_matches", r.best_matches},
+                       {"second_matches", r.second_matches}};
       if (r.ok) {
         j["I_P"] = r.placement.I_P;
         j["I_N"] = r.placement.I_N;

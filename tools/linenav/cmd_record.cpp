@@ -2,7 +2,6 @@
 // [--poses DIR]`: an outside image sequence as a recording (drivers/camera/image_import.hpp),
 // ready for `linenav map build` and `linenav localize`.
 #include <CLI/CLI.hpp>
-
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -21,8 +20,9 @@ void register_record(CLI::App& app) {
   static std::string out;
   static std::string poses;
   import->add_option("--images", images, "folder of images, ordered by name (numbers compare by value)")->required();
-  import->add_option("--intrinsics", intrinsics,
-                     "calibration: OpenCV YAML/XML, or JSON with CameraMatrix and DistortionCoefficients")
+  import
+      ->add_option("--intrinsics", intrinsics,
+                   "calibration: OpenCV YAML/XML, or JSON with CameraMatrix and DistortionCoefficients")
       ->required();
   import->add_option("--out", out, "recording directory to create (must not exist)")->required();
   import->add_option("--rate", options.rate_hz, "frame rate the images were taken at, Hz")
@@ -32,23 +32,23 @@ void register_record(CLI::App& app) {
                      "folder of 4x4 camera-to-world matrices (text), paired with the images by frame number");
   import->callback([] {
     options.images = images;
-    options.intrinsics = intrinsics;
-    options.out = out;
-    options.poses = poses;
-    try {
-      const camera::ImportResult r = camera::importImages(options);
-      const core::Intrinsics& K = r.intrinsics;
-      std::printf("%lld frames (%dx%d) from %s -> %s\n", static_cast<long long>(r.frames), K.width, K.height,
-                  images.c_str(), out.c_str());
-      std::printf("  intrinsics fx %.2f fy %.2f cx %.2f cy %.2f, distortion %s\n", K.fx, K.fy, K.cx, K.cy,
-                  K.hasDistortion() ? "kept (the extractor undistorts)" : "none");
-      std::printf("  %s, %.3g Hz\n", r.poses ? "reference poses stored (poses.csv, ground-truth columns)" : "no poses",
-                  options.rate_hz);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "linenav record import: %s\n", e.what());
-      exitWith(1);
-    }
-  });
-}
+  options.intrinsics = intrinsics;
+  options.out = out;
+  options.poses = poses;
+  try {
+    const camera::ImportResult r = camera::importImages(options);
+    const core::Intrinsics& K = r.intrinsics;
+    std::printf("%lld frames (%dx%d) from %s -> %s\n", static_cast<long long>(r.frames), K.width, K.height,
+                images.c_str(), out.c_str());
+    std::printf("  intrinsics fx %.2f fy %.2f cx %.2f cy %.2f, distortion %s\n", K.fx, K.fy, K.cx, K.cy,
+                K.hasDistortion() ? "kept (the extractor undistorts)" : "none");
+    std::printf("  %s, %.3g Hz\n", r.poses ? "reference poses stored (poses.csv, ground-truth columns)" : "no poses",
+                options.rate_hz);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "linenav record import: %s\n", e.what());
+    exitWith(1);
+  }
+});
+}  // namespace linenav::tools
 
 }  // namespace linenav::tools

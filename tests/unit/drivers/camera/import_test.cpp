@@ -1,8 +1,6 @@
 // Image folder import: natural order, grey conversion, poses paired by frame number and kept
 // in full, errors that name the file, and no recording left behind by a failed or killed
 // import.
-#include "linenav/drivers/camera/image_import.hpp"
-
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
@@ -17,6 +15,7 @@
 #include <opencv2/imgproc.hpp>
 #include <thread>
 
+#include "linenav/drivers/camera/image_import.hpp"
 #include "linenav/drivers/camera/recording.hpp"
 
 extern char** environ;
@@ -45,8 +44,10 @@ class TempDir {
   }
   // Pinhole camera as the JSON of the mononav data set lays it out, without image size.
   [[nodiscard]] fs::path intrinsicsJson(double k1 = 0.1) const {
-    return write("intrinsics.json", "{\"CameraMatrix\": [[200.0, 0.0, 80.0], [0.0, 201.0, 60.0], [0.0, 0.0, 1.0]],"
-                                    " \"DistortionCoefficients\": [" + std::to_string(k1) + ", -0.01, 0.0, 0.0, 0.0]}");
+    return write("intrinsics.json",
+                 "{\"CameraMatrix\": [[200.0, 0.0, 80.0], [0.0, 201.0, 60.0], [0.0, 0.0, 1.0]],"
+                 " \"DistortionCoefficients\": [" +
+                     std::to_string(k1) + ", -0.01, 0.0, 0.0, 0.0]}");
   }
 
  private:
@@ -108,7 +109,8 @@ TEST(ImageImport, FrameNumberIsTheLastDigitRunOfTheName) {
 TEST(ImageImport, ColourImagesBecomeGreyFramesInNumericOrder) {
   TempDir d("order");
   // Written out of order, named so that byte order would put f10 first.
-  for (int n : {10, 1, 2}) ASSERT_TRUE(cv::imwrite((d.images() / ("f" + std::to_string(n) + ".png")).string(), colourFrame(20 * n)));
+  for (int n : {10, 1, 2})
+    ASSERT_TRUE(cv::imwrite((d.images() / ("f" + std::to_string(n) + ".png")).string(), colourFrame(20 * n)));
   cv::imwrite((d.images() / "f3.jpg").string(), colourFrame(60), {cv::IMWRITE_JPEG_QUALITY, 100});
   cv::Mat pgm;
   cv::cvtColor(colourFrame(140), pgm, cv::COLOR_BGR2GRAY);
@@ -275,8 +277,9 @@ TEST(ImageImport, RefusesABadCalibrationNamingFileAndField) {
   EXPECT_NE(e.find("broken.json"), std::string::npos) << e;
   EXPECT_NE(e.find("camera_matrix"), std::string::npos) << e;
   // A calibration for another image size.
-  o.intrinsics = d.write("other.json", "{\"CameraMatrix\": [[200, 0, 80], [0, 200, 60], [0, 0, 1]],"
-                                      " \"ImageSize\": [640, 480]}");
+  o.intrinsics = d.write("other.json",
+                         "{\"CameraMatrix\": [[200, 0, 80], [0, 200, 60], [0, 0, 1]],"
+                         " \"ImageSize\": [640, 480]}");
   e = errorOf(o);
   EXPECT_NE(e.find("other.json: calibrated for 640x480"), std::string::npos) << e;
   EXPECT_FALSE(fs::exists(d.out()));
@@ -284,7 +287,8 @@ TEST(ImageImport, RefusesABadCalibrationNamingFileAndField) {
 
 TEST(ImageImport, RefusesPosesThatDoNotPairWithTheImages) {
   TempDir d("posebad");
-  for (int n = 0; n < 3; ++n) cv::imwrite((d.images() / ("f" + std::to_string(n) + ".png")).string(), colourFrame(10 * n));
+  for (int n = 0; n < 3; ++n)
+    cv::imwrite((d.images() / ("f" + std::to_string(n) + ".png")).string(), colourFrame(10 * n));
   ImportOptions o = optionsFor(d);
   o.poses = d.poses();
   d.write("poses/f0.txt", poseText(0, 0, 0));
@@ -329,8 +333,9 @@ TEST(ImageImport, AKilledImportLeavesNoRecordingAtTheTarget) {
     cv::randu(img, 0, 255);  // incompressible: every frame costs a real PNG write
     cv::imwrite((d.images() / ("f" + std::to_string(n) + ".png")).string(), img);
   }
-  const fs::path intrinsics = d.write("k.yaml", "%YAML:1.0\ncamera_matrix: !!opencv-matrix\n  rows: 3\n  cols: 3\n"
-                                                "  dt: d\n  data: [300, 0, 160, 0, 300, 120, 0, 0, 1]\n");
+  const fs::path intrinsics = d.write("k.yaml",
+                                      "%YAML:1.0\ncamera_matrix: !!opencv-matrix\n  rows: 3\n  cols: 3\n"
+                                      "  dt: d\n  data: [300, 0, 160, 0, 300, 120, 0, 0, 1]\n");
   std::string images = d.images().string();
   std::string k = intrinsics.string();
   std::string out = d.out().string();

@@ -1,6 +1,8 @@
 // Undistortion before line detection: straight edges seen through a strongly distorted
 // wide-angle lens (the mononav-hallway calibration) come out as single straight segments
 // on the right (rho, theta) of the undistorted camera; without the hook they do not.
+#include "linenav/pipeline/features/undistort.hpp"
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -13,7 +15,6 @@
 #include <vector>
 
 #include "linenav/pipeline/features/features.hpp"
-#include "linenav/pipeline/features/undistort.hpp"
 #include "linenav/pipeline/map/map_builder.hpp"
 #include "linenav/pipeline/map/map_store.hpp"
 
@@ -67,9 +68,10 @@ struct Scene {
     constexpr int kUp = 8;
     cv::Mat big(480 * kUp, 640 * kUp, CV_8U, cv::Scalar(40));
     auto scaled = [&](const cv::Rect2f& r) {
-      return cv::Rect(cv::Point(static_cast<int>(std::lround((r.x + shift.x + 0.5F) * kUp)),
-                                static_cast<int>(std::lround((r.y + shift.y + 0.5F) * kUp))),
-                      cv::Size(static_cast<int>(std::lround(r.width * kUp)), static_cast<int>(std::lround(r.height * kUp))));
+      return cv::Rect(
+          cv::Point(static_cast<int>(std::lround((r.x + shift.x + 0.5F) * kUp)),
+                    static_cast<int>(std::lround((r.y + shift.y + 0.5F) * kUp))),
+          cv::Size(static_cast<int>(std::lround(r.width * kUp)), static_cast<int>(std::lround(r.height * kUp))));
     };
     cv::rectangle(big, scaled(outer), cv::Scalar(190), cv::FILLED);
     cv::rectangle(big, scaled(inner), cv::Scalar(40), cv::FILLED);
