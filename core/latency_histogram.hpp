@@ -52,6 +52,13 @@ class LatencyHistogram {
     return max();
   }
 
+  // Bucket i's count (0 .. kBuckets-1; 0 is the underflow, the last the overflow) and its
+  // upper edge in seconds, e.g. to draw the histogram.
+  [[nodiscard]] std::uint64_t bucketCount(int i) const noexcept {
+    return buckets_[static_cast<std::size_t>(i)].load(std::memory_order_relaxed);
+  }
+  [[nodiscard]] static double bucketUpperEdge(int i) noexcept { return upperEdge(i); }
+
   void reset() noexcept {
     for (auto& b : buckets_) b.store(0, std::memory_order_relaxed);
     count_.store(0, std::memory_order_relaxed);

@@ -1,0 +1,8 @@
+# `linenav profile` end to end: teach the room, build the map, run the threaded repeat
+# pipeline on the simulated bench for 5 s and check the JSON report's shape and that
+# frames flowed. No timing bound: the machine running the tests is shared.
+add_test(NAME integration.profile.room_json
+  COMMAND ${CMAKE_COMMAND} -DLINENAV=$<TARGET_FILE:linenav> -DWORK=${CMAKE_CURRENT_BINARY_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_profile_json.cmake)
+set_tests_properties(integration.profile.room_json PROPERTIES LABELS integration TIMEOUT 600
+                     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
