@@ -80,12 +80,16 @@ nlohmann::json toJson(const ProfileReport& r) {
   j["stages"] = stages;
   j["period"] = percentilesJson(r.period.p);
   j["period"]["nominal_s"] = r.fps > 0.0 ? 1.0 / r.fps : 0.0;
+  const ProfileReport::Interval& ci = r.capture_interval;
+  j["capture_interval"] = {{"mean_s", ci.mean_s}, {"stddev_s", ci.stddev_s},       {"min_s", ci.min_s},
+                           {"max_s", ci.max_s},   {"max_jitter_s", ci.max_jitter_s}, {"count", ci.count}};
   j["realtime_granted"] = r.realtime_granted;
   j["realtime_note"] = r.realtime_note;
   j["memory_locked"] = r.memory_locked;
   j["stress_threads"] = r.stress_threads;
   j["render_mean_s"] = r.render_mean_s;
   j["render_max_s"] = r.render_max_s;
+  j["render_cpu_mean_s"] = r.render_cpu_mean_s;
   j["latches"] = r.latches;
   j["latch_reasons"] = r.latch_reasons;
   j["load_average"] = r.load_average;
@@ -107,8 +111,11 @@ std::string toText(const ProfileReport& r) {
                 r.stress_threads);
   out += buf;
   if (r.render_mean_s > 0.0) {
-    std::snprintf(buf, sizeof buf, "  simulated camera rendering alone: mean %.2f ms, max %.2f ms per frame\n",
-                  r.render_mean_s * 1e3, r.render_max_s * 1e3);
+    std::snprintf(buf, sizeof buf,
+                  "  simulated camera rendering alone: %.2f ms CPU per frame (wall mean %.2f ms, max %.2f ms); at %.0f "
+                  "fps it takes %.0f%% of one core\n",
+                  r.render_cpu_mean_s * 1e3, r.render_mean_s * 1e3, r.render_max_s * 1e3, r.fps,
+                  100.0 * r.render_cpu_mean_s * r.fps);
     out += buf;
   }
   std::snprintf(buf, sizeof buf,
@@ -132,6 +139,15 @@ std::string toText(const ProfileReport& r) {
   out += row(r.end_to_end);
   if (r.wire_measured) out += row(r.end_to_end_pipeline);
   out += row(r.period);
+  if (r.capture_interval.count > 0) {
+    const ProfileReport::Interval& ci = r.capture_interval;
+    std::snprintf(buf, sizeof buf,
+                  "  capture interval (exact): mean %.3f ms, stddev %.3f ms, min %.3f ms, max %.3f ms, max jitter %.3f "
+                  "ms over %llu intervals\n",
+                  ci.mean_s * 1e3, ci.stddev_s * 1e3, ci.min_s * 1e3, ci.max_s * 1e3, ci.max_jitter_s * 1e3,
+                  static_cast<unsigned long long>(ci.count));
+    out += buf;
+  }
   out += "  where each is measured:\n";
   for (const LatencyProfile& s : r.stages) out += "    " + s.name + ": " + s.what + "\n";
   out += "    " + r.end_to_end.name + ": " + r.end_to_end.what + "\n";

@@ -64,6 +64,16 @@ struct ProfileReport {
   std::uint64_t wire_unpaired = 0;          // commands superseded before the driver wrote them
   std::uint64_t wire_deadline_misses = 0;   // written on the wire after capture + deadline
   LatencyProfile period;                    // time between consecutive frames at acquisition
+  // Exact statistics of the intervals between consecutive capture stamps (every frame the
+  // camera delivered), finer than the histogram's ~10% buckets.
+  struct Interval {
+    double mean_s = 0.0;
+    double stddev_s = 0.0;
+    double min_s = 0.0;
+    double max_s = 0.0;
+    double max_jitter_s = 0.0;  // max |interval - 1/fps|
+    std::uint64_t count = 0;
+  } capture_interval;
 
   bool realtime_granted = false;
   std::string realtime_note;  // why not, when refused
@@ -71,6 +81,7 @@ struct ProfileReport {
   int stress_threads = 0;
   double render_mean_s = 0.0;  // the simulated camera's rendering, measured alone; 0 if none
   double render_max_s = 0.0;
+  double render_cpu_mean_s = 0.0;  // the same in CPU time of the rendering thread
   int latches = 0;              // emergency stops latched (and released) during the run
   std::string latch_reasons;    // comma-separated
   std::string load_average;     // /proc/loadavg at the end

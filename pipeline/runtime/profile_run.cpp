@@ -2,9 +2,11 @@
 #include "linenav/pipeline/runtime/profile_run.hpp"
 
 #include <pthread.h>
+#include <time.h>
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -101,6 +103,52 @@ class TimedRobot final : public pioneer::Robot {
   std::atomic<std::size_t> n_{0};
 };
 
+// A Camera that forwards grab() and logs each delivered frame's capture stamp (the acquire
+// thread is its only caller), for exact interval statistics.
+class TimedCamera final : public camera::Camera {
+ public:
+  TimedCamera(camera::Camera& inner, std::size_t capacity) : inner_(inner), captures_(capacity) {}
+  [[nodiscard]] camera::GrabResult grab(cv::Mat& out, core::Duration timeout) override {
+    camera::GrabResult r = inner_.grab(out, timeout);
+    if (r.ok()) {
+      if (n_ < captures_.size()) captures_[n_] = r.capture_time;
+      ++n_;
+    }
+    return r;
+  }
+  [[nodiscard]] const core::Intrinsics& intrinsics() const override { return inner_.intrinsics(); }
+  [[nodiscard]] int imageType() const override { return inner_.imageType(); }
+  [[nodiscard]] std::string describe() const override { return inner_.describe(); }
+  [[nodiscard]] camera::CameraCounters counters() const override { return inner_.counters(); }
+
+  // After the pipeline stopped.
+  [[nodiscard]] ProfileReport::Interval intervals(double fps) const {
+    ProfileReport::Interval out;
+    const std::size_t n = std::min(n_, captures_.size());
+    if (n < 2) return out;
+    double sum = 0.0;
+    double sum2 = 0.0;
+    out.min_s = 1e9;
+    for (std::size_t i = 1; i < n; ++i) {
+      const double d = core::toSeconds(captures_[i] - captures_[i - 1]);
+      sum += d;
+      sum2 += d * d;
+      out.min_s = std::min(out.min_s, d);
+      out.max_s = std::max(out.max_s, d);
+      if (fps > 0.0) out.max_jitter_s = std::max(out.max_jitter_s, std::abs(d - 1.0 / fps));
+    }
+    out.count = n - 1;
+    out.mean_s = sum / static_cast<double>(out.count);
+    out.stddev_s = std::sqrt(std::max(0.0, sum2 / static_cast<double>(out.count) - out.mean_s * out.mean_s));
+    return out;
+  }
+
+ private:
+  camera::Camera& inner_;
+  std::vector<core::Timestamp> captures_;
+  std::size_t n_ = 0;
+};
+
 // Pairs each command with the first motion write on the wire that carries its values and
 // started after the command was issued, before the next one was; a command superseded
 // before the driver's I/O thread came round is unpaired.
@@ -166,24 +214,37 @@ std::string loadAverage() {
   return a + " " + b + " " + c;
 }
 
-// Renders `frames` views at the path start, unpaced, alone: what one frame of the
-// simulated camera costs before anything competes with it.
-std::pair<double, double> renderCost(const sim::WorldDesc& world, const sim::SimCameraOptions& options, int frames) {
+double threadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// Renders `frames` views at the path start, unpaced, on the calling thread before the
+// pipeline starts: what one frame of the simulated camera costs. Wall time suffers from
+// whatever else runs on the machine; the thread's CPU time does not.
+struct RenderCost {
+  double wall_mean_s = 0.0;
+  double wall_max_s = 0.0;
+  double cpu_mean_s = 0.0;
+};
+RenderCost renderCost(const sim::WorldDesc& world, const sim::SimCameraOptions& options, int frames) {
   sim::SimCameraOptions o = options;
   o.paced = false;
   const core::Pose2 start = sim::Path(world.path.waypoints).start();
   sim::SimCamera cam(world, [start] { return sim::PoseSample{start, {}, start, 0.0}; }, o);
   cv::Mat img(o.intrinsics.height, o.intrinsics.width, CV_8UC1);
-  double sum = 0.0;
-  double worst = 0.0;
+  RenderCost c;
+  const double cpu0 = threadCpuSeconds();
   for (int i = 0; i < frames; ++i) {
     const core::Timestamp t0 = core::now();
     (void)cam.grab(img, 1s);
     const double dt = core::toSeconds(core::now() - t0);
-    sum += dt;
-    worst = std::max(worst, dt);
+    c.wall_mean_s += dt / frames;
+    c.wall_max_s = std::max(c.wall_max_s, dt);
   }
-  return {sum / frames, worst};
+  c.cpu_mean_s = (threadCpuSeconds() - cpu0) / frames;
+  return c;
 }
 
 map::Map mapFromRecording(const camera::RecordingReader& rec, const map::MapBuilderOptions& options) {
@@ -298,9 +359,10 @@ ProfileReport runProfile(const ProfileSpec& spec) {
   }
 
   if (world) {
-    const auto [mean, worst] = renderCost(*world, camera_options, 30);
-    report.render_mean_s = mean;
-    report.render_max_s = worst;
+    const RenderCost cost = renderCost(*world, camera_options, 30);
+    report.render_mean_s = cost.wall_mean_s;
+    report.render_max_s = cost.wall_max_s;
+    report.render_cpu_mean_s = cost.cpu_mean_s;
   }
 
   // Room for every command and every motion write of the run, with margin; the driver
@@ -319,6 +381,7 @@ ProfileReport runProfile(const ProfileSpec& spec) {
     camera = replay_camera.get();
   }
   TimedRobot robot(bench->robot(), expected + 1024);
+  TimedCamera timed_camera(*camera, expected + 1024);
 
   if (config.pipeline.lock_memory) {
     const core::MemoryLockReport mem = core::lockMemory();
@@ -344,7 +407,7 @@ ProfileReport runProfile(const ProfileSpec& spec) {
     report.stress_threads = n;
   }
 
-  RepeatPipeline pipeline(config, *camera, robot, *navigator);
+  RepeatPipeline pipeline(config, timed_camera, robot, *navigator);
   robot.attach(&pipeline);
   say("repeating for " + std::to_string(static_cast<int>(spec.seconds)) + " s");
   const core::Timestamp start = core::now();
@@ -401,6 +464,8 @@ ProfileReport runProfile(const ProfileSpec& spec) {
       pipeline.endToEnd());
   report.period = latencyProfile("period", "between consecutive frames at acquisition (nominal 1/fps)",
                                  pipeline.periodJitter());
+
+  report.capture_interval = timed_camera.intervals(report.fps);
 
   const std::vector<CommandCall>& calls = robot.finish();
   if (const sim::WireLog* log = bench->wire(); log != nullptr && log->overflowed() == 0) {

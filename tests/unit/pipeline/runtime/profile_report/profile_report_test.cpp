@@ -49,6 +49,7 @@ ProfileReport knownReport() {
   r.end_to_end = latencyProfile("end_to_end", "e", h);
   r.end_to_end_pipeline = latencyProfile("end_to_end_pipeline", "f", h);
   r.period = latencyProfile("period", "g", fast);
+  r.capture_interval = {0.0334, 0.0004, 0.0329, 0.0361, 0.0028, 149};
   return r;
 }
 
@@ -109,6 +110,8 @@ TEST(ProfileReport, JsonHasTheIssuesKeysWithTheMeasuredValues) {
     }
   }
   expectWithinBucket(j["stages"]["extract"]["p90_s"].get<double>(), 0.9);
+  EXPECT_DOUBLE_EQ(j["capture_interval"]["max_jitter_s"].get<double>(), 0.0028);
+  EXPECT_EQ(j["capture_interval"]["count"].get<int>(), 149);
   expectWithinBucket(j["stages"]["acquire"]["p50_s"].get<double>(), 2e-3);
   EXPECT_EQ(j["stages"]["acquire"]["count"].get<int>(), 100);
 }
@@ -116,7 +119,7 @@ TEST(ProfileReport, JsonHasTheIssuesKeysWithTheMeasuredValues) {
 TEST(ProfileReport, TextNamesEveryStageAndTheCounters) {
   const std::string t = toText(knownReport());
   for (const char* s : {"acquire", "extract", "match", "control", "end_to_end", "period", "deadline misses 3",
-                        "longest run 2", "drops 1"}) {
+                        "longest run 2", "drops 1", "max jitter 2.800 ms over 149 intervals"}) {
     EXPECT_NE(t.find(s), std::string::npos) << s << " missing from:\n" << t;
   }
   // The extract row's p50 in ms: the 0.5 s bucket's upper edge, 500.00 .. 550.
