@@ -1,12 +1,11 @@
 // Deadline profile formatting; see profile.hpp.
 #include "linenav/pipeline/runtime/profile.hpp"
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
 namespace linenav::pipeline {
@@ -14,7 +13,7 @@ namespace linenav::pipeline {
 namespace {
 
 nlohmann::json percentilesJson(const Percentiles& p) {
-  return {{"p50_s", p.p50_s}, {"p90_s", p.p90_s}, {"p99_s", p.p99_s},
+  return {{"p50_s", p.p50_s},   {"p90_s", p.p90_s}, {"p99_s", p.p99_s},
           {"p999_s", p.p999_s}, {"max_s", p.max_s}, {"count", p.count}};
 }
 
@@ -81,7 +80,7 @@ nlohmann::json toJson(const ProfileReport& r) {
   j["period"] = percentilesJson(r.period.p);
   j["period"]["nominal_s"] = r.fps > 0.0 ? 1.0 / r.fps : 0.0;
   const ProfileReport::Interval& ci = r.capture_interval;
-  j["capture_interval"] = {{"mean_s", ci.mean_s}, {"stddev_s", ci.stddev_s},       {"min_s", ci.min_s},
+  j["capture_interval"] = {{"mean_s", ci.mean_s}, {"stddev_s", ci.stddev_s},         {"min_s", ci.min_s},
                            {"max_s", ci.max_s},   {"max_jitter_s", ci.max_jitter_s}, {"count", ci.count}};
   j["realtime_granted"] = r.realtime_granted;
   j["realtime_note"] = r.realtime_note;
@@ -99,7 +98,8 @@ nlohmann::json toJson(const ProfileReport& r) {
 std::string toText(const ProfileReport& r) {
   std::string out;
   char buf[400];
-  std::snprintf(buf, sizeof buf, "linenav profile: %s, %.1f s measured of %.1f s asked (navigating %.1f s, end state %s)\n",
+  std::snprintf(buf, sizeof buf,
+                "linenav profile: %s, %.1f s measured of %.1f s asked (navigating %.1f s, end state %s)\n",
                 r.source.c_str(), r.measured_s, r.requested_s, r.navigating_s, r.end_state.c_str());
   out += buf;
   std::snprintf(buf, sizeof buf, "  camera %.1f fps, deadline %.1f ms, load average %s\n", r.fps, r.deadline_s * 1e3,
@@ -125,13 +125,15 @@ std::string toText(const ProfileReport& r) {
                 static_cast<unsigned long long>(r.drops), static_cast<unsigned long long>(r.skipped));
   out += buf;
   if (r.wire_measured) {
-    std::snprintf(buf, sizeof buf, "  on the wire: %llu command(s) written after their deadline, %llu superseded before written\n",
+    std::snprintf(buf, sizeof buf,
+                  "  on the wire: %llu command(s) written after their deadline, %llu superseded before written\n",
                   static_cast<unsigned long long>(r.wire_deadline_misses),
                   static_cast<unsigned long long>(r.wire_unpaired));
     out += buf;
   }
   if (r.latches > 0) {
-    std::snprintf(buf, sizeof buf, "  emergency stops latched and released: %d (%s)\n", r.latches, r.latch_reasons.c_str());
+    std::snprintf(buf, sizeof buf, "  emergency stops latched and released: %d (%s)\n", r.latches,
+                  r.latch_reasons.c_str());
     out += buf;
   }
   out += "  latency, ms               p50      p90      p99    p99.9      max    count\n";

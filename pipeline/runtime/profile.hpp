@@ -7,9 +7,8 @@
 // formatting here depends on nothing but the numbers, so it is tested on known histograms.
 #pragma once
 
-#include <nlohmann/json.hpp>
-
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -38,9 +37,9 @@ struct LatencyProfile {
 [[nodiscard]] LatencyProfile latencyProfile(std::string name, std::string what, const core::LatencyHistogram& h);
 
 struct ProfileReport {
-  std::string source;       // e.g. "sim:corridor", "replay:/data/rec"
-  double requested_s = 0.0; // --seconds
-  double measured_s = 0.0;  // wall time the pipeline ran
+  std::string source;         // e.g. "sim:corridor", "replay:/data/rec"
+  double requested_s = 0.0;   // --seconds
+  double measured_s = 0.0;    // wall time the pipeline ran
   double navigating_s = 0.0;  // of which the navigator was in state "navigating"
   std::string end_state;      // navigator state at the end
   double fps = 0.0;           // camera rate asked for
@@ -61,9 +60,9 @@ struct ProfileReport {
   // Capture time to Robot::command() returned, as RepeatPipeline records it.
   LatencyProfile end_to_end_pipeline;
   bool wire_measured = false;
-  std::uint64_t wire_unpaired = 0;          // commands superseded before the driver wrote them
-  std::uint64_t wire_deadline_misses = 0;   // written on the wire after capture + deadline
-  LatencyProfile period;                    // time between consecutive frames at acquisition
+  std::uint64_t wire_unpaired = 0;         // commands superseded before the driver wrote them
+  std::uint64_t wire_deadline_misses = 0;  // written on the wire after capture + deadline
+  LatencyProfile period;                   // time between consecutive frames at acquisition
   // Exact statistics of the intervals between consecutive capture stamps (every frame the
   // camera delivered), finer than the histogram's ~10% buckets.
   struct Interval {
@@ -82,9 +81,9 @@ struct ProfileReport {
   double render_mean_s = 0.0;  // the simulated camera's rendering, measured alone; 0 if none
   double render_max_s = 0.0;
   double render_cpu_mean_s = 0.0;  // the same in CPU time of the rendering thread
-  int latches = 0;              // emergency stops latched (and released) during the run
-  std::string latch_reasons;    // comma-separated
-  std::string load_average;     // /proc/loadavg at the end
+  int latches = 0;                 // emergency stops latched (and released) during the run
+  std::string latch_reasons;       // comma-separated
+  std::string load_average;        // /proc/loadavg at the end
 };
 
 [[nodiscard]] nlohmann::json toJson(const ProfileReport& r);

@@ -200,8 +200,8 @@ WirePairing pairWithWire(const std::vector<CommandCall>& calls, const sim::WireL
     end_to_end.record(e2e);
     if (e2e > deadline_s) ++out.late;
   }
-  out.wire = latencyProfile("wire", "Robot::command() returned -> the driver's I/O thread wrote VEL+RVEL to the pty",
-                            wire);
+  out.wire =
+      latencyProfile("wire", "Robot::command() returned -> the driver's I/O thread wrote VEL+RVEL to the pty", wire);
   out.end_to_end = latencyProfile(
       "end_to_end", "capture stamp -> VEL+RVEL written on the wire (ARCOS to the simulated Pioneer's pty)", end_to_end);
   return out;
@@ -232,7 +232,12 @@ RenderCost renderCost(const sim::WorldDesc& world, const sim::SimCameraOptions& 
   sim::SimCameraOptions o = options;
   o.paced = false;
   const core::Pose2 start = sim::Path(world.path.waypoints).start();
-  sim::SimCamera cam(world, [start] { return sim::PoseSample{start, {}, start, 0.0}; }, o);
+  sim::SimCamera cam(
+      world,
+      [start] {
+        return sim::PoseSample{start, {}, start, 0.0};
+      },
+      o);
   cv::Mat img(o.intrinsics.height, o.intrinsics.width, CV_8UC1);
   RenderCost c;
   const double cpu0 = threadCpuSeconds();
@@ -352,8 +357,7 @@ ProfileReport runProfile(const ProfileSpec& spec) {
       throw std::runtime_error("the teach run of " + spec.world + " did not reach the end of the path" +
                                (taught.collision ? ": touched " + taught.collision->what : std::string()));
     }
-    say("taught " + std::to_string(taught.frames) + " frames -> " + std::to_string(taught.map.size()) +
-        " key images");
+    say("taught " + std::to_string(taught.frames) + " frames -> " + std::to_string(taught.map.size()) + " key images");
     if (!spec.save_map.empty()) map::saveMap(taught.map, spec.save_map);
     navigator = std::make_unique<Navigator>(std::move(taught.map), nav_options);
   }
@@ -391,8 +395,8 @@ ProfileReport runProfile(const ProfileSpec& spec) {
   // control stage's settings tells whether the OS grants it here.
   if (config.pipeline.control.priority) {
     core::ThreadReport probe;
-    std::jthread t = core::startThread({"ln-rt-probe", config.pipeline.control.cpu, config.pipeline.control.priority},
-                                       [](std::stop_token) {}, &probe);
+    std::jthread t = core::startThread(
+        {"ln-rt-probe", config.pipeline.control.cpu, config.pipeline.control.priority}, [](std::stop_token) {}, &probe);
     t.join();
     report.realtime_granted = probe.realtime;
     report.realtime_note = probe.warning;
@@ -449,10 +453,12 @@ ProfileReport runProfile(const ProfileSpec& spec) {
   report.longest_miss_run = pipeline.longestMissRun();
   report.drops = pipeline.drops();
   report.skipped = pipeline.skipped();
-  report.stages.push_back(latencyProfile("acquire", world ? "capture stamp -> frame rendered and in hand (the "
-                                                            "simulated camera renders after stamping)"
-                                                          : "capture stamp -> frame decoded and in hand",
-                                         pipeline.stageLatency(Stage::acquire)));
+  report.stages.push_back(latencyProfile(
+      "acquire",
+      world ? "capture stamp -> frame rendered and in hand (the "
+              "simulated camera renders after stamping)"
+            : "capture stamp (the recording's schedule, replay start + recorded offset) -> frame decoded and in hand",
+      pipeline.stageLatency(Stage::acquire)));
   report.stages.push_back(latencyProfile("extract", "frame taken from the ring -> lines and LBD extracted",
                                          pipeline.stageLatency(Stage::extract)));
   report.stages.push_back(latencyProfile("match", "features extracted -> Navigator::feed done (match, switch, IBVS)",
@@ -462,15 +468,15 @@ ProfileReport runProfile(const ProfileSpec& spec) {
   report.end_to_end_pipeline = latencyProfile(
       "end_to_end_pipeline", "capture stamp -> Robot::command() returned (RepeatPipeline's own end point)",
       pipeline.endToEnd());
-  report.period = latencyProfile("period", "between consecutive frames at acquisition (nominal 1/fps)",
-                                 pipeline.periodJitter());
+  report.period =
+      latencyProfile("period", "between consecutive frames at acquisition (nominal 1/fps)", pipeline.periodJitter());
 
   report.capture_interval = timed_camera.intervals(report.fps);
 
   const std::vector<CommandCall>& calls = robot.finish();
   if (const sim::WireLog* log = bench->wire(); log != nullptr && log->overflowed() == 0) {
-    const WirePairing w = pairWithWire(calls, *log, bench->model(), bench_options.arcos.use_vel2,
-                                       config.pipeline.deadline_s);
+    const WirePairing w =
+        pairWithWire(calls, *log, bench->model(), bench_options.arcos.use_vel2, config.pipeline.deadline_s);
     report.wire_measured = w.end_to_end.p.count > 0;
     report.wire_unpaired = w.unpaired;
     report.wire_deadline_misses = w.late;

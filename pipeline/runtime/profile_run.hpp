@@ -31,11 +31,11 @@ struct ProfileSpec {
   std::string map;                 // load this map instead of teaching one
   std::string save_map;            // save the taught map here
   double seconds = 60.0;
-  double fps = 30.0;               // simulated camera rate (world mode)
+  double fps = 30.0;  // simulated camera rate (world mode)
   double teach_fps = 6.0;
-  std::optional<double> lambda;    // IBVS gain; default sim_loop::repeatNavigatorOptions()
-  std::optional<int> stress;       // busy threads at normal priority; 0 = one per core
-  bool release_latches = true;     // release a latched stop and go on, counting it
+  std::optional<double> lambda;  // IBVS gain; default sim_loop::repeatNavigatorOptions()
+  std::optional<int> stress;     // busy threads at normal priority; 0 = one per core
+  bool release_latches = true;   // release a latched stop and go on, counting it
   core::DaemonConfig config = defaultProfileConfig();
   std::function<void(const std::string&)> progress;  // one-line progress messages
 

@@ -2,7 +2,6 @@
 // bench (pipeline/runtime/profile_run.hpp): per-stage and end-to-end latency percentiles,
 // period jitter, deadline misses, drops; as text, JSON (--json) and a PNG histogram (--png).
 #include <CLI/CLI.hpp>
-
 #include <cstdio>
 #include <exception>
 #include <optional>
@@ -67,11 +66,13 @@ void register_profile(CLI::App& app) {
   cmd->add_option("--config", a.config,
                   "daemon config giving the pipeline's threads, priorities and deadline (default: conf/linenavd.yaml's "
                   "layout)");
-  cmd->add_option("--stress", a.stress, "load the CPUs with N busy threads at normal priority (0 or no N: one per core)")
+  cmd->add_option("--stress", a.stress,
+                  "load the CPUs with N busy threads at normal priority (0 or no N: one per core)")
       ->expected(0, 1)
       ->default_str("0")
       ->check(CLI::NonNegativeNumber);
-  cmd->add_flag("--no-release", a.no_release, "end the profile at the first latched emergency stop instead of releasing it");
+  cmd->add_flag("--no-release", a.no_release,
+                "end the profile at the first latched emergency stop instead of releasing it");
   cmd->add_flag("--json", a.json, "print the report as one JSON object");
   cmd->add_option("--png", a.png, "write the latency histograms to this PNG");
   cmd->callback([] {

@@ -34,8 +34,8 @@ namespace linenav::sim {
 
 // One write of a motion command packet (VEL, RVEL or VEL2) as the driver made it.
 struct WireWrite {
-  core::Timestamp start{};  // write() called
-  core::Timestamp end{};    // write() returned: the bytes are in the line's output queue
+  core::Timestamp start{};   // write() called
+  core::Timestamp end{};     // write() returned: the bytes are in the line's output queue
   std::uint8_t command = 0;  // pioneer::command::kVel, kRVel or kVel2
   std::int16_t value = 0;    // the packet's integer argument
   bool ok = false;           // the write succeeded
