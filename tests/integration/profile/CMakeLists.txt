@@ -6,3 +6,9 @@ add_test(NAME integration.profile.room_json
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_profile_json.cmake)
 set_tests_properties(integration.profile.room_json PROPERTIES LABELS integration TIMEOUT 600
                      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+
+# The simulated bench the profile runs on: the wire tap logs what the real driver writes to
+# the simulated Pioneer, with times the simulated robot's side confirms.
+linenav_add_gtest(NAME profile_sim_bench_tests LABELS integration
+  SOURCES sim_bench_test.cpp
+  DEPS linenav::sim_bench)
