@@ -16,8 +16,9 @@
 //   it must read anyway and never pulls the producer's index line away from it. This
 //   matters when the consumer keeps up with the producer: with an index-polling consumer
 //   every push paid for the index line and the slot line moving between the cores; now only
-//   the slot line moves (tests/bench/ring, interleaved on 2 cores: 1.3x to 2.3x
-//   boost::lockfree::spsc_queue's throughput, where the index-polling ring had 0.33x).
+//   the slot line moves (tests/bench/ring, interleaved on 2 cores: 1.3x to 4.6x
+//   boost::lockfree::spsc_queue's throughput, where the index-polling ring had 0.33x;
+//   boost's own figure swings from run to run with whether its queue settles full or empty).
 //   popLatest still reads tail_, which is published after the sequence, to learn how far
 //   it may skip.
 // - The slots are cache-line aligned with a line of padding either side, so no other heap
