@@ -2,6 +2,7 @@
 # from the simulated Pioneer's true pose, and the simulated Pioneer answers ARCOS on a pty,
 # so the real ARCOS driver runs (a hardware-in-the-loop bench on one machine).
 #   linenavd --config conf/linenavd-sim.yaml
+#   linenavctl --socket /tmp/linenavd-sim.sock teach /tmp/rec   (drives the world's path)
 #   linenavctl --socket /tmp/linenavd-sim.sock repeat MAP
 camera:
   uri: "sim:corridor"
@@ -18,6 +19,10 @@ pipeline:
     watchdog: {cpu: 1}
 status:
   socket: /tmp/linenavd-sim.sock
+state:
+  dir: /tmp/linenavd-sim-state
+teach:
+  driver: path
 log:
   sink: console
   async: false

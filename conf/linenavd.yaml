@@ -62,6 +62,14 @@ pipeline:
 status:
   socket: /run/linenav/linenavd.sock  # Unix socket for linenavctl (JSON lines)
 
+state:
+  dir: /var/lib/linenav             # a latched e-stop is kept here (estop.json) across restarts;
+                                    # empty = not kept
+
+teach:
+  driver: gamepad                   # gamepad | path (scripted: follows the simulated world's path)
+  record_hz: 10                     # frames written per second while teaching, <= camera.fps
+
 log:
   level: info                       # trace debug info warn error critical off
   sink: auto                        # auto (journal under systemd, else console) | console | journal

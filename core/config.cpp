@@ -107,6 +107,18 @@ DaemonConfig readConfig(YamlReader& root) {
     r.finish();
   }
   {
+    YamlReader r = root.section("state");
+    r.get("dir", c.state.dir);
+    r.finish();
+  }
+  {
+    YamlReader r = root.section("teach");
+    r.get("driver", c.teach.driver, oneOf({"gamepad", "path"}));
+    r.get("record_hz", c.teach.record_hz, greaterThan(0.0));
+    if (c.teach.record_hz > c.camera.fps) r.fail("record_hz", "must not exceed camera.fps");
+    r.finish();
+  }
+  {
     YamlReader r = root.section("log");
     r.get("level", c.log.level, oneOf({"trace", "debug", "info", "warn", "error", "critical", "off"}));
     r.get("sink", c.log.sink, oneOf({"auto", "console", "journal"}));

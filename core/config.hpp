@@ -81,6 +81,17 @@ struct StatusConfig {
   std::string socket = "/run/linenav/linenavd.sock";
 };
 
+// Where the daemon keeps state that must survive a restart (the latched emergency stop).
+struct StateConfig {
+  std::string dir = "/var/lib/linenav";  // empty = nothing persists
+};
+
+// Teach mode: who drives and how often a frame is recorded.
+struct TeachConfig {
+  std::string driver = "gamepad";  // gamepad | path (the simulated world's path, scripted)
+  double record_hz = 10.0;         // frames written per second, <= camera.fps
+};
+
 struct LogConfig {
   std::string level = "info";   // trace debug info warn error critical off
   std::string sink = "auto";    // auto | console | journal
@@ -98,6 +109,8 @@ struct DaemonConfig {
   ControlConfig control;
   PipelineConfig pipeline;
   StatusConfig status;
+  StateConfig state;
+  TeachConfig teach;
   LogConfig log;
 };
 

@@ -3,6 +3,9 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <chrono>
 #include <cstdio>
 #include <ctime>
@@ -53,7 +56,28 @@ std::string framePath(const std::string& dir, std::int64_t frame) {
   return (fs::path(dir) / "frames" / name).string();
 }
 
-RecordingWriter::RecordingWriter(std::string dir) : dir_(std::move(dir)) {
+namespace {
+
+void syncFd(int fd, const std::string& what) {
+  if (fd >= 0 && ::fsync(fd) != 0) throw RecordingError(what + ": fsync failed");
+}
+
+void syncPath(const std::string& path, int flags) {
+  const int fd = ::open(path.c_str(), flags | O_CLOEXEC);
+  if (fd < 0) throw RecordingError(path + ": cannot open to fsync");
+  const int r = ::fsync(fd);
+  ::close(fd);
+  if (r != 0) throw RecordingError(path + ": fsync failed");
+}
+
+}  // namespace
+
+RecordingWriter::~RecordingWriter() {
+  if (index_fd_ >= 0) ::close(index_fd_);
+  if (frames_fd_ >= 0) ::close(frames_fd_);
+}
+
+RecordingWriter::RecordingWriter(std::string dir, bool durable) : dir_(std::move(dir)), durable_(durable) {
   if (fs::exists(fs::path(dir_) / "recording.yaml") || fs::exists(fs::path(dir_) / "index.csv")) {
     throw RecordingError(dir_ + ": already holds a recording; choose another directory");
   }
@@ -63,13 +87,32 @@ RecordingWriter::RecordingWriter(std::string dir) : dir_(std::move(dir)) {
   index_.open(fs::path(dir_) / "index.csv");
   if (!index_) throw RecordingError(dir_ + "/index.csv: cannot create");
   index_ << kHeader << '\n';
+  if (durable_) {
+    index_.flush();
+    index_fd_ = ::open((fs::path(dir_) / "index.csv").c_str(), O_RDONLY | O_CLOEXEC);
+    frames_fd_ = ::open((fs::path(dir_) / "frames").c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (index_fd_ < 0 || frames_fd_ < 0) throw RecordingError(dir_ + ": cannot open for fsync");
+    syncFd(index_fd_, dir_ + "/index.csv");
+    syncPath(dir_, O_RDONLY | O_DIRECTORY);
+  }
 }
 
 void RecordingWriter::write(const cv::Mat& image, RecordingRow row) {
   if (finished_) throw RecordingError(dir_ + ": recording already finished");
   row.frame = next_;
   const std::string path = framePath(dir_, row.frame);
-  if (!cv::imwrite(path, image, {cv::IMWRITE_PNG_COMPRESSION, 3})) throw RecordingError(path + ": cannot write frame");
+  if (durable_) {
+    // The frame is whole on disk under its final name before its row exists.
+    const std::string tmp = path + ".tmp.png";
+    if (!cv::imwrite(tmp, image, {cv::IMWRITE_PNG_COMPRESSION, 3})) throw RecordingError(tmp + ": cannot write frame");
+    syncPath(tmp, O_RDONLY);
+    std::error_code ec;
+    fs::rename(tmp, path, ec);
+    if (ec) throw RecordingError(path + ": cannot rename into place: " + ec.message());
+    syncFd(frames_fd_, dir_ + "/frames");
+  } else if (!cv::imwrite(path, image, {cv::IMWRITE_PNG_COMPRESSION, 3})) {
+    throw RecordingError(path + ": cannot write frame");
+  }
   index_ << row.frame << ',' << row.capture_ns << ',' << num(row.odometry.x) << ',' << num(row.odometry.y) << ','
          << num(row.odometry.theta) << ',' << num(row.v) << ',' << num(row.omega) << ',';
   if (row.ground_truth) {
@@ -78,6 +121,10 @@ void RecordingWriter::write(const cv::Mat& image, RecordingRow row) {
     index_ << ",,";
   }
   index_ << '\n';
+  if (durable_) {
+    index_.flush();
+    syncFd(index_fd_, dir_ + "/index.csv");
+  }
   if (!index_) throw RecordingError(dir_ + "/index.csv: write failed");
   ++next_;
 }
@@ -87,7 +134,13 @@ void RecordingWriter::finish(RecordingMeta meta) {
   index_.flush();
   index_.close();
   if (!index_) throw RecordingError(dir_ + "/index.csv: write failed");
+  if (durable_) syncFd(index_fd_, dir_ + "/index.csv");
   meta.frames = next_;
+  writeRecordingYaml(dir_, std::move(meta));
+  finished_ = true;
+}
+
+void writeRecordingYaml(const std::string& dir, RecordingMeta meta) {
   if (meta.date.empty()) meta.date = isoNow();
   YAML::Emitter y;
   y << YAML::BeginMap;
@@ -113,17 +166,18 @@ void RecordingWriter::finish(RecordingMeta meta) {
     << meta.camera_height << YAML::Key << "delta" << YAML::Value << meta.camera_delta << YAML::Key << "tilt"
     << YAML::Value << meta.camera_tilt << YAML::EndMap;
   y << YAML::EndMap;
-  const fs::path tmp = fs::path(dir_) / "recording.yaml.tmp";
+  const fs::path tmp = fs::path(dir) / "recording.yaml.tmp";
   {
     std::ofstream out(tmp);
     out << "# linenav recording metadata, written when the recording finished\n" << y.c_str() << '\n';
     out.flush();
     if (!out) throw RecordingError(tmp.string() + ": write failed");
   }
+  syncPath(tmp.string(), O_RDONLY);
   std::error_code ec;
-  fs::rename(tmp, fs::path(dir_) / "recording.yaml", ec);
-  if (ec) throw RecordingError(dir_ + "/recording.yaml: cannot rename into place: " + ec.message());
-  finished_ = true;
+  fs::rename(tmp, fs::path(dir) / "recording.yaml", ec);
+  if (ec) throw RecordingError(dir + "/recording.yaml: cannot rename into place: " + ec.message());
+  syncPath(dir, O_RDONLY | O_DIRECTORY);
 }
 
 RecordingReader::RecordingReader(std::string dir) : dir_(std::move(dir)) {

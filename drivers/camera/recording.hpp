@@ -60,7 +60,11 @@ struct RecordingRow {
 class RecordingWriter {
  public:
   // Creates DIR (and DIR/frames); refuses a directory that already holds a recording.
-  explicit RecordingWriter(std::string dir);
+  // Durable: each frame is written to a temporary file, fsynced and renamed into place
+  // before its index row is appended and fsynced, so after a crash every row in index.csv
+  // has its frame on disk and at most the last row is torn (see the teach recorder).
+  explicit RecordingWriter(std::string dir, bool durable = false);
+  ~RecordingWriter();
   RecordingWriter(const RecordingWriter&) = delete;
   RecordingWriter& operator=(const RecordingWriter&) = delete;
 
@@ -77,7 +81,15 @@ class RecordingWriter {
   std::ofstream index_;
   std::int64_t next_ = 0;
   bool finished_ = false;
+  bool durable_ = false;
+  int index_fd_ = -1;   // durable: fsync handle on index.csv
+  int frames_fd_ = -1;  // durable: fsync handle on frames/
 };
+
+// Writes DIR/recording.yaml for `meta` (date filled when empty) through a temporary file
+// that is fsynced and renamed into place: what finish() does, also used to complete a
+// recovered recording.
+void writeRecordingYaml(const std::string& dir, RecordingMeta meta);
 
 class RecordingReader {
  public:

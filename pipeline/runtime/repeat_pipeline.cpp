@@ -173,7 +173,8 @@ void RepeatPipeline::matchLoop(std::stop_token stop) {
     localization_lost_.store(d.state == NavState::lost, std::memory_order_release);
     nav_.store(NavPublished{d.I_P, d.I_N, d.I_NN, d.counts.n_a_N, d.counts.n_a_N_NN, d.state, step.command.v,
                             step.command.omega});
-    (void)commands_ring_.tryPush(CommandItem{step.command, item.capture, done, d.state == NavState::end_of_map});
+    (void)commands_ring_.tryPush(
+        CommandItem{step.command, item.capture, done, d.state == NavState::end_of_map, d.state == NavState::navigating});
   }
 }
 
@@ -191,6 +192,10 @@ void RepeatPipeline::controlLoop(std::stop_token stop) {
     const control::GateOutput out = gate_.admit(c.command, deadline, core::now());
     if (out.verdict == control::GateVerdict::refused_late) {
       misses_.fetch_add(1, std::memory_order_relaxed);
+      // A late stop while the navigator is not driving (initial localization over every key
+      // image can take longer than a deadline) is counted but does not build towards the
+      // latch: the robot stands still either way.
+      if (!c.moving) continue;
       ++run;
       consecutive_misses_.store(run, std::memory_order_release);
       longest_miss_run_.store(std::max(run, longest_miss_run_.load(std::memory_order_relaxed)),
@@ -215,6 +220,7 @@ void RepeatPipeline::watchdogLoop(std::stop_token stop) {
   params.stall = core::fromSeconds(config_.pipeline.stall_s);
   params.camera_lost_after = core::fromSeconds(config_.camera.lost_after_s);
   params.max_consecutive_misses = config_.pipeline.max_consecutive_misses;
+  params.hold_lead = core::fromSeconds(2.0 / config_.pipeline.watchdog_hz + 0.010);
   core::PeriodicTimer timer(core::fromSeconds(1.0 / config_.pipeline.watchdog_hz));
   bool holding = false;
   while (!stop.stop_requested()) {

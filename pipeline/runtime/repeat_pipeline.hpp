@@ -107,7 +107,8 @@ class RepeatPipeline {
     core::VelocityCommand command;
     core::Timestamp capture{};
     core::Timestamp matched{};
-    bool stop = false;  // the navigator asks for a stop (end of map)
+    bool stop = false;    // the navigator asks for a stop (end of map)
+    bool moving = false;  // the navigator is driving (navigating), not standing still
   };
 
   void acquireLoop(std::stop_token stop);

@@ -34,6 +34,7 @@ nlohmann::json toJson(const StatusSnapshot& s) {
       {"mode", s.mode},
       {"map", s.map},
       {"recording", s.recording},
+      {"last_event", s.last_event},
       {"nav_state", s.nav_state},
       {"key_images", s.key_images},
       {"key_P", s.key_P},
@@ -76,6 +77,7 @@ StatusSnapshot fromJson(const nlohmann::json& j) {
   s.mode = j.value("mode", "");
   s.map = j.value("map", "");
   s.recording = j.value("recording", "");
+  s.last_event = j.value("last_event", "");
   s.nav_state = j.value("nav_state", "");
   s.key_images = j.value("key_images", 0);
   s.key_P = j.value("key_P", -1);
@@ -139,6 +141,7 @@ std::string toText(const StatusSnapshot& s) {
   line("Mode", s.mode);
   if (!s.map.empty()) line("Map", s.map);
   if (!s.recording.empty()) line("Recording", s.recording);
+  if (!s.last_event.empty()) line("Last event", s.last_event);
   line("Navigation", s.nav_state.empty() ? "-" : s.nav_state);
   line("Key images", std::to_string(s.key_images) + " (P " + std::to_string(s.key_P) + ", N " +
                          std::to_string(s.key_N) + ", NN " + std::to_string(s.key_NN) + ")");

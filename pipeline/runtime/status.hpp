@@ -39,6 +39,7 @@ struct StatusSnapshot {
   std::string mode = "idle";  // idle | teach | repeat
   std::string map;            // map directory in repeat mode
   std::string recording;      // recording directory in teach mode
+  std::string last_event;     // the last mode change not asked for, e.g. "repeat ended: end of map"
   std::string nav_state;      // e.g. localizing, tracking, end_of_map, lost
   int key_images = 0;
   int key_P = -1;

@@ -73,7 +73,7 @@ WatchdogVerdict judge(const WatchdogParams& params, const WatchdogInputs& in, co
   if (in.moving_mode && in.localization_lost) {
     latch(FaultReason::localization_lost, "localization lost");
   }
-  if (in.moving_mode && now - in.last_command_capture > params.deadline) {
+  if (in.moving_mode && now - in.last_command_capture > params.deadline - params.hold_lead) {
     v.hold = true;
   }
   if (v.latch != FaultReason::none) v.hold = true;

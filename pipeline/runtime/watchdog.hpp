@@ -13,7 +13,7 @@
 //   no camera frame for camera_lost_after -> latch camera_lost
 //   consecutive deadline misses >= max    -> latch deadline_missed
 //   localization lost (moving modes)      -> latch localization_lost
-//   no fresh command within the deadline while moving -> hold (no latch)
+//   no fresh command within the deadline (less hold_lead) while moving -> hold (no latch)
 #pragma once
 
 #include <array>
@@ -47,6 +47,10 @@ struct WatchdogParams {
   core::Duration stall = core::fromSeconds(0.5);
   core::Duration camera_lost_after = core::fromSeconds(1.0);
   int max_consecutive_misses = 3;
+  // The hold is ordered this long before the deadline passes, so that the zero velocity is
+  // on the wire by the deadline: it covers the watchdog's period, the driver's send cycle
+  // and scheduling delays (the pipeline uses two watchdog periods + 10 ms).
+  core::Duration hold_lead = core::Duration::zero();
 };
 
 struct WatchdogInputs {

@@ -15,6 +15,8 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <deque>
+#include <mutex>
 #include <random>
 #include <stdexcept>
 
@@ -54,6 +56,9 @@ struct SimulatedPioneer::Impl {
   core::VelocityCommand target;  // what VEL/RVEL/VEL2 asked for (kept while motors are off)
   std::mt19937 rng;
 
+  mutable std::mutex log_mutex;  // guards log only; the server appends, tests read
+  std::deque<ReceivedCommand> log;
+
   struct Pending {
     pio::Frame frame;
     core::Timestamp due{};
@@ -69,6 +74,11 @@ struct SimulatedPioneer::Impl {
 
   int fd() const noexcept { return pty ? master : client; }
 };
+
+std::vector<ReceivedCommand> SimulatedPioneer::receivedCommands() const {
+  const std::lock_guard<std::mutex> lock(impl_->log_mutex);
+  return {impl_->log.begin(), impl_->log.end()};
+}
 
 SimulatedPioneer::SimulatedPioneer(SimPioneerOptions options)
     : impl_(std::make_unique<Impl>(options)), options_(std::move(options)) {}
@@ -301,6 +311,9 @@ struct Server {
       case pio::command::kSonar: s.sonar_on = value != 0; break;
       default: ++tr.ignored_commands; break;
     }
+    const std::lock_guard<std::mutex> lock(s.log_mutex);
+    if (s.log.size() >= SimulatedPioneer::kCommandLog) s.log.pop_front();
+    s.log.push_back({t, c->id, value, s.target, tr.motors_enabled});
   }
 
   pio::Frame makeSip() {

@@ -17,6 +17,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "linenav/core/clock.hpp"
 #include "linenav/core/types.hpp"
@@ -68,8 +69,21 @@ struct SimTruth {
   std::uint64_t bytes_corrupted = 0;
 };
 
+// One command as the controller received it, for measuring the host's reaction time on
+// the robot's side (e.g. fault to zero velocity or E_STOP).
+struct ReceivedCommand {
+  core::Timestamp time{};          // when its bytes were read
+  std::uint8_t id = 0;             // ARCOS command number (pioneer::command::k...)
+  int value = 0;                   // its argument, 0 when it has none
+  core::VelocityCommand target;    // the setpoint after it
+  bool motors_enabled = false;     // after it
+};
+
 class SimulatedPioneer {
  public:
+  // How many received commands receivedCommands() keeps (the newest).
+  static constexpr std::size_t kCommandLog = 8192;
+
   // A pty pair; the host opens slavePath() (or `link`, a symlink to it, when non-empty).
   [[nodiscard]] static std::unique_ptr<SimulatedPioneer> onPty(const std::string& link, SimPioneerOptions options = {});
   // A TCP listener on host:port (port 0: any free port, see port()). One client at a time.
@@ -84,6 +98,10 @@ class SimulatedPioneer {
   [[nodiscard]] const std::string& slavePath() const noexcept { return slave_path_; }
   [[nodiscard]] int port() const noexcept { return port_; }
   [[nodiscard]] SimTruth truth() const noexcept { return truth_.load(); }
+
+  // The latest commands received in an open session, oldest first (any thread; it takes a
+  // lock the server thread holds only to append).
+  [[nodiscard]] std::vector<ReceivedCommand> receivedCommands() const;
 
   // Fault injection, callable from any thread.
   void setByteDropProbability(double p) noexcept;

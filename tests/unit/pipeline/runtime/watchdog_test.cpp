@@ -48,6 +48,13 @@ TEST(Watchdog, NoFreshCommandWithinTheDeadlineHoldsWithoutLatching) {
   EXPECT_EQ(idle.latch, FaultReason::none);
 }
 
+TEST(Watchdog, HoldIsOrderedHoldLeadBeforeTheDeadlineSoTheStopIsOnTheWireByIt) {
+  Fixture f;
+  f.params.hold_lead = 30ms;
+  EXPECT_FALSE(judge(f.params, f.in, f.t0 + 136ms).hold);
+  EXPECT_TRUE(judge(f.params, f.in, f.t0 + 137ms).hold);
+}
+
 TEST(Watchdog, StalledStageLatchesAndIsUnhealthy) {
   Fixture f;
   f.in.heartbeat[static_cast<std::size_t>(Stage::match)] = f.t0 - 520ms;

@@ -1,0 +1,171 @@
+// Fault injection on the bench (issue #7, "Done when"): the threaded daemon repeats the
+// room's taught path; while the robot drives, one fault is injected and the time from the
+// fault to zero velocity or E_STOP is measured on the simulated robot's side (the receive
+// times of the commands it got), then the latched reason is read from the status JSON.
+// Bound: one deadline (pipeline.deadline_s, 167 ms) + 20 ms.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+
+#include "bench.hpp"
+#include "linenav/drivers/camera/recording.hpp"
+
+namespace linenav::bench {
+namespace {
+
+using namespace std::chrono_literals;
+
+constexpr double kMarginMs = 20.0;
+
+// A bench with the daemon repeating the room map and the robot driving at speed.
+std::unique_ptr<Bench> drivingBench(const std::string& name) {
+  const TaughtMap& m = taughtMap("room");
+  auto b = std::make_unique<Bench>(name);
+  b->daemon->startRepeat(m.dir);
+  const bool moving = waitFor(
+      [&] {
+        const nlohmann::json s = b->statusJson();
+        return s.at("nav_state") == "navigating" && b->sim().truth().velocity.v > 0.1;
+      },
+      20s);
+  EXPECT_TRUE(moving) << "the robot never drove: " << b->statusJson().dump();
+  std::this_thread::sleep_for(300ms);  // steady state
+  return b;
+}
+
+void report(const std::string& fault, const std::optional<WireStop>& stop, const std::string& reason) {
+  std::printf("[hil] %-22s -> %-13s on the wire after %6.1f ms; latched reason: %s\n", fault.c_str(),
+              stop ? stop->what.c_str() : "nothing", stop ? stop->ms : -1.0, reason.c_str());
+  ::testing::Test::RecordProperty(fault + "_ms", stop ? std::to_string(stop->ms) : "none");
+}
+
+std::string latchedReason(Bench& b, core::Duration wait) {
+  std::string reason = "none";
+  (void)waitFor(
+      [&] {
+        const nlohmann::json s = b.statusJson();
+        if (!s.at("estop").get<bool>()) return false;
+        reason = s.at("estop_reason").get<std::string>();
+        return true;
+      },
+      wait);
+  return reason;
+}
+
+TEST(DaemonFaults, StageStalling500msStopsTheRobotWithinTheDeadlineAndLatchesStageStall) {
+  auto b = drivingBench("stall");
+  const core::Timestamp t0 = core::now();
+  b->daemon->injectStall(500ms);
+  const auto stop = firstStopAfter(b->sim(), t0, 2s);
+  const std::string reason = latchedReason(*b, 2s);
+  report("stage stall 500 ms", stop, reason);
+  ASSERT_TRUE(stop.has_value());
+  EXPECT_LE(stop->ms, b->deadlineMs() + kMarginMs);
+  EXPECT_EQ(reason, "stage_stall");
+}
+
+TEST(DaemonFaults, CameraThatStopsDeliveringStopsTheRobotAndLatchesCameraLost) {
+  auto b = drivingBench("camera");
+  const core::Timestamp t0 = core::now();
+  b->camera->setMode(FaultyCamera::Mode::silent);
+  const auto stop = firstStopAfter(b->sim(), t0, 2s);
+  const std::string reason = latchedReason(*b, 3s);
+  report("camera silent", stop, reason);
+  ASSERT_TRUE(stop.has_value());
+  EXPECT_LE(stop->ms, b->deadlineMs() + kMarginMs);
+  EXPECT_EQ(reason, "camera_lost");
+}
+
+TEST(DaemonFaults, RobotLinkDropStopsTheRobotAndLatchesRobotLinkLost) {
+  auto b = drivingBench("link");
+  const core::Timestamp t0 = core::now();
+  b->sim().setByteDropProbability(1.0);  // nothing from the robot reaches the host any more
+  const auto stop = firstStopAfter(b->sim(), t0, 2s);
+  const std::string reason = latchedReason(*b, 2s);
+  report("robot link drop", stop, reason);
+  ASSERT_TRUE(stop.has_value());
+  EXPECT_LE(stop->ms, b->deadlineMs() + kMarginMs);
+  EXPECT_EQ(reason, "robot_link_lost");
+}
+
+TEST(DaemonFaults, BlankSceneLosesLocalizationStopsTheRobotAndLatchesLocalizationLost) {
+  auto b = drivingBench("lost");
+  const core::Timestamp t0 = core::now();
+  b->camera->setMode(FaultyCamera::Mode::blank);
+  const auto stop = firstStopAfter(b->sim(), t0, 2s);
+  const std::string reason = latchedReason(*b, 2s);
+  report("localization loss", stop, reason);
+  ASSERT_TRUE(stop.has_value());
+  EXPECT_LE(stop->ms, b->deadlineMs() + kMarginMs);
+  EXPECT_EQ(reason, "localization_lost");
+}
+
+TEST(DaemonFaults, LinenavctlEstopThroughTheSocketSendsEstopAndLatchesOperatorRequest) {
+  auto b = drivingBench("estop");
+  const std::string ctl = std::string(LINENAVCTL) + " --socket " + b->config.status.socket;
+  const core::Timestamp t0 = core::now();  // before the client process even starts
+  ASSERT_EQ(std::system((ctl + " estop > /dev/null").c_str()), 0);
+  const auto stop = firstStopAfter(b->sim(), t0, 2s);
+  // The reason as `linenavctl status --json` prints it.
+  const std::string out = (b->dir / "status.json").string();
+  ASSERT_EQ(std::system((ctl + " status --json > " + out).c_str()), 0);
+  std::ifstream in(out);
+  const nlohmann::json s = nlohmann::json::parse(in);
+  const std::string reason = s.at("estop").get<bool>() ? s.at("estop_reason").get<std::string>() : "none";
+  report("linenavctl estop", stop, reason);
+  ASSERT_TRUE(stop.has_value());
+  EXPECT_EQ(stop->what, "E_STOP");
+  EXPECT_LE(stop->ms, b->deadlineMs() + kMarginMs);
+  EXPECT_EQ(reason, "operator_request");
+  EXPECT_LT(b->sim().truth().velocity.v, 1e-9) << "E_STOP halts the wheels at once";
+}
+
+TEST(DaemonLatch, EstopSurvivesARestartAndOnlyReleaseClearsIt) {
+  const fs::path state = tempDir("latch-state");
+  {
+    Bench b("latch1", {}, state);
+    b.daemon->estop("test: operator pressed e-stop");
+    EXPECT_TRUE(fs::exists(state / "estop.json"));
+  }
+  Bench b("latch2", {}, state);
+  const nlohmann::json s = b.statusJson();
+  EXPECT_TRUE(s.at("estop").get<bool>());
+  EXPECT_EQ(s.at("estop_reason"), "operator_request");
+  EXPECT_NE(s.at("estop_detail").get<std::string>().find("before the daemon started"), std::string::npos);
+  // A latched daemon starts no mode, and the robot's motors stay off.
+  const nlohmann::json refused = b.daemon->handle({{"cmd", "teach"}, {"dir", (b.dir / "rec").string()}});
+  EXPECT_FALSE(refused.at("ok").get<bool>());
+  EXPECT_NE(refused.at("error").get<std::string>().find("emergency stop latched"), std::string::npos);
+  EXPECT_TRUE(waitFor([&] { return !b.sim().truth().motors_enabled; }, 1s));
+  b.daemon->release();
+  EXPECT_FALSE(fs::exists(state / "estop.json"));
+  EXPECT_FALSE(b.statusJson().at("estop").get<bool>());
+  fs::remove_all(state);
+}
+
+TEST(DaemonTeach, LinenavctlTeachRecordsTheScriptedDriveAndIdleFinishesTheRecording) {
+  Bench b("teach");
+  const std::string ctl = std::string(LINENAVCTL) + " --socket " + b.config.status.socket;
+  const fs::path rec = b.dir / "rec";
+  ASSERT_EQ(std::system((ctl + " teach " + rec.string() + " > /dev/null").c_str()), 0);
+  EXPECT_EQ(b.statusJson().at("mode"), "teach");
+  EXPECT_TRUE(fs::exists(rec / pipeline::kPartialHeader));
+  std::this_thread::sleep_for(3s);
+  const double moved = b.sim().truth().pose.x - sim::Path(sim::loadWorld(sim::findWorld("room")).path.waypoints).start().x;
+  ASSERT_EQ(std::system((ctl + " idle > /dev/null").c_str()), 0);
+  EXPECT_EQ(b.statusJson().at("mode"), "idle");
+  const camera::RecordingReader r(rec.string());
+  std::printf("[hil] teach: %zu frames in 3 s at teach.record_hz = %.0f, robot drove %.2f m\n", r.size(),
+              b.config.teach.record_hz, moved);
+  EXPECT_GE(r.size(), 25U);  // 10 Hz for 3 s
+  EXPECT_LE(r.size(), 32U);
+  EXPECT_GT(moved, 0.3) << "the scripted driver drove the robot along the path";
+  ASSERT_TRUE(r.rows().back().ground_truth.has_value());
+  EXPECT_GT(r.rows().back().odometry.x, 0.3) << "odometry from the robot's SIPs";
+  EXPECT_FALSE(fs::exists(rec / pipeline::kPartialHeader));
+}
+
+}  // namespace
+}  // namespace linenav::bench

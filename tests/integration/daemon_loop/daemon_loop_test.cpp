@@ -1,0 +1,108 @@
+// The threaded daemon closes the loop in the simulated world (issue #7, "Done when"): a map
+// taught offline, linenavd's Daemon repeating it from an offset start with the simulated
+// Pioneer over its pty (real ARCOS driver) and the simulated camera at 30 fps, in real
+// time. The robot's true pose is sampled at 50 Hz and compared with the taught trajectory,
+// as the offline loop of tests/integration/closed_loop_test.cpp does. The world is
+// LINENAV_WORLD; the bounds are LINENAV_MAX_DEVIATION_M (max lateral deviation after 3 m)
+// and LINENAV_CONVERGE_M (distance to first come within 5 cm).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include "../../hil/daemon/bench.hpp"
+
+namespace linenav::bench {
+namespace {
+
+using namespace std::chrono_literals;
+
+const std::string kWorld = LINENAV_WORLD;
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+TEST(DaemonLoop, RepeatsTheTaughtPathFromAnOffsetStartAndStopsAtTheEndOfTheMap) {
+  const TaughtMap& m = taughtMap(kWorld);
+  const sim::Scene scene = sim::buildScene(sim::loadWorld(sim::findWorld(kWorld)));
+  BenchOptions o;
+  o.world = kWorld;
+  o.lost_after_frames = 10;  // the config default, as offline
+  o.start = sim_loop::offsetStart(m.reference, 2.0, 0.25, 8.0 * kDeg);  // the offline test's start
+  Bench b("loop-" + kWorld, o);
+  b.daemon->startRepeat(m.dir);
+
+  const double time_limit_s = m.length_m / b.config.control.v_turn + 60.0;
+  double progress_t = 0.0;  // as offline: a run that gets nowhere for 20 s has failed
+  double progress_d = 0.0;
+  const core::Timestamp t0 = core::now();
+  double driven = 0.0;
+  double sum_abs = 0.0;
+  double sum_sq = 0.0;
+  double max_abs = 0.0;
+  int counted = 0;
+  std::optional<double> converge_m;
+  std::optional<sim::Collision> collision;
+  int zero_v_while_moving = 0;  // status v == 0 while the robot drives (the room-run oddity)
+  int moving_samples = 0;
+  core::Pose2 last = b.sim().truth().pose;
+  bool ended = false;
+  int samples = 0;
+  while (core::toSeconds(core::now() - t0) < time_limit_s) {
+    std::this_thread::sleep_for(20ms);
+    const sim::SimTruth t = b.sim().truth();
+    driven += std::hypot(t.pose.x - last.x, t.pose.y - last.y);
+    last = t.pose;
+    const double lateral = m.reference.project({t.pose.x, t.pose.y}).lateral;
+    if (!converge_m && std::abs(lateral) < 0.05) converge_m = driven;
+    if (driven >= 3.0) {
+      sum_abs += std::abs(lateral);
+      sum_sq += lateral * lateral;
+      max_abs = std::max(max_abs, std::abs(lateral));
+      ++counted;
+    }
+    if (!collision) collision = sim::checkCollision(scene, t.pose);
+    const double elapsed = core::toSeconds(core::now() - t0);
+    if (elapsed - progress_t > 20.0) {
+      if (driven - progress_d < 0.1) break;
+      progress_t = elapsed;
+      progress_d = driven;
+    }
+    if (++samples % 10 == 0) {
+      const pipeline::StatusSnapshot s = b.daemon->status();
+      if (s.mode == "repeat" && s.nav_state == "navigating" && t.velocity.v > 0.05) {
+        ++moving_samples;
+        if (std::abs(s.v) < 1e-3) ++zero_v_while_moving;
+      }
+      if (s.mode == "idle") {
+        ended = s.last_event == "repeat ended: end of map";
+        break;
+      }
+      if (s.estop) break;
+    }
+  }
+  const pipeline::StatusSnapshot s = b.daemon->status();
+  const double remaining = m.reference.length() - m.reference.project({last.x, last.y}).along;
+  const double mean = counted > 0 ? sum_abs / counted : 0.0;
+  const double rms = counted > 0 ? std::sqrt(sum_sq / counted) : 0.0;
+  std::printf(
+      "[daemon-loop %s] %.1f s: ended %s (%s), estop %s | converge %s m | after 3 m: mean %.3f rms %.3f max %.3f m | "
+      "stopped %.2f m before the end | driven %.1f m | frames %llu, commands %llu, misses %llu, e2e p99 %.1f ms | "
+      "status v = 0 in %d of %d moving samples\n",
+      kWorld.c_str(), core::toSeconds(core::now() - t0), ended ? "at end of map" : "no", s.last_event.c_str(),
+      s.estop ? s.estop_reason.c_str() : "no", converge_m ? std::to_string(*converge_m).c_str() : "never", mean, rms,
+      max_abs, remaining, driven, static_cast<unsigned long long>(s.frames),
+      static_cast<unsigned long long>(s.commands_sent), static_cast<unsigned long long>(s.deadline_misses),
+      s.end_to_end.p99_s * 1000.0, zero_v_while_moving, moving_samples);
+  ::testing::Test::RecordProperty("max_m", std::to_string(max_abs));
+  EXPECT_TRUE(ended) << "the daemon did not stop at the end of the map";
+  EXPECT_FALSE(s.estop) << s.estop_reason << ": " << s.estop_detail;
+  EXPECT_FALSE(collision.has_value()) << "touched " << (collision ? collision->what : "");
+  EXPECT_LT(remaining, 1.5) << "stopped too early";
+  ASSERT_TRUE(converge_m.has_value()) << "never within 5 cm of the taught path";
+  EXPECT_LE(*converge_m, LINENAV_CONVERGE_M);
+  EXPECT_LE(max_abs, LINENAV_MAX_DEVIATION_M);
+  EXPECT_EQ(zero_v_while_moving, 0) << "status reported v = 0 while the robot drove";
+}
+
+}  // namespace
+}  // namespace linenav::bench
