@@ -164,6 +164,9 @@ void RepeatPipeline::matchLoop(std::stop_token stop) {
     if (const std::int64_t stall = stall_ns_.exchange(0); stall > 0) {
       core::sleepUntil(core::now() + core::Duration(stall));  // injected fault
     }
+    // A frame that went through initial localization (every key image) may take longer
+    // than a deadline; only frames tracked while already navigating count as driving.
+    const bool was_navigating = navigator_.state() == NavState::navigating;
     const NavStep& step = navigator_.feed(feature_slots_[item.slot], item.capture);
     while (!features_free_.tryPush(item.slot)) {
     }
@@ -174,7 +177,8 @@ void RepeatPipeline::matchLoop(std::stop_token stop) {
     nav_.store(NavPublished{d.I_P, d.I_N, d.I_NN, d.counts.n_a_N, d.counts.n_a_N_NN, d.state, step.command.v,
                             step.command.omega});
     (void)commands_ring_.tryPush(
-        CommandItem{step.command, item.capture, done, d.state == NavState::end_of_map, d.state == NavState::navigating});
+        CommandItem{step.command, item.capture, done, d.state == NavState::end_of_map,
+                    was_navigating && d.state == NavState::navigating});
   }
 }
 
@@ -192,9 +196,9 @@ void RepeatPipeline::controlLoop(std::stop_token stop) {
     const control::GateOutput out = gate_.admit(c.command, deadline, core::now());
     if (out.verdict == control::GateVerdict::refused_late) {
       misses_.fetch_add(1, std::memory_order_relaxed);
-      // A late stop while the navigator is not driving (initial localization over every key
-      // image can take longer than a deadline) is counted but does not build towards the
-      // latch: the robot stands still either way.
+      // A late command from a frame that was not tracked while driving (initial
+      // localization over every key image can take longer than a deadline) is counted but
+      // does not build towards the latch: the robot stood still while it was computed.
       if (!c.moving) continue;
       ++run;
       consecutive_misses_.store(run, std::memory_order_release);

@@ -108,7 +108,7 @@ class RepeatPipeline {
     core::Timestamp capture{};
     core::Timestamp matched{};
     bool stop = false;    // the navigator asks for a stop (end of map)
-    bool moving = false;  // the navigator is driving (navigating), not standing still
+    bool moving = false;  // tracked while navigating (not an initial localization frame)
   };
 
   void acquireLoop(std::stop_token stop);

@@ -18,3 +18,11 @@ set_tests_properties(LinenavdBadConfigMessage PROPERTIES LABELS system)
 add_test(NAME LinenavdAcceptsShippedConfigs
   COMMAND ${CMAKE_COMMAND} -E env $<TARGET_FILE:linenavd> --check --config ${PROJECT_SOURCE_DIR}/conf/linenavd-sim.yaml)
 set_tests_properties(LinenavdAcceptsShippedConfigs PROPERTIES LABELS system PASS_REGULAR_EXPRESSION "is valid")
+
+# A crash while teaching (SIGKILL of linenavd mid-recording): the recording is refused as
+# incomplete, `linenav record recover` keeps every frame written, and it reads back.
+add_test(NAME LinenavdTeachRecordingSurvivesACrash
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/teach_crash_test.sh $<TARGET_FILE:linenavd> $<TARGET_FILE:linenavctl>
+          $<TARGET_FILE:linenav>
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(LinenavdTeachRecordingSurvivesACrash PROPERTIES LABELS system TIMEOUT 60)
