@@ -86,6 +86,9 @@ struct BenchOptions {
   // Poor frames in a row that mean "lost": 3 (100 ms at 30 fps) so that a loss is acted on
   // within the deadline; the closed-loop runs keep the default 10 of the offline loop.
   int lost_after_frames = 3;
+  // The fault bench's tight robot link and stall timings (see Bench); false keeps the
+  // config defaults (SIPs every 100 ms, link timeout 0.5 s, stall 0.5 s).
+  bool tight_timing = true;
   std::string extra_yaml;  // appended to the bench config (sections not set above)
   std::optional<core::Pose2> start;  // of the simulated robot; default the path start
 };
@@ -104,19 +107,25 @@ struct Bench {
 
   explicit Bench(const std::string& name, const BenchOptions& o = {}, std::optional<fs::path> state_dir = {}) {
     dir = tempDir(name);
-    const std::string yaml = "camera: {uri: \"sim:" + o.world +
-                             "\", fps: 30, lost_after_s: 0.5}\n"
-                             "robot: {port: \"sim:\", command_period_s: 0.05, link_timeout_s: 0.12}\n"
-                             "navigation: {lost_after_frames: " + std::to_string(o.lost_after_frames) + "}\n"
-                             "control: {lambda: 1.5}\n"
-                             "pipeline: {lock_memory: false, stall_s: 0.35}\n"
-                             "status: {socket: \"" + (dir / "ctl.sock").string() + "\"}\n"
-                             "state: {dir: \"" + (state_dir ? *state_dir : dir / "state").string() + "\"}\n"
-                             "teach: {driver: path}\n"
-                             "log: {sink: console, async: false, level: warn}\n" + o.extra_yaml;
+    const std::string robot = o.tight_timing ? "robot: {port: \"sim:\", command_period_s: 0.05, link_timeout_s: 0.12}\n"
+                                             : "robot: {port: \"sim:\"}\n";
+    // The stages pinned and SCHED_FIFO as in the shipped conf/linenavd.yaml (where that is
+    // refused they run at normal priority with a warning).
+    const std::string threads =
+        "threads: {acquire: {cpu: 0, priority: 60}, extract: {cpu: 0, priority: 50}, match: {cpu: 1, priority: 50}, "
+        "control: {cpu: 1, priority: 70}, watchdog: {cpu: 1, priority: 80}}";
+    const std::string pipeline = "pipeline: {lock_memory: false, " +
+                                 std::string(o.tight_timing ? "stall_s: 0.35, " : "") + threads + "}\n";
+    const std::string yaml = "camera: {uri: \"sim:" + o.world + "\", fps: 30, lost_after_s: 0.5}\n" + robot +
+                             "navigation: {lost_after_frames: " + std::to_string(o.lost_after_frames) + "}\n" +
+                             "control: {lambda: 1.5}\n" + pipeline +
+                             "status: {socket: \"" + (dir / "ctl.sock").string() + "\"}\n" +
+                             "state: {dir: \"" + (state_dir ? *state_dir : dir / "state").string() + "\"}\n" +
+                             "teach: {driver: path}\n" + "log: {sink: console, async: false, level: warn}\n" +
+                             o.extra_yaml;
     config = core::parseConfig(yaml, name + ".yaml");
     sim::SimPioneerOptions so;
-    so.sip_period = std::chrono::milliseconds(50);
+    if (o.tight_timing) so.sip_period = std::chrono::milliseconds(50);
     pipeline::DaemonDevices devices = pipeline::openDevices(config, so, o.start);
     simulated = devices.simulated;
     auto faulty = std::make_unique<FaultyCamera>(std::move(devices.camera));

@@ -27,6 +27,7 @@ TEST(DaemonLoop, RepeatsTheTaughtPathFromAnOffsetStartAndStopsAtTheEndOfTheMap) 
   BenchOptions o;
   o.world = kWorld;
   o.lost_after_frames = 10;  // the config default, as offline
+  o.tight_timing = false;    // the config's robot link and stall timings
   o.start = sim_loop::offsetStart(m.reference, 2.0, 0.25, 8.0 * kDeg);  // the offline test's start
   Bench b("loop-" + kWorld, o);
   b.daemon->startRepeat(m.dir);
@@ -47,6 +48,7 @@ TEST(DaemonLoop, RepeatsTheTaughtPathFromAnOffsetStartAndStopsAtTheEndOfTheMap) 
   core::Pose2 last = b.sim().truth().pose;
   bool ended = false;
   int samples = 0;
+  pipeline::StatusSnapshot run;  // the last status while repeating (idle has no pipeline figures)
   while (core::toSeconds(core::now() - t0) < time_limit_s) {
     std::this_thread::sleep_for(20ms);
     const sim::SimTruth t = b.sim().truth();
@@ -69,6 +71,7 @@ TEST(DaemonLoop, RepeatsTheTaughtPathFromAnOffsetStartAndStopsAtTheEndOfTheMap) 
     }
     if (++samples % 10 == 0) {
       const pipeline::StatusSnapshot s = b.daemon->status();
+      if (s.mode == "repeat") run = s;
       if (s.mode == "repeat" && s.nav_state == "navigating" && t.velocity.v > 0.05) {
         ++moving_samples;
         if (std::abs(s.v) < 1e-3) ++zero_v_while_moving;
@@ -90,9 +93,9 @@ TEST(DaemonLoop, RepeatsTheTaughtPathFromAnOffsetStartAndStopsAtTheEndOfTheMap) 
       "status v = 0 in %d of %d moving samples\n",
       kWorld.c_str(), core::toSeconds(core::now() - t0), ended ? "at end of map" : "no", s.last_event.c_str(),
       s.estop ? s.estop_reason.c_str() : "no", converge_m ? std::to_string(*converge_m).c_str() : "never", mean, rms,
-      max_abs, remaining, driven, static_cast<unsigned long long>(s.frames),
-      static_cast<unsigned long long>(s.commands_sent), static_cast<unsigned long long>(s.deadline_misses),
-      s.end_to_end.p99_s * 1000.0, zero_v_while_moving, moving_samples);
+      max_abs, remaining, driven, static_cast<unsigned long long>(run.frames),
+      static_cast<unsigned long long>(run.commands_sent), static_cast<unsigned long long>(run.deadline_misses),
+      run.end_to_end.p99_s * 1000.0, zero_v_while_moving, moving_samples);
   ::testing::Test::RecordProperty("max_m", std::to_string(max_abs));
   EXPECT_TRUE(ended) << "the daemon did not stop at the end of the map";
   EXPECT_FALSE(s.estop) << s.estop_reason << ": " << s.estop_detail;
