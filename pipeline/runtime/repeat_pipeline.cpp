@@ -308,6 +308,8 @@ StatusSnapshot RepeatPipeline::status() const {
   s.robot.stalled = r.left_stall || r.right_stall;
   s.robot.estop_pressed = r.estop_latched;
   s.robot.battery_v = r.battery_v;
+  s.robot.v = r.v;
+  s.robot.omega = r.omega;
   s.robot.x = r.pose.x;
   s.robot.y = r.pose.y;
   s.robot.theta = r.pose.theta;

@@ -64,6 +64,8 @@ nlohmann::json toJson(const StatusSnapshot& s) {
         {"stalled", s.robot.stalled},
         {"estop_pressed", s.robot.estop_pressed},
         {"battery_v", s.robot.battery_v},
+        {"v", s.robot.v},
+        {"omega", s.robot.omega},
         {"x", s.robot.x},
         {"y", s.robot.y},
         {"theta", s.robot.theta},
@@ -122,6 +124,8 @@ StatusSnapshot fromJson(const nlohmann::json& j) {
     s.robot.stalled = r.value("stalled", false);
     s.robot.estop_pressed = r.value("estop_pressed", false);
     s.robot.battery_v = r.value("battery_v", 0.0);
+    s.robot.v = r.value("v", 0.0);
+    s.robot.omega = r.value("omega", 0.0);
     s.robot.x = r.value("x", 0.0);
     s.robot.y = r.value("y", 0.0);
     s.robot.theta = r.value("theta", 0.0);
@@ -146,7 +150,8 @@ std::string toText(const StatusSnapshot& s) {
   line("Key images", std::to_string(s.key_images) + " (P " + std::to_string(s.key_P) + ", N " +
                          std::to_string(s.key_N) + ", NN " + std::to_string(s.key_NN) + ")");
   line("Matches", "n(a,N) " + std::to_string(s.matches_a_N) + ", n(a,N,NN) " + std::to_string(s.matches_a_N_NN));
-  line("Velocity", num(s.v, "%.3f m/s") + ", omega " + num(s.omega, "%.3f rad/s"));
+  line("Velocity", num(s.v, "%.3f m/s") + ", omega " + num(s.omega, "%.3f rad/s") + " (navigator)");
+  line("Robot velocity", num(s.robot.v, "%.3f m/s") + ", omega " + num(s.robot.omega, "%.3f rad/s") + " (measured)");
   for (std::size_t i = 0; i < kStageCount; ++i) {
     line(std::string("Latency ") + toString(static_cast<Stage>(i)), ms(s.stages[i]));
   }

@@ -29,6 +29,8 @@ struct RobotStatus {
   bool stalled = false;
   bool estop_pressed = false;
   double battery_v = 0.0;
+  double v = 0.0;      // measured (SIP wheel speeds), m/s: what the robot does, not what was asked
+  double omega = 0.0;  // measured, rad/s
   double x = 0.0;
   double y = 0.0;
   double theta = 0.0;
@@ -47,7 +49,7 @@ struct StatusSnapshot {
   int key_NN = -1;
   int matches_a_N = 0;     // n(I_a, I_N)
   int matches_a_N_NN = 0;  // n(I_a, I_N, I_NN)
-  double v = 0.0;
+  double v = 0.0;      // the navigator's command (before the safety gate; not sent while latched)
   double omega = 0.0;
   std::array<LatencySummary, kStageCount> stages{};
   LatencySummary end_to_end;
