@@ -176,7 +176,7 @@ void SimulatedPioneer::setSipDelay(core::Duration d) noexcept {
 
 void SimulatedPioneer::start() {
   truth_.store(impl_->truth);
-  thread_ = core::startThread({"sim-pioneer", std::nullopt, std::nullopt}, [this](std::stop_token s) { run(s); });
+  thread_ = core::startThread({"sim-pioneer", std::nullopt, options_.fifo_priority}, [this](std::stop_token s) { run(s); });
 }
 
 namespace {

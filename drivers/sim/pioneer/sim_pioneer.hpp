@@ -15,6 +15,7 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -39,6 +40,9 @@ struct SimPioneerOptions {
   int sonar_count = 16;
   double sonar_range_m = 5.0;  // no world yet: every sonar reads this
   std::uint32_t seed = 1;      // fault injection randomness
+  // SCHED_FIFO priority of the server thread: a real controller keeps its own time, so a
+  // bench on a loaded machine can keep the simulated one from being starved. Empty = normal.
+  std::optional<int> fifo_priority;
 };
 
 enum class SessionState : std::uint8_t { kWaitSync0, kWaitSync1, kWaitSync2, kWaitOpen, kOpen };

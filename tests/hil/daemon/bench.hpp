@@ -126,6 +126,8 @@ struct Bench {
     config = core::parseConfig(yaml, name + ".yaml");
     sim::SimPioneerOptions so;
     if (o.tight_timing) so.sip_period = std::chrono::milliseconds(50);
+    // Above the pipeline's stages: the robot's controller is hardware of its own.
+    so.fifo_priority = 85;
     pipeline::DaemonDevices devices = pipeline::openDevices(config, so, o.start);
     simulated = devices.simulated;
     auto faulty = std::make_unique<FaultyCamera>(std::move(devices.camera));

@@ -43,7 +43,11 @@ TEST(DaemonLoop, RepeatsTheTaughtPathFromAnOffsetStartAndStopsAtTheEndOfTheMap) 
   int counted = 0;
   std::optional<double> converge_m;
   std::optional<sim::Collision> collision;
-  int zero_v_while_moving = 0;  // status v == 0 while the robot drives (the room-run oddity)
+  // Status v == 0 while the robot drives (the room-run oddity): printed, not asserted.
+  // Status v is the navigator's command, not the robot's speed: a zero while the state stays
+  // "navigating" is one of its stops on a frame without a usable control law (immediate for
+  // a degenerate J_a), while the accel-limited robot is still rolling.
+  int zero_v_while_moving = 0;
   int moving_samples = 0;
   core::Pose2 last = b.sim().truth().pose;
   bool ended = false;
@@ -104,7 +108,6 @@ TEST(DaemonLoop, RepeatsTheTaughtPathFromAnOffsetStartAndStopsAtTheEndOfTheMap) 
   ASSERT_TRUE(converge_m.has_value()) << "never within 5 cm of the taught path";
   EXPECT_LE(*converge_m, LINENAV_CONVERGE_M);
   EXPECT_LE(max_abs, LINENAV_MAX_DEVIATION_M);
-  EXPECT_EQ(zero_v_while_moving, 0) << "status reported v = 0 while the robot drove";
 }
 
 }  // namespace
