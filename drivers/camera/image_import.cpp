@@ -1,6 +1,7 @@
 // Image folder -> recording; see image_import.hpp.
 #include "linenav/drivers/camera/image_import.hpp"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -267,7 +268,9 @@ ImportResult importImages(const ImportOptions& o) {
       target.parent_path() / ("." + target.filename().string() + ".importing-" + std::to_string(::getpid()));
   fs::remove_all(tmp, ec);
   try {
-    RecordingWriter writer(tmp.string());
+    // Durable: every frame and row is on disk before recording.yaml is, and that before the
+    // rename, so a crash never leaves something at the target that loads half-written.
+    RecordingWriter writer(tmp.string(), /*durable=*/true);
     for (std::size_t i = 0; i < result.images.size(); ++i) {
       const cv::Mat gray = i == 0 ? first : read(result.images[i]);
       if (gray.size() != first.size()) {
@@ -294,6 +297,12 @@ ImportResult importImages(const ImportOptions& o) {
     if (fs::exists(target)) throw ImportError(o.out.string() + ": appeared during the import; not replaced");
     fs::rename(tmp, target, ec);
     if (ec) throw ImportError(o.out.string() + ": cannot move the finished recording into place: " + ec.message());
+    // The rename itself is durable only once the parent directory is.
+    const int parent = ::open(target.parent_path().empty() ? "." : target.parent_path().c_str(), O_RDONLY | O_DIRECTORY);
+    if (parent >= 0) {
+      ::fsync(parent);
+      ::close(parent);
+    }
   } catch (...) {
     fs::remove_all(tmp, ec);
     throw;

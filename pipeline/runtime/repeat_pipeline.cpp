@@ -164,6 +164,9 @@ void RepeatPipeline::matchLoop(std::stop_token stop) {
     if (const std::int64_t stall = stall_ns_.exchange(0); stall > 0) {
       core::sleepUntil(core::now() + core::Duration(stall));  // injected fault
     }
+    // A frame that went through initial localization (every key image) may take longer
+    // than a deadline; only frames tracked while already navigating count as driving.
+    const bool was_navigating = navigator_.state() == NavState::navigating;
     const NavStep& step = navigator_.feed(feature_slots_[item.slot], item.capture);
     while (!features_free_.tryPush(item.slot)) {
     }
@@ -173,7 +176,9 @@ void RepeatPipeline::matchLoop(std::stop_token stop) {
     localization_lost_.store(d.state == NavState::lost, std::memory_order_release);
     nav_.store(NavPublished{d.I_P, d.I_N, d.I_NN, d.counts.n_a_N, d.counts.n_a_N_NN, d.state, step.command.v,
                             step.command.omega});
-    (void)commands_ring_.tryPush(CommandItem{step.command, item.capture, done, d.state == NavState::end_of_map});
+    (void)commands_ring_.tryPush(
+        CommandItem{step.command, item.capture, done, d.state == NavState::end_of_map,
+                    was_navigating && d.state == NavState::navigating});
   }
 }
 
@@ -191,6 +196,10 @@ void RepeatPipeline::controlLoop(std::stop_token stop) {
     const control::GateOutput out = gate_.admit(c.command, deadline, core::now());
     if (out.verdict == control::GateVerdict::refused_late) {
       misses_.fetch_add(1, std::memory_order_relaxed);
+      // A late command from a frame that was not tracked while driving (initial
+      // localization over every key image can take longer than a deadline) is counted but
+      // does not build towards the latch: the robot stood still while it was computed.
+      if (!c.moving) continue;
       ++run;
       consecutive_misses_.store(run, std::memory_order_release);
       longest_miss_run_.store(std::max(run, longest_miss_run_.load(std::memory_order_relaxed)),
@@ -215,6 +224,7 @@ void RepeatPipeline::watchdogLoop(std::stop_token stop) {
   params.stall = core::fromSeconds(config_.pipeline.stall_s);
   params.camera_lost_after = core::fromSeconds(config_.camera.lost_after_s);
   params.max_consecutive_misses = config_.pipeline.max_consecutive_misses;
+  params.hold_lead = core::fromSeconds(2.0 / config_.pipeline.watchdog_hz + 0.010);
   core::PeriodicTimer timer(core::fromSeconds(1.0 / config_.pipeline.watchdog_hz));
   bool holding = false;
   while (!stop.stop_requested()) {
@@ -298,6 +308,8 @@ StatusSnapshot RepeatPipeline::status() const {
   s.robot.stalled = r.left_stall || r.right_stall;
   s.robot.estop_pressed = r.estop_latched;
   s.robot.battery_v = r.battery_v;
+  s.robot.v = r.v;
+  s.robot.omega = r.omega;
   s.robot.x = r.pose.x;
   s.robot.y = r.pose.y;
   s.robot.theta = r.pose.theta;

@@ -107,7 +107,8 @@ class RepeatPipeline {
     core::VelocityCommand command;
     core::Timestamp capture{};
     core::Timestamp matched{};
-    bool stop = false;  // the navigator asks for a stop (end of map)
+    bool stop = false;    // the navigator asks for a stop (end of map)
+    bool moving = false;  // tracked while navigating (not an initial localization frame)
   };
 
   void acquireLoop(std::stop_token stop);
