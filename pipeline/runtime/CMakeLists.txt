@@ -5,7 +5,7 @@ list(FILTER runtime_sources EXCLUDE REGEX "/profile[^/]*\\.cpp$")
 linenav_add_library(NAME pipeline FOLDER pipeline/runtime
   SOURCES ${runtime_sources}
   PUBLIC_DEPS linenav::core linenav::control linenav::camera linenav::pioneer linenav::map linenav::features
-              linenav::sim linenav::sim_pioneer linenav::usb
+              linenav::sim linenav::sim_bench linenav::usb
               nlohmann_json::nlohmann_json
   PRIVATE_DEPS PkgConfig::SYSTEMD)
 

@@ -8,6 +8,7 @@
 #include <ctime>
 
 #include "linenav/drivers/camera/sim_camera.hpp"
+#include "linenav/drivers/sim/pioneer/sim_bench.hpp"
 #include "linenav/drivers/usb/gamepad_supervisor.hpp"
 #include "linenav/drivers/usb/libusb_gamepad.hpp"
 
@@ -67,20 +68,6 @@ std::optional<sim::WorldDesc> simulatedWorld(const core::DaemonConfig& config) {
   return sim::loadWorld(sim::findWorld(uri.target.empty() ? "corridor" : uri.target));
 }
 
-std::unique_ptr<camera::Camera> simulatedCamera(const sim::WorldDesc& world, const sim::SimulatedPioneer& simulator,
-                                                double fps) {
-  sim::SimCameraOptions o;
-  o.fps = fps;
-  const sim::SimulatedPioneer* s = &simulator;
-  return std::make_unique<sim::SimCamera>(
-      world,
-      [s] {
-        const sim::SimTruth t = s->truth();
-        return sim::PoseSample{t.pose, t.velocity, t.pose, 0.0};
-      },
-      o);
-}
-
 DaemonDevices openDevices(const core::DaemonConfig& config, sim::SimPioneerOptions sim_options,
                           std::optional<core::Pose2> start) {
   DaemonDevices d;
@@ -88,14 +75,16 @@ DaemonDevices openDevices(const core::DaemonConfig& config, sim::SimPioneerOptio
   if (start) {
     sim_options.start = *start;
   } else if (d.world) {
-    sim_options.start = sim::Path(d.world->path.waypoints).start();
+    sim_options = sim::pioneerAtPathStart(*d.world, sim_options);
   }
   d.robot = sim::openRobot(config.robot.port, arcosOptions(config), sim_options);
   d.robot->connect();
   d.simulated = dynamic_cast<sim::SimulatedRobot*>(d.robot.get());
   if (d.simulated != nullptr && d.world) {
     // The simulated world follows the simulated robot: render from its ground truth.
-    d.camera = simulatedCamera(*d.world, d.simulated->simulator(), config.camera.fps);
+    sim::SimCameraOptions o;
+    o.fps = config.camera.fps;
+    d.camera = sim::cameraFollowing(*d.world, *d.simulated, o);
   } else {
     camera::OpenOptions o;
     o.width = config.camera.width;

@@ -61,9 +61,6 @@ struct DaemonDevices {
 [[nodiscard]] pioneer::ArcosOptions arcosOptions(const core::DaemonConfig& config);
 // The world a sim:WORLD camera address names (corridor when empty); nullopt for others.
 [[nodiscard]] std::optional<sim::WorldDesc> simulatedWorld(const core::DaemonConfig& config);
-// A simulated camera rendering `world` from the simulated Pioneer's true pose.
-[[nodiscard]] std::unique_ptr<camera::Camera> simulatedCamera(const sim::WorldDesc& world,
-                                                              const sim::SimulatedPioneer& simulator, double fps);
 // Opens and connects what the config names. With robot.port = sim: the simulated Pioneer
 // starts at `start`, by default the simulated world's path start.
 [[nodiscard]] DaemonDevices openDevices(const core::DaemonConfig& config, sim::SimPioneerOptions sim_options = {},
