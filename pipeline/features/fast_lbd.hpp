@@ -21,8 +21,9 @@ struct FastLbdOptions {
   int bands = 9;        // m
   int band_width = 7;   // w, px
   // Samples along the segment. Measured on the synthetic corridor (tests/unit/pipeline/matching):
-  // 8 columns describe 261 lines in 2.9 ms but give 553 correct-ish matches where 16 give 762
-  // (5.4 ms) and OpenCV's every-pixel LBD 1002 (14 ms), all at 98-99% two-view precision.
+  // 8 columns give 553 correct-ish matches where 16 give 762 and OpenCV's every-pixel LBD 1002,
+  // all at 98-99% two-view precision. Cost is linear in columns: 16 describe 261 lines in about
+  // 2.3 ms (BM_Describe, vectorized sample loop), OpenCV's LBD takes 14 ms.
   int columns = 16;
 };
 
@@ -44,9 +45,12 @@ class FastLbd {
   int bytes_ = 0;
   cv::Mat gx_;
   cv::Mat gy_;
+  cv::Mat grad_;                    // CV_32S: gx in the low, gy in the high 16 bits
+  std::vector<float> xs_;           // sample positions of the current column, one per row
+  std::vector<float> ys_;
   std::vector<float> row_weight_;   // global Gaussian weight per row across the support region
   std::vector<float> band_weight_;  // local Gaussian weight per (band, row offset)
-  std::vector<float> rows_;         // per-row sums of the four gradient parts
+  std::vector<float> rows_;         // per-row sums of the four gradient parts, part-major
   std::vector<float> band_desc_;    // 8 floats per band
 };
 
