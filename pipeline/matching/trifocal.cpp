@@ -3,6 +3,7 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
 #include <Eigen/SVD>
@@ -147,6 +148,44 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
 
 double median3(double a, double b, double c) { return std::max(std::min(a, b), std::min(std::max(a, b), c)); }
 
+// Unit eigenvector of the smallest eigenvalue of a symmetric positive semi-definite M. The
+// eigenvalues alone (tridiagonalization without accumulating its rotations, then implicit QR on
+// the tridiagonal) cost a fraction of the full decomposition; inverse iteration shifted just
+// below the smallest one then converges by a factor of about 1e-6 per step from `v`, any vector
+// not orthogonal to the answer (a previous estimate of it converges in two or three steps). A
+// near-double smallest eigenvalue, a failed factorization or no convergence falls back to the
+// full decomposition.
+template <int N>
+Eigen::Matrix<double, N, 1> smallestEigenvector(const Eigen::Matrix<double, N, N>& M, Eigen::Matrix<double, N, 1> v) {
+  using Vec = Eigen::Matrix<double, N, 1>;
+  using Mat = Eigen::Matrix<double, N, N>;
+  const Eigen::SelfAdjointEigenSolver<Mat> values(M, Eigen::EigenvaluesOnly);
+  const double start_norm = v.norm();
+  if (values.info() == Eigen::Success && start_norm > 0.0 && std::isfinite(start_norm)) {
+    const Vec& ev = values.eigenvalues();  // increasing
+    const double scale = std::max(std::abs(ev(0)), std::abs(ev(N - 1)));
+    const double gap = ev(1) - ev(0);
+    const double delta = std::max(1e-6 * gap, 1e-13 * scale);
+    if (gap > 1e-10 * scale && delta < 1e-2 * gap) {
+      const Eigen::LLT<Mat> llt(M - (ev(0) - delta) * Mat::Identity());
+      if (llt.info() == Eigen::Success) {
+        v /= start_norm;
+        for (int k = 0; k < 8; ++k) {
+          Vec w = llt.solve(v);
+          const double n = w.norm();
+          if (!(n > 0.0) || !std::isfinite(n)) break;
+          w /= n;
+          const double c = w.dot(v);
+          v = c < 0.0 ? Vec(-w) : w;
+          if (std::abs(c) > 1.0 - 1e-15) return v;  // the step no longer turns v
+        }
+      }
+    }
+  }
+  const Eigen::SelfAdjointEigenSolver<Mat> eig(M);
+  return eig.eigenvectors().col(0);
+}
+
 // Endpoints and lines of one triplet in the three normalized frames.
 struct NormalizedTriplet {
   Eigen::Vector3d l[3];
@@ -171,7 +210,8 @@ double medianErrorNormalized(const TrifocalTensor& T, const NormalizedTriplet& t
 // minimizing the algebraic error t^T AtA t over |t| = 1 among geometrically valid tensors is an
 // eigenvector of a 15 x 15 matrix. The linear solution alone is not a valid tensor and, with
 // noise, its transfers into views 2 and 3 are far off; this one is valid by construction.
-std::optional<TrifocalTensor> constrainToEpipoles(const TrifocalTensor& Tn, const Eigen::Matrix<double, 27, 27>& AtA) {
+std::optional<TrifocalTensor> constrainToEpipoles(const Vector27& t_lin, const Eigen::Matrix<double, 27, 27>& AtA) {
+  const TrifocalTensor Tn = tensorFromVector(t_lin);
   Eigen::Matrix3d U;
   Eigen::Matrix3d V;
   for (int i = 0; i < 3; ++i) {
@@ -191,12 +231,20 @@ std::optional<TrifocalTensor> constrainToEpipoles(const TrifocalTensor& Tn, cons
       }
     }
   }
-  // Orthonormal basis of E's range (rank 15 in general) from a rank-revealing QR, much cheaper
-  // than an SVD and as good for a basis.
+  // Orthonormal basis of E's range from a rank-revealing QR, much cheaper than an SVD and as
+  // good for a basis. The rank is 15 in general (the cameras' 18 entries minus the 3 that move
+  // along the epipoles); that case runs on fixed-size matrices from the linear solution.
   Eigen::ColPivHouseholderQR<Eigen::Matrix<double, 27, 18>> qr(E);
   qr.setThreshold(1e-10);
   const int rank = static_cast<int>(qr.rank());
   if (rank == 0) return std::nullopt;
+  if (rank == 15) {
+    using Basis = Eigen::Matrix<double, 27, 15>;
+    const Basis Ur = qr.householderQ() * Basis::Identity();
+    const Eigen::Matrix<double, 15, 15> G = Ur.transpose() * AtA * Ur;
+    const Eigen::Matrix<double, 15, 1> y = smallestEigenvector<15>(G, Ur.transpose() * t_lin);
+    return tensorFromVector(Ur * y);
+  }
   const Eigen::Matrix<double, 27, 27> Q = qr.householderQ();
   const Eigen::MatrixXd Ur = Q.leftCols(rank);
   const Eigen::MatrixXd G = Ur.transpose() * AtA * Ur;
@@ -322,6 +370,7 @@ std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets
   const double inv_s[3] = {1.0 / nv[0].s, 1.0 / nv[1].s, 1.0 / nv[2].s};
   std::vector<Row27> rows(2 * n);
   std::vector<NormalizedTriplet> m(n);
+  Eigen::Matrix<double, Eigen::Dynamic, 27> inlier_rows(static_cast<Eigen::Index>(2 * n), 27);  // refit's rows
   for (std::size_t i = 0; i < n; ++i) {
     const LineTriplet& t = triplets[i];
     const Eigen::Vector3d* l[3] = {&t.l1, &t.l2, &t.l3};
@@ -374,18 +423,27 @@ std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets
   // Least squares on the current inliers (normal equations of the stacked rows), the local
   // optimization that turns a rough minimal-sample hypothesis into a usable one.
   auto refit = [&](const TrifocalTensor& Tn, double wide) -> std::optional<TrifocalTensor> {
-    Eigen::Matrix<double, 27, 27> AtA = Eigen::Matrix<double, 27, 27>::Zero();
-    std::size_t used = 0;
+    Eigen::Index used = 0;
     for (std::size_t i = 0; i < n; ++i) {
       if (medianErrorNormalized(Tn, m[i], inv_s) < wide) {
-        AtA.noalias() += rows[2 * i].transpose() * rows[2 * i];
-        AtA.noalias() += rows[2 * i + 1].transpose() * rows[2 * i + 1];
+        inlier_rows.row(2 * used) = rows[2 * i];
+        inlier_rows.row(2 * used + 1) = rows[2 * i + 1];
         ++used;
       }
     }
-    if (used < kTrifocalMinLines) return std::nullopt;
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 27, 27>> eig(AtA);
-    return constrainToEpipoles(tensorFromVector(eig.eigenvectors().col(0)), AtA);
+    if (static_cast<std::size_t>(used) < kTrifocalMinLines) return std::nullopt;
+    // Normal equations: the lower half by a symmetric rank update, mirrored.
+    Eigen::Matrix<double, 27, 27> AtA = Eigen::Matrix<double, 27, 27>::Zero();
+    AtA.selfadjointView<Eigen::Lower>().rankUpdate(inlier_rows.topRows(2 * used).transpose());
+    AtA.triangularView<Eigen::StrictlyUpper>() = AtA.transpose();
+    // The hypothesis is close to the least-squares solution, so it starts the inverse iteration.
+    Vector27 start;
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) {
+        for (int k = 0; k < 3; ++k) start(i * 9 + j * 3 + k) = Tn.T[i](j, k);
+      }
+    }
+    return constrainToEpipoles(smallestEigenvector<27>(AtA, start), AtA);
   };
 
   SplitMix64 rng{options.seed};
@@ -417,8 +475,6 @@ std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets
     e(26) = 1.0;
     const Vector27 t = qr.householderQ() * e;
     TrifocalTensor Tn = tensorFromVector(t);
-    // A minimal sample's linear tensor transfers poorly into views 2 and 3 even when all 13
-    // lines are right, so it is judged without the every-view check, optimized, then judged.
     // A minimal sample's linear tensor transfers poorly into views 2 and 3 even when all 13
     // lines are right, so it is judged without the every-view check and locally optimized
     // (LO-RANSAC) unless it is clearly worse than the best so far.
