@@ -113,11 +113,7 @@ IbvsResult IbvsLaw::compute(std::span<const ImageLine> I_a, std::span<const Imag
   // The median guard.
   const std::size_t n = I_a.size();
   const std::size_t keep = std::max(params_.min_lines, (n + 1) / 2);
-  if (keep >= n) {
-    out.status = IbvsStatus::degenerate;
-    out.omega = 0.0;
-    return out;
-  }
+  if (keep >= n) return nearVertical(I_a, I_N, I_NN, out);
   errors_.resize(n);
   for (std::size_t i = 0; i < n; ++i) errors_[i] = footAbscissa(I_a[i]) - footAbscissa(I_N[i]);
   sorted_.assign(errors_.begin(), errors_.end());
@@ -138,7 +134,27 @@ IbvsResult IbvsLaw::compute(std::span<const ImageLine> I_a, std::span<const Imag
   std::nth_element(order_.begin(), order_.begin() + static_cast<std::ptrdiff_t>(keep), order_.end(), nearer);
   std::sort(order_.begin(), order_.begin() + static_cast<std::ptrdiff_t>(keep));
   evaluate(I_a, I_N, I_NN, std::span<const std::size_t>(order_.data(), keep), out);
-  if (std::abs(out.J_a) < params_.j_a_min) {
+  if (std::abs(out.J_a) >= params_.j_a_min) {
+    out.status = IbvsStatus::guarded;
+    return out;
+  }
+  return nearVertical(I_a, I_N, I_NN, out);
+}
+
+IbvsResult& IbvsLaw::nearVertical(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N,
+                                  std::span<const ImageLine> I_NN, IbvsResult& out) {
+  order_.clear();
+  for (std::size_t i = 0; i < I_a.size(); ++i) {
+    const double c = std::cos(I_a[i].theta);
+    if (c * c >= 0.5) order_.push_back(i);
+  }
+  if (order_.size() < params_.min_lines) {
+    out.status = IbvsStatus::degenerate;
+    out.omega = 0.0;
+    return out;
+  }
+  evaluate(I_a, I_N, I_NN, std::span<const std::size_t>(order_.data(), order_.size()), out);
+  if (std::abs(out.J_a) < params_.j_a_min) {  // only when j_a_min > 0.5
     out.status = IbvsStatus::degenerate;
     out.omega = 0.0;
     return out;

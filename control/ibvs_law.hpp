@@ -14,7 +14,13 @@
 // max(min_lines, ceil(n/2)) lines with the smallest |e_i - median(e)| (ties broken by index).
 // Mismatched lines have errors far from the consensus, and they are what usually drags J_a
 // to zero. If that subset still has |J_a| < j_a_min, or is not smaller than the full set,
-// the result is `degenerate` with omega = 0 and the caller must stop the robot.
+// the law falls back to the lines within 45 deg of vertical (cos^2 theta_ai >= 0.5): each of
+// their J_a terms is cos^2 theta + rho^2 cos 2 theta >= 0.5, so their J_a cannot vanish, and
+// near-horizontal lines are what drags J_a to zero (their term is about -rho^2, their X
+// about 0: they dilute the feature without carrying the heading). Measured in the simulated
+// room: J_a = 0.005 over 51 lines facing a shelf, the median subset as small, and a robot
+// stopped for good in front of an unchanging view. Only when fewer than min_lines such lines
+// exist is the result `degenerate` with omega = 0, and the caller must stop the robot.
 //
 // compute() allocates nothing for up to max_lines lines (scratch reserved at construction).
 #pragma once
@@ -46,7 +52,7 @@ struct IbvsParams {
 
 enum class IbvsStatus : std::uint8_t {
   ok,             // eq. (14) over all matched lines
-  guarded,        // eq. (14) over the median subset (|J_a| of the full set was too small)
+  guarded,        // eq. (14) over the median subset or the near-vertical lines (|J_a| too small)
   too_few_lines,  // fewer than min_lines matched; omega = 0
   degenerate,     // |J_a| too small even on the median subset; omega = 0, stop
   invalid_input,  // arrays of different lengths or non-finite values; omega = 0, stop
@@ -86,6 +92,10 @@ class IbvsLaw {
   // eq. (9), (12), (14) over the lines listed in `subset` (all lines when empty).
   void evaluate(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N, std::span<const ImageLine> I_NN,
                 std::span<const std::size_t> subset, IbvsResult& out) const noexcept;
+
+  // The fallback on the lines within 45 deg of vertical (see the file comment).
+  IbvsResult& nearVertical(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N,
+                           std::span<const ImageLine> I_NN, IbvsResult& out);
 
   IbvsParams params_;
   std::vector<double> errors_;

@@ -36,6 +36,7 @@ std::optional<SelectedKey> KeyImageSelector::feed(MapFrame frame) {
     trackInto(frame.features, {}, m_kcp_);
     prev_ = std::move(frame);
     stats_.tracked = static_cast<int>(m_kcp_.size());
+    key_shared_ = stats_.tracked;
     return std::nullopt;
   }
 
@@ -61,7 +62,11 @@ std::optional<SelectedKey> KeyImageSelector::feed(MapFrame frame) {
   stats_.three_view = static_cast<int>(triplets_.size());
 
   bool low_ratio = false;
-  const bool few = stats_.three_view < params_.min_three_view_matches;
+  constexpr int kTrifocalMinimum = 13;  // lines for a linear trifocal tensor
+  const bool few = stats_.three_view < kTrifocalMinimum ||
+                   (stats_.three_view < params_.min_three_view_matches &&
+                    (params_.min_three_view_fraction <= 0.0 ||
+                     stats_.three_view < params_.min_three_view_fraction * key_shared_));
   if (!few && !triplets_.empty()) {
     motion_.clear();
     for (const matching::TripletMatch& t : triplets_) {
@@ -90,11 +95,17 @@ std::optional<SelectedKey> KeyImageSelector::feed(MapFrame frame) {
     key_ = std::move(prev_);
     prev_ = std::move(frame);
     trackInto(prev_->features, {}, m_kcp_);
+    key_shared_ = static_cast<int>(m_kcp_.size());
     return SelectedKey{*key_, few ? KeyReason::few_matches : KeyReason::low_inlier_ratio, stats_.three_view,
                        stats_.inlier_ratio};
   }
-  // {M_kcc} becomes {M_kcp}.
-  std::swap(m_kcp_, m_kcc_);
+  if (params_.rematch_key_lines) {
+    // All lines of I_k matched with I_c (the new I_c-1), see the header.
+    trackInto(frame.features, {}, m_kcp_);
+  } else {
+    // {M_kcc} becomes {M_kcp}.
+    std::swap(m_kcp_, m_kcc_);
+  }
   prev_ = std::move(frame);
   return std::nullopt;
 }

@@ -10,6 +10,17 @@
 // the still-tracked lines of I_k continue. finish() stores the last frame too (it tells the
 // robot where to stop).
 //
+// Departure from the paper (rematch_key_lines, on by default): {M_kcp} for the next frame is
+// the full two-view match of I_k with I_c, not {M_kcc}. Reusing {M_kcc} drops for good any
+// line of I_k the matcher misses in one single frame; with EDLines + LBD about a quarter of
+// the lines flicker out between frames 2.5 cm apart (measured in the simulated corridor:
+// 146 of 189 lines matched to the next frame), so the tracked set shrinks geometrically
+// (23 lines left after 0.5 m) although a direct match of I_k with I_c still finds 70 lines
+// there and 32 after 1 m. The triplets remain lines of I_k matched in both I_c-1 and I_c
+// and checked by the trifocal tensor; the price is one unrestricted match per frame instead
+// of a restricted one, which an offline mapping can afford (Sec. II-C: "it is not always
+// necessary to perform the mapping in real time").
+//
 // Per-frame cost: two two-view matches (one restricted to the tracked lines) and one RANSAC;
 // the matcher's and the selector's buffers are reused across frames.
 #pragma once
@@ -35,6 +46,15 @@ struct SelectorParams {
   // a frame counts as tracked without RANSAC, so a robot that stands still or creeps (start,
   // end of the path) does not fill the map with key images.
   double min_motion_px = 4.0;
+  bool rematch_key_lines = true;  // see the file comment; false = the paper's {M_kcc} -> {M_kcp}
+  // In a view with few lines (a bare wall in a corridor turn) I_k shares fewer than
+  // min_three_view_matches lines even with the very next frame, and the absolute criterion
+  // would make every frame a key image: measured, 35 key images over 0.8 m of the simulated
+  // corridor's first turn, closer together than a repeat run can switch them. Below
+  // min_three_view_matches a frame therefore only becomes a key image when its triplets have
+  // also fallen below this fraction of the lines I_k shared with its first successor, or
+  // below the 13 a trifocal tensor needs. 0 = the paper's absolute criterion alone.
+  double min_three_view_fraction = 0.6;
   matching::Match2Options match;
   matching::RansacOptions ransac;
 };
@@ -101,6 +121,7 @@ class KeyImageSelector {
   std::vector<matching::TripletMatch> triplets_;
   std::vector<matching::LineTriplet> line_triplets_;
   std::vector<double> motion_;
+  int key_shared_ = 0;  // |{M_kcp}| of I_k with its first successor
   TrackStats stats_;
   int frames_ = 0;
 };

@@ -30,6 +30,7 @@ struct DemoArgs {
   std::string keep;
   std::string plot;
   std::string save_map;
+  std::string trace;  // prefix of per-frame CSV traces (teach and repeat)
   double teach_fps = 6.0;
   double fps = 20.0;
   double lateral = 0.25;
@@ -37,6 +38,10 @@ struct DemoArgs {
   double start_along = 2.0;
   std::string perturb;  // sim::parsePerturbations list, applied to the repeat only
   double lambda = sim_loop::repeatNavigatorOptions().control.lambda;
+  int min_three_view = sim_loop::TeachOptions{}.builder.selector.min_three_view_matches;
+  double turn_omega = sim_loop::repeatNavigatorOptions().control.turn_omega;
+  double v_turn = sim_loop::repeatNavigatorOptions().control.v_turn;
+  double h1 = sim_loop::repeatNavigatorOptions().control.h1;
 };
 
 int runDemo(const DemoArgs& a) {
@@ -49,6 +54,7 @@ int runDemo(const DemoArgs& a) {
   sim_loop::TeachOptions teach;
   teach.fps = a.teach_fps;
   teach.builder.source = "sim:" + a.world;
+  teach.builder.selector.min_three_view_matches = a.min_three_view;
   std::optional<camera::RecordingWriter> recording;
   if (!a.keep.empty()) {
     recording.emplace(a.keep);
@@ -69,6 +75,17 @@ int runDemo(const DemoArgs& a) {
         std::fprintf(stderr, "\r  teach: t %6.1f s, %d frames", t, frame);
         std::fflush(stderr);
       }
+    };
+  }
+  std::ofstream teach_trace;
+  if (!a.trace.empty()) {
+    teach_trace.open(a.trace + "_teach.csv");
+    if (!teach_trace) throw std::runtime_error(a.trace + "_teach.csv: cannot write the teach trace");
+    teach_trace << "t,x,y,theta,checked,tracked,three_view,inliers,inlier_ratio,motion_px,key\n";
+    teach.on_mapped = [&](const sim::PoseSample& s, const map::TrackStats& st, std::optional<int> key) {
+      teach_trace << s.time_s << ',' << s.pose.x << ',' << s.pose.y << ',' << s.pose.theta << ',' << st.checked << ','
+                  << st.tracked << ',' << st.three_view << ',' << st.inliers << ',' << st.inlier_ratio << ','
+                  << st.motion_px << ',' << (key ? *key : -1) << '\n';
     };
   }
   const sim_loop::TeachResult taught = sim_loop::teach(world, K, mount, teach);
@@ -103,9 +120,32 @@ int runDemo(const DemoArgs& a) {
   rep.fps = a.fps;
   rep.perturb = perturb;
   rep.navigator.control.lambda = a.lambda;
-  if (!quiet) {
-    rep.on_step = [](const NavStep& s, const core::Pose2&, double t) {
-      if (s.diag.frame % 20 == 0) {
+  rep.navigator.control.turn_omega = a.turn_omega;
+  rep.navigator.control.v_turn = a.v_turn;
+  rep.navigator.control.h1 = a.h1;
+  rep.navigator.control.h2 = 1.0 - a.h1;
+  std::ofstream repeat_trace;
+  if (!a.trace.empty()) {
+    repeat_trace.open(a.trace + "_repeat.csv");
+    if (!repeat_trace) throw std::runtime_error(a.trace + "_repeat.csv: cannot write the repeat trace");
+    repeat_trace << "t,x,y,theta,lateral,along,state,I_P,I_N,I_NN,lines,n_P_a,n_a_N,n_a_NN,n_a_N_NN,n_P_a_N,decision,"
+                    "ibvs,control_lines,three_view,X_a,X_N,X_NN,J_a,omega_law,v,omega\n";
+  }
+  const bool tracing = !a.trace.empty();
+  if (!quiet || tracing) {
+    rep.on_step = [&, quiet, tracing](const NavStep& s, const core::Pose2& p, double t) {
+      if (tracing) {
+        const sim::Path::Projection pr = reference.project({p.x, p.y});
+        const NavDiagnostics& d = s.diag;
+        repeat_trace << t << ',' << p.x << ',' << p.y << ',' << p.theta << ',' << pr.lateral << ',' << pr.along << ','
+                     << toString(d.state) << ',' << d.I_P << ',' << d.I_N << ',' << d.I_NN << ',' << d.lines << ','
+                     << d.counts.n_P_a << ',' << d.counts.n_a_N << ',' << d.counts.n_a_NN << ',' << d.counts.n_a_N_NN
+                     << ',' << d.counts.n_P_a_N << ',' << map::toString(d.decision) << ','
+                     << control::toString(d.ibvs) << ',' << d.control_lines << ',' << d.three_view << ',' << d.X_a
+                     << ',' << d.X_N << ',' << d.X_NN << ',' << d.J_a << ',' << d.omega_law << ',' << s.command.v
+                     << ',' << s.command.omega << '\n';
+      }
+      if (!quiet && s.diag.frame % 20 == 0) {
         std::fprintf(stderr, "\r  repeat: t %6.1f s, %-12s I_N %3d, v %.3f, omega %+.3f", t, toString(s.diag.state),
                      s.diag.I_N, s.command.v, s.command.omega);
         std::fflush(stderr);
@@ -168,12 +208,23 @@ void register_demo(CLI::App& app) {
   cmd->add_option("--keep", a.keep, "keep the teach run as a recording in this directory");
   cmd->add_option("--plot", a.plot, "top-view PNG (default demo_WORLD.png)");
   cmd->add_option("--save-map", a.save_map, "also save the map to this directory");
+  cmd->add_option("--trace", a.trace, "write per-frame CSV traces PREFIX_teach.csv and PREFIX_repeat.csv");
   cmd->add_option("--teach-fps", a.teach_fps, "teach camera rate")->capture_default_str()->check(CLI::Range(1.0, 60.0));
   cmd->add_option("--fps", a.fps, "repeat camera rate")->capture_default_str()->check(CLI::Range(1.0, 60.0));
   cmd->add_option("--lateral", a.lateral, "start offset to the left of the taught path, m")->capture_default_str();
   cmd->add_option("--heading", a.heading_deg, "start heading offset, deg")->capture_default_str();
   cmd->add_option("--start-along", a.start_along, "start this far along the taught path, m")->capture_default_str();
   cmd->add_option("--lambda", a.lambda, "IBVS gain of eq. (14)")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--min-three-view", a.min_three_view, "key image criterion of Sec. II-C: fewer three-view matches")
+      ->capture_default_str()
+      ->check(CLI::Range(13, 1000));
+  cmd->add_option("--turn-omega", a.turn_omega, "|omega| above this means turning, rad/s")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--v-turn", a.v_turn, "speed while turning, m/s")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--h1", a.h1, "weight of X_a - X_N in eq. (14); h2 = 1 - h1")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--perturb", a.perturb,
                   "perturbations of the repeat, e.g. people=3,exposure=1.3,blur=0.03,move=table:0.3:0.2");
   cmd->callback([] {

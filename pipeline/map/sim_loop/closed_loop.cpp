@@ -40,7 +40,8 @@ TeachResult teach(const sim::WorldDesc& world, const core::Intrinsics& K, const 
   const sim::TeachResult run = sim::runTeach(scene, driver, [&](const sim::TeachFrame& f) {
     renderer.render(f.sample.pose, gray);
     if (options.on_frame) options.on_frame(f.sample, gray);
-    (void)builder.addFrame(gray, f.sample.time_s, f.sample.pose);
+    const std::optional<int> key = builder.addFrame(gray, f.sample.time_s, f.sample.pose);
+    if (options.on_mapped) options.on_mapped(f.sample, builder.lastStats(), key);
     out.trajectory.push_back(f.sample.pose);
     if (options.on_progress) options.on_progress(builder.frames(), f.sample.time_s);
     return true;

@@ -37,6 +37,9 @@ struct TeachOptions {
   // Called for every teach frame (e.g. to write a recording); may be empty.
   std::function<void(const sim::PoseSample& truth, const cv::Mat& gray)> on_frame;
   std::function<void(int frame, double distance)> on_progress;
+  // Called after each teach frame was mapped: its tracking figures and the key image it
+  // caused (possibly the previous frame), for diagnostics; may be empty.
+  std::function<void(const sim::PoseSample& truth, const map::TrackStats& stats, std::optional<int> key)> on_mapped;
 };
 
 struct TeachResult {

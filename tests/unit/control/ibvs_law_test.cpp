@@ -155,7 +155,33 @@ TEST(IbvsLaw, ReportsDegenerateWhenTheMedianSubsetIsSingularToo) {
   EXPECT_FALSE(r.usable());
   EXPECT_EQ(r.omega, 0.0);
   EXPECT_NEAR(r.J_a_full, -0.075, 1e-12);
-  EXPECT_LT(std::abs(r.J_a), 0.1);
+}
+
+// Three horizontal lines far out (term -rho^2 = -1 each) cancel three vertical ones whose
+// error X_a - X_N is 0.03, and the far lines' error is 0.03 too (I_N sees them tilted by
+// 0.03 rad); five horizontal lines near the centre have no error. J_a over all eleven is
+// 0.0017, and the six lines nearest the median error (0.03) are the verticals and the far
+// horizontals, J_a = 0.0051: singular as well. The fallback keeps the three verticals
+// (cos^2 theta >= 0.5), and their law is the command.
+TEST(IbvsLaw, FallsBackToNearVerticalLinesWhenTheMedianSubsetIsSingular) {
+  IbvsLaw law;
+  std::vector<ImageLine> a{{0.10, 0.0}, {0.12, 0.0}, {0.08, 0.0}, {1.0, pi / 2}, {1.0, pi / 2}, {1.0, pi / 2}};
+  for (int i = 0; i < 5; ++i) a.push_back({0.05, pi / 2});
+  std::vector<ImageLine> N = a;
+  for (std::size_t i = 0; i < 3; ++i) N[i].rho -= 0.03;
+  for (std::size_t i = 3; i < 6; ++i) N[i].theta += 0.03;
+  const IbvsResult r = law.compute(a, N, N);
+  ASSERT_EQ(r.status, IbvsStatus::guarded);
+  EXPECT_NEAR(r.J_a_full, (3.0308 - 3.0 - 5 * 0.0025) / 11.0, 1e-9);
+  EXPECT_EQ(r.lines_used, 3u);
+  EXPECT_EQ(r.lines_matched, 11u);
+  const std::vector<ImageLine> a3(a.begin(), a.begin() + 3);
+  const std::vector<ImageLine> N3(N.begin(), N.begin() + 3);
+  const IbvsResult expected = IbvsLaw().compute(a3, N3, N3);
+  ASSERT_EQ(expected.status, IbvsStatus::ok);
+  EXPECT_NEAR(r.omega, expected.omega, 1e-15);
+  EXPECT_NEAR(r.J_a, 3.0308 / 3.0, 1e-12);
+  EXPECT_LT(r.omega, 0.0);  // the lines lie right of where I_N has them: turn right
 }
 
 TEST(IbvsLaw, RefusesTooFewLinesAndBadInput) {

@@ -73,6 +73,7 @@ TEST(KeyImageSelector, FirstAndLastFrameAreKeyImagesOfAStillSequence) {
 TEST(KeyImageSelector, EveryFrameBecomesAKeyImageWhenNoTripletCountIsEnough) {
   SelectorParams p;
   p.min_three_view_matches = 1000000;
+  p.min_three_view_fraction = 0.0;  // the paper's absolute criterion alone
   const std::vector<SelectedKey> keys = selectKeyImages(panSequence(6, 4), p);
   ASSERT_EQ(keys.size(), 6U);
   for (int i = 0; i < 6; ++i) EXPECT_EQ(keys[static_cast<std::size_t>(i)].frame.index, i);
@@ -98,8 +99,10 @@ TEST(KeyImageSelector, KeyImageAddedWhenThreeViewMatchesBelow20) {
   }
 }
 
-TEST(KeyImageSelector, TrackedLinesOnlyShrinkBetweenKeyImages) {
-  KeyImageSelector s;
+TEST(KeyImageSelector, TrackedLinesOnlyShrinkBetweenKeyImagesInThePapersScheme) {
+  SelectorParams p;
+  p.rematch_key_lines = false;
+  KeyImageSelector s(p);
   std::vector<MapFrame> frames = panSequence(20, 6);
   int previous = -1;
   for (MapFrame& f : frames) {
@@ -111,6 +114,38 @@ TEST(KeyImageSelector, TrackedLinesOnlyShrinkBetweenKeyImages) {
     }
     previous = (key || !s.lastStats().checked) ? -1 : s.lastStats().three_view;
   }
+}
+
+// A frame whose right half is covered (an occluder, or the detector missing the lines): the
+// lines of I_k there drop out of {M_kcc} for that frame. With rematch_key_lines they are
+// matched again once visible; in the paper's scheme they are gone until the next key image.
+int tripletsAfterOneOccludedFrame(bool rematch) {
+  const int step = 4;
+  const cv::Mat scene = panorama(640 + 6 * step + 1);
+  features::Extractor extractor(testIntrinsics());
+  SelectorParams p;
+  p.rematch_key_lines = rematch;
+  p.min_three_view_matches = 5;
+  KeyImageSelector s(p);
+  int last = -1;
+  for (int i = 0; i < 6; ++i) {
+    MapFrame f;
+    f.index = i;
+    cv::Mat view = scene(cv::Rect(i * step, 0, 640, 480)).clone();
+    if (i == 3) view(cv::Rect(320, 0, 320, 480)).setTo(cv::Scalar(90));
+    extractor.extract(view, f.features);
+    EXPECT_FALSE(s.feed(std::move(f)).has_value() && i > 0) << "frame " << i << " caused a key image";
+    last = s.lastStats().three_view;
+  }
+  return last;
+}
+
+TEST(KeyImageSelector, RematchingRecoversKeyLinesMissedInOneFrame) {
+  const int paper = tripletsAfterOneOccludedFrame(false);
+  const int rematched = tripletsAfterOneOccludedFrame(true);
+  ASSERT_GT(paper, 0);
+  // The covered half holds about half of the lines.
+  EXPECT_GT(rematched, paper + paper / 2) << "paper's scheme " << paper << ", rematched " << rematched;
 }
 
 TEST(MapBuilder, BuildsALinearGraphOfTheSelectedKeyImages) {
