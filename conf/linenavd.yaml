@@ -32,7 +32,8 @@ navigation:
   min_matches: 8                    # a frame with fewer matches counts as poor, >= 1
 
 control:
-  lambda: 0.5                       # IBVS gain of eq. (13)/(14), > 0
+  lambda: 1.5                       # IBVS gain of eq. (13)/(14), > 0 (0.5 lags so far in the
+                                    # simulated room's turns that it loses the key images)
   h1: 0.6                           # weight of (X_a - X_N) in eq. (14), 0..1
   h2: 0.4                           # weight of (X_a - X_NN); h1 + h2 must be 1
   epsilon: 0.001                    # keeps J_a +- epsilon away from zero, > 0

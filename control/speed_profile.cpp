@@ -40,6 +40,7 @@ SpeedProfile::SpeedProfile(SpeedProfileParams params) : params_(params) {
   require(p.turn_omega_exit >= 0.0 && p.turn_omega_exit < p.turn_omega, "turn_omega_exit", p.turn_omega_exit,
           "must be in [0, turn_omega)");
   require(std::isfinite(p.accel) && p.accel > 0.0, "accel", p.accel, "must be > 0");
+  require(std::isfinite(p.turn_hold_s) && p.turn_hold_s >= 0.0, "turn_hold_s", p.turn_hold_s, "must be >= 0");
   require(std::isfinite(p.max_dt) && p.max_dt > 0.0, "max_dt", p.max_dt, "must be > 0");
 }
 
@@ -48,9 +49,11 @@ core::VelocityCommand SpeedProfile::update(double omega, double dt) noexcept {
   const double step = std::isfinite(dt) && dt > 0.0 ? std::min(dt, params_.max_dt) : 0.0;
 
   const double magnitude = std::abs(omega);
-  if (!turning_ && magnitude > params_.turn_omega) {
+  since_turn_s_ += step;
+  if (magnitude > params_.turn_omega) {
     turning_ = true;
-  } else if (turning_ && magnitude < params_.turn_omega_exit) {
+    since_turn_s_ = 0.0;
+  } else if (turning_ && magnitude < params_.turn_omega_exit && since_turn_s_ >= params_.turn_hold_s) {
     turning_ = false;
   }
 

@@ -4,7 +4,11 @@
 // detected from the commanded omega (Sec. II-E). Here:
 // - turning starts when |omega| > turn_omega and ends when |omega| < turn_omega_exit
 //   (< turn_omega): the gap between the two is the hysteresis that keeps the target speed
-//   from chattering when |omega| hovers around one threshold;
+//   from chattering when |omega| hovers around one threshold; and a turn lasts at least
+//   turn_hold_s after |omega| last exceeded turn_omega, since in a bare corridor corner the
+//   law's omega is noisy (a handful of lines) and dips below the exit threshold for a frame
+//   or two while the robot is still turning (measured in the simulated corridor: the robot
+//   sped up to v_straight half-way through the first turn and drove into its bare wall);
 // - v follows its target (v_straight, v_turn, or 0 when stopping) at no more than
 //   accel m/s^2, so speed changes are ramps;
 // - a stop request either ramps v down to 0 (end of the map) or zeroes v and omega at once
@@ -26,6 +30,7 @@ struct SpeedProfileParams {
   double v_turn = 0.075;          // m/s, <= v_straight
   double turn_omega = 0.12;       // rad/s, |omega| above this starts a turn
   double turn_omega_exit = 0.06;  // rad/s, |omega| below this ends it; < turn_omega
+  double turn_hold_s = 3.0;       // s, a turn lasts at least this long after |omega| > turn_omega
   double accel = 0.3;             // m/s^2, both ways
   double max_v = 1.2;             // m/s
   double max_omega = 5.23;        // rad/s
@@ -61,6 +66,7 @@ class SpeedProfile {
   SpeedProfileParams params_;
   double v_ = 0.0;
   bool turning_ = false;
+  double since_turn_s_ = 0.0;  // since |omega| last exceeded turn_omega
   bool stop_requested_ = false;
 };
 

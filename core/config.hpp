@@ -49,7 +49,7 @@ struct NavigationConfig {
 };
 
 struct ControlConfig {
-  double lambda = 0.5;     // IBVS gain, eq. (13)/(14)
+  double lambda = 1.5;     // IBVS gain, eq. (13)/(14); see conf/linenavd.yaml
   double h1 = 0.6;         // weight of X_a - X_N, eq. (14)
   double h2 = 0.4;         // weight of X_a - X_NN; h1 + h2 = 1
   double epsilon = 1e-3;   // keeps J_a +- epsilon away from zero

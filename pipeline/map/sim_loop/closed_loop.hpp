@@ -56,14 +56,9 @@ struct TeachResult {
 [[nodiscard]] TeachResult teach(const sim::WorldDesc& world, const core::Intrinsics& K, const sim::CameraMount& mount,
                                 const TeachOptions& options);
 
-// The Navigator options of simulated repeats: the config defaults except lambda. With the
-// default lambda = 0.5 the robot lags so far behind the key images in the room's turns that
-// it loses them (measured: lost at the first corner); lambda = 1.5 follows them.
-[[nodiscard]] inline NavigatorOptions repeatNavigatorOptions() {
-  NavigatorOptions o;
-  o.control.lambda = 1.5;
-  return o;
-}
+// The Navigator options of simulated repeats: the config defaults (lambda = 1.5; with 0.5 the
+// robot lags so far behind the key images in the room's turns that it loses them).
+[[nodiscard]] inline NavigatorOptions repeatNavigatorOptions() { return NavigatorOptions{}; }
 
 struct RepeatOptions {
   core::Pose2 start;

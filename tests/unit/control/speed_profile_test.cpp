@@ -27,7 +27,9 @@ TEST(SpeedProfile, RampsUpToVStraightAtTheAccelerationLimit) {
 }
 
 TEST(SpeedProfile, TurnLowersTheSpeedToVTurnAlongARamp) {
-  SpeedProfile sp;
+  SpeedProfileParams p;
+  p.turn_hold_s = 0.25;
+  SpeedProfile sp(p);
   for (int k = 0; k < 10; ++k) (void)sp.update(0.0, 0.1);
   core::VelocityCommand c = sp.update(0.3, 0.1);
   EXPECT_TRUE(sp.turning());
@@ -39,16 +41,40 @@ TEST(SpeedProfile, TurnLowersTheSpeedToVTurnAlongARamp) {
   EXPECT_NEAR(c.v, 0.075, 1e-12);
   c = sp.update(-0.2, 0.1);  // turning the other way is turning too
   EXPECT_NEAR(c.v, 0.075, 1e-12);
-  // Back to straight below the exit threshold, ramping up again.
+  // Below the exit threshold the turn lasts turn_hold_s after the last |omega| > 0.12 ...
+  c = sp.update(0.01, 0.1);
+  EXPECT_TRUE(sp.turning());
+  EXPECT_NEAR(c.v, 0.075, 1e-12);
+  c = sp.update(0.01, 0.1);
+  EXPECT_TRUE(sp.turning());
+  // ... then it is straight again, ramping up.
   c = sp.update(0.01, 0.1);
   EXPECT_FALSE(sp.turning());
   EXPECT_NEAR(c.v, 0.105, 1e-12);
 }
 
+// In a bare corner the law's |omega| dips below the exit threshold for a second while the
+// robot still turns; the profile keeps v_turn until |omega| stayed low for turn_hold_s (3 s).
+TEST(SpeedProfile, TurnHoldsThroughBriefDipsOfOmega) {
+  SpeedProfile sp;
+  for (int k = 0; k < 10; ++k) (void)sp.update(0.0, 0.1);
+  for (int k = 0; k < 10; ++k) (void)sp.update(0.2, 0.1);
+  ASSERT_TRUE(sp.turning());
+  for (int k = 0; k < 20; ++k) EXPECT_NEAR(sp.update(0.03, 0.1).v, 0.075, 1e-12) << "dip, step " << k;
+  EXPECT_TRUE(sp.turning());
+  (void)sp.update(0.2, 0.1);
+  for (int k = 0; k < 29; ++k) (void)sp.update(0.03, 0.1);
+  EXPECT_TRUE(sp.turning()) << "2.9 s after the last |omega| > turn_omega";
+  for (int k = 0; k < 2; ++k) (void)sp.update(0.03, 0.1);
+  EXPECT_FALSE(sp.turning()) << "3.1 s after the last |omega| > turn_omega";
+}
+
 // |omega| wandering between 0.08 and 0.16 crosses the 0.12 threshold on almost every frame;
 // with the exit at 0.06 the profile enters the turn once and stays there.
 TEST(SpeedProfile, HysteresisKeepsTheTurnStateFromChattering) {
-  SpeedProfile sp;
+  SpeedProfileParams p;
+  p.turn_hold_s = 0.0;  // the hysteresis alone
+  SpeedProfile sp(p);
   for (int k = 0; k < 10; ++k) (void)sp.update(0.0, 0.1);
   int transitions = 0;
   int crossings = 0;

@@ -33,7 +33,7 @@ TEST(Config, ShippedConfigLoadsAndSetsValues) {
   EXPECT_EQ(c.robot.port, "/dev/ttyS0");
   EXPECT_EQ(c.pipeline.acquire.cpu, 0);
   EXPECT_EQ(c.pipeline.match.cpu, 1);
-  EXPECT_DOUBLE_EQ(c.control.lambda, 0.5);
+  EXPECT_DOUBLE_EQ(c.control.lambda, 1.5);
 }
 
 TEST(Config, ValuesAreRead) {
