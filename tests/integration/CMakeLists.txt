@@ -12,13 +12,20 @@ foreach(world corridor room)
   target_compile_definitions(${target} PRIVATE LINENAV_WORLD="${world}" LINENAV_PERTURBED=${perturbed})
   linenav_target_warnings(${target})
   linenav_apply_sanitizers(${target})
-  # What holds today runs in `make test` (and CI): the taught map and initial localization.
-  add_test(NAME integration.closed_loop.${world}
-           COMMAND ${target} --gtest_filter=ClosedLoop.TaughtMap*:ClosedLoop.InitialLocalization*)
+  # What holds today runs in `make test` (and CI): the taught map and initial localization in
+  # both worlds, and in the room the repeat from the offset start reaching the end without
+  # touching anything. The corridor's repeat completes too (measured), but its ~4700 frames
+  # at 20 fps take about three minutes of CPU, so it runs with the bounds below.
+  if(world STREQUAL "room")
+    set(filter "ClosedLoop.TaughtMap*:ClosedLoop.InitialLocalization*:ClosedLoop.*ReachesTheEndWithoutTouching")
+  else()
+    set(filter "ClosedLoop.TaughtMap*:ClosedLoop.InitialLocalization*")
+  endif()
+  add_test(NAME integration.closed_loop.${world} COMMAND ${target} --gtest_filter=${filter})
   set_tests_properties(integration.closed_loop.${world} PROPERTIES LABELS integration TIMEOUT 900
                        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   # The whole binary holds the issue's bounds (convergence within 3 m, maximum deviation,
-  # completion, perturbed repeats), which the closed loop does not meet yet. It runs with
+  # completion, perturbed repeats), which the closed loop does not all meet yet. It runs with
   # `make targets`, never silently: label "targets" is only excluded from `make test`.
   add_test(NAME targets.closed_loop.${world} COMMAND ${target})
   set_tests_properties(targets.closed_loop.${world} PROPERTIES LABELS targets TIMEOUT 1200

@@ -80,8 +80,19 @@ TEST(ClosedLoop, TaughtMapHasKeyImagesAlongThePath) {
   }
 }
 
+// The repeat from the offset start (0.25 m left, 8 deg, 2 m along), run once per
+// binary and shared by the two tests below.
+const RepeatResult& offsetRepeat() {
+  static const RepeatResult r = run("offset start", offsetStart());
+  return r;
+}
+
+TEST(ClosedLoop, RepeatFromOffsetStartReachesTheEndWithoutTouching) {
+  expectCompletedWithoutTouching(offsetRepeat());
+}
+
 TEST(ClosedLoop, RepeatFromOffsetStartConvergesWithin3mAndStaysClose) {
-  const RepeatResult r = run("offset start", offsetStart());
+  const RepeatResult& r = offsetRepeat();
   expectCompletedWithoutTouching(r);
   ASSERT_TRUE(r.converge_m.has_value()) << "lateral error never fell below 5 cm";
   EXPECT_LE(*r.converge_m, 3.0);
