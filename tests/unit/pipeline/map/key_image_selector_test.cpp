@@ -148,6 +148,52 @@ TEST(KeyImageSelector, RematchingRecoversKeyLinesMissedInOneFrame) {
   EXPECT_GT(rematched, paper + paper / 2) << "paper's scheme " << paper << ", rematched " << rematched;
 }
 
+// A bare scene (a few rectangles: fewer than 20 lines in view, like a corridor corner's
+// wall) panned slowly: I_k shares fewer than 20 lines even with the next frame, so the
+// paper's absolute criterion alone makes every frame a key image; with the relative
+// criterion the lines are tracked on until their count really drops.
+std::vector<MapFrame> barePan(int frames, int step_px) {
+  cv::Mat scene(480, 640 + frames * step_px + 1, CV_8UC1, cv::Scalar(90));
+  // Rectangles of distinct sizes, grey levels and inner patterns, so that their edges have
+  // distinct descriptors.
+  const int x[] = {40, 190, 330, 470, 560};
+  const int w[] = {60, 110, 80, 70, 50};
+  const int h[] = {170, 90, 140, 60, 120};
+  for (int i = 0; i < 5; ++i) {
+    const cv::Rect r(x[i], 100 + 55 * i, w[i], h[i]);
+    cv::rectangle(scene, r, cv::Scalar(20 + 45 * i), cv::FILLED, cv::LINE_AA);
+    cv::circle(scene, (r.tl() + r.br()) / 2, 8 + 4 * i, cv::Scalar(235 - 40 * i), cv::FILLED, cv::LINE_AA);
+  }
+  cv::GaussianBlur(scene, scene, {3, 3}, 0.8);
+  features::Extractor extractor(testIntrinsics());
+  std::vector<MapFrame> out;
+  for (int i = 0; i < frames; ++i) {
+    MapFrame f;
+    f.index = i;
+    extractor.extract(scene(cv::Rect(i * step_px, 0, 640, 480)).clone(), f.features);
+    out.push_back(std::move(f));
+  }
+  return out;
+}
+
+TEST(KeyImageSelector, ABareViewDoesNotMakeEveryFrameAKeyImage) {
+  const std::vector<MapFrame> frames = barePan(12, 3);
+  ASSERT_GE(frames[0].features.size(), 13U);
+  SelectorParams paper;
+  paper.min_three_view_fraction = 0.0;
+  const std::size_t absolute = selectKeyImages(frames, paper).size();
+  const std::size_t relative = selectKeyImages(frames).size();
+  {
+    // The precondition: three-view matches exist (>= 13) but stay below the paper's 20.
+    KeyImageSelector probe;
+    for (int i = 0; i < 3; ++i) (void)probe.feed(frames[static_cast<std::size_t>(i)]);
+    ASSERT_GE(probe.lastStats().three_view, 13);
+    ASSERT_LT(probe.lastStats().three_view, 20);
+  }
+  EXPECT_EQ(absolute, frames.size());
+  EXPECT_LE(relative, 3U) << "first, last and at most one in between";
+}
+
 TEST(MapBuilder, BuildsALinearGraphOfTheSelectedKeyImages) {
   const cv::Mat scene = panorama(640 + 40 * 12 + 1);
   MapBuilder b(testIntrinsics());
