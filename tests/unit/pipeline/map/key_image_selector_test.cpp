@@ -73,6 +73,7 @@ TEST(KeyImageSelector, FirstAndLastFrameAreKeyImagesOfAStillSequence) {
 TEST(KeyImageSelector, EveryFrameBecomesAKeyImageWhenNoTripletCountIsEnough) {
   SelectorParams p;
   p.min_three_view_matches = 1000000;
+  p.min_three_view_fraction = 0.0;  // the paper's absolute criterion alone
   const std::vector<SelectedKey> keys = selectKeyImages(panSequence(6, 4), p);
   ASSERT_EQ(keys.size(), 6U);
   for (int i = 0; i < 6; ++i) EXPECT_EQ(keys[static_cast<std::size_t>(i)].frame.index, i);
@@ -98,8 +99,10 @@ TEST(KeyImageSelector, KeyImageAddedWhenThreeViewMatchesBelow20) {
   }
 }
 
-TEST(KeyImageSelector, TrackedLinesOnlyShrinkBetweenKeyImages) {
-  KeyImageSelector s;
+TEST(KeyImageSelector, TrackedLinesOnlyShrinkBetweenKeyImagesInThePapersScheme) {
+  SelectorParams p;
+  p.rematch_key_lines = false;
+  KeyImageSelector s(p);
   std::vector<MapFrame> frames = panSequence(20, 6);
   int previous = -1;
   for (MapFrame& f : frames) {
@@ -111,6 +114,84 @@ TEST(KeyImageSelector, TrackedLinesOnlyShrinkBetweenKeyImages) {
     }
     previous = (key || !s.lastStats().checked) ? -1 : s.lastStats().three_view;
   }
+}
+
+// A frame whose right half is covered (an occluder, or the detector missing the lines): the
+// lines of I_k there drop out of {M_kcc} for that frame. With rematch_key_lines they are
+// matched again once visible; in the paper's scheme they are gone until the next key image.
+int tripletsAfterOneOccludedFrame(bool rematch) {
+  const int step = 4;
+  const cv::Mat scene = panorama(640 + 6 * step + 1);
+  features::Extractor extractor(testIntrinsics());
+  SelectorParams p;
+  p.rematch_key_lines = rematch;
+  p.min_three_view_matches = 5;
+  KeyImageSelector s(p);
+  int last = -1;
+  for (int i = 0; i < 6; ++i) {
+    MapFrame f;
+    f.index = i;
+    cv::Mat view = scene(cv::Rect(i * step, 0, 640, 480)).clone();
+    if (i == 3) view(cv::Rect(320, 0, 320, 480)).setTo(cv::Scalar(90));
+    extractor.extract(view, f.features);
+    EXPECT_FALSE(s.feed(std::move(f)).has_value() && i > 0) << "frame " << i << " caused a key image";
+    last = s.lastStats().three_view;
+  }
+  return last;
+}
+
+TEST(KeyImageSelector, RematchingRecoversKeyLinesMissedInOneFrame) {
+  const int paper = tripletsAfterOneOccludedFrame(false);
+  const int rematched = tripletsAfterOneOccludedFrame(true);
+  ASSERT_GT(paper, 0);
+  // The covered half holds about half of the lines.
+  EXPECT_GT(rematched, paper + paper / 2) << "paper's scheme " << paper << ", rematched " << rematched;
+}
+
+// A bare scene (a few rectangles: fewer than 20 lines in view, like a corridor corner's
+// wall) panned slowly: I_k shares fewer than 20 lines even with the next frame, so the
+// paper's absolute criterion alone makes every frame a key image; with the relative
+// criterion the lines are tracked on until their count really drops.
+std::vector<MapFrame> barePan(int frames, int step_px) {
+  cv::Mat scene(480, 640 + frames * step_px + 1, CV_8UC1, cv::Scalar(90));
+  // Rectangles of distinct sizes, grey levels and inner patterns, so that their edges have
+  // distinct descriptors.
+  const int x[] = {40, 190, 330, 470, 560};
+  const int w[] = {60, 110, 80, 70, 50};
+  const int h[] = {170, 90, 140, 60, 120};
+  for (int i = 0; i < 5; ++i) {
+    const cv::Rect r(x[i], 100 + 55 * i, w[i], h[i]);
+    cv::rectangle(scene, r, cv::Scalar(20 + 45 * i), cv::FILLED, cv::LINE_AA);
+    cv::circle(scene, (r.tl() + r.br()) / 2, 8 + 4 * i, cv::Scalar(235 - 40 * i), cv::FILLED, cv::LINE_AA);
+  }
+  cv::GaussianBlur(scene, scene, {3, 3}, 0.8);
+  features::Extractor extractor(testIntrinsics());
+  std::vector<MapFrame> out;
+  for (int i = 0; i < frames; ++i) {
+    MapFrame f;
+    f.index = i;
+    extractor.extract(scene(cv::Rect(i * step_px, 0, 640, 480)).clone(), f.features);
+    out.push_back(std::move(f));
+  }
+  return out;
+}
+
+TEST(KeyImageSelector, ABareViewDoesNotMakeEveryFrameAKeyImage) {
+  const std::vector<MapFrame> frames = barePan(12, 3);
+  ASSERT_GE(frames[0].features.size(), 13U);
+  SelectorParams paper;
+  paper.min_three_view_fraction = 0.0;
+  const std::size_t absolute = selectKeyImages(frames, paper).size();
+  const std::size_t relative = selectKeyImages(frames).size();
+  {
+    // The precondition: three-view matches exist (>= 13) but stay below the paper's 20.
+    KeyImageSelector probe;
+    for (int i = 0; i < 3; ++i) (void)probe.feed(frames[static_cast<std::size_t>(i)]);
+    ASSERT_GE(probe.lastStats().three_view, 13);
+    ASSERT_LT(probe.lastStats().three_view, 20);
+  }
+  EXPECT_EQ(absolute, frames.size());
+  EXPECT_LE(relative, 3U) << "first, last and at most one in between";
 }
 
 TEST(MapBuilder, BuildsALinearGraphOfTheSelectedKeyImages) {
