@@ -175,6 +175,7 @@ const NavStep& Navigator::feed(const features::Features& I_a, core::Timestamp ca
         break;
       case map::SwitchDecision::lost:
         state_ = NavState::lost;
+        last_usable_omega_ = 0.0;
         speed_.requestStop(control::StopMode::immediate);
         break;
       case map::SwitchDecision::switch_next:
@@ -184,13 +185,19 @@ const NavStep& Navigator::feed(const features::Features& I_a, core::Timestamp ca
         control(I_a, r.used, d);
         if (d.ibvs == control::IbvsStatus::ok || d.ibvs == control::IbvsStatus::guarded) {
           omega = d.omega_law;
+          last_usable_omega_ = omega;
           unusable_ = 0;
           if (speed_.stopRequested()) speed_.resume();
         } else if (++unusable_ >= options_.navigation.lost_after_frames) {
           // No usable law for this long: as lost as too few matches.
           state_ = NavState::lost;
           unusable_ = 0;
+          last_usable_omega_ = 0.0;
           speed_.requestStop(control::StopMode::immediate);
+        } else if (d.ibvs == control::IbvsStatus::degenerate) {
+          // Slow down on the last usable omega: bounded by lost_after_frames above.
+          omega = last_usable_omega_;
+          speed_.requestStop(control::StopMode::ramp);
         } else {
           speed_.requestStop(d.ibvs == control::IbvsStatus::too_few_lines ? control::StopMode::ramp
                                                                            : control::StopMode::immediate);

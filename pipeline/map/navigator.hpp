@@ -13,9 +13,13 @@
 //   - lost localization (too few matches for lost_after_frames frames): immediate stop,
 //     then initial localization runs again on every frame; once it succeeds the robot
 //     resumes (v ramps up from 0);
-//   - no usable control law (too few lines, degenerate J_a, on I_N and I_NN and on I_N
-//     alone): v ramps down with omega = 0 (immediately for a degenerate J_a) while it lasts;
-//     lost_after_frames such frames in a row count as lost localization.
+//   - no usable control law, on I_N and I_NN and on I_N alone: with too few lines v ramps
+//     down with omega = 0 while it lasts; with a degenerate J_a (enough lines, all of them
+//     nearly useless for steering, e.g. a view of horizontal edges) the robot keeps the
+//     last usable omega and its speed, because localization itself is sound and stopping
+//     would freeze the robot in front of the very view that cannot steer it. Either way
+//     lost_after_frames such frames in a row (a third of a second at 30 fps) count as lost
+//     localization and stop the robot immediately.
 // Before initial localization succeeds the command is (0, 0).
 //
 // Threads: one thread calls feed(). After the first frames the per-frame path reuses its
@@ -134,6 +138,7 @@ class Navigator {
   map::Placement pending_;  // initial localization candidate awaiting agreement
   int agreement_ = 0;
   int unusable_ = 0;  // frames in a row without a usable control law
+  double last_usable_omega_ = 0.0;  // held through a degenerate J_a
   std::vector<control::ImageLine> l_a_;
   std::vector<control::ImageLine> l_N_;
   std::vector<control::ImageLine> l_NN_;
