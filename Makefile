@@ -23,10 +23,10 @@ build: configure
 test: build
 	@ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS) -LE targets $(CTEST_ARGS)
 
-# The closed loop completes in the room; in the corridor it still gets lost before the first
-# turn (`$(BUILD)/tools/linenav demo` runs the corridor and says how far it got).
+# Teach, map and repeat in the simulated corridor (both turns) from an offset start; prints
+# the figures and writes the top view. `--world room` runs the room.
 demo: build
-	@$(BUILD)/tools/linenav demo --world room
+	@$(BUILD)/tools/linenav demo --world corridor
 
 # Tests of goals not met yet: they print the measured figures and fail where a bound is missed.
 targets: build
