@@ -369,23 +369,11 @@ void Daemon::supervise(std::stop_token stop) {
 StatusSnapshot Daemon::status() const {
   const std::lock_guard<std::mutex> lock(mutex_);
   StatusSnapshot s;
-  const pioneer::RobotState r = devices_.robot->state();
   if (mode_ == Mode::repeat && pipeline_) {
     s = pipeline_->status();
     s.map = map_;
   } else {
-    s.robot.connected = r.link != pioneer::LinkState::kDisconnected;
-    s.robot.link_ok = r.link == pioneer::LinkState::kConnected;
-    s.robot.motors_enabled = r.motors_enabled;
-    s.robot.stalled = r.left_stall || r.right_stall;
-    s.robot.estop_pressed = r.estop_latched;
-    s.robot.battery_v = r.battery_v;
-    s.robot.v = r.v;
-    s.robot.omega = r.omega;
-    s.robot.x = r.pose.x;
-    s.robot.y = r.pose.y;
-    s.robot.theta = r.pose.theta;
-    s.uptime_s = core::toSeconds(core::now() - started_);
+    s.robot = robotStatus(devices_.robot->state());
     s.mode = "idle";
     if (mode_ == Mode::teach && teach_) {
       s.mode = "teach";

@@ -301,18 +301,7 @@ StatusSnapshot RepeatPipeline::status() const {
   s.estop_reason = s.estop ? toString(f.reason) : "none";
   s.estop_detail = s.estop ? std::string(f.detail.data()) : std::string();
   s.healthy = healthy();
-  const pioneer::RobotState r = robot_.state();
-  s.robot.connected = r.link != pioneer::LinkState::kDisconnected;
-  s.robot.link_ok = r.link == pioneer::LinkState::kConnected;
-  s.robot.motors_enabled = r.motors_enabled;
-  s.robot.stalled = r.left_stall || r.right_stall;
-  s.robot.estop_pressed = r.estop_latched;
-  s.robot.battery_v = r.battery_v;
-  s.robot.v = r.v;
-  s.robot.omega = r.omega;
-  s.robot.x = r.pose.x;
-  s.robot.y = r.pose.y;
-  s.robot.theta = r.pose.theta;
+  s.robot = robotStatus(robot_.state());
   s.uptime_s = core::toSeconds(core::now() - started_);
   return s;
 }

@@ -6,6 +6,22 @@
 
 namespace linenav::pipeline {
 
+RobotStatus robotStatus(const pioneer::RobotState& r) noexcept {
+  RobotStatus s;
+  s.connected = r.link != pioneer::LinkState::kDisconnected;
+  s.link_ok = r.link == pioneer::LinkState::kConnected;
+  s.motors_enabled = r.motors_enabled;
+  s.stalled = r.left_stall || r.right_stall;
+  s.estop_pressed = r.estop_latched;
+  s.battery_v = r.battery_v;
+  s.v = r.v;
+  s.omega = r.omega;
+  s.x = r.pose.x;
+  s.y = r.pose.y;
+  s.theta = r.pose.theta;
+  return s;
+}
+
 namespace {
 
 nlohmann::json latencyJson(const LatencySummary& l) {

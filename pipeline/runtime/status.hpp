@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <string>
 
+#include "linenav/drivers/pioneer/robot.hpp"
 #include "linenav/pipeline/runtime/watchdog.hpp"
 
 namespace linenav::pipeline {
@@ -36,6 +37,9 @@ struct RobotStatus {
   double theta = 0.0;
   std::string port;
 };
+
+// The robot part of a snapshot, from the driver's last state.
+[[nodiscard]] RobotStatus robotStatus(const pioneer::RobotState& r) noexcept;
 
 struct StatusSnapshot {
   std::string mode = "idle";  // idle | teach | repeat
