@@ -1,7 +1,6 @@
 // Image folder -> recording; see image_import.hpp.
 #include "linenav/drivers/camera/image_import.hpp"
 
-#include <fcntl.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -14,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "linenav/core/durable_file.hpp"
 #include "linenav/drivers/camera/calibration.hpp"
 #include "linenav/drivers/camera/recording.hpp"
 
@@ -298,11 +298,8 @@ ImportResult importImages(const ImportOptions& o) {
     fs::rename(tmp, target, ec);
     if (ec) throw ImportError(o.out.string() + ": cannot move the finished recording into place: " + ec.message());
     // The rename itself is durable only once the parent directory is.
-    const int parent = ::open(target.parent_path().empty() ? "." : target.parent_path().c_str(), O_RDONLY | O_DIRECTORY);
-    if (parent >= 0) {
-      ::fsync(parent);
-      ::close(parent);
-    }
+    // Best effort: the recording is already in place and complete if this fails.
+    (void)core::syncPath(target.parent_path().empty() ? fs::path(".") : target.parent_path(), true);
   } catch (...) {
     fs::remove_all(tmp, ec);
     throw;

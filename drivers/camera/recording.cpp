@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "linenav/core/durable_file.hpp"
 #include "linenav/core/yaml_reader.hpp"
 
 namespace linenav::camera {
@@ -64,12 +65,8 @@ void syncFd(int fd, const std::string& what) {
   if (fd >= 0 && ::fsync(fd) != 0) throw RecordingError(what + ": fsync failed");
 }
 
-void syncPath(const std::string& path, int flags) {
-  const int fd = ::open(path.c_str(), flags | O_CLOEXEC);
-  if (fd < 0) throw RecordingError(path + ": cannot open to fsync");
-  const int r = ::fsync(fd);
-  ::close(fd);
-  if (r != 0) throw RecordingError(path + ": fsync failed");
+void syncPath(const std::string& path, bool directory = false) {
+  core::syncPathOrThrow<RecordingError>(path, directory);
 }
 
 }  // namespace
@@ -95,7 +92,7 @@ RecordingWriter::RecordingWriter(std::string dir, bool durable) : dir_(std::move
     frames_fd_ = ::open((fs::path(dir_) / "frames").c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
     if (index_fd_ < 0 || frames_fd_ < 0) throw RecordingError(dir_ + ": cannot open for fsync");
     syncFd(index_fd_, dir_ + "/index.csv");
-    syncPath(dir_, O_RDONLY | O_DIRECTORY);
+    syncPath(dir_, true);
   }
 }
 
@@ -112,7 +109,7 @@ void RecordingWriter::write(const cv::Mat& image, RecordingRow row) {
     // The frame is whole on disk under its final name before its row exists.
     const std::string tmp = path + ".tmp.png";
     if (!cv::imwrite(tmp, image, {cv::IMWRITE_PNG_COMPRESSION, 3})) throw RecordingError(tmp + ": cannot write frame");
-    syncPath(tmp, O_RDONLY);
+    syncPath(tmp);
     std::error_code ec;
     fs::rename(tmp, path, ec);
     if (ec) throw RecordingError(path + ": cannot rename into place: " + ec.message());
@@ -163,7 +160,7 @@ void RecordingWriter::finish(RecordingMeta meta) {
     poses_.flush();
     poses_.close();
     if (!poses_) throw RecordingError(dir_ + "/poses.csv: write failed");
-    if (durable_) syncPath(dir_ + "/poses.csv", O_RDONLY);
+    if (durable_) syncPath(dir_ + "/poses.csv");
   }
   meta.frames = next_;
   writeRecordingYaml(dir_, std::move(meta));
@@ -196,18 +193,9 @@ void writeRecordingYaml(const std::string& dir, RecordingMeta meta) {
     << meta.camera_height << YAML::Key << "delta" << YAML::Value << meta.camera_delta << YAML::Key << "tilt"
     << YAML::Value << meta.camera_tilt << YAML::EndMap;
   y << YAML::EndMap;
-  const fs::path tmp = fs::path(dir) / "recording.yaml.tmp";
-  {
-    std::ofstream out(tmp);
-    out << "# linenav recording metadata, written when the recording finished\n" << y.c_str() << '\n';
-    out.flush();
-    if (!out) throw RecordingError(tmp.string() + ": write failed");
-  }
-  syncPath(tmp.string(), O_RDONLY);
-  std::error_code ec;
-  fs::rename(tmp, fs::path(dir) / "recording.yaml", ec);
-  if (ec) throw RecordingError(dir + "/recording.yaml: cannot rename into place: " + ec.message());
-  syncPath(dir, O_RDONLY | O_DIRECTORY);
+  core::replaceFileDurably<RecordingError>(
+      fs::path(dir) / "recording.yaml",
+      std::string("# linenav recording metadata, written when the recording finished\n") + y.c_str() + '\n');
 }
 
 RecordingReader::RecordingReader(std::string dir) : dir_(std::move(dir)) {

@@ -15,6 +15,7 @@
 #include <random>
 #include <sstream>
 
+#include "linenav/core/durable_file.hpp"
 #include "linenav/core/yaml_reader.hpp"
 #include "linenav/pipeline/features/line_geometry.hpp"
 
@@ -160,14 +161,7 @@ void writeFileSynced(const fs::path& path, std::span<const std::uint8_t> bytes) 
   if (::close(fd) != 0) throw MapError(path.string() + ": close failed: " + errnoText());
 }
 
-void fsyncDir(const fs::path& dir) {
-  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (fd < 0) throw MapError(dir.string() + ": cannot open directory: " + errnoText());
-  const int rc = ::fsync(fd);
-  const std::string why = rc != 0 ? errnoText() : std::string();
-  ::close(fd);
-  if (rc != 0) throw MapError(dir.string() + ": fsync failed: " + why);
-}
+void fsyncDir(const fs::path& dir) { core::syncPathOrThrow<MapError>(dir, true); }
 
 std::vector<std::uint8_t> readFile(const fs::path& path, const std::string& field) {
   std::ifstream in(path, std::ios::binary);

@@ -1,33 +1,18 @@
 // Persistent emergency-stop latch; see estop_latch.hpp.
 #include "linenav/pipeline/runtime/estop_latch.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <nlohmann/json.hpp>
 
-#include <cerrno>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
 
+#include "linenav/core/durable_file.hpp"
+
 namespace linenav::pipeline {
 
-namespace {
-
 namespace fs = std::filesystem;
-
-void fsyncPath(const std::string& path, int flags) {
-  const int fd = ::open(path.c_str(), flags | O_CLOEXEC);
-  if (fd < 0) throw std::runtime_error(path + ": cannot open to fsync: " + std::strerror(errno));
-  const int r = ::fsync(fd);
-  ::close(fd);
-  if (r != 0) throw std::runtime_error(path + ": fsync failed: " + std::strerror(errno));
-}
-
-}  // namespace
 
 EstopLatch::EstopLatch(std::string dir) : dir_(std::move(dir)) {
   if (dir_.empty()) return;
@@ -57,19 +42,9 @@ std::optional<LatchRecord> EstopLatch::load() const {
 
 void EstopLatch::latch(const LatchRecord& record) const {
   if (dir_.empty()) return;
-  const std::string file = path();
-  const std::string tmp = file + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    out << nlohmann::json{{"reason", record.reason}, {"detail", record.detail}, {"date", record.date}}.dump() << '\n';
-    out.flush();
-    if (!out) throw std::runtime_error(tmp + ": write failed");
-  }
-  fsyncPath(tmp, O_RDONLY);
-  std::error_code ec;
-  fs::rename(tmp, file, ec);
-  if (ec) throw std::runtime_error(file + ": cannot rename into place: " + ec.message());
-  fsyncPath(dir_, O_RDONLY | O_DIRECTORY);
+  core::replaceFileDurably<std::runtime_error>(
+      path(),
+      nlohmann::json{{"reason", record.reason}, {"detail", record.detail}, {"date", record.date}}.dump() + '\n');
 }
 
 void EstopLatch::clear() const {
@@ -77,7 +52,7 @@ void EstopLatch::clear() const {
   std::error_code ec;
   fs::remove(path(), ec);
   if (ec) throw std::runtime_error(path() + ": cannot remove: " + ec.message());
-  fsyncPath(dir_, O_RDONLY | O_DIRECTORY);
+  core::syncPathOrThrow<std::runtime_error>(dir_, true);
 }
 
 }  // namespace linenav::pipeline

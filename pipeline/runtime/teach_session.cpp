@@ -1,9 +1,6 @@
 // Teach mode threads and recording recovery; see teach_session.hpp.
 #include "linenav/pipeline/runtime/teach_session.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <array>
 #include <cstdio>
@@ -12,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "linenav/core/durable_file.hpp"
 #include "linenav/core/thread.hpp"
 #include "linenav/core/yaml_reader.hpp"
 
@@ -22,19 +20,11 @@ namespace {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
-constexpr auto kPoll = 1ms;
-constexpr std::array<const char*, 5> kDistortionNames = {"k1", "k2", "p1", "p2", "k3"};  // the recorder's idle poll; it is not on the control path
+constexpr auto kPoll = 1ms;  // the recorder's idle poll; it is not on the control path
+constexpr std::array<const char*, 5> kDistortionNames = {"k1", "k2", "p1", "p2", "k3"};
 
 core::ThreadOptions threadOptions(const char* name, const core::StageThreadConfig& c) {
   return core::ThreadOptions{name, c.cpu, c.priority};
-}
-
-void fsyncPath(const fs::path& p, int flags) {
-  const int fd = ::open(p.c_str(), flags | O_CLOEXEC);
-  if (fd < 0) throw camera::RecordingError(p.string() + ": cannot open to fsync");
-  const int r = ::fsync(fd);
-  ::close(fd);
-  if (r != 0) throw camera::RecordingError(p.string() + ": fsync failed");
 }
 
 // What recording.yaml will say, minus the frame count and the date it finished.
@@ -55,19 +45,11 @@ void writePartialHeader(const std::string& dir, const camera::RecordingMeta& m) 
   y << YAML::Key << "camera_delta" << YAML::Value << m.camera_delta;
   y << YAML::Key << "camera_tilt" << YAML::Value << m.camera_tilt;
   y << YAML::EndMap;
-  const fs::path file = fs::path(dir) / kPartialHeader;
-  const fs::path tmp = file.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << "# linenavd teach recording in progress; recording.yaml replaces this file when it finishes.\n"
-        << "# After a crash: linenav record recover " << dir << "\n"
-        << y.c_str() << '\n';
-    out.flush();
-    if (!out) throw camera::RecordingError(tmp.string() + ": write failed");
-  }
-  fsyncPath(tmp, O_RDONLY);
-  fs::rename(tmp, file);
-  fsyncPath(dir, O_RDONLY | O_DIRECTORY);
+  core::replaceFileDurably<camera::RecordingError>(
+      fs::path(dir) / kPartialHeader,
+      "# linenavd teach recording in progress; recording.yaml replaces this file when it finishes.\n"
+      "# After a crash: linenav record recover " +
+          dir + "\n" + y.c_str() + '\n');
 }
 
 camera::RecordingMeta readPartialHeader(const std::string& dir) {
@@ -302,7 +284,7 @@ RecoveryResult recoverRecording(const std::string& dir) {
   result.torn_rows = total_rows - result.frames;
   if (keep < text.size()) {
     fs::resize_file(index, keep);
-    fsyncPath(index, O_RDONLY);
+    core::syncPathOrThrow<camera::RecordingError>(index);
   }
   for (const fs::directory_entry& e : fs::directory_iterator(root / "frames")) {
     const std::string name = e.path().filename().string();
@@ -319,7 +301,7 @@ RecoveryResult recoverRecording(const std::string& dir) {
       ++result.stray_frames;
     }
   }
-  fsyncPath(root / "frames", O_RDONLY | O_DIRECTORY);
+  core::syncPathOrThrow<camera::RecordingError>(root / "frames", true);
   meta.frames = result.frames;
   camera::writeRecordingYaml(dir, meta);
   fs::remove(root / kPartialHeader);
