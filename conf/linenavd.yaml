@@ -49,6 +49,9 @@ pipeline:
   deadline_s: 0.1666667             # capture time + this = deadline of a command (6 Hz)
   stall_s: 0.5                      # a stage silent this long latches E_STOP, > 0
   max_consecutive_misses: 3         # this many missed deadlines in a row latch E_STOP, >= 1
+  lost_latch_s: 1.0                 # localization lost this long latches E_STOP, 0..10 s; a loss that
+                                    # initial localization regains sooner only stops the robot (zero
+                                    # velocity at once) and is counted in status (0 = latch at once)
   ring_capacity: 8                  # items per inter-stage ring, power of two 2..1024
   frame_pool_slots: 16              # preallocated image buffers, 2..256
   lock_memory: true                 # mlockall at start (falls back with a warning)

@@ -85,6 +85,7 @@ DaemonConfig readConfig(YamlReader& root) {
     r.get("deadline_s", c.pipeline.deadline_s, inRange(0.01, 2.0));
     r.get("stall_s", c.pipeline.stall_s, greaterThan(0.0));
     r.get("max_consecutive_misses", c.pipeline.max_consecutive_misses, atLeast(1));
+    r.get("lost_latch_s", c.pipeline.lost_latch_s, inRange(0.0, 10.0));
     r.get("ring_capacity", c.pipeline.ring_capacity, Check<int>([](const int& n) {
             return (n >= 2 && n <= 1024 && (n & (n - 1)) == 0) ? std::string()
                                                                  : std::string("must be a power of two in [2, 1024]");

@@ -66,6 +66,7 @@ struct PipelineConfig {
   double deadline_s = 1.0 / 6.0;  // capture time + this = deadline of the command
   double stall_s = 0.5;           // a stage heartbeat older than this latches E_STOP
   int max_consecutive_misses = 3; // this many missed deadlines in a row latch E_STOP
+  double lost_latch_s = 1.0;      // localization lost this long (not regained) latches E_STOP
   int ring_capacity = 8;          // items per inter-stage ring (power of two)
   int frame_pool_slots = 16;
   bool lock_memory = true;

@@ -183,7 +183,7 @@ void Daemon::refuseWhenLatchedLocked(const char* what) const {
   }
 }
 
-void Daemon::startRepeat(const std::string& map_dir) {
+void Daemon::startRepeat(const std::string& map_dir, std::shared_ptr<FrameTrace> trace) {
   const std::lock_guard<std::mutex> lock(mutex_);
   refuseWhenLatchedLocked("repeat");
   auto navigator = Navigator::load(map_dir, devices_.camera->intrinsics(), NavigatorOptions::fromConfig(config_));
@@ -194,6 +194,7 @@ void Daemon::startRepeat(const std::string& map_dir) {
                                                [](FaultReason r, const std::string& detail) {
                                                  spdlog::error("emergency stop latched: {} ({})", toString(r), detail);
                                                });
+  pipeline_->setTrace(std::move(trace));
   devices_.robot->enableMotors(true);
   pipeline_->start();
   mode_ = Mode::repeat;

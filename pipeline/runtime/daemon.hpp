@@ -76,8 +76,9 @@ class Daemon {
   // One control-socket request: {"cmd": status|estop|release|idle|teach|repeat, ...}.
   [[nodiscard]] nlohmann::json handle(const nlohmann::json& request);
 
-  // Each throws std::runtime_error saying why when the mode cannot start.
-  void startRepeat(const std::string& map_dir);
+  // Each throws std::runtime_error saying why when the mode cannot start. A repeat with a
+  // trace records every frame's way through the stages (diagnostics, tests).
+  void startRepeat(const std::string& map_dir, std::shared_ptr<FrameTrace> trace = {});
   void startTeach(const std::string& dir);
   void idle();
   void estop(const std::string& detail);

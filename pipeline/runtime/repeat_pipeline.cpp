@@ -112,6 +112,10 @@ void RepeatPipeline::acquireLoop(std::stop_token stop) {
     if (previous != core::Timestamp{}) period_jitter_.record(core::toSeconds(t - previous));
     previous = t;
     stage_latency_[static_cast<std::size_t>(Stage::acquire)].record(core::toSeconds(t - got.capture_time));
+    if (trace_) {
+      trace_->acquired.append(AcquireRecord{got.capture_time, t, got.sequence, got.ground_truth.has_value(),
+                                            got.ground_truth.value_or(core::Pose2{})});
+    }
     if (frames_ring_.tryPush(ref)) held.reset();  // else keep the slot and grab into it again
   }
   // A slot still held here is not released: only the extract thread may return slots (the
@@ -140,7 +144,8 @@ void RepeatPipeline::extractLoop(std::stop_token stop) {
     (void)pool_.release(ref);
     const core::Timestamp done = core::now();
     stage_latency_[static_cast<std::size_t>(Stage::extract)].record(core::toSeconds(done - acquired));
-    if (!features_ring_.tryPush(FeaturesItem{*slot, capture, acquired, done})) {
+    const auto skipped = static_cast<std::uint32_t>(latest.skipped);
+    if (!features_ring_.tryPush(FeaturesItem{*slot, skipped, capture, acquired, done})) {
       // Cannot happen (kFeatureSlots items at most), but never lose a slot.
       while (!features_free_.tryPush(*slot)) {
       }
@@ -173,9 +178,31 @@ void RepeatPipeline::matchLoop(std::stop_token stop) {
     const core::Timestamp done = core::now();
     stage_latency_[static_cast<std::size_t>(Stage::match)].record(core::toSeconds(done - item.extracted));
     const NavDiagnostics& d = step.diag;
-    localization_lost_.store(d.state == NavState::lost, std::memory_order_release);
+    // A loss lasts from its first lost frame until a frame is tracked again with a usable
+    // control law. Re-placed by initial localization but unable to steer (a degenerate J_a
+    // that declares the loss again after lost_after_frames) is still lost: a robot standing
+    // in front of the same useless view, re-localizing onto it in a loop, latches like one
+    // that never re-localizes.
+    bool in_loss = localization_lost_.load(std::memory_order_relaxed);
+    if (d.state == NavState::lost) {
+      if (!in_loss) {
+        // Before the flag (release below): the watchdog reads the flag, then this.
+        lost_since_ns_.store(core::toNs(item.capture), std::memory_order_relaxed);
+        losses_.fetch_add(1, std::memory_order_relaxed);
+      }
+      in_loss = true;
+    } else if (in_loss) {
+      const bool steering = d.state == NavState::navigating &&
+                            (d.ibvs == control::IbvsStatus::ok || d.ibvs == control::IbvsStatus::guarded);
+      if (steering || d.state == NavState::end_of_map) in_loss = false;
+    }
+    localization_lost_.store(in_loss, std::memory_order_release);
     nav_.store(NavPublished{d.I_P, d.I_N, d.I_NN, d.counts.n_a_N, d.counts.n_a_N_NN, d.state, step.command.v,
                             step.command.omega});
+    if (trace_) {
+      trace_->navigated.append(NavRecord{item.capture, item.acquired, item.extracted, done,
+                                         item.skipped + static_cast<std::uint32_t>(latest.skipped), d, step.command});
+    }
     (void)commands_ring_.tryPush(
         CommandItem{step.command, item.capture, done, d.state == NavState::end_of_map,
                     was_navigating && d.state == NavState::navigating});
@@ -196,6 +223,7 @@ void RepeatPipeline::controlLoop(std::stop_token stop) {
     const control::GateOutput out = gate_.admit(c.command, deadline, core::now());
     if (out.verdict == control::GateVerdict::refused_late) {
       misses_.fetch_add(1, std::memory_order_relaxed);
+      if (trace_) trace_->sent.append(SendRecord{c.capture, core::now(), SendRecord::Verdict::late, c.command});
       // A late command from a frame that was not tracked while driving (initial
       // localization over every key image can take longer than a deadline) is counted but
       // does not build towards the latch: the robot stood still while it was computed.
@@ -206,7 +234,10 @@ void RepeatPipeline::controlLoop(std::stop_token stop) {
                               std::memory_order_relaxed);
       continue;
     }
-    if (!out.passed()) continue;  // latched: the watchdog owns the robot now
+    if (!out.passed()) {  // latched: the watchdog owns the robot now
+      if (trace_) trace_->sent.append(SendRecord{c.capture, core::now(), SendRecord::Verdict::latched, c.command});
+      continue;
+    }
     run = 0;
     consecutive_misses_.store(0, std::memory_order_release);
     robot_.command(out.command);
@@ -215,6 +246,7 @@ void RepeatPipeline::controlLoop(std::stop_token stop) {
     last_command_capture_ns_.store(core::toNs(c.capture), std::memory_order_release);
     stage_latency_[static_cast<std::size_t>(Stage::control)].record(core::toSeconds(sent - c.matched));
     end_to_end_.record(core::toSeconds(sent - c.capture));
+    if (trace_) trace_->sent.append(SendRecord{c.capture, sent, SendRecord::Verdict::sent, out.command});
   }
 }
 
@@ -225,6 +257,7 @@ void RepeatPipeline::watchdogLoop(std::stop_token stop) {
   params.camera_lost_after = core::fromSeconds(config_.camera.lost_after_s);
   params.max_consecutive_misses = config_.pipeline.max_consecutive_misses;
   params.hold_lead = core::fromSeconds(2.0 / config_.pipeline.watchdog_hz + 0.010);
+  params.lost_latch_after = core::fromSeconds(config_.pipeline.lost_latch_s);
   core::PeriodicTimer timer(core::fromSeconds(1.0 / config_.pipeline.watchdog_hz));
   bool holding = false;
   while (!stop.stop_requested()) {
@@ -242,18 +275,22 @@ void RepeatPipeline::watchdogLoop(std::stop_token stop) {
     const pioneer::RobotState robot = robot_.state();
     in.robot_link_ok = robot.link == pioneer::LinkState::kConnected;
     in.localization_lost = localization_lost_.load(std::memory_order_acquire);
+    in.lost_since = core::fromNs(lost_since_ns_.load(std::memory_order_relaxed));
     in.estop_requested = estop_requested_.load(std::memory_order_acquire);
     if (in.localization_lost) in.moving_mode = true;  // lost is judged as a moving fault
 
     const WatchdogVerdict v = judge(params, in, now);
     healthy_.store(v.healthy, std::memory_order_release);
     if (v.latch != FaultReason::none && !gate_.latched()) {
-      gate_.latchStop(toStopReason(v.latch));
-      robot_.emergencyStop();
+      // The reason is published before the latch (a few hundred ns): whoever sees latched()
+      // must find its reason (the daemon's supervisor copies it into the persistent latch;
+      // the other order let it record "none").
       FaultPublished f;
       f.reason = v.latch;
       std::strncpy(f.detail.data(), v.detail.c_str(), f.detail.size() - 1);
       fault_.store(f);
+      gate_.latchStop(toStopReason(v.latch));
+      robot_.emergencyStop();
       if (on_fault_) on_fault_(v.latch, v.detail);
     }
     if (v.hold && !holding && !gate_.latched()) robot_.command({0.0, 0.0});
@@ -295,6 +332,7 @@ StatusSnapshot RepeatPipeline::status() const {
   s.consecutive_misses = consecutive_misses_.load(std::memory_order_relaxed);
   s.drops = drops();
   s.skipped = skipped();
+  s.localization_losses = losses_.load(std::memory_order_relaxed);
   s.hold = hold_.load(std::memory_order_relaxed);
   s.estop = gate_.latched();
   const FaultPublished f = fault_.load();

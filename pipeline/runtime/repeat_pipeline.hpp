@@ -12,7 +12,10 @@
 //   before capture + deadline (control::SafetyGate), else counts a miss.
 // - The watchdog thread (watchdog.hpp) holds the robot at zero velocity when no fresh
 //   command came within the deadline and latches an emergency stop (motors off) on a stall,
-//   persistent misses, camera or robot loss, lost localization or an operator request.
+//   persistent misses, camera or robot loss, localization lost for longer than
+//   pipeline.lost_latch_s or an operator request. A shorter loss only holds the robot: the
+//   navigator stops it on the first lost frame and re-runs initial localization, which
+//   regains a sound path within a few frames (the offline loop of #5 relies on that too).
 //   Only release() clears a latched stop.
 #pragma once
 
@@ -34,6 +37,7 @@
 #include "linenav/drivers/pioneer/robot.hpp"
 #include "linenav/pipeline/features/features.hpp"
 #include "linenav/pipeline/map/navigator.hpp"
+#include "linenav/pipeline/runtime/frame_trace.hpp"
 #include "linenav/pipeline/runtime/status.hpp"
 #include "linenav/pipeline/runtime/watchdog.hpp"
 
@@ -67,6 +71,10 @@ class RepeatPipeline {
   RepeatPipeline(const RepeatPipeline&) = delete;
   RepeatPipeline& operator=(const RepeatPipeline&) = delete;
 
+  // Records every frame's way through the stages into `trace` (diagnostics); set before
+  // start(). Empty: no trace.
+  void setTrace(std::shared_ptr<FrameTrace> trace) noexcept { trace_ = std::move(trace); }
+
   void start();
   // Stops every thread and leaves the robot at zero velocity.
   void stop();
@@ -99,6 +107,7 @@ class RepeatPipeline {
 
   struct FeaturesItem {
     std::uint32_t slot = 0;
+    std::uint32_t skipped = 0;  // frames skipped by extract for this one
     core::Timestamp capture{};
     core::Timestamp acquired{};
     core::Timestamp extracted{};
@@ -145,6 +154,8 @@ class RepeatPipeline {
   std::atomic<int> longest_miss_run_{0};
   std::atomic<bool> estop_requested_{false};
   std::atomic<bool> localization_lost_{false};
+  std::atomic<std::int64_t> lost_since_ns_{0};  // capture time of the first frame of the loss
+  std::atomic<std::uint64_t> losses_{0};
   std::atomic<bool> healthy_{true};
   std::atomic<bool> hold_{false};
   std::atomic<std::int64_t> stall_ns_{0};
@@ -152,6 +163,7 @@ class RepeatPipeline {
   core::Seqlock<NavPublished> nav_;
   core::Seqlock<FaultPublished> fault_;
   core::Timestamp started_{};
+  std::shared_ptr<FrameTrace> trace_;
 
   std::jthread acquire_;
   std::jthread extract_;

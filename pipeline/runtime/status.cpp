@@ -68,6 +68,7 @@ nlohmann::json toJson(const StatusSnapshot& s) {
       {"consecutive_misses", s.consecutive_misses},
       {"drops", s.drops},
       {"skipped", s.skipped},
+      {"localization_losses", s.localization_losses},
       {"hold", s.hold},
       {"estop", s.estop},
       {"estop_reason", s.estop_reason},
@@ -127,6 +128,7 @@ StatusSnapshot fromJson(const nlohmann::json& j) {
   s.consecutive_misses = j.value("consecutive_misses", 0);
   s.drops = j.value("drops", std::uint64_t{0});
   s.skipped = j.value("skipped", std::uint64_t{0});
+  s.localization_losses = j.value("localization_losses", std::uint64_t{0});
   s.hold = j.value("hold", false);
   s.estop = j.value("estop", false);
   s.estop_reason = j.value("estop_reason", "none");
@@ -162,7 +164,8 @@ std::string toText(const StatusSnapshot& s) {
   if (!s.map.empty()) line("Map", s.map);
   if (!s.recording.empty()) line("Recording", s.recording);
   if (!s.last_event.empty()) line("Last event", s.last_event);
-  line("Navigation", s.nav_state.empty() ? "-" : s.nav_state);
+  line("Navigation", (s.nav_state.empty() ? "-" : s.nav_state) + ", localization lost " +
+                         std::to_string(s.localization_losses) + " times");
   line("Key images", std::to_string(s.key_images) + " (P " + std::to_string(s.key_P) + ", N " +
                          std::to_string(s.key_N) + ", NN " + std::to_string(s.key_NN) + ")");
   line("Matches", "n(a,N) " + std::to_string(s.matches_a_N) + ", n(a,N,NN) " + std::to_string(s.matches_a_N_NN));

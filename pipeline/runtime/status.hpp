@@ -61,8 +61,9 @@ struct StatusSnapshot {
   std::uint64_t commands_sent = 0;
   std::uint64_t deadline_misses = 0;
   int consecutive_misses = 0;
-  std::uint64_t drops = 0;    // items refused by full rings
-  std::uint64_t skipped = 0;  // stale items skipped by vision stages
+  std::uint64_t drops = 0;                // items refused by full rings
+  std::uint64_t skipped = 0;              // stale items skipped by vision stages
+  std::uint64_t localization_losses = 0;  // losses so far (regained within the latch time or not)
   bool hold = false;
   bool estop = false;
   std::string estop_reason = "none";

@@ -71,7 +71,12 @@ WatchdogVerdict judge(const WatchdogParams& params, const WatchdogInputs& in, co
     latch(FaultReason::deadline_missed, std::to_string(in.consecutive_misses) + " deadlines missed in a row");
   }
   if (in.moving_mode && in.localization_lost) {
-    latch(FaultReason::localization_lost, "localization lost");
+    const core::Duration lost_for = now - in.lost_since;
+    if (lost_for >= params.lost_latch_after) {
+      latch(FaultReason::localization_lost, "localization lost for " + seconds(lost_for));
+    } else {
+      v.hold = true;
+    }
   }
   if (in.moving_mode && now - in.last_command_capture > params.deadline - params.hold_lead) {
     v.hold = true;

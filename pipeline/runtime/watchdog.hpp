@@ -12,7 +12,11 @@
 //   a stage heartbeat older than stall  -> latch stage_stall (unhealthy)
 //   no camera frame for camera_lost_after -> latch camera_lost
 //   consecutive deadline misses >= max    -> latch deadline_missed
-//   localization lost (moving modes)      -> latch localization_lost
+//   localization lost for lost_latch_after (moving modes), not regained by a frame tracked
+//                                          with a usable control law -> latch localization_lost
+//   localization lost for less             -> hold (no latch): initial localization runs on
+//                                             every frame and may regain the path, as in
+//                                             the offline loop; the robot stands meanwhile
 //   no fresh command within the deadline (less hold_lead) while moving -> hold (no latch)
 #pragma once
 
@@ -51,6 +55,8 @@ struct WatchdogParams {
   // on the wire by the deadline: it covers the watchdog's period, the driver's send cycle
   // and scheduling delays (the pipeline uses two watchdog periods + 10 ms).
   core::Duration hold_lead = core::Duration::zero();
+  // A loss of localization not regained within this long latches; zero latches at once.
+  core::Duration lost_latch_after = core::Duration::zero();
 };
 
 struct WatchdogInputs {
@@ -64,6 +70,7 @@ struct WatchdogInputs {
   bool robot_link_ok = true;
   bool robot_estop = false;                  // the robot's own e-stop / stop button
   bool localization_lost = false;
+  core::Timestamp lost_since{};              // first frame of the current loss
   bool estop_requested = false;              // linenavctl estop, gamepad button
 };
 

@@ -7,9 +7,13 @@
 // and LINENAV_CONVERGE_M (distance to first come within 5 cm).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <numbers>
+#include <vector>
 
 #include "../../hil/daemon/bench.hpp"
 
@@ -21,6 +25,59 @@ using namespace std::chrono_literals;
 const std::string kWorld = LINENAV_WORLD;
 constexpr double kDeg = std::numbers::pi / 180.0;
 
+// The robot's true state sampled by the test thread.
+struct TruthSample {
+  core::Timestamp time{};
+  sim::SimTruth truth;
+};
+
+// With LINENAV_TRACE=PREFIX set, writes PREFIX_repeat.csv: one row per frame the navigator
+// saw, in the columns of `linenav demo --trace` (t from the first frame, the pose the frame
+// was rendered from) followed by the pipeline's own: frames skipped before it, capture to
+// matched and capture to sent (ms, -1 = not sent), and the robot's measured (v, omega) at
+// capture.
+void writeTrace(const std::string& prefix, const pipeline::FrameTrace& trace, const sim::Path& reference,
+                const std::vector<TruthSample>& truth) {
+  const std::string path = prefix + "_repeat.csv";
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error(path + ": cannot write the trace");
+  out << "t,x,y,theta,lateral,along,state,I_P,I_N,I_NN,lines,n_P_a,n_a_N,n_a_NN,n_a_N_NN,n_P_a_N,decision,"
+         "ibvs,control_lines,three_view,X_a,X_N,X_NN,J_a,omega_law,v,omega,skipped,matched_ms,sent_ms,robot_v,"
+         "robot_omega\n";
+  const std::size_t n_acq = trace.acquired.size();
+  const std::size_t n_sent = trace.sent.size();
+  std::size_t a = 0;
+  std::size_t s = 0;
+  std::size_t k = 0;
+  const std::size_t n_nav = trace.navigated.size();
+  if (n_nav == 0) return;
+  const core::Timestamp t0 = trace.navigated[0].capture;
+  for (std::size_t i = 0; i < n_nav; ++i) {
+    const pipeline::NavRecord& r = trace.navigated[i];
+    while (a < n_acq && trace.acquired[a].capture < r.capture) ++a;
+    const core::Pose2 p = a < n_acq && trace.acquired[a].capture == r.capture ? trace.acquired[a].truth : core::Pose2{};
+    while (s < n_sent && trace.sent[s].capture < r.capture) ++s;
+    double sent_ms = -1.0;
+    if (s < n_sent && trace.sent[s].capture == r.capture &&
+        trace.sent[s].verdict == pipeline::SendRecord::Verdict::sent) {
+      sent_ms = core::toSeconds(trace.sent[s].done - r.capture) * 1e3;
+    }
+    while (k + 1 < truth.size() && truth[k + 1].time <= r.capture) ++k;
+    const core::VelocityCommand measured = truth.empty() ? core::VelocityCommand{} : truth[k].truth.velocity;
+    const sim::Path::Projection pr = reference.project({p.x, p.y});
+    const NavDiagnostics& d = r.diag;
+    out << core::toSeconds(r.capture - t0) << ',' << p.x << ',' << p.y << ',' << p.theta << ',' << pr.lateral << ','
+        << pr.along << ',' << toString(d.state) << ',' << d.I_P << ',' << d.I_N << ',' << d.I_NN << ',' << d.lines
+        << ',' << d.counts.n_P_a << ',' << d.counts.n_a_N << ',' << d.counts.n_a_NN << ',' << d.counts.n_a_N_NN << ','
+        << d.counts.n_P_a_N << ',' << map::toString(d.decision) << ',' << control::toString(d.ibvs) << ','
+        << d.control_lines << ',' << d.three_view << ',' << d.X_a << ',' << d.X_N << ',' << d.X_NN << ',' << d.J_a
+        << ',' << d.omega_law << ',' << r.command.v << ',' << r.command.omega << ',' << r.skipped_before << ','
+        << core::toSeconds(r.matched - r.capture) * 1e3 << ',' << sent_ms << ',' << measured.v << ',' << measured.omega
+        << '\n';
+  }
+  std::printf("[daemon-loop %s] trace: %s (%zu frames)\n", kWorld.c_str(), path.c_str(), n_nav);
+}
+
 TEST(DaemonLoop, RepeatsTheTaughtPathFromAnOffsetStartAndStopsAtTheEndOfTheMap) {
   const TaughtMap& m = taughtMap(kWorld);
   const sim::Scene scene = sim::buildScene(sim::loadWorld(sim::findWorld(kWorld)));
@@ -30,7 +87,14 @@ TEST(DaemonLoop, RepeatsTheTaughtPathFromAnOffsetStartAndStopsAtTheEndOfTheMap) 
   o.tight_timing = false;    // the config's robot link and stall timings
   o.start = sim_loop::offsetStart(m.reference, 2.0, 0.25, 8.0 * kDeg);  // the offline test's start
   Bench b("loop-" + kWorld, o);
-  b.daemon->startRepeat(m.dir);
+  const char* trace_prefix = std::getenv("LINENAV_TRACE");
+  std::shared_ptr<pipeline::FrameTrace> trace;
+  std::vector<TruthSample> truth_log;
+  if (trace_prefix != nullptr) {
+    trace = std::make_shared<pipeline::FrameTrace>(std::size_t{1} << 16);
+    truth_log.reserve(std::size_t{1} << 16);
+  }
+  b.daemon->startRepeat(m.dir, trace);
 
   const double time_limit_s = m.length_m / b.config.control.v_turn + 60.0;
   double progress_t = 0.0;  // as offline: a run that gets nowhere for 20 s has failed
@@ -56,6 +120,7 @@ TEST(DaemonLoop, RepeatsTheTaughtPathFromAnOffsetStartAndStopsAtTheEndOfTheMap) 
   while (core::toSeconds(core::now() - t0) < time_limit_s) {
     std::this_thread::sleep_for(20ms);
     const sim::SimTruth t = b.sim().truth();
+    if (trace) truth_log.push_back({core::now(), t});
     driven += std::hypot(t.pose.x - last.x, t.pose.y - last.y);
     last = t.pose;
     const double lateral = m.reference.project({t.pose.x, t.pose.y}).lateral;
@@ -100,6 +165,7 @@ TEST(DaemonLoop, RepeatsTheTaughtPathFromAnOffsetStartAndStopsAtTheEndOfTheMap) 
       max_abs, remaining, driven, static_cast<unsigned long long>(run.frames),
       static_cast<unsigned long long>(run.commands_sent), static_cast<unsigned long long>(run.deadline_misses),
       run.end_to_end.p99_s * 1000.0, zero_v_while_moving, moving_samples);
+  if (trace) writeTrace(trace_prefix, *trace, m.reference, truth_log);
   ::testing::Test::RecordProperty("max_m", std::to_string(max_abs));
   EXPECT_TRUE(ended) << "the daemon did not stop at the end of the map";
   EXPECT_FALSE(s.estop) << s.estop_reason << ": " << s.estop_detail;

@@ -103,6 +103,30 @@ TEST(Watchdog, RobotLinkLossEstopAndLocalizationLatch) {
   EXPECT_EQ(judge(f.params, f.in, f.t0).latch, FaultReason::none);
 }
 
+TEST(Watchdog, ALossShorterThanTheLatchTimeHoldsAndALongerOneLatches) {
+  Fixture f;
+  f.params.lost_latch_after = 1s;
+  f.in.localization_lost = true;
+  f.in.lost_since = f.t0;
+  // The stages and the camera stay alive and fresh commands keep coming (zero while lost).
+  const auto at = [&f](core::Timestamp now) {
+    for (std::size_t i = 0; i < kStageCount; ++i) f.in.heartbeat[i] = now;
+    f.in.last_frame = now;
+    f.in.last_command_capture = now - 30ms;
+    return judge(f.params, f.in, now);
+  };
+  const auto early = at(f.t0 + 999ms);
+  EXPECT_EQ(early.latch, FaultReason::none);
+  EXPECT_TRUE(early.hold) << "the robot stands while initial localization runs";
+  const auto late = at(f.t0 + 1s);
+  EXPECT_EQ(late.latch, FaultReason::localization_lost);
+  EXPECT_EQ(late.detail, "localization lost for 1.00 s");
+  f.in.localization_lost = false;  // regained: neither hold nor latch
+  const auto regained = at(f.t0 + 1s);
+  EXPECT_EQ(regained.latch, FaultReason::none);
+  EXPECT_FALSE(regained.hold);
+}
+
 TEST(Watchdog, OperatorRequestTakesPrecedence) {
   Fixture f;
   f.in.estop_requested = true;
