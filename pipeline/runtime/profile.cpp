@@ -53,6 +53,8 @@ nlohmann::json toJson(const ProfileReport& r) {
   j["end_state"] = r.end_state;
   j["fps"] = r.fps;
   j["deadline_s"] = r.deadline_s;
+  j["command_period_s"] = r.command_period_s;
+  j["link_timeout_s"] = r.link_timeout_s;
   j["frames"] = r.frames;
   j["commands_sent"] = r.commands_sent;
   j["deadline_misses"] = r.deadline_misses;
@@ -102,8 +104,10 @@ std::string toText(const ProfileReport& r) {
                 "linenav profile: %s, %.1f s measured of %.1f s asked (navigating %.1f s, end state %s)\n",
                 r.source.c_str(), r.measured_s, r.requested_s, r.navigating_s, r.end_state.c_str());
   out += buf;
-  std::snprintf(buf, sizeof buf, "  camera %.1f fps, deadline %.1f ms, load average %s\n", r.fps, r.deadline_s * 1e3,
-                r.load_average.c_str());
+  std::snprintf(buf, sizeof buf,
+                "  camera %.1f fps, deadline %.1f ms, robot command period %.0f ms, link timeout %.0f ms, load "
+                "average %s\n",
+                r.fps, r.deadline_s * 1e3, r.command_period_s * 1e3, r.link_timeout_s * 1e3, r.load_average.c_str());
   out += buf;
   std::snprintf(buf, sizeof buf, "  real-time priority: %s%s%s; memory locked: %s; stress threads: %d\n",
                 r.realtime_granted ? "granted" : "refused", r.realtime_note.empty() ? "" : " (",

@@ -44,6 +44,8 @@ struct ProfileReport {
   std::string end_state;      // navigator state at the end
   double fps = 0.0;           // camera rate asked for
   double deadline_s = 0.0;
+  double command_period_s = 0.0;  // the robot driver's resend period (robot.command_period_s)
+  double link_timeout_s = 0.0;    // and its link timeout (robot.link_timeout_s)
 
   std::uint64_t frames = 0;
   std::uint64_t commands_sent = 0;

@@ -23,6 +23,7 @@
 #include "linenav/pipeline/map/map_builder.hpp"
 #include "linenav/pipeline/map/map_store.hpp"
 #include "linenav/pipeline/map/sim_loop/closed_loop.hpp"
+#include "linenav/pipeline/runtime/daemon.hpp"
 #include "linenav/pipeline/runtime/repeat_pipeline.hpp"
 
 namespace linenav::pipeline {
@@ -374,6 +375,11 @@ ProfileReport runProfile(const ProfileSpec& spec) {
   const double rate = report.fps > 0.0 ? report.fps : 30.0;
   const auto expected = static_cast<std::size_t>((spec.seconds + 10.0) * (rate + 10.0));
   sim::SimBenchOptions bench_options;
+  // The driver as the daemon configures it (command period, link timeout, baud), not the
+  // driver's own defaults: the profile measures the daemon's path to the wire.
+  bench_options.arcos = arcosOptions(config);
+  report.command_period_s = config.robot.command_period_s;
+  report.link_timeout_s = config.robot.link_timeout_s;
   bench_options.camera = camera_options;
   bench_options.wire_log_capacity = 4 * expected + 1024;
   std::unique_ptr<sim::SimBench> bench =

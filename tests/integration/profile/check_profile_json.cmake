@@ -1,5 +1,6 @@
 # Runs `linenav profile --world room --seconds 5 --json --png` and checks the report:
-# every key the issue names, the per-stage percentiles, frames > 0, commands sent, the PNG.
+# every key the issue names, the per-stage percentiles, frames > 0, commands sent, the
+# robot driver's settings from the config, the PNG.
 set(png ${WORK}/profile_room.png)
 file(REMOVE ${png})
 execute_process(COMMAND ${LINENAV} profile --world room --seconds 5 --json --png ${png}
@@ -44,6 +45,13 @@ string(JSON p99 GET "${json}" end_to_end_p99_s)
 string(JSON max GET "${json}" end_to_end_max_s)
 if(p50 GREATER p99 OR p99 GREATER max OR NOT max GREATER 0)
   message(FATAL_ERROR "end-to-end percentiles out of order: p50 ${p50}, p99 ${p99}, max ${max}")
+endif()
+# The driver runs with the daemon's robot settings (conf defaults 100 ms / 0.5 s), not the
+# driver's own defaults (200 ms / 1 s).
+string(JSON period GET "${json}" command_period_s)
+string(JSON link GET "${json}" link_timeout_s)
+if(NOT period EQUAL 0.1 OR NOT link EQUAL 0.5)
+  message(FATAL_ERROR "robot driver settings ${period} s / ${link} s, expected the config's 0.1 s / 0.5 s")
 endif()
 if(NOT EXISTS ${png})
   message(FATAL_ERROR "--png ${png} was not written")
