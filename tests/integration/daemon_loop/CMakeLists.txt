@@ -1,12 +1,19 @@
 # The threaded daemon repeating a taught path in real time (tests/hil/daemon/bench.hpp).
+# LINENAV_TRACE=PREFIX writes PREFIX_repeat.csv, the navigator's diagnostics frame by frame
+# in the columns of `linenav demo --trace` plus the pipeline's latencies.
 # Both worlds run under label "targets" (`make targets`, not `make test`):
-# - the corridor holds the issue's bounds (max 0.10 m after 3 m, converged within 3 m),
-#   which the offline loop does not meet yet either;
-# - the room holds the bounds the offline loop met before the corridor work (4.0 m, 0.15 m).
-#   It passed in make test until the key image selection changed; since then the real-time
-#   run latches localization_lost about 5.8 m along the room's path in most runs (a view of
-#   near-horizontal edges where J_a degenerates), while the offline loop completes. It
-#   comes back into make test once that spot is handled.
+# - the corridor holds the issue's bounds (max 0.10 m after 3 m, converged within 3 m). It
+#   completes the map and matches the offline loop at 30 fps (converge 11.7 m, max 0.23 m,
+#   rms 0.11 m, both); neither meets the bounds yet.
+# - the room holds the bounds of the offline loop (4.0 m, 0.15 m). At 5.9 m along its path
+#   the switch to key image 21 leaves a degenerate J_a (3 lines shared with I_NN); the
+#   navigator's hold of the last usable omega does not reach the robot (control::
+#   SpeedProfile zeroes omega while a ramp stop is pending), so the robot stops in front of
+#   the same view and lost -> re-localized onto the same key images -> degenerate repeats
+#   until the watchdog latches localization_lost (pipeline.lost_latch_s). The offline loop
+#   stops 3 cm earlier there, where re-localization returns the previous key images, and
+#   gets through. With omega passed through a ramp stop the real-time run completes (max
+#   0.14 m). It comes into make test once navigation handles that spot.
 foreach(world room corridor)
   set(target daemon_loop_${world}_test)
   add_executable(${target} daemon_loop_test.cpp)

@@ -158,13 +158,15 @@ TEST(DaemonLoop, RepeatsTheTaughtPathFromAnOffsetStartAndStopsAtTheEndOfTheMap) 
   const double rms = counted > 0 ? std::sqrt(sum_sq / counted) : 0.0;
   std::printf(
       "[daemon-loop %s] %.1f s: ended %s (%s), estop %s | converge %s m | after 3 m: mean %.3f rms %.3f max %.3f m | "
-      "stopped %.2f m before the end | driven %.1f m | frames %llu, commands %llu, misses %llu, e2e p99 %.1f ms | "
+      "stopped %.2f m before the end | driven %.1f m | frames %llu, commands %llu, misses %llu, e2e p99 %.1f ms, "
+      "localization lost %llu times | "
       "status v = 0 in %d of %d moving samples\n",
       kWorld.c_str(), core::toSeconds(core::now() - t0), ended ? "at end of map" : "no", s.last_event.c_str(),
       s.estop ? s.estop_reason.c_str() : "no", converge_m ? std::to_string(*converge_m).c_str() : "never", mean, rms,
       max_abs, remaining, driven, static_cast<unsigned long long>(run.frames),
       static_cast<unsigned long long>(run.commands_sent), static_cast<unsigned long long>(run.deadline_misses),
-      run.end_to_end.p99_s * 1000.0, zero_v_while_moving, moving_samples);
+      run.end_to_end.p99_s * 1000.0,
+      static_cast<unsigned long long>(run.localization_losses), zero_v_while_moving, moving_samples);
   if (trace) writeTrace(trace_prefix, *trace, m.reference, truth_log);
   ::testing::Test::RecordProperty("max_m", std::to_string(max_abs));
   EXPECT_TRUE(ended) << "the daemon did not stop at the end of the map";
