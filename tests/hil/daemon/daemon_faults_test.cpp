@@ -36,7 +36,7 @@ std::unique_ptr<Bench> drivingBench(const std::string& name) {
 }
 
 void report(const std::string& fault, const std::optional<WireStop>& stop, const std::string& reason) {
-  std::printf("[hil] %-22s -> %-13s on the wire after %6.1f ms; latched reason: %s\n", fault.c_str(),
+  std::printf("[hil] %-23s -> %-13s on the wire after %6.1f ms; latched reason: %s\n", fault.c_str(),
               stop ? stop->what.c_str() : "nothing", stop ? stop->ms : -1.0, reason.c_str());
   ::testing::Test::RecordProperty(fault + "_ms", stop ? std::to_string(stop->ms) : "none");
 }
@@ -100,6 +100,32 @@ TEST(DaemonFaults, BlankSceneLosesLocalizationStopsTheRobotAndLatchesLocalizatio
   ASSERT_TRUE(stop.has_value());
   EXPECT_LE(stop->ms, b->deadlineMs() + kMarginMs);
   EXPECT_EQ(reason, "localization_lost");
+}
+
+// A loss that initial localization regains within pipeline.lost_latch_s (1 s) stops the
+// robot as fast as a lasting one but does not latch: the robot drives on, as the offline loop
+// does after a loss.
+TEST(DaemonFaults, BriefLossStopsTheRobotWithinTheDeadlineAndDrivesOnWithoutLatching) {
+  auto b = drivingBench("brief-loss");
+  const core::Timestamp t0 = core::now();
+  b->camera->setMode(FaultyCamera::Mode::blank);
+  const auto stop = firstStopAfter(b->sim(), t0, 1s);
+  // Blank until the navigator has declared the loss (3 poor frames, 100 ms at 30 fps).
+  ASSERT_TRUE(waitFor([&] { return b->statusJson().at("nav_state") == "lost"; }, 1s));
+  b->camera->setMode(FaultyCamera::Mode::normal);
+  const bool drives_on = waitFor(
+      [&] {
+        const nlohmann::json s = b->statusJson();
+        return s.at("nav_state") == "navigating" && b->sim().truth().velocity.v > 0.05;
+      },
+      5s);
+  const nlohmann::json s = b->statusJson();
+  report("brief localization loss", stop, s.at("estop").get<bool>() ? s.at("estop_reason").get<std::string>() : "none");
+  ASSERT_TRUE(stop.has_value());
+  EXPECT_LE(stop->ms, b->deadlineMs() + kMarginMs);
+  EXPECT_TRUE(drives_on) << s.dump();
+  EXPECT_FALSE(s.at("estop").get<bool>()) << s.at("estop_detail");
+  EXPECT_EQ(s.at("localization_losses").get<int>(), 1);
 }
 
 TEST(DaemonFaults, LinenavctlEstopThroughTheSocketSendsEstopAndLatchesOperatorRequest) {
