@@ -12,8 +12,10 @@
 #   the same view and lost -> re-localized onto the same key images -> degenerate repeats
 #   until the watchdog latches localization_lost (pipeline.lost_latch_s). The offline loop
 #   stops 3 cm earlier there, where re-localization returns the previous key images, and
-#   gets through. With omega passed through a ramp stop the real-time run completes (max
-#   0.14 m). It comes into make test once navigation handles that spot.
+#   gets through. With omega passed through a ramp stop (tried, not committed: control/ is
+#   navigation's) the real-time run completed 4 of 6 times (max 0.136-0.142 m); in the
+#   other two no frame after the switch had a usable law, the held omega was 0.018 rad/s
+#   and the same loop followed. It comes into make test once navigation handles that spot.
 foreach(world room corridor)
   set(target daemon_loop_${world}_test)
   add_executable(${target} daemon_loop_test.cpp)
