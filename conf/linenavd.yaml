@@ -37,6 +37,11 @@ control:
   h1: 0.6                           # weight of (X_a - X_N) in eq. (14), 0..1
   h2: 0.4                           # weight of (X_a - X_NN); h1 + h2 must be 1
   epsilon: 0.001                    # keeps J_a +- epsilon away from zero, > 0
+  lateral_gain: 4.0                 # 1/s, 0..20: omega += -lateral_gain * e_lat, the tilt of the
+                                    # lines along the path (floor-wall edges, rails, tile joints)
+                                    # against I_N's; beyond eq. (14), which barely sees a lateral
+                                    # offset in a long corridor (control/ibvs_law.hpp). 0 = the
+                                    # paper's law exactly
   v_straight: 0.15                  # m/s on straight parts (the paper's corridor speed)
   v_turn: 0.075                     # m/s while turning, <= v_straight
   turn_omega: 0.12                  # |omega| above this (rad/s) means turning, > 0

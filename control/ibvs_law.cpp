@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -27,6 +28,7 @@ IbvsParams IbvsParams::fromConfig(const core::ControlConfig& c) noexcept {
   p.h1 = c.h1;
   p.h2 = c.h2;
   p.epsilon = c.epsilon;
+  p.lateral_gain = c.lateral_gain;
   return p;
 }
 
@@ -57,6 +59,8 @@ IbvsLaw::IbvsLaw(IbvsParams params) : params_(params) {
           "epsilon = " + std::to_string(params_.epsilon) + ": must be > 0");
   require(std::isfinite(params_.j_a_min) && params_.j_a_min >= 0.0,
           "j_a_min = " + std::to_string(params_.j_a_min) + ": must be >= 0");
+  require(std::isfinite(params_.lateral_gain) && params_.lateral_gain >= 0.0,
+          "lateral_gain = " + std::to_string(params_.lateral_gain) + ": must be >= 0");
   require(params_.min_lines >= 1, "min_lines = 0: must be >= 1");
   errors_.reserve(params_.max_lines);
   sorted_.reserve(params_.max_lines);
@@ -91,7 +95,46 @@ void IbvsLaw::evaluate(std::span<const ImageLine> I_a, std::span<const ImageLine
 }
 
 IbvsResult IbvsLaw::compute(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N,
-                            std::span<const ImageLine> I_NN) {
+                            std::span<const ImageLine> I_NN, std::span<const double> y_mid_N) {
+  IbvsResult out = computeCentroid(I_a, I_N, I_NN);
+  if (!out.usable() || params_.lateral_gain <= 0.0 || y_mid_N.size() != I_a.size()) return out;
+  lateral(I_a, I_N, y_mid_N, out);
+  if (out.lateral_lines > 0) out.omega -= params_.lateral_gain * out.e_lat;
+  return out;
+}
+
+void IbvsLaw::lateral(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N, std::span<const double> y_mid_N,
+                      IbvsResult& out) {
+  constexpr double kRhoMax = 0.15;   // the line passes near the principal point
+  constexpr double kCos2Min = 0.05;  // not horizontal in the image
+  constexpr double kCos2Max = 0.95;  // not vertical in the image
+  constexpr double kYMidMin = 0.03;  // clearly above or below the horizon row
+  constexpr double kMaxTurn = 0.35;  // rad; more is a mismatch
+  sorted_.clear();
+  for (std::size_t i = 0; i < I_a.size(); ++i) {
+    const ImageLine& n = I_N[i];
+    const double c = std::cos(n.theta);
+    if (std::abs(n.rho) > kRhoMax || c * c < kCos2Min || c * c > kCos2Max || !std::isfinite(y_mid_N[i]) ||
+        std::abs(y_mid_N[i]) < kYMidMin) {
+      continue;
+    }
+    const double d = std::remainder(I_a[i].theta - n.theta, std::numbers::pi);
+    if (std::abs(d) > kMaxTurn) continue;
+    sorted_.push_back(y_mid_N[i] > 0.0 ? d : -d);
+  }
+  if (sorted_.size() < params_.min_lines) return;
+  const std::size_t n = sorted_.size();
+  const std::size_t mid = n / 2;
+  std::nth_element(sorted_.begin(), sorted_.begin() + static_cast<std::ptrdiff_t>(mid), sorted_.end());
+  double median = sorted_[mid];
+  if (n % 2 == 0)
+    median = 0.5 * (median + *std::max_element(sorted_.begin(), sorted_.begin() + static_cast<std::ptrdiff_t>(mid)));
+  out.e_lat = -median;
+  out.lateral_lines = n;
+}
+
+IbvsResult IbvsLaw::computeCentroid(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N,
+                                    std::span<const ImageLine> I_NN) {
   IbvsResult out;
   out.lines_matched = I_a.size();
   if (I_N.size() != I_a.size() || (!I_NN.empty() && I_NN.size() != I_a.size()) || !finite(I_a) || !finite(I_N) ||

@@ -22,6 +22,29 @@
 // stopped for good in front of an unchanging view. Only when fewer than min_lines such lines
 // exist is the result `degenerate` with omega = 0, and the caller must stop the robot.
 //
+// Lateral term (an option beyond the paper; lateral_gain = 0 is eq. (14) exactly). The
+// centroid abscissa X hardly sees a lateral offset y from the taught path: for a vertical
+// line dX/dy = -1/Z, for lines along the path (floor-wall edges, rails, tile joints) it is 0
+// at zero heading error, while dX/dpsi is about 1 for every line. Measured on the taught
+// path of the simulated corridor (linenav demo --probe): d error / dy = 0.003-0.008 per m on
+// the first 8 m against d error / dpsi = 0.23-0.29 per rad, so a lateral offset is
+// corrected over a decay length of a / b = 30-80 m, and any small bias or start offset
+// stays. The orientation theta of a line along the path does see it: with the line at
+// height h below the camera (y down), eq. (8) gives d theta / d v_x = cos^2 theta / h
+// (plane y = h), and forward motion leaves such a line's image unchanged (the plane through
+// it and the camera centre does not move), and so does a heading change to first order
+// (the rotation term of L_theta is -rho S_theta, and these lines pass near the principal
+// point, rho ~ 0). So, over the lines whose I_N image is such a line - |rho_N| <= 0.15,
+// 0.05 <= cos^2 theta_N <= 0.95 (neither vertical nor horizontal in the image), their
+// segment's midpoint |y| >= 0.03 away from the horizon row y = 0 (the camera's optical axis
+// is horizontal, as eq. (12) assumes too), |theta_a - theta_N| <= 0.35 rad (not a
+// mismatch) - the lateral error is
+//   e_lat = -median_i( sign(y_mid_Ni) (theta_ai - theta_Ni) )    (> 0: I_a left of I_N)
+// with the difference of the orientations taken modulo pi (the same line either way round)
+// and omega gets -lateral_gain * e_lat added when at least min_lines such lines exist.
+// e_lat is in radians of line tilt (cos^2 theta / |h| per metre of offset, about
+// 0.4-1.5 rad/m for floor lines 0.5 m below the camera); lateral_gain is in 1/s.
+//
 // compute() allocates nothing for up to max_lines lines (scratch reserved at construction).
 #pragma once
 
@@ -43,10 +66,12 @@ struct IbvsParams {
   // |J_a| below this triggers the median guard; 0 disables it. The paper saw J_a > 1 in most
   // cases; at 0.1 the effective gain lambda / J_a is already ten times the nominal one.
   double j_a_min = 0.1;
+  // omega += -lateral_gain * e_lat (see the file comment), 1/s; 0 = the paper's law.
+  double lateral_gain = 0.0;
   std::size_t min_lines = 3;     // fewer matched lines: no command (too_few_lines)
   std::size_t max_lines = 1024;  // scratch capacity; more lines still work but allocate
 
-  // lambda, h1, h2, epsilon from the config; the guard keeps the defaults above.
+  // lambda, h1, h2, epsilon, lateral_gain from the config; the guard keeps the defaults above.
   [[nodiscard]] static IbvsParams fromConfig(const core::ControlConfig& c) noexcept;
 };
 
@@ -68,8 +93,10 @@ struct IbvsResult {
   double X_N = 0.0;
   double X_NN = 0.0;
   double J_a = 0.0;
-  double error = 0.0;     // h1 (X_a - X_N) + h2 (X_a - X_NN)
-  double J_a_full = 0.0;  // J_a over all matched lines (differs from J_a when guarded)
+  double error = 0.0;             // h1 (X_a - X_N) + h2 (X_a - X_NN)
+  double J_a_full = 0.0;          // J_a over all matched lines (differs from J_a when guarded)
+  double e_lat = 0.0;             // the lateral error, rad (0 when not computed)
+  std::size_t lateral_lines = 0;  // lines e_lat was computed from (0: no lateral term)
   std::size_t lines_matched = 0;
   std::size_t lines_used = 0;
 
@@ -83,8 +110,10 @@ class IbvsLaw {
 
   // I_a[i], I_N[i], I_NN[i] are the same physical line seen in the three images. I_NN may be
   // empty: then the law is eq. (13), omega = -lambda / (J_a +- epsilon) (X_a - X_N).
+  // y_mid_N[i] is the normalized image y of the midpoint of I_N's segment i, for the lateral
+  // term; empty (or lateral_gain = 0) leaves it out.
   [[nodiscard]] IbvsResult compute(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N,
-                                   std::span<const ImageLine> I_NN);
+                                   std::span<const ImageLine> I_NN, std::span<const double> y_mid_N = {});
 
   [[nodiscard]] const IbvsParams& params() const noexcept { return params_; }
 
@@ -96,6 +125,13 @@ class IbvsLaw {
   // The fallback on the lines within 45 deg of vertical (see the file comment).
   IbvsResult& nearVertical(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N,
                            std::span<const ImageLine> I_NN, IbvsResult& out);
+
+  // eq. (14) and its guard, without the lateral term.
+  IbvsResult computeCentroid(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N,
+                             std::span<const ImageLine> I_NN);
+  // e_lat into out (see the file comment); uses sorted_ as scratch.
+  void lateral(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N, std::span<const double> y_mid_N,
+               IbvsResult& out);
 
   IbvsParams params_;
   std::vector<double> errors_;

@@ -65,6 +65,7 @@ DaemonConfig readConfig(YamlReader& root) {
     r.get("h1", c.control.h1, inRange(0.0, 1.0));
     r.get("h2", c.control.h2, inRange(0.0, 1.0));
     r.get("epsilon", c.control.epsilon, greaterThan(0.0));
+    r.get("lateral_gain", c.control.lateral_gain, inRange(0.0, 20.0));
     r.get("v_straight", c.control.v_straight, inRange(0.0, 1.2));
     r.get("v_turn", c.control.v_turn, inRange(0.0, 1.2));
     r.get("turn_omega", c.control.turn_omega, greaterThan(0.0));

@@ -53,6 +53,7 @@ struct ControlConfig {
   double h1 = 0.6;         // weight of X_a - X_N, eq. (14)
   double h2 = 0.4;         // weight of X_a - X_NN; h1 + h2 = 1
   double epsilon = 1e-3;   // keeps J_a +- epsilon away from zero
+  double lateral_gain = 4.0;  // 1/s, lateral term beyond eq. (14) (control/ibvs_law.hpp); 0 = paper
   double v_straight = 0.15;  // m/s, corridor speed of the paper
   double v_turn = 0.075;     // m/s in turns
   double turn_omega = 0.12;  // |omega| above this (rad/s) means "turning"

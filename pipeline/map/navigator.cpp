@@ -49,6 +49,10 @@ Navigator::Navigator(map::Map map, NavigatorOptions options)
       localizer_(*map_, localizerParams(options)),
       law_(control::IbvsParams::fromConfig(options.control)),
       speed_(control::SpeedProfileParams::fromConfig(options.control)) {
+  if (!(options_.degenerate_hold_s >= 0.0 && options_.degenerate_hold_s <= 10.0)) {
+    throw std::invalid_argument("NavigatorOptions: degenerate_hold_s = " + std::to_string(options_.degenerate_hold_s) +
+                                ": must be in [0, 10] s");
+  }
   if (options_.initial_agreement < 1) {
     throw std::invalid_argument("NavigatorOptions: initial_agreement = " + std::to_string(options_.initial_agreement) +
                                 ": must be >= 1");
@@ -57,6 +61,7 @@ Navigator::Navigator(map::Map map, NavigatorOptions options)
   l_a_.reserve(reserve);
   l_N_.reserve(reserve);
   l_NN_.reserve(reserve);
+  y_mid_N_.reserve(reserve);
   speed_.requestStop(control::StopMode::immediate);
 }
 
@@ -74,6 +79,7 @@ void Navigator::restart() {
   state_ = NavState::initializing;
   agreement_ = 0;
   pending_ = {};
+  degenerate_s_ = 0.0;
   speed_.requestStop(control::StopMode::immediate);
 }
 
@@ -113,6 +119,7 @@ void Navigator::control(const features::Features& I_a, const map::Placement& use
     l_a_.clear();
     l_N_.clear();
     l_NN_.clear();
+    y_mid_N_.clear();
     for (const map::ControlTriplet& t : triplets) {
       const features::Segment& a = I_a.segments[static_cast<std::size_t>(t.a)];
       const features::Segment& n = N.segments[static_cast<std::size_t>(t.N)];
@@ -120,8 +127,9 @@ void Navigator::control(const features::Features& I_a, const map::Placement& use
       l_a_.push_back({a.rho, a.theta});
       l_N_.push_back({n.rho, n.theta});
       l_NN_.push_back({nn.rho, nn.theta});
+      y_mid_N_.push_back(0.5 * (n.an.y + n.bn.y));
     }
-    r = law_.compute(l_a_, l_N_, l_NN_);
+    r = law_.compute(l_a_, l_N_, l_NN_, y_mid_N_);
     d.three_view = true;
   }
   if (!r.usable()) {
@@ -129,13 +137,15 @@ void Navigator::control(const features::Features& I_a, const map::Placement& use
     l_a_.clear();
     l_N_.clear();
     l_NN_.clear();
+    y_mid_N_.clear();
     for (const matching::Match& m : localizer_.matchesN()) {
       const features::Segment& a = I_a.segments[static_cast<std::size_t>(m.a)];
       const features::Segment& n = N.segments[static_cast<std::size_t>(m.b)];
       l_a_.push_back({a.rho, a.theta});
       l_N_.push_back({n.rho, n.theta});
+      y_mid_N_.push_back(0.5 * (n.an.y + n.bn.y));
     }
-    r = law_.compute(l_a_, l_N_, l_NN_);
+    r = law_.compute(l_a_, l_N_, l_NN_, y_mid_N_);
     d.three_view = false;
   }
   d.ibvs = r.status;
@@ -144,6 +154,9 @@ void Navigator::control(const features::Features& I_a, const map::Placement& use
   d.X_N = r.X_N;
   d.X_NN = d.three_view ? r.X_NN : 0.0;
   d.J_a = r.J_a;
+  d.error = r.error;
+  d.e_lat = r.e_lat;
+  d.lateral_lines = static_cast<int>(r.lateral_lines);
   d.omega_law = r.omega;
 }
 
@@ -176,6 +189,7 @@ const NavStep& Navigator::feed(const features::Features& I_a, core::Timestamp ca
       case map::SwitchDecision::lost:
         state_ = NavState::lost;
         last_usable_omega_ = 0.0;
+        degenerate_s_ = 0.0;
         speed_.requestStop(control::StopMode::immediate);
         break;
       case map::SwitchDecision::switch_next:
@@ -187,12 +201,18 @@ const NavStep& Navigator::feed(const features::Features& I_a, core::Timestamp ca
           omega = d.omega_law;
           last_usable_omega_ = omega;
           unusable_ = 0;
+          degenerate_s_ = 0.0;
           if (speed_.stopRequested()) speed_.resume();
+        } else if (d.ibvs == control::IbvsStatus::degenerate && (degenerate_s_ += dt) <= options_.degenerate_hold_s) {
+          // Localized, but this view cannot steer: drive on with the last usable omega for
+          // a bounded time (see NavigatorOptions::degenerate_hold_s).
+          omega = last_usable_omega_;
         } else if (++unusable_ >= options_.navigation.lost_after_frames) {
           // No usable law for this long: as lost as too few matches.
           state_ = NavState::lost;
           unusable_ = 0;
           last_usable_omega_ = 0.0;
+          degenerate_s_ = 0.0;
           speed_.requestStop(control::StopMode::immediate);
         } else if (d.ibvs == control::IbvsStatus::degenerate) {
           // Slow down on the last usable omega: bounded by lost_after_frames above.

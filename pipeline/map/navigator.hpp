@@ -13,13 +13,16 @@
 //   - lost localization (too few matches for lost_after_frames frames): immediate stop,
 //     then initial localization runs again on every frame; once it succeeds the robot
 //     resumes (v ramps up from 0);
-//   - no usable control law, on I_N and I_NN and on I_N alone: with too few lines v ramps
-//     down with omega = 0 while it lasts; with a degenerate J_a (enough lines, all of them
-//     nearly useless for steering, e.g. a view of horizontal edges) the robot keeps the
-//     last usable omega and its speed, because localization itself is sound and stopping
-//     would freeze the robot in front of the very view that cannot steer it. Either way
-//     lost_after_frames such frames in a row (a third of a second at 30 fps) count as lost
-//     localization and stop the robot immediately.
+//   - no usable control law, on I_N and I_NN and on I_N alone: with a degenerate J_a
+//     (enough lines, all of them nearly useless for steering, e.g. a view of horizontal
+//     edges) the robot first drives on with the last usable omega and its speed for up to
+//     degenerate_hold_s, because localization itself is sound and stopping would freeze the
+//     robot in front of the very view that cannot steer it (measured in the simulated room:
+//     a robot stopped there, re-localized, found the same view and stopped again, for good);
+//     after that, or with too few lines, v ramps down (omega = 0 with too few lines, the
+//     last usable omega when degenerate) and lost_after_frames such frames in a row (a
+//     third of a second at 30 fps) count as lost localization and stop the robot
+//     immediately.
 // Before initial localization succeeds the command is (0, 0).
 //
 // Threads: one thread calls feed(). After the first frames the per-frame path reuses its
@@ -53,6 +56,9 @@ struct NavigatorOptions {
   // Frames in a row initial localization must agree on the same (I_P, I_N) before the
   // robot moves; 1 trusts a single frame as the paper does.
   int initial_agreement = 2;
+  // Seconds in a row a degenerate J_a is driven through on the last usable omega before the
+  // robot slows down and counts the frames towards lost (0: slow down at once).
+  double degenerate_hold_s = 2.0;
 
   [[nodiscard]] static NavigatorOptions fromConfig(const core::DaemonConfig& c);
 };
@@ -84,7 +90,10 @@ struct NavDiagnostics {
   double X_N = 0.0;
   double X_NN = 0.0;
   double J_a = 0.0;
-  double omega_law = 0.0;    // the law's omega before the speed profile
+  double error = 0.0;      // the law's error term, h1 (X_a - X_N) + h2 (X_a - X_NN) (eq. 14)
+  double e_lat = 0.0;      // the law's lateral error (control/ibvs_law.hpp), rad
+  int lateral_lines = 0;   // lines e_lat came from (0: no lateral term)
+  double omega_law = 0.0;  // the law's omega before the speed profile
   core::VelocityCommand command;
   double processing_s = 0.0;  // time spent in feed()
 };
@@ -139,9 +148,11 @@ class Navigator {
   int agreement_ = 0;
   int unusable_ = 0;  // frames in a row without a usable control law
   double last_usable_omega_ = 0.0;  // held through a degenerate J_a
+  double degenerate_s_ = 0.0;       // time in a row with a degenerate J_a
   std::vector<control::ImageLine> l_a_;
   std::vector<control::ImageLine> l_N_;
   std::vector<control::ImageLine> l_NN_;
+  std::vector<double> y_mid_N_;  // normalized image y of I_N's segment midpoints
 };
 
 }  // namespace linenav

@@ -31,6 +31,9 @@ struct DemoArgs {
   std::string plot;
   std::string save_map;
   std::string trace;  // prefix of per-frame CSV traces (teach and repeat)
+  std::string probe;  // CSV of the open-loop probe on the taught path (instead of a repeat)
+  double probe_lateral = 0.05;
+  double probe_heading_deg = 1.0;
   double teach_fps = 6.0;
   double fps = 20.0;
   double lateral = 0.25;
@@ -42,7 +45,116 @@ struct DemoArgs {
   double turn_omega = sim_loop::repeatNavigatorOptions().control.turn_omega;
   double v_turn = sim_loop::repeatNavigatorOptions().control.v_turn;
   double h1 = sim_loop::repeatNavigatorOptions().control.h1;
+  double lateral_gain = sim_loop::repeatNavigatorOptions().control.lateral_gain;
 };
+
+NavigatorOptions navigatorOptions(const DemoArgs& a) {
+  NavigatorOptions o = sim_loop::repeatNavigatorOptions();
+  o.control.lambda = a.lambda;
+  o.control.turn_omega = a.turn_omega;
+  o.control.v_turn = a.v_turn;
+  o.control.h1 = a.h1;
+  o.control.h2 = 1.0 - a.h1;
+  o.control.lateral_gain = a.lateral_gain;
+  return o;
+}
+
+// The open-loop probe (sim_loop::probeTaught): the law along the taught path, and shifted by
+// probe_lateral and turned by probe_heading_deg, one CSV row per teach frame and a summary
+// over the straight parts (more than 1.5 m from a corner) of the frames where the three
+// probes used the same I_N: mean error and omega on the path (the bias), the sensitivities
+// b = d error / d y and a = d error / d psi, and y_ss = -bias / b, the lateral offset where a
+// robot driving straight (psi = 0) sees zero error.
+int runProbe(const DemoArgs& a, const sim::WorldDesc& world, const core::Intrinsics& K, const sim::CameraMount& mount,
+             const sim_loop::TeachResult& taught, const sim::Path& reference) {
+  struct Row {
+    bool ok = false;
+    int I_N = -1;
+    double error = 0.0;
+    double omega = 0.0;
+    int lines = 0;
+    bool three_view = false;
+    double X_a = 0.0, X_N = 0.0, X_NN = 0.0, J_a = 0.0;
+    double e_lat = 0.0;
+    int lateral_lines = 0;
+  };
+  const std::size_t n = taught.trajectory.size();
+  std::vector<std::vector<Row>> rows(3, std::vector<Row>(n));
+  const double dy = a.probe_lateral;
+  const double dpsi = a.probe_heading_deg * std::numbers::pi / 180.0;
+  const double shifts[3][2] = {{0.0, 0.0}, {dy, 0.0}, {0.0, dpsi}};
+  for (int k = 0; k < 3; ++k) {
+    sim_loop::ProbeOptions po;
+    po.lateral = shifts[k][0];
+    po.heading = shifts[k][1];
+    po.fps = a.teach_fps;
+    po.navigator = navigatorOptions(a);
+    po.on_step = [&, k](const NavStep& s, const core::Pose2&, int i) {
+      const NavDiagnostics& d = s.diag;
+      Row& r = rows[static_cast<std::size_t>(k)][static_cast<std::size_t>(i)];
+      r.ok = d.state == NavState::navigating &&
+             (d.ibvs == control::IbvsStatus::ok || d.ibvs == control::IbvsStatus::guarded);
+      r.I_N = d.I_N;
+      r.error = d.error;
+      r.omega = d.omega_law;
+      r.lines = d.control_lines;
+      r.three_view = d.three_view;
+      r.X_a = d.X_a;
+      r.X_N = d.X_N;
+      r.X_NN = d.X_NN;
+      r.J_a = d.J_a;
+      r.e_lat = d.e_lat;
+      r.lateral_lines = d.lateral_lines;
+    };
+    (void)sim_loop::probeTaught(world, K, mount, taught.map, taught.trajectory, po);
+  }
+  const sim::Scene scene = sim::buildScene(world);
+  std::ofstream csv(a.probe);
+  if (!csv) throw std::runtime_error(a.probe + ": cannot write the probe CSV");
+  csv << "frame,along,to_corner,I_N,lines,three_view,X_a,X_N,X_NN,J_a,error,omega,error_y,error_psi,b,a,y_ss,lateral_"
+         "lines,e_lat,e_lat_y,e_lat_psi\n";
+  double sum_e = 0.0, sum_w = 0.0, sum_b = 0.0, sum_a = 0.0, sum_abs_e = 0.0;
+  int m = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Row& r0 = rows[0][i];
+    const Row& ry = rows[1][i];
+    const Row& rp = rows[2][i];
+    if (!r0.ok) continue;
+    const core::Pose2& p = taught.trajectory[i];
+    const double along = reference.project({p.x, p.y}).along;
+    const double corner = scene.path.distanceToCorner(scene.path.project({p.x, p.y}).along);
+    const bool same = ry.ok && rp.ok && ry.I_N == r0.I_N && rp.I_N == r0.I_N;
+    const double b = same ? (ry.error - r0.error) / dy : 0.0;
+    const double sa = same ? (rp.error - r0.error) / dpsi : 0.0;
+    csv << i << ',' << along << ',' << corner << ',' << r0.I_N << ',' << r0.lines << ',' << r0.three_view << ','
+        << r0.X_a << ',' << r0.X_N << ',' << r0.X_NN << ',' << r0.J_a << ',' << r0.error << ',' << r0.omega << ','
+        << (same ? ry.error : 0.0) << ',' << (same ? rp.error : 0.0) << ',' << b << ',' << sa << ','
+        << (same && b != 0.0 ? -r0.error / b : 0.0) << ',' << r0.lateral_lines << ',' << r0.e_lat << ','
+        << (same ? ry.e_lat : 0.0) << ',' << (same ? rp.e_lat : 0.0) << '\n';
+    if (!same || corner < 1.5) continue;
+    sum_e += r0.error;
+    sum_abs_e += std::abs(r0.error);
+    sum_w += r0.omega;
+    sum_b += b;
+    sum_a += sa;
+    ++m;
+  }
+  nlohmann::json j;
+  j["world"] = a.world;
+  j["key_images"] = taught.map.size();
+  j["straight_frames"] = m;
+  if (m > 0) {
+    j["bias_error"] = sum_e / m;
+    j["mean_abs_error"] = sum_abs_e / m;
+    j["bias_omega"] = sum_w / m;
+    j["b_per_m"] = sum_b / m;
+    j["a_per_rad"] = sum_a / m;
+    j["y_ss_m"] = sum_b != 0.0 ? -sum_e / sum_b : 0.0;
+  }
+  j["csv"] = a.probe;
+  std::printf("%s\n", j.dump().c_str());
+  return 0;
+}
 
 int runDemo(const DemoArgs& a) {
   const sim::WorldDesc world = sim::loadWorld(sim::findWorld(a.world));
@@ -115,21 +227,18 @@ int runDemo(const DemoArgs& a) {
   }
 
   const sim::Path reference = sim_loop::referencePath(taught.trajectory);
+  if (!a.probe.empty()) return runProbe(a, world, K, mount, taught, reference);
   sim_loop::RepeatOptions rep;
   rep.start = sim_loop::offsetStart(reference, a.start_along, a.lateral, a.heading_deg * std::numbers::pi / 180.0);
   rep.fps = a.fps;
   rep.perturb = perturb;
-  rep.navigator.control.lambda = a.lambda;
-  rep.navigator.control.turn_omega = a.turn_omega;
-  rep.navigator.control.v_turn = a.v_turn;
-  rep.navigator.control.h1 = a.h1;
-  rep.navigator.control.h2 = 1.0 - a.h1;
+  rep.navigator = navigatorOptions(a);
   std::ofstream repeat_trace;
   if (!a.trace.empty()) {
     repeat_trace.open(a.trace + "_repeat.csv");
     if (!repeat_trace) throw std::runtime_error(a.trace + "_repeat.csv: cannot write the repeat trace");
     repeat_trace << "t,x,y,theta,lateral,along,state,I_P,I_N,I_NN,lines,n_P_a,n_a_N,n_a_NN,n_a_N_NN,n_P_a_N,decision,"
-                    "ibvs,control_lines,three_view,X_a,X_N,X_NN,J_a,omega_law,v,omega\n";
+                    "ibvs,control_lines,three_view,X_a,X_N,X_NN,J_a,error,e_lat,lateral_lines,omega_law,v,omega\n";
   }
   const bool tracing = !a.trace.empty();
   if (!quiet || tracing) {
@@ -140,10 +249,10 @@ int runDemo(const DemoArgs& a) {
         repeat_trace << t << ',' << p.x << ',' << p.y << ',' << p.theta << ',' << pr.lateral << ',' << pr.along << ','
                      << toString(d.state) << ',' << d.I_P << ',' << d.I_N << ',' << d.I_NN << ',' << d.lines << ','
                      << d.counts.n_P_a << ',' << d.counts.n_a_N << ',' << d.counts.n_a_NN << ',' << d.counts.n_a_N_NN
-                     << ',' << d.counts.n_P_a_N << ',' << map::toString(d.decision) << ','
-                     << control::toString(d.ibvs) << ',' << d.control_lines << ',' << d.three_view << ',' << d.X_a
-                     << ',' << d.X_N << ',' << d.X_NN << ',' << d.J_a << ',' << d.omega_law << ',' << s.command.v
-                     << ',' << s.command.omega << '\n';
+                     << ',' << d.counts.n_P_a_N << ',' << map::toString(d.decision) << ',' << control::toString(d.ibvs)
+                     << ',' << d.control_lines << ',' << d.three_view << ',' << d.X_a << ',' << d.X_N << ',' << d.X_NN
+                     << ',' << d.J_a << ',' << d.error << ',' << d.e_lat << ',' << d.lateral_lines << ',' << d.omega_law
+                     << ',' << s.command.v << ',' << s.command.omega << '\n';
       }
       if (!quiet && s.diag.frame % 20 == 0) {
         std::fprintf(stderr, "\r  repeat: t %6.1f s, %-12s I_N %3d, v %.3f, omega %+.3f", t, toString(s.diag.state),
@@ -222,9 +331,16 @@ void register_demo(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd->add_option("--v-turn", a.v_turn, "speed while turning, m/s")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--lateral-gain", a.lateral_gain, "gain of the lateral term beyond eq. (14), 1/s; 0 = the paper")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 20.0));
   cmd->add_option("--h1", a.h1, "weight of X_a - X_N in eq. (14); h2 = 1 - h1")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--probe", a.probe,
+                  "instead of a repeat, probe the law on the taught path (and shifted/turned) into this CSV");
+  cmd->add_option("--probe-lateral", a.probe_lateral, "probe's lateral shift, m")->capture_default_str();
+  cmd->add_option("--probe-heading", a.probe_heading_deg, "probe's heading shift, deg")->capture_default_str();
   cmd->add_option("--perturb", a.perturb,
                   "perturbations of the repeat, e.g. people=3,exposure=1.3,blur=0.03,move=table:0.3:0.2");
   cmd->callback([] {

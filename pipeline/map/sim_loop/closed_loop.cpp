@@ -159,6 +159,33 @@ RepeatResult repeat(const sim::WorldDesc& world, const core::Intrinsics& K, cons
   return out;
 }
 
+ProbeResult probeTaught(const sim::WorldDesc& world, const core::Intrinsics& K, const sim::CameraMount& mount,
+                        const map::Map& map, const std::vector<core::Pose2>& taught, const ProbeOptions& options) {
+  if (options.stride < 1) throw std::invalid_argument("probeTaught: stride must be >= 1");
+  Navigator nav(map, options.navigator);
+  const sim::Scene scene = sim::buildScene(world);
+  sim::Renderer renderer(scene, K, mount);
+  cv::Mat gray(K.height, K.width, CV_8UC1);
+  ProbeResult out;
+  const double dt = static_cast<double>(options.stride) / options.fps;
+  double t = 0.0;
+  for (std::size_t i = 0; i < taught.size(); i += static_cast<std::size_t>(options.stride), t += dt) {
+    const core::Pose2& p = taught[i];
+    const core::Pose2 q{p.x - options.lateral * std::sin(p.theta), p.y + options.lateral * std::cos(p.theta),
+                        core::wrapAngle(p.theta + options.heading)};
+    renderer.render(q, gray);
+    const NavStep& step = nav.feed(gray, stamp(t));
+    ++out.frames;
+    if (step.diag.state == NavState::navigating && step.diag.ibvs != control::IbvsStatus::too_few_lines &&
+        step.diag.ibvs != control::IbvsStatus::degenerate && step.diag.ibvs != control::IbvsStatus::invalid_input) {
+      ++out.usable;
+    }
+    if (options.on_step) options.on_step(step, q, static_cast<int>(i));
+    if (step.diag.state == NavState::end_of_map) break;
+  }
+  return out;
+}
+
 void plotTopView(const sim::Scene& scene, const map::Map& map, const std::vector<core::Pose2>& taught,
                  const std::vector<core::Pose2>& repeated, const std::string& png_path) {
   sim::TopView top(scene, 50.0);

@@ -106,6 +106,30 @@ struct RepeatResult {
 [[nodiscard]] RepeatResult repeat(const sim::WorldDesc& world, const core::Intrinsics& K, const sim::CameraMount& mount,
                                   const map::Map& map, const sim::Path& reference, const RepeatOptions& options);
 
+// Open-loop probe of the control law: the camera is placed on the taught trajectory (the
+// teach run's ground truth at the teach frames), optionally shifted `lateral` metres to the
+// left and turned by `heading` rad, and every `stride`-th view is fed to a Navigator as if
+// the robot drove there; the robot does not move by the commands. On the taught path a
+// perfect law gives omega = 0, so what the law commands there is its bias; the shifted
+// runs give its sensitivity to lateral offset and heading (d error / d y, d error / d psi).
+struct ProbeOptions {
+  double lateral = 0.0;  // m, to the left of each taught pose
+  double heading = 0.0;  // rad, added to each taught heading
+  int stride = 1;        // every stride-th teach frame
+  double fps = 6.0;      // stamp rate of the fed frames (the teach rate)
+  NavigatorOptions navigator = repeatNavigatorOptions();
+  std::function<void(const NavStep&, const core::Pose2& pose, int teach_frame)> on_step;
+};
+
+struct ProbeResult {
+  int frames = 0;
+  int usable = 0;  // frames with a usable law while navigating
+};
+
+[[nodiscard]] ProbeResult probeTaught(const sim::WorldDesc& world, const core::Intrinsics& K,
+                                      const sim::CameraMount& mount, const map::Map& map,
+                                      const std::vector<core::Pose2>& taught, const ProbeOptions& options);
+
 // Top view: walls, the taught trajectory, the key images and the repeated path.
 void plotTopView(const sim::Scene& scene, const map::Map& map, const std::vector<core::Pose2>& taught,
                  const std::vector<core::Pose2>& repeated, const std::string& png_path);
