@@ -34,8 +34,10 @@ navigation:
 control:
   lambda: 1.5                       # IBVS gain of eq. (13)/(14), > 0 (0.5 lags so far in the
                                     # simulated room's turns that it loses the key images)
-  h1: 0.6                           # weight of (X_a - X_N) in eq. (14), 0..1
-  h2: 0.4                           # weight of (X_a - X_NN); h1 + h2 must be 1
+  h1: 1.0                           # weight of (X_a - X_N) in eq. (14), 0..1 (the paper leaves it
+                                    # open; 0.6 with h2 0.4 leads the turns by a key image more:
+                                    # the simulated repeats cut the corners 2-4 cm further)
+  h2: 0.0                           # weight of (X_a - X_NN); h1 + h2 must be 1
   epsilon: 0.001                    # keeps J_a +- epsilon away from zero, > 0
   lateral_gain: 4.0                 # 1/s, 0..20: omega += -lateral_gain * e_lat, the tilt of the
                                     # lines along the path (floor-wall edges, rails, tile joints)

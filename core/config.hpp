@@ -50,8 +50,8 @@ struct NavigationConfig {
 
 struct ControlConfig {
   double lambda = 1.5;     // IBVS gain, eq. (13)/(14); see conf/linenavd.yaml
-  double h1 = 0.6;         // weight of X_a - X_N, eq. (14)
-  double h2 = 0.4;         // weight of X_a - X_NN; h1 + h2 = 1
+  double h1 = 1.0;         // weight of X_a - X_N, eq. (14); see conf/linenavd.yaml
+  double h2 = 0.0;         // weight of X_a - X_NN; h1 + h2 = 1
   double epsilon = 1e-3;   // keeps J_a +- epsilon away from zero
   double lateral_gain = 4.0;  // 1/s, lateral term beyond eq. (14) (control/ibvs_law.hpp); 0 = paper
   double v_straight = 0.15;  // m/s, corridor speed of the paper

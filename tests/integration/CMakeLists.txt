@@ -13,19 +13,17 @@ foreach(world corridor room)
   linenav_target_warnings(${target})
   linenav_apply_sanitizers(${target})
   # What holds today runs in `make test` (and CI): the taught map and initial localization in
-  # both worlds, and in the room the repeat from the offset start reaching the end without
-  # touching anything. The corridor's repeat completes too (measured), but its ~4700 frames
-  # at 20 fps take about three minutes of CPU, so it runs with the bounds below.
-  if(world STREQUAL "room")
-    set(filter "ClosedLoop.TaughtMap*:ClosedLoop.InitialLocalization*:ClosedLoop.*ReachesTheEndWithoutTouching")
-  else()
-    set(filter "ClosedLoop.TaughtMap*:ClosedLoop.InitialLocalization*")
-  endif()
+  # both worlds, and the repeat from the offset start (completion without touching,
+  # convergence within 3 m, the maximum deviation after it) - one repeat per binary, shared
+  # by the two offset tests. Measured CPU time of such a binary: corridor ~105 s (teach 31 s,
+  # repeat ~70 s), room ~40 s, so with -j2 the label stays under 3 minutes. The perturbed
+  # repeats (five more in the room) stay with the bounds below: one of them still fails.
+  set(filter "ClosedLoop.TaughtMap*:ClosedLoop.InitialLocalization*:ClosedLoop.RepeatFromOffsetStart*")
   add_test(NAME integration.closed_loop.${world} COMMAND ${target} --gtest_filter=${filter})
   set_tests_properties(integration.closed_loop.${world} PROPERTIES LABELS integration TIMEOUT 900
                        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  # The whole binary holds the issue's bounds (convergence within 3 m, maximum deviation,
-  # completion, perturbed repeats), which the closed loop does not all meet yet. It runs with
+  # The whole binary holds the issue's bounds, the perturbed repeats included, which the
+  # closed loop does not all meet yet (furniture moved in the room). It runs with
   # `make targets`, never silently: label "targets" is only excluded from `make test`.
   add_test(NAME targets.closed_loop.${world} COMMAND ${target})
   set_tests_properties(targets.closed_loop.${world} PROPERTIES LABELS targets TIMEOUT 1200

@@ -133,26 +133,29 @@ TEST(ClosedLoop, InitialLocalizationPicksTheRightSegmentFrom19Of20Starts) {
 // Five more repeats of the 34 m corridor would take most of the suite's time budget; the
 // perturbed repeats are built into the room binary only (LINENAV_PERTURBED).
 #if LINENAV_PERTURBED
-TEST(ClosedLoop, PerturbedRepeatsComplete) {
-  // Furniture moved between teach and repeat: each world's movable boxes, by tens of cm.
-  const std::string moved = kWorld == "room" ? "move=table:0.3:0.2,move=box1:-0.3:0.2,move=cabinet2:0.4:0"
-                                             : "move=cabinet1:0.6:0,move=boxes1:-0.5:0,move=bin1:0:0.4";
-  const std::vector<std::pair<std::string, std::string>> cases = {
-      {"people crossing", "people=3"},
-      {"lighting +30%", "exposure=1.3"},
-      {"lighting -30%", "exposure=0.7"},
-      {"motion blur", "blur=0.04,noise=2"},
-      {"furniture moved", moved},
-  };
-  for (const auto& [name, list] : cases) {
-    SCOPED_TRACE(name);
-    RepeatOptions o;
-    o.start = sim_loop::offsetStart(taught().reference, 0.5, 0.0, 0.0);
-    o.perturb = sim::parsePerturbations(list, 7);
-    o.fps = 10.0;  // affordable: five repeats in one test
-    const RepeatResult r = run(name, o);
-    expectCompletedWithoutTouching(r);
-  }
+// One test per perturbation so that `make targets` names the one that fails.
+void perturbedRepeatCompletes(const std::string& name, const std::string& list) {
+  RepeatOptions o;
+  o.start = sim_loop::offsetStart(taught().reference, 0.5, 0.0, 0.0);
+  o.perturb = sim::parsePerturbations(list, 7);
+  o.fps = 10.0;  // affordable: five repeats in one binary
+  const RepeatResult r = run(name, o);
+  expectCompletedWithoutTouching(r);
+}
+
+TEST(ClosedLoop, PerturbedRepeatCompletesWithPeopleCrossing) { perturbedRepeatCompletes("people crossing", "people=3"); }
+TEST(ClosedLoop, PerturbedRepeatCompletesWithLightingPlus30) { perturbedRepeatCompletes("lighting +30%", "exposure=1.3"); }
+TEST(ClosedLoop, PerturbedRepeatCompletesWithLightingMinus30) {
+  perturbedRepeatCompletes("lighting -30%", "exposure=0.7");
+}
+TEST(ClosedLoop, PerturbedRepeatCompletesWithMotionBlur) {
+  perturbedRepeatCompletes("motion blur", "blur=0.04,noise=2");
+}
+// Furniture moved between teach and repeat: each world's movable boxes, by tens of cm.
+TEST(ClosedLoop, PerturbedRepeatCompletesWithFurnitureMoved) {
+  perturbedRepeatCompletes("furniture moved", kWorld == "room"
+                                                  ? "move=table:0.3:0.2,move=box1:-0.3:0.2,move=cabinet2:0.4:0"
+                                                  : "move=cabinet1:0.6:0,move=boxes1:-0.5:0,move=bin1:0:0.4");
 }
 #endif
 

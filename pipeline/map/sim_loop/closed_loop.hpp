@@ -57,7 +57,8 @@ struct TeachResult {
                                 const TeachOptions& options);
 
 // The Navigator options of simulated repeats: the config defaults (lambda = 1.5; with 0.5 the
-// robot lags so far behind the key images in the room's turns that it loses them).
+// robot lags so far behind the key images in the room's turns that it loses them; h1 = 1 and
+// lateral_gain = 4, see conf/linenavd.yaml).
 [[nodiscard]] inline NavigatorOptions repeatNavigatorOptions() { return NavigatorOptions{}; }
 
 struct RepeatOptions {
