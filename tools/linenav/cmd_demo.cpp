@@ -64,7 +64,8 @@ NavigatorOptions navigatorOptions(const DemoArgs& a) {
 // over the straight parts (more than 1.5 m from a corner) of the frames where the three
 // probes used the same I_N: mean error and omega on the path (the bias), the sensitivities
 // b = d error / d y and a = d error / d psi, and y_ss = -bias / b, the lateral offset where a
-// robot driving straight (psi = 0) sees zero error.
+// robot driving straight (psi = 0) sees zero error; the same for the whole omega (with the
+// lateral term): omega_per_m = d omega / d y and y_ss_omega_m.
 int runProbe(const DemoArgs& a, const sim::WorldDesc& world, const core::Intrinsics& K, const sim::CameraMount& mount,
              const sim_loop::TeachResult& taught, const sim::Path& reference) {
   struct Row {
@@ -113,7 +114,7 @@ int runProbe(const DemoArgs& a, const sim::WorldDesc& world, const core::Intrins
   if (!csv) throw std::runtime_error(a.probe + ": cannot write the probe CSV");
   csv << "frame,along,to_corner,I_N,lines,three_view,X_a,X_N,X_NN,J_a,error,omega,error_y,error_psi,b,a,y_ss,lateral_"
          "lines,e_lat,e_lat_y,e_lat_psi\n";
-  double sum_e = 0.0, sum_w = 0.0, sum_b = 0.0, sum_a = 0.0, sum_abs_e = 0.0;
+  double sum_e = 0.0, sum_w = 0.0, sum_b = 0.0, sum_a = 0.0, sum_abs_e = 0.0, sum_wy = 0.0;
   int m = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const Row& r0 = rows[0][i];
@@ -137,6 +138,7 @@ int runProbe(const DemoArgs& a, const sim::WorldDesc& world, const core::Intrins
     sum_w += r0.omega;
     sum_b += b;
     sum_a += sa;
+    sum_wy += (ry.omega - r0.omega) / dy;
     ++m;
   }
   nlohmann::json j;
@@ -150,6 +152,9 @@ int runProbe(const DemoArgs& a, const sim::WorldDesc& world, const core::Intrins
     j["b_per_m"] = sum_b / m;
     j["a_per_rad"] = sum_a / m;
     j["y_ss_m"] = sum_b != 0.0 ? -sum_e / sum_b : 0.0;
+    // The whole command (eq. 14 and the lateral term): where omega = 0 at zero heading error.
+    j["omega_per_m"] = sum_wy / m;
+    j["y_ss_omega_m"] = sum_wy != 0.0 ? -sum_w / sum_wy : 0.0;
   }
   j["csv"] = a.probe;
   std::printf("%s\n", j.dump().c_str());
