@@ -78,6 +78,30 @@ TEST(NoAllocation, IbvsLawComputeOnBothPaths) {
   EXPECT_EQ(guarded, IbvsStatus::guarded);
 }
 
+TEST(NoAllocation, IbvsLawComputeWithTheLateralTerm) {
+  IbvsParams p;
+  p.lateral_gain = 4.0;
+  IbvsLaw law(p);
+  std::vector<ImageLine> a;
+  std::vector<ImageLine> N;
+  std::vector<double> y_mid;
+  // Lines through the principal point at 30-60 deg (usable by the lateral term) and vertical
+  // lines (for eq. 14).
+  for (int i = 0; i < 200; ++i) {
+    const bool oblique = i % 2 == 0;
+    const double theta = oblique ? 0.5 + 0.002 * i : 0.0;
+    N.push_back({oblique ? 0.01 : -0.5 + 0.005 * i, theta});
+    a.push_back({N.back().rho + 0.01, theta + (oblique ? 0.01 : 0.0)});
+    y_mid.push_back(i % 4 == 0 ? 0.2 : -0.2);
+  }
+  std::size_t lateral_lines = 0;
+  Counting counting;
+  for (int k = 0; k < 100; ++k) lateral_lines = law.compute(a, N, N, y_mid).lateral_lines;
+  const long allocations = counting.allocations();
+  EXPECT_EQ(allocations, 0);
+  EXPECT_EQ(lateral_lines, 100u);
+}
+
 TEST(NoAllocation, SpeedProfileAndSafetyGate) {
   SpeedProfile sp;
   SafetyGate gate;
