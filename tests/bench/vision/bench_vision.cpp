@@ -4,6 +4,7 @@
 // I_P, I_N, I_NN + RANSAC). Counters report lines and matches so the figures can be judged.
 #include <benchmark/benchmark.h>
 
+#include <ctime>
 #include <numbers>
 #include <opencv2/core.hpp>
 
@@ -164,6 +165,52 @@ void navigationBench(benchmark::State& state) {
   state.counters["inlier_ratio"] = ratio;
   benchmark::DoNotOptimize(matched);
 }
+// The navigation frame with each stage timed on the thread's CPU clock, so the stages' sum can
+// be compared with the whole (and with the stand-alone stage benchmarks) in one run.
+double threadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+void BM_NavigationFrameStages(benchmark::State& state) {
+  const Fixture& fx = fixture();
+  features::Extractor ex(testing::corridorIntrinsics());
+  matching::Matcher m;
+  features::Features cur;
+  std::vector<matching::Match> to_p;
+  std::vector<matching::TripletMatch> t;
+  std::array<double, 6> spent{};
+  int iterations = 0;
+  for (auto _ : state) {
+    double t0 = threadCpuSeconds();
+    auto lap = [&](std::size_t k) {
+      const double t1 = threadCpuSeconds();
+      spent[k] += t1 - t0;
+      t0 = t1;
+    };
+    ex.detect(fx.images[3], cur);
+    lap(0);
+    ex.describe(fx.images[3], cur);
+    lap(1);
+    m.match2(cur, fx.f[0], to_p);
+    lap(2);
+    m.match3(cur, fx.f[1], fx.f[2], t);
+    lap(3);
+    const auto lines = matching::lineTriplets(cur, fx.f[1], fx.f[2], t);
+    lap(4);
+    const auto r = matching::ransacTrifocal(lines, navigationRansac());
+    lap(5);
+    iterations = r ? r->iterations : 0;
+    benchmark::DoNotOptimize(r);
+  }
+  const double per = 1e3 / static_cast<double>(std::max<benchmark::IterationCount>(state.iterations(), 1));
+  const char* names[6] = {"detect_ms", "describe_ms", "match2_P_ms", "match3_ms", "triplets_ms", "ransac_ms"};
+  for (std::size_t k = 0; k < spent.size(); ++k) state.counters[names[k]] = spent[k] * per;
+  state.counters["ransac_iterations"] = iterations;
+}
+BENCHMARK(BM_NavigationFrameStages)->Unit(benchmark::kMillisecond);
+
 void BM_NavigationFrame(benchmark::State& state) { navigationBench<features::DescriptorKind::FastLbd>(state); }
 void BM_NavigationFrameOpenCvLbd(benchmark::State& state) {
   navigationBench<features::DescriptorKind::OpenCvLbd>(state);
