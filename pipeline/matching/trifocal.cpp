@@ -121,29 +121,25 @@ TrifocalTensor denormalize(const TrifocalTensor& Tn, const Normalization& n1, co
 }
 
 double pointLineRms(const Eigen::Vector3d& l, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-  const double n = std::hypot(l.x(), l.y());
-  if (!(n > 1e-300)) return std::numeric_limits<double>::infinity();
-  const double da = (l.x() * a.x() + l.y() * a.y() + l.z()) / n;
-  const double db = (l.x() * b.x() + l.y() * b.y() + l.z()) / n;
-  return std::sqrt(0.5 * (da * da + db * db));
+  // Overflow is impossible for lines of image points, so the plain root replaces std::hypot,
+  // which costs as much as the rest of this function.
+  const double n2 = l.x() * l.x() + l.y() * l.y();
+  if (!(n2 > 1e-300)) return std::numeric_limits<double>::infinity();
+  const double da = l.x() * a.x() + l.y() * a.y() + l.z();
+  const double db = l.x() * b.x() + l.y() * b.y() + l.z();
+  return std::sqrt(0.5 * (da * da + db * db) / n2);
 }
 
-// Null vector of a rank-2 3x3 matrix: the largest cross product of two of its rows.
-Eigen::Vector3d nullOfRank2(const Eigen::Matrix3d& M) {
-  const Eigen::Vector3d c0 = M.row(0).transpose().cross(M.row(1).transpose());
-  const Eigen::Vector3d c1 = M.row(0).transpose().cross(M.row(2).transpose());
-  const Eigen::Vector3d c2 = M.row(1).transpose().cross(M.row(2).transpose());
-  const double n0 = c0.squaredNorm();
-  const double n1 = c1.squaredNorm();
-  const double n2 = c2.squaredNorm();
-  if (n0 >= n1 && n0 >= n2) return c0;
-  return n1 >= n2 ? c1 : c2;
-}
-
-Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d X;
-  X << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
-  return X;
+// adj(M) l, the line l' with M l' parallel to l: the solution of [l]_x M l' = 0. The cross
+// product of two rows of [l]_x M is cof(M)^T applied to the cross product of the same rows of
+// [l]_x, which is l times one of its components, so every candidate null vector of that rank-2
+// system lies along adj(M) l; this computes it at a third of the cost of forming the system.
+Eigen::Vector3d adjugateTimes(const Eigen::Matrix3d& M, const Eigen::Vector3d& l) {
+  // Columns of adj(M) are cross products of M's rows: adj(M) l = sum_k l_k (row_{k+1} x row_{k+2}).
+  const Eigen::Vector3d r0 = M.row(0).transpose();
+  const Eigen::Vector3d r1 = M.row(1).transpose();
+  const Eigen::Vector3d r2 = M.row(2).transpose();
+  return l.x() * r1.cross(r2) + l.y() * r2.cross(r0) + l.z() * r0.cross(r1);
 }
 
 double median3(double a, double b, double c) { return std::max(std::min(a, b), std::min(std::max(a, b), c)); }
@@ -194,15 +190,18 @@ struct NormalizedTriplet {
 };
 
 // The three transfer errors in original units (each view's distances divided by its scale).
+// The same transfers as TrifocalTensor::transfer, transferTo2 and transferTo3, sharing the
+// products T_i l3 between the first two.
 std::array<double, 3> errorsNormalized(const TrifocalTensor& T, const NormalizedTriplet& t, const double inv_s[3]) {
-  return {pointLineRms(T.transfer(t.l[1], t.l[2]), t.a[0], t.b[0]) * inv_s[0],
-          pointLineRms(T.transferTo2(t.l[0], t.l[2]), t.a[1], t.b[1]) * inv_s[1],
-          pointLineRms(T.transferTo3(t.l[0], t.l[1]), t.a[2], t.b[2]) * inv_s[2]};
-}
-
-double medianErrorNormalized(const TrifocalTensor& T, const NormalizedTriplet& t, const double inv_s[3]) {
-  const auto e = errorsNormalized(T, t, inv_s);
-  return median3(e[0], e[1], e[2]);
+  Eigen::Matrix3d M3;  // rows (T_i l3)^T
+  Eigen::Matrix3d M2;  // rows l2^T T_i
+  for (int i = 0; i < 3; ++i) {
+    M3.row(i) = (T.T[i] * t.l[2]).transpose();
+    M2.row(i) = t.l[1].transpose() * T.T[i];
+  }
+  return {pointLineRms(M3 * t.l[1], t.a[0], t.b[0]) * inv_s[0],
+          pointLineRms(adjugateTimes(M3, t.l[0]), t.a[1], t.b[1]) * inv_s[1],
+          pointLineRms(adjugateTimes(M2, t.l[0]), t.a[2], t.b[2]) * inv_s[2]};
 }
 
 // Algebraic minimization with the epipoles of `Tn` held fixed (Hartley and Zisserman,
@@ -276,13 +275,13 @@ Eigen::Vector3d TrifocalTensor::transferTo2(const Eigen::Vector3d& l1, const Eig
   // l2^T T_i l3 = (T_i l3) . l2, so the system is [l1]_x M l2 = 0 with rows of M = (T_i l3)^T.
   Eigen::Matrix3d M;
   for (int i = 0; i < 3; ++i) M.row(i) = (T[i] * l3).transpose();
-  return nullOfRank2(skew(l1) * M);
+  return adjugateTimes(M, l1);
 }
 
 Eigen::Vector3d TrifocalTensor::transferTo3(const Eigen::Vector3d& l1, const Eigen::Vector3d& l2) const {
   Eigen::Matrix3d M;
   for (int i = 0; i < 3; ++i) M.row(i) = l2.transpose() * T[i];
-  return nullOfRank2(skew(l1) * M);
+  return adjugateTimes(M, l1);
 }
 
 double TrifocalTensor::relationResidual(const Eigen::Vector3d& l1, const Eigen::Vector3d& l2,
@@ -393,13 +392,16 @@ std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets
   // A tensor that ignores one view (e.g. explains views 1 and 2 by a homography when they are
   // close) can pass the median test on wrong triplets; a real tensor explains every view, so a
   // hypothesis whose inliers mostly fail one view's transfer scores nothing.
-  auto score = [&](const TrifocalTensor& Tn, bool check_views = true) {
+  // `median` receives every triplet's median transfer error, which the refit of this
+  // hypothesis then selects its inliers from.
+  auto score = [&](const TrifocalTensor& Tn, bool check_views, std::vector<double>& median) {
     Score sc;
     sc.cost = 0.0;
     std::array<std::size_t, 3> per_view{0, 0, 0};
     for (std::size_t i = 0; i < n; ++i) {
       const auto e = errorsNormalized(Tn, m[i], inv_s);
       const double err = median3(e[0], e[1], e[2]);
+      median[i] = err;
       if (err < threshold) {
         ++sc.count;
         sc.cost += err * err;
@@ -421,11 +423,13 @@ std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets
     return x.count > y.count || (x.count == y.count && x.cost < y.cost);
   };
   // Least squares on the current inliers (normal equations of the stacked rows), the local
-  // optimization that turns a rough minimal-sample hypothesis into a usable one.
-  auto refit = [&](const TrifocalTensor& Tn, double wide) -> std::optional<TrifocalTensor> {
+  // optimization that turns a rough minimal-sample hypothesis into a usable one. `median` holds
+  // Tn's errors from score().
+  auto refit = [&](const TrifocalTensor& Tn, const std::vector<double>& median,
+                   double wide) -> std::optional<TrifocalTensor> {
     Eigen::Index used = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      if (medianErrorNormalized(Tn, m[i], inv_s) < wide) {
+      if (median[i] < wide) {
         inlier_rows.row(2 * used) = rows[2 * i];
         inlier_rows.row(2 * used + 1) = rows[2 * i + 1];
         ++used;
@@ -451,6 +455,9 @@ std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets
   Eigen::Matrix<double, 27, 26> At;
   Score best;
   TrifocalTensor best_normalized{};
+  std::vector<double> median(n);       // errors of the hypothesis being optimized
+  std::vector<double> median_try(n);   // errors of its refit
+  std::vector<double> median_best(n);  // errors of best_normalized
   int iterations = 0;
   double needed = options.max_iterations;
   const double log_fail = std::log(1.0 - std::clamp(options.confidence, 0.0, 1.0 - 1e-12));
@@ -478,17 +485,18 @@ std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets
     // A minimal sample's linear tensor transfers poorly into views 2 and 3 even when all 13
     // lines are right, so it is judged without the every-view check and locally optimized
     // (LO-RANSAC) unless it is clearly worse than the best so far.
-    Score sc = score(Tn, false);
+    Score sc = score(Tn, false, median);
     if (sc.count < kTrifocalMinLines || sc.count + kTrifocalMinLines < best.count) continue;
     // Local optimization: least squares on the inliers under a threshold shrinking from 3x to
     // 1x, since a minimal sample's tensor is too rough to find all inliers at 1x.
     for (const double factor : {3.0, 2.0, 1.0}) {
-      const auto Tr = refit(Tn, factor * threshold);
+      const auto Tr = refit(Tn, median, factor * threshold);
       if (!Tr) break;
-      const Score sr = score(*Tr);
+      const Score sr = score(*Tr, true, median_try);
       if (better(sr, sc) || !sc.valid) {
         Tn = *Tr;
         sc = sr;
+        median.swap(median_try);
       } else if (sc.valid) {
         break;  // no gain at this threshold, none to expect at a tighter one
       }
@@ -496,6 +504,7 @@ std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets
     if (!sc.valid || !better(sc, best)) continue;
     best = sc;
     best_normalized = Tn;
+    median_best = median;
     const double w = static_cast<double>(sc.count) / static_cast<double>(n);
     const double p_good = std::pow(w, static_cast<double>(kTrifocalMinLines));
     if (p_good >= 1.0 - 1e-15) {
@@ -508,8 +517,8 @@ std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets
 
   // Final estimate: linear least squares plus the epipolar constraint on the final inliers,
   // kept when it does not lose any.
-  if (const auto final_fit = refit(best_normalized, threshold)) {
-    if (!better(best, score(*final_fit))) best_normalized = *final_fit;
+  if (const auto final_fit = refit(best_normalized, median_best, threshold)) {
+    if (!better(best, score(*final_fit, true, median_try))) best_normalized = *final_fit;
   }
   RansacResult result;
   result.tensor = denormalize(best_normalized, nv[0], nv[1], nv[2]);
