@@ -220,35 +220,38 @@ std::optional<TrifocalTensor> constrainToEpipoles(const Vector27& t_lin, const E
   }
   const Eigen::Vector3d e2 = Eigen::JacobiSVD<Eigen::Matrix3d>(U, Eigen::ComputeFullV).matrixV().col(2);
   const Eigen::Vector3d e3 = Eigen::JacobiSVD<Eigen::Matrix3d>(V, Eigen::ComputeFullV).matrixV().col(2);
-  Eigen::Matrix<double, 27, 18> E = Eigen::Matrix<double, 27, 18>::Zero();
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) {
-      for (int k = 0; k < 3; ++k) {
-        const int t = i * 9 + j * 3 + k;
-        E(t, j * 3 + i) += e3(k);
-        E(t, 9 + k * 3 + i) -= e2(j);
-      }
+  if (!e2.allFinite() || !e3.allFinite()) return std::nullopt;
+  // T_i = a_i e3^T - e2 b_i^T: slice i of the tensor (its 9 entries (j, k) at j * 3 + k) lies in
+  // the span of e_j (x) e3 (j = 0..2) and e2 (x) p (p orthogonal to e3), the same 5-dimensional
+  // space for every slice (e2 (x) e3 belongs to both families, hence 18 - 3 = 15 parameters).
+  // With unit epipoles those 5 vectors are orthonormal, so the basis of the whole constrained
+  // space is block diagonal and no decomposition is needed to find it.
+  int axis = 0;
+  e3.cwiseAbs().minCoeff(&axis);
+  const Eigen::Vector3d p1 = e3.cross(Eigen::Vector3d::Unit(axis)).normalized();
+  const Eigen::Vector3d p2 = e3.cross(p1);
+  Eigen::Matrix<double, 9, 5> B = Eigen::Matrix<double, 9, 5>::Zero();
+  for (int j = 0; j < 3; ++j) {
+    for (int k = 0; k < 3; ++k) {
+      B(j * 3 + k, j) = e3(k);
+      B(j * 3 + k, 3) = e2(j) * p1(k);
+      B(j * 3 + k, 4) = e2(j) * p2(k);
     }
   }
-  // Orthonormal basis of E's range from a rank-revealing QR, much cheaper than an SVD and as
-  // good for a basis. The rank is 15 in general (the cameras' 18 entries minus the 3 that move
-  // along the epipoles); that case runs on fixed-size matrices from the linear solution.
-  Eigen::ColPivHouseholderQR<Eigen::Matrix<double, 27, 18>> qr(E);
-  qr.setThreshold(1e-10);
-  const int rank = static_cast<int>(qr.rank());
-  if (rank == 0) return std::nullopt;
-  if (rank == 15) {
-    using Basis = Eigen::Matrix<double, 27, 15>;
-    const Basis Ur = qr.householderQ() * Basis::Identity();
-    const Eigen::Matrix<double, 15, 15> G = Ur.transpose() * AtA * Ur;
-    const Eigen::Matrix<double, 15, 1> y = smallestEigenvector<15>(G, Ur.transpose() * t_lin);
-    return tensorFromVector(Ur * y);
+  // G = U^T AtA U and U^T t_lin for U = diag(B, B, B), block by block.
+  Eigen::Matrix<double, 15, 15> G;
+  Eigen::Matrix<double, 15, 1> y0;
+  for (int a = 0; a < 3; ++a) {
+    y0.segment<5>(5 * a) = B.transpose() * t_lin.segment<9>(9 * a);
+    for (int b = a; b < 3; ++b) {
+      const Eigen::Matrix<double, 5, 5> g = B.transpose() * AtA.block<9, 9>(9 * a, 9 * b) * B;
+      G.block<5, 5>(5 * a, 5 * b) = g;
+      if (b != a) G.block<5, 5>(5 * b, 5 * a) = g.transpose();
+    }
   }
-  const Eigen::Matrix<double, 27, 27> Q = qr.householderQ();
-  const Eigen::MatrixXd Ur = Q.leftCols(rank);
-  const Eigen::MatrixXd G = Ur.transpose() * AtA * Ur;
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(G);
-  const Vector27 t = Ur * eig.eigenvectors().col(0);
+  const Eigen::Matrix<double, 15, 1> y = smallestEigenvector<15>(G, y0);
+  Vector27 t;
+  for (int a = 0; a < 3; ++a) t.segment<9>(9 * a) = B * y.segment<5>(5 * a);
   return tensorFromVector(t);
 }
 
