@@ -17,7 +17,7 @@ namespace {
 // in order. `Checked` makes samples outside the image add nothing (nearest pixel; the bounds
 // test in float keeps the truncation below a rounding); unchecked is for columns known inside.
 template <bool Checked>
-void accumulateColumn(const std::uint32_t* __restrict grad, int stride, float max_x, float max_y,
+[[gnu::always_inline]] inline void accumulateColumn(const std::uint32_t* __restrict grad, int stride, float max_x, float max_y,
                       cv::Point2f d, cv::Point2f n, int rows, const float* __restrict xs,
                       const float* __restrict ys, float* __restrict sums) {
   float* __restrict d_pos = sums;
@@ -106,6 +106,14 @@ void FastLbd::compute(const cv::Mat& gray, std::span<const Segment> segments, cv
   }
 }
 
+// Also built for AVX2 and picked at load time when the CPU has it: the sample loop then works
+// on 8 rows per instruction instead of 4 (BM_Describe 2.04 -> 1.42 ms CPU, interleaved run).
+// AVX2 does not bring FMA, so no multiply-add is contracted and every lane performs the same
+// float operations in the same order as the baseline build: the descriptors are bit-identical
+// (checked on the benchmark images and the ViSP sequence, 4816 descriptors).
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("avx2", "default")))
+#endif
 void FastLbd::describe(const Segment& s, std::uint8_t* out) {
   const int m = options_.bands;
   const int w = options_.band_width;
