@@ -39,12 +39,7 @@ struct ExtractorOptions {
   int anchor_threshold = 0;
   int scan_interval = 1;
   float sigma = 1.0F;
-  // EdgeDrawing's a-contrario (NFA) check of each line. Off: in OpenCV 4.6 it evaluates the
-  // binomial tail directly for every segment longer than its table, about half of detection on
-  // a 640x480 image with 260 lines (BM_Detect), and it removed almost nothing here: measured on
-  // the synthetic corridor 2288 -> 2305 segments with two-view precision 0.986 either way, on
-  // the ViSP cube sequence 93 -> 94 lines per frame and 81.9 -> 83.4 matches per pair.
-  bool nfa_validation = false;
+  bool nfa_validation = true;
   double line_fit_error = 1.0;
   FastLbdOptions fast_lbd;
 };

@@ -70,7 +70,7 @@ TEST(VispCubeSequence, ConsecutiveFramesShareManyLineMatches) {
     std::printf("%s: %d consecutive pairs, %d lines per frame, %.1f matches per pair\n", name, pairs, lines,
                 mean);
     EXPECT_GE(pairs, 39) << name;
-    EXPECT_GE(mean, 65.0) << name;  // measured 83.4 (FastLbd) and 83.2 (OpenCV LBD), 94 lines per frame
+    EXPECT_GE(mean, 65.0) << name;  // measured 81.9 (FastLbd) and 81.8 (OpenCV LBD), 93 lines per frame
   }
 }
 
