@@ -66,7 +66,7 @@ struct LineTriplet {
 
 struct RansacOptions {
   double threshold = 2.0 / 500.0;  // max transfer error of an inlier, normalized units (~2 px)
-  double confidence = 0.999;       // probability of drawing at least one all-inlier sample
+  double confidence = 0.99;        // probability of drawing at least one all-inlier sample
   int max_iterations = 2000;
   int min_iterations = 10;
   std::uint64_t seed = 1;          // same seed and input give the same result
