@@ -23,7 +23,7 @@ struct FastLbdOptions {
   // Samples along the segment. Measured on the synthetic corridor (tests/unit/pipeline/matching):
   // 8 columns give 553 correct-ish matches where 16 give 762 and OpenCV's every-pixel LBD 1002,
   // all at 98-99% two-view precision. Cost is linear in columns: 16 describe 261 lines in about
-  // 2.3 ms (BM_Describe, vectorized sample loop), OpenCV's LBD takes 14 ms.
+  // 2.3 ms with SSE and 1.6 ms with the AVX2 build (BM_Describe), OpenCV's LBD takes 14 ms.
   int columns = 16;
 };
 
