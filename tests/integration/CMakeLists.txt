@@ -22,6 +22,14 @@ foreach(world corridor room)
   add_test(NAME integration.closed_loop.${world} COMMAND ${target} --gtest_filter=${filter})
   set_tests_properties(integration.closed_loop.${world} PROPERTIES LABELS integration TIMEOUT 900
                        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  # The perturbed repeats of the room that complete today run in make test too, as their own
+  # entry; furniture moved (matches collapse in the second turn) stays with the bounds below.
+  if(world STREQUAL "room")
+    add_test(NAME integration.closed_loop.room.perturbed COMMAND ${target}
+             --gtest_filter=ClosedLoop.PerturbedRepeat*:-ClosedLoop.*FurnitureMoved)
+    set_tests_properties(integration.closed_loop.room.perturbed PROPERTIES LABELS integration TIMEOUT 900
+                         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  endif()
   # The whole binary holds the issue's bounds, the perturbed repeats included, which the
   # closed loop does not all meet yet (furniture moved in the room). It runs with
   # `make targets`, never silently: label "targets" is only excluded from `make test`.
