@@ -34,4 +34,13 @@ Timestamp PeriodicTimer::wait() noexcept {
   return tick;
 }
 
+std::string utcIsoNow() {
+  const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
 }  // namespace linenav::core

@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <string>
 
 namespace linenav::core {
 
@@ -30,6 +31,10 @@ using Duration = std::chrono::nanoseconds;
 // Sleeps until an absolute steady-clock time (clock_nanosleep with TIMER_ABSTIME);
 // restarts after signals. Returns at once for a time in the past.
 void sleepUntil(Timestamp deadline) noexcept;
+
+// The wall-clock time now in UTC as ISO 8601 to the second (2026-12-13T16:44:21Z), for
+// records a person reads (recording dates, the e-stop latch).
+[[nodiscard]] std::string utcIsoNow();
 
 // A deadline relative to an origin (a frame's capture time): the paper's 6 Hz loop
 // gives origin + 1/6 s.

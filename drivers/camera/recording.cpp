@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "linenav/core/clock.hpp"
 #include "linenav/core/durable_file.hpp"
 #include "linenav/core/yaml_reader.hpp"
 
@@ -26,15 +27,6 @@ constexpr const char* kHeader = "frame,capture_ns,odom_x,odom_y,odom_theta,v,ome
 constexpr const char* kPosesHeader = "frame,r00,r01,r02,t0,r10,r11,r12,t1,r20,r21,r22,t2";
 constexpr const char* kFieldNames[] = {"frame", "capture_ns", "odom_x", "odom_y", "odom_theta",
                                        "v",     "omega",      "gt_x",   "gt_y",   "gt_theta"};
-
-std::string isoNow() {
-  const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
 
 std::string num(double v) {
   char buf[64];
@@ -168,7 +160,7 @@ void RecordingWriter::finish(RecordingMeta meta) {
 }
 
 void writeRecordingYaml(const std::string& dir, RecordingMeta meta) {
-  if (meta.date.empty()) meta.date = isoNow();
+  if (meta.date.empty()) meta.date = core::utcIsoNow();
   YAML::Emitter y;
   y << YAML::BeginMap;
   y << YAML::Key << "format" << YAML::Value << meta.format;

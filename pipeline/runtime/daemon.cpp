@@ -7,6 +7,7 @@
 #include <cmath>
 #include <ctime>
 
+#include "linenav/core/clock.hpp"
 #include "linenav/drivers/camera/sim_camera.hpp"
 #include "linenav/drivers/sim/pioneer/sim_bench.hpp"
 #include "linenav/drivers/usb/gamepad_supervisor.hpp"
@@ -18,15 +19,6 @@ namespace {
 
 using nlohmann::json;
 using namespace std::chrono_literals;
-
-std::string isoNow() {
-  const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
 
 // The scripted teach driver of the simulated world: pure pursuit along the world's path
 // at its speeds (as `linenav sim record` drives it), from the simulated robot's true pose.
@@ -284,7 +276,7 @@ void Daemon::latchLocked(FaultReason reason, const std::string& detail) {
   // The robot first, the record second: the file write must never delay the stop.
   devices_.robot->emergencyStop();
   if (pipeline_) pipeline_->requestEstop();
-  LatchRecord r{toString(reason), detail, isoNow()};
+  LatchRecord r{toString(reason), detail, core::utcIsoNow()};
   latch_ = r;
   try {
     latch_store_.latch(r);
