@@ -10,6 +10,7 @@
 #include <cmath>
 #include <random>
 
+#include "linenav/core/clock.hpp"
 #include "linenav/pipeline/features/line_geometry.hpp"
 #include "linenav/pipeline/map/navigator.hpp"
 
@@ -83,7 +84,7 @@ struct Scene {
 };
 
 core::Timestamp at(double t) {
-  return core::Timestamp(std::chrono::duration_cast<core::Duration>(std::chrono::duration<double>(t)));
+  return core::Timestamp(core::fromSeconds(t));
 }
 
 TEST(NavigatorDegenerate, DrivesThroughOnTheLastUsableOmegaForTheHoldThenStops) {
