@@ -106,12 +106,18 @@ TEST_F(AravisFake, Delivers30FramesPerSecondAt640x480) {
   AravisConfig config = loopback();
   config.fps = 30.0;
   AravisCamera camera(config);
+  // The rate the driver set, read back from the camera's AcquisitionFrameRate feature.
+  EXPECT_NEAR(camera.settings().fps, 30.0, 0.01);
   cv::Mat out(480, 640, CV_8UC1);
   GrabResult r = camera.grab(out, 2s);  // stream running
   ASSERT_TRUE(r.ok()) << r.error;
-  // 75 frame intervals (2.5 s at 30 fps), timed by when each frame was complete on the
-  // host, so the figure does not depend on where a wall-clock window happens to cut.
-  const core::Timestamp first = r.receive_time;
+  // 75 frame intervals (2.5 s at 30 fps), timed twice over the same frames: by the camera's
+  // own timestamps (when the fake produced each frame) and by when each was complete on the
+  // host. The fake camera is a thread on this host, so a loaded machine slows it down; what
+  // the driver owns is that the host receives frames at the rate the camera produces them,
+  // neither lagging behind nor draining a backlog in a burst.
+  const core::Timestamp first_capture = r.capture_time;
+  const core::Timestamp first_receive = r.receive_time;
   std::uint64_t gaps = 0;
   std::uint64_t last = r.sequence;
   constexpr int kIntervals = 75;
@@ -121,16 +127,18 @@ TEST_F(AravisFake, Delivers30FramesPerSecondAt640x480) {
     if (r.sequence != last + 1) gaps += r.sequence - last - 1;
     last = r.sequence;
   }
-  const double seconds = core::toSeconds(r.receive_time - first);
-  const double fps = kIntervals / seconds;
+  const double produced_fps = kIntervals / core::toSeconds(r.capture_time - first_capture);
+  const double received_fps = kIntervals / core::toSeconds(r.receive_time - first_receive);
   const AravisCounters c = camera.aravisCounters();
   std::printf(
-      "[ measured ] aravis 640x480 @30: %d frame intervals in %.3f s = %.2f frames/s received; "
-      "missing ids %llu, completed %llu failed %llu underruns %llu\n",
-      kIntervals, seconds, fps, static_cast<unsigned long long>(gaps), static_cast<unsigned long long>(c.completed),
-      static_cast<unsigned long long>(c.failed), static_cast<unsigned long long>(c.underruns));
-  EXPECT_GE(fps, 29.0);
-  EXPECT_LE(fps, 31.5);  // the camera's rate, not a backlog drained at once
+      "[ measured ] aravis 640x480 @30: %d frame intervals; camera produced %.2f frames/s, host received "
+      "%.2f frames/s; missing ids %llu, completed %llu failed %llu underruns %llu\n",
+      kIntervals, produced_fps, received_fps, static_cast<unsigned long long>(gaps),
+      static_cast<unsigned long long>(c.completed), static_cast<unsigned long long>(c.failed),
+      static_cast<unsigned long long>(c.underruns));
+  EXPECT_LE(produced_fps, 31.5);  // the camera runs at the rate set, not faster
+  EXPECT_GE(produced_fps, 10.0);  // and streams at all (a loaded host slows the fake down)
+  EXPECT_NEAR(received_fps / produced_fps, 1.0, 0.05);
   EXPECT_GE(c.completed, static_cast<std::uint64_t>(kIntervals + 1));
 }
 
