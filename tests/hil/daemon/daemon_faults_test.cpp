@@ -183,10 +183,14 @@ TEST(DaemonTeach, LinenavctlTeachRecordsTheScriptedDriveAndIdleFinishesTheRecord
   ASSERT_EQ(std::system((ctl + " idle > /dev/null").c_str()), 0);
   EXPECT_EQ(b.statusJson().at("mode"), "idle");
   const camera::RecordingReader r(rec.string());
-  std::printf("[hil] teach: %zu frames in 3 s at teach.record_hz = %.0f, robot drove %.2f m\n", r.size(),
-              b.config.teach.record_hz, moved);
-  EXPECT_GE(r.size(), 25U);  // 10 Hz for 3 s
-  EXPECT_LE(r.size(), 32U);
+  ASSERT_GE(r.size(), 25U);  // 10 Hz for at least the 3 s between the two commands
+  // The rate from the recording's own capture times: how long the `idle` command takes to
+  // arrive depends on the host's load, the spacing of the recorded frames does not.
+  const double span_s = static_cast<double>(r.rows().back().capture_ns - r.rows().front().capture_ns) * 1e-9;
+  const double rate_hz = static_cast<double>(r.size() - 1) / span_s;
+  std::printf("[hil] teach: %zu frames over %.2f s = %.2f Hz at teach.record_hz = %.0f, robot drove %.2f m\n",
+              r.size(), span_s, rate_hz, b.config.teach.record_hz, moved);
+  EXPECT_NEAR(rate_hz, b.config.teach.record_hz, 0.15 * b.config.teach.record_hz);
   EXPECT_GT(moved, 0.3) << "the scripted driver drove the robot along the path";
   ASSERT_TRUE(r.rows().back().ground_truth.has_value());
   EXPECT_GT(r.rows().back().odometry.x, 0.3) << "odometry from the robot's SIPs";
