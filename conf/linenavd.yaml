@@ -31,6 +31,20 @@ navigation:
   lost_after_frames: 10             # this many poor frames in a row = localization lost, >= 1
   min_matches: 8                    # a frame with fewer matches counts as poor, >= 1
 
+features:
+  describe_smoothing_px: 3.0        # Gaussian sigma (px), 0..10, of the image the line band descriptors
+                                    # are computed on; 0 = the detected image as is (the paper).
+                                    # Blurred or noisy frames then still match sharp key images: in the
+                                    # simulated corridor's first corner under blur 0.04 s + noise 2 the
+                                    # matches with the nearest key image rise from 17 to 34 a frame.
+                                    # A map must be repeated with the value it was built with
+
+matching:
+  three_view_nearest: true          # a three-view match (a, b, c) also needs c to be b's nearest line
+                                    # in descriptor distance; false = chained through a alone (the
+                                    # paper's Fig. 1). Halves the wrong three-view matches measured on
+                                    # the synthetic corridor
+
 control:
   lambda: 1.5                       # IBVS gain of eq. (13)/(14), > 0 (0.5 lags so far in the
                                     # simulated room's turns that it loses the key images)

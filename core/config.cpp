@@ -60,6 +60,16 @@ DaemonConfig readConfig(YamlReader& root) {
     r.finish();
   }
   {
+    YamlReader r = root.section("features");
+    r.get("describe_smoothing_px", c.features.describe_smoothing_px, inRange(0.0, 10.0));
+    r.finish();
+  }
+  {
+    YamlReader r = root.section("matching");
+    r.get("three_view_nearest", c.matching.three_view_nearest);
+    r.finish();
+  }
+  {
     YamlReader r = root.section("control");
     r.get("lambda", c.control.lambda, greaterThan(0.0));
     r.get("h1", c.control.h1, inRange(0.0, 1.0));

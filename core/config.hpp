@@ -48,6 +48,16 @@ struct NavigationConfig {
   int min_matches = 8;               // fewer than this in a frame counts towards "lost"
 };
 
+// Line features (pipeline/features): what the map is built with and the repeat matches.
+struct FeaturesConfig {
+  double describe_smoothing_px = 3.0;  // Gaussian sigma before the line band descriptor; 0 = none
+};
+
+// Line matching (pipeline/matching).
+struct MatchingConfig {
+  bool three_view_nearest = true;  // c must be b's nearest line too; false = the paper's chaining
+};
+
 struct ControlConfig {
   double lambda = 1.5;     // IBVS gain, eq. (13)/(14); see conf/linenavd.yaml
   double h1 = 1.0;         // weight of X_a - X_N, eq. (14); see conf/linenavd.yaml
@@ -108,6 +118,8 @@ struct DaemonConfig {
   RobotConfig robot;
   GamepadConfig gamepad;
   NavigationConfig navigation;
+  FeaturesConfig features;
+  MatchingConfig matching;
   ControlConfig control;
   PipelineConfig pipeline;
   StatusConfig status;

@@ -22,6 +22,7 @@ struct Extractor::Impl {
   std::vector<int> order;
   std::vector<cv::line_descriptor::KeyLine> keylines;
   std::optional<LensUndistortion> lens;  // set when the intrinsics carry distortion
+  cv::Mat smoothed;                      // describe_smoothing > 0: the image described
 
   explicit Impl(const FastLbdOptions& o) : fast_lbd(o) {}
 };
@@ -53,6 +54,12 @@ double polarity(const cv::Mat& gray, cv::Point2f a, cv::Point2f b) {
 
 }  // namespace
 
+ExtractorOptions ExtractorOptions::fromConfig(const core::FeaturesConfig& c) {
+  ExtractorOptions o;
+  o.describe_smoothing = c.describe_smoothing_px;
+  return o;
+}
+
 Extractor::Extractor(const core::Intrinsics& K, ExtractorOptions options)
     : K_(K), options_(options), impl_(std::make_unique<Impl>(options.fast_lbd)) {
   if (!K_.valid()) {
@@ -61,6 +68,10 @@ Extractor::Extractor(const core::Intrinsics& K, ExtractorOptions options)
   if (!(options_.min_length_px >= 2.0F)) {
     throw std::invalid_argument("features::Extractor: min_length_px = " + std::to_string(options_.min_length_px) +
                                 ": must be >= 2");
+  }
+  if (!(options_.describe_smoothing >= 0.0 && options_.describe_smoothing <= 10.0)) {
+    throw std::invalid_argument("features::Extractor: describe_smoothing = " +
+                                std::to_string(options_.describe_smoothing) + ": must be in [0, 10] px");
   }
   if (options_.max_lines < 0) {
     throw std::invalid_argument("features::Extractor: max_lines = " + std::to_string(options_.max_lines) +
@@ -127,7 +138,11 @@ void Extractor::detect(const cv::Mat& gray, Features& out) {
 void Extractor::describe(const cv::Mat& input, Features& out) {
   Impl& im = *impl_;
   // The segments were detected on the undistorted image of the last detect().
-  const cv::Mat& gray = im.lens ? im.lens->last() : input;
+  const cv::Mat& detected = im.lens ? im.lens->last() : input;
+  if (options_.describe_smoothing > 0.0) {
+    cv::GaussianBlur(detected, im.smoothed, cv::Size(0, 0), options_.describe_smoothing);
+  }
+  const cv::Mat& gray = options_.describe_smoothing > 0.0 ? im.smoothed : detected;
   if (out.segments.empty()) {
     out.descriptors.create(0, options_.descriptor == DescriptorKind::FastLbd ? im.fast_lbd.descriptorBytes() : 32,
                            CV_8UC1);

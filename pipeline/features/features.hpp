@@ -8,6 +8,7 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
+#include "linenav/core/config.hpp"
 #include "linenav/core/types.hpp"
 #include "linenav/pipeline/features/fast_lbd.hpp"
 #include "linenav/pipeline/features/line_geometry.hpp"
@@ -41,7 +42,16 @@ struct ExtractorOptions {
   float sigma = 1.0F;
   bool nfa_validation = true;
   double line_fit_error = 1.0;
+  // Gaussian sigma (px) of a smoothing of the image the descriptors are computed on; 0
+  // describes the image as detected (the paper). The band descriptor compares gradient
+  // statistics of 7 px bands: a motion-blurred or noisy frame shifts them away from those of a
+  // sharp key image, and smoothing both alike brings them back (conf/linenavd.yaml,
+  // features.describe_smoothing_px, gives the measured effect).
+  double describe_smoothing = 3.0;
   FastLbdOptions fast_lbd;
+
+  // The defaults with the keys of the config's features section.
+  [[nodiscard]] static ExtractorOptions fromConfig(const core::FeaturesConfig& c);
 };
 
 class Extractor {

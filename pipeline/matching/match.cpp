@@ -56,7 +56,21 @@ int sideOf(const features::Segment& s, const features::Segment& t, double margin
   return 0;
 }
 
+// True when no segment of `c` other than `j` is closer to descriptor x than d (ties allowed).
+bool nearestIn(const features::Features& c, const std::uint8_t* x, int bytes, int j, int d) {
+  for (int k = 0; k < static_cast<int>(c.size()); ++k) {
+    if (k != j && hamming(x, c.descriptors.ptr<std::uint8_t>(k), bytes) < d) return false;
+  }
+  return true;
+}
+
 }  // namespace
+
+Match2Options Match2Options::fromConfig(const core::MatchingConfig& c) {
+  Match2Options o;
+  o.three_view_nearest = c.three_view_nearest;
+  return o;
+}
 
 void Matcher::match2(const features::Features& a, const features::Features& b, std::vector<Match>& out,
                      std::span<const int> subset_a) {
@@ -247,8 +261,9 @@ void Matcher::match3(const features::Features& a, const features::Features& b, c
   if (subset_.empty()) return;
   match2(a, c, ac_, subset_);
   // Both lists are in increasing order of a (rows are visited in order). A triplet also has to
-  // close the loop: the b and c segments must look alike (descriptor distance within the cap)
-  // and turn by the difference of the two dominant rotations.
+  // close the loop: the b and c segments must look alike (descriptor distance within the cap,
+  // and with three_view_nearest no other segment of c closer to b) and turn by the difference
+  // of the two dominant rotations.
   const int bytes = a.descriptors.cols;
   const int max_d = static_cast<int>(options_.max_distance_fraction * 8.0 * bytes);
   const double rot_ab = ab_rotation_;
@@ -258,7 +273,10 @@ void Matcher::match3(const features::Features& a, const features::Features& b, c
     while (j < ac_.size() && ac_[j].a < m.a) ++j;
     if (j >= ac_.size() || ac_[j].a != m.a) continue;
     const int c_idx = ac_[j].b;
-    if (hamming(b.descriptors.ptr<std::uint8_t>(m.b), c.descriptors.ptr<std::uint8_t>(c_idx), bytes) > max_d) continue;
+    const std::uint8_t* x_b = b.descriptors.ptr<std::uint8_t>(m.b);
+    const int d_bc = hamming(x_b, c.descriptors.ptr<std::uint8_t>(c_idx), bytes);
+    if (d_bc > max_d) continue;
+    if (options_.three_view_nearest && !nearestIn(c, x_b, bytes, c_idx, d_bc)) continue;
     const double turn = wrap(angleOf(c.segments[c_idx]) - angleOf(b.segments[m.b]));
     if (std::abs(wrap(turn - (rot_ac - rot_ab))) > options_.rotation_tolerance) continue;
     out.push_back({m.a, m.b, c_idx});

@@ -155,5 +155,48 @@ TEST(Extractor, RefusesImagesOfTheWrongSizeOrTypeNamingTheProblem) {
   EXPECT_THROW((Extractor{intrinsics(), o}), std::invalid_argument);
 }
 
+TEST(Extractor, DescriptorSmoothingChangesOnlyTheDescriptors) {
+  cv::Mat img(480, 640, CV_8U, cv::Scalar(60));
+  cv::rectangle(img, cv::Rect(100, 80, 200, 150), cv::Scalar(190), cv::FILLED);
+  cv::rectangle(img, cv::Rect(380, 200, 120, 220), cv::Scalar(140), cv::FILLED);
+  cv::randu(img(cv::Rect(100, 80, 200, 150)), 150, 230);  // texture the descriptors see
+  ExtractorOptions raw;
+  raw.describe_smoothing = 0.0;
+  ExtractorOptions smooth;
+  smooth.describe_smoothing = 3.0;
+  Extractor a(intrinsics(), raw);
+  Extractor b(intrinsics(), smooth);
+  const Features fa = a.extract(img);
+  const Features fb = b.extract(img);
+  ASSERT_GE(fa.size(), 8U);
+  ASSERT_EQ(fa.size(), fb.size());
+  for (std::size_t i = 0; i < fa.size(); ++i) {
+    EXPECT_EQ(fa.segments[i].a, fb.segments[i].a);
+    EXPECT_EQ(fa.segments[i].b, fb.segments[i].b);
+  }
+  EXPECT_GT(cv::norm(fa.descriptors, fb.descriptors, cv::NORM_HAMMING), 0.0);
+}
+
+TEST(Extractor, SmoothingComesFromTheConfigAndOutOfRangeIsRefused) {
+  const core::DaemonConfig c = core::parseConfig("features:\n  describe_smoothing_px: 1.5\n", "test.yaml");
+  EXPECT_EQ(ExtractorOptions::fromConfig(c.features).describe_smoothing, 1.5);
+  EXPECT_EQ(ExtractorOptions::fromConfig(core::FeaturesConfig{}).describe_smoothing,
+            ExtractorOptions{}.describe_smoothing);
+  try {
+    (void)core::parseConfig("features:\n  describe_smoothing_px: -1\n", "test.yaml");
+    FAIL() << "no exception";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("features.describe_smoothing_px"), std::string::npos) << e.what();
+  }
+  ExtractorOptions o;
+  o.describe_smoothing = 11.0;
+  try {
+    Extractor ex(intrinsics(), o);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("describe_smoothing"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace linenav::features

@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <numbers>
+#include <opencv2/imgproc.hpp>
 
 #include "linenav/pipeline/features/features.hpp"
 #include "linenav/pipeline/matching/match.hpp"
@@ -117,6 +118,61 @@ TEST(MatchSyntheticCorridor, TwoViewPrecisionAtLeast95AndThreeViewAtLeast98) {
     EXPECT_GE(three.matches, 4 * 25) << name;
     EXPECT_GE(verified.matches, 4 * 20) << name;
   }
+}
+
+
+// A sharp key image against a later view that is motion-blurred (a 7 px horizontal smear, as a
+// turn at 0.2 rad/s smears it over a 0.04 s exposure) and noisy: the descriptors of the
+// default extractor, computed on a smoothed image, match more of the edges than descriptors
+// of the image as detected, without losing precision.
+TEST(MatchSyntheticCorridor, SmoothedDescriptorsMatchMoreEdgesOfABlurredNoisyView) {
+  auto tally = [](double smoothing) {
+    features::ExtractorOptions o;
+    o.describe_smoothing = smoothing;
+    features::Extractor ex(testing::corridorIntrinsics(), o);
+    Matcher matcher;
+    Tally t;
+    const auto K = testing::corridorIntrinsics();
+    for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+      const auto scene = testing::makeCorridor(seed);
+      View key;
+      View cur;
+      key.pose = testing::robotPose(0.0, 0.0);
+      cur.pose = testing::robotPose(0.3, 3.0 * kDeg, 0.02);
+      ex.extract(testing::render(scene, key.pose, K, 0.5, seed * 10), key.f);
+      key.labels = testing::labelSegments(scene, key.pose, K, key.f);
+      cv::Mat img = testing::render(scene, cur.pose, K, 0.0, 0);
+      cv::blur(img, img, cv::Size(7, 1));
+      cv::Mat noise(img.size(), CV_16S);
+      cv::setRNGSeed(static_cast<int>(seed * 10 + 1));
+      cv::randn(noise, 0.0, 2.0);
+      cv::Mat wide;
+      img.convertTo(wide, CV_16S);
+      wide += noise;
+      wide.convertTo(img, CV_8U);
+      ex.extract(img, cur.f);
+      cur.labels = testing::labelSegments(scene, cur.pose, K, cur.f);
+      std::vector<Match> m;
+      matcher.match2(cur.f, key.f, m);
+      count2(cur, key, m, t);
+    }
+    return t;
+  };
+  const Tally raw = tally(0.0);
+  const Tally smoothed = tally(features::ExtractorOptions{}.describe_smoothing);
+  std::printf("blurred + noisy view vs sharp key: as detected %d matches (%d correct, precision %.3f); smoothed %d "
+              "(%d correct, precision %.3f)\n",
+              raw.matches, raw.correct, raw.precision(), smoothed.matches, smoothed.correct, smoothed.precision());
+  // Measured: 167 correct of 176 as detected, 295 of 308 smoothed (sigma 3).
+  EXPECT_GE(smoothed.correct, raw.correct + raw.correct / 3);
+  EXPECT_GE(smoothed.precision(), raw.precision() - 0.01);
+}
+
+TEST(Match2Options, ThreeViewNearestComesFromTheConfig) {
+  core::MatchingConfig c;
+  EXPECT_EQ(Match2Options::fromConfig(c).three_view_nearest, Match2Options{}.three_view_nearest);
+  c.three_view_nearest = false;
+  EXPECT_FALSE(Match2Options::fromConfig(c).three_view_nearest);
 }
 
 }  // namespace
