@@ -9,6 +9,14 @@ camera:
   fps: 30
 robot:
   port: "sim:"
+navigation:
+  bridge_rad: 0.8         # as conf/linenavd.yaml: rotate in place through a loss in a turn
+  bridge_s: 12.0
+  bridge_keys: 12
+control:
+  outlier_k: 3.0          # as conf/linenavd.yaml: lines inconsistent with the majority left out
+  min_three_view_lines: 8 # fewer three-view lines: eq. (13), blended with I_NN's by two_view_h2
+  two_view_h2: 0.5
 pipeline:
   lock_memory: false
   threads:

@@ -30,6 +30,14 @@ navigation:
   min_inlier_ratio: 0.5             # trifocal RANSAC inlier ratio criterion, 0..1
   lost_after_frames: 10             # this many poor frames in a row = localization lost, >= 1
   min_matches: 8                    # a frame with fewer matches counts as poor, >= 1
+  bridge_rad: 0.8                   # rad, 0..3.2: a loss of localization while turning first
+                                    # rotates in place (v = 0) on the turn's omega for at most this
+                                    # angle and bridge_s, re-localizing near the lost place; then
+                                    # the loss stands and the robot stops. 0 = stop at once (the
+                                    # paper). The simulated corridor's bare first corner with blur
+                                    # loses every match for a second (pipeline/map/navigator.hpp)
+  bridge_s: 12.0                    # s, 0..60: time bound of that rotation
+  bridge_keys: 12                   # key images from I_P on searched while rotating, >= 1
 
 control:
   lambda: 1.5                       # IBVS gain of eq. (13)/(14), > 0 (0.5 lags so far in the
@@ -44,6 +52,19 @@ control:
                                     # against I_N's; beyond eq. (14), which barely sees a lateral
                                     # offset in a long corridor (control/ibvs_law.hpp). 0 = the
                                     # paper's law exactly
+  outlier_k: 3.0                    # 0..100: lines whose error is more than this many robust
+                                    # scales from the rotation of the majority are left out of
+                                    # the law (moved furniture, mismatches; control/ibvs_law.hpp).
+                                    # 0 = every matched line (the paper)
+  min_three_view_lines: 8           # 3..1000: eq. (14) over the lines matched in I_a, I_N and I_NN
+                                    # needs this many; fewer: eq. (13) on I_N's matches. In the
+                                    # simulated room's turns with furniture moved a handful of
+                                    # three-view lines, one of them on the moved cabinet, turned
+                                    # the robot the wrong way. 3 = the paper (any usable set)
+  two_view_h2: 0.5                  # 0..1: in that fallback, weight of I_NN's own eq. (13) (its
+                                    # two-view matches) against I_N's: the look-ahead of eq. (14)
+                                    # kept when three views share too few lines (without it the
+                                    # robot lags a key image in the room's turns). 0 = I_N alone
   v_straight: 0.15                  # m/s on straight parts (the paper's corridor speed)
   v_turn: 0.075                     # m/s while turning, <= v_straight
   turn_omega: 0.12                  # |omega| above this (rad/s) means turning, > 0

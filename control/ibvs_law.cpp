@@ -16,6 +16,16 @@ bool finite(std::span<const ImageLine> lines) noexcept {
                      [](const ImageLine& l) { return std::isfinite(l.rho) && std::isfinite(l.theta); });
 }
 
+// Median of a non-empty vector; reorders it.
+double median(std::vector<double>& v) {
+  const std::size_t n = v.size();
+  const std::size_t mid = n / 2;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
+  double m = v[mid];
+  if (n % 2 == 0) m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid)));
+  return m;
+}
+
 void require(bool ok, const std::string& what) {
   if (!ok) throw std::invalid_argument("IbvsParams: " + what);
 }
@@ -29,6 +39,7 @@ IbvsParams IbvsParams::fromConfig(const core::ControlConfig& c) noexcept {
   p.h2 = c.h2;
   p.epsilon = c.epsilon;
   p.lateral_gain = c.lateral_gain;
+  p.outlier_k = c.outlier_k;
   return p;
 }
 
@@ -61,10 +72,17 @@ IbvsLaw::IbvsLaw(IbvsParams params) : params_(params) {
           "j_a_min = " + std::to_string(params_.j_a_min) + ": must be >= 0");
   require(std::isfinite(params_.lateral_gain) && params_.lateral_gain >= 0.0,
           "lateral_gain = " + std::to_string(params_.lateral_gain) + ": must be >= 0");
+  require(std::isfinite(params_.outlier_k) && params_.outlier_k >= 0.0,
+          "outlier_k = " + std::to_string(params_.outlier_k) + ": must be >= 0");
+  require(std::isfinite(params_.outlier_floor) && params_.outlier_floor > 0.0,
+          "outlier_floor = " + std::to_string(params_.outlier_floor) + ": must be > 0");
   require(params_.min_lines >= 1, "min_lines = 0: must be >= 1");
   errors_.reserve(params_.max_lines);
   sorted_.reserve(params_.max_lines);
   order_.reserve(params_.max_lines);
+  kept_a_.reserve(params_.max_lines);
+  kept_N_.reserve(params_.max_lines);
+  kept_NN_.reserve(params_.max_lines);
 }
 
 void IbvsLaw::evaluate(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N, std::span<const ImageLine> I_NN,
@@ -146,17 +164,66 @@ IbvsResult IbvsLaw::computeCentroid(std::span<const ImageLine> I_a, std::span<co
     out.status = IbvsStatus::too_few_lines;
     return out;
   }
+  if (rejectOutliers(I_a, I_N, I_NN)) {
+    out.lines_rejected = I_a.size() - kept_a_.size();
+    const std::span<const ImageLine> NN = I_NN.empty() ? std::span<const ImageLine>{} : std::span<const ImageLine>(kept_NN_);
+    guardedLaw(kept_a_, kept_N_, NN, out);
+  } else {
+    guardedLaw(I_a, I_N, I_NN, out);
+  }
+  return out;
+}
+
+bool IbvsLaw::rejectOutliers(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N,
+                             std::span<const ImageLine> I_NN) {
+  constexpr double kNearVertical = 0.5;  // J_i of a line within about 45 deg of vertical
+  const std::size_t n = I_a.size();
+  if (params_.outlier_k <= 0.0 || n < 2 * params_.min_lines) return false;
+  const bool have_NN = !I_NN.empty();
+  errors_.resize(n);
+  sorted_.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double X_a = footAbscissa(I_a[i]);
+    errors_[i] = have_NN ? params_.h1 * (X_a - footAbscissa(I_N[i])) + params_.h2 * (X_a - footAbscissa(I_NN[i]))
+                         : X_a - footAbscissa(I_N[i]);
+    const double J = jaTerm(I_a[i]);
+    if (J >= kNearVertical) sorted_.push_back(errors_[i] / J);
+  }
+  if (sorted_.size() < params_.min_lines) return false;
+  const double psi = median(sorted_);
+  sorted_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) sorted_[i] = std::abs(errors_[i] - jaTerm(I_a[i]) * psi);
+  // errors_ becomes the residuals (sorted_ is reordered by the median).
+  for (std::size_t i = 0; i < n; ++i) errors_[i] = sorted_[i];
+  const double scale = std::max(1.4826 * median(sorted_), params_.outlier_floor);
+  kept_a_.clear();
+  kept_N_.clear();
+  kept_NN_.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (errors_[i] > params_.outlier_k * scale) continue;
+    kept_a_.push_back(I_a[i]);
+    kept_N_.push_back(I_N[i]);
+    if (have_NN) kept_NN_.push_back(I_NN[i]);
+  }
+  return kept_a_.size() >= params_.min_lines && kept_a_.size() < n;
+}
+
+void IbvsLaw::guardedLaw(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N,
+                         std::span<const ImageLine> I_NN, IbvsResult& out) {
   evaluate(I_a, I_N, I_NN, {}, out);
   out.J_a_full = out.J_a;
   if (std::abs(out.J_a) >= params_.j_a_min) {
     out.status = IbvsStatus::ok;
-    return out;
+    return;
   }
 
   // The median guard.
   const std::size_t n = I_a.size();
   const std::size_t keep = std::max(params_.min_lines, (n + 1) / 2);
-  if (keep >= n) return nearVertical(I_a, I_N, I_NN, out);
+  if (keep >= n) {
+    nearVertical(I_a, I_N, I_NN, out);
+    return;
+  }
   errors_.resize(n);
   for (std::size_t i = 0; i < n; ++i) errors_[i] = footAbscissa(I_a[i]) - footAbscissa(I_N[i]);
   sorted_.assign(errors_.begin(), errors_.end());
@@ -179,9 +246,9 @@ IbvsResult IbvsLaw::computeCentroid(std::span<const ImageLine> I_a, std::span<co
   evaluate(I_a, I_N, I_NN, std::span<const std::size_t>(order_.data(), keep), out);
   if (std::abs(out.J_a) >= params_.j_a_min) {
     out.status = IbvsStatus::guarded;
-    return out;
+    return;
   }
-  return nearVertical(I_a, I_N, I_NN, out);
+  nearVertical(I_a, I_N, I_NN, out);
 }
 
 IbvsResult& IbvsLaw::nearVertical(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N,

@@ -22,6 +22,21 @@
 // stopped for good in front of an unchanging view. Only when fewer than min_lines such lines
 // exist is the result `degenerate` with omega = 0, and the caller must stop the robot.
 //
+// Rejection of lines inconsistent with the majority (an option beyond the paper; outlier_k
+// = 0 is eq. (14) over every matched line). Eq. (14) is a ratio estimate of the rotation
+// between I_a and I_N: each line's error e_i = h1 (X_ai - X_Ni) + h2 (X_ai - X_NNi) is about
+// J_i psi for a rotation psi, with J_i the line's term of eq. (12). A line whose 3D line moved
+// between teach and repeat (furniture moved, a person) or that was mismatched gives an error
+// unrelated to psi, and a few of them decide the sign of omega when they carry the largest
+// errors. Measured in the simulated room with the cabinet moved 0.4 m: in the second turn the
+// cabinet's edge (e = +0.03, J = 1.22) against the static vertical lines (e = -0.09..-0.15,
+// J = 0.7-1.1) made the robot turn right while the path turns left. So, when at least
+// 2 min_lines lines are matched: psi = median(e_i / J_i) over the lines with J_i >= 0.5 (near
+// vertical lines, whose ratio is well defined; at least min_lines of them), the residuals
+// r_i = |e_i - J_i psi| of every line, their robust scale s = max(1.4826 median(r_i),
+// outlier_floor), and the law is computed over the lines with r_i <= outlier_k s (if at
+// least min_lines remain; otherwise over all). The guard below then works on those lines.
+//
 // Lateral term (an option beyond the paper; lateral_gain = 0 is eq. (14) exactly). The
 // centroid abscissa X hardly sees a lateral offset y from the taught path: for a vertical
 // line dX/dy = -1/Z, for lines along the path (floor-wall edges, rails, tile joints) it is 0
@@ -68,10 +83,15 @@ struct IbvsParams {
   double j_a_min = 0.1;
   // omega += -lateral_gain * e_lat (see the file comment), 1/s; 0 = the paper's law.
   double lateral_gain = 0.0;
+  // Lines with a residual above outlier_k robust scales are left out (see the file comment);
+  // 0 = every matched line, the paper's law.
+  double outlier_k = 0.0;
+  double outlier_floor = 0.01;  // lower bound of the robust scale, normalized image units
   std::size_t min_lines = 3;     // fewer matched lines: no command (too_few_lines)
   std::size_t max_lines = 1024;  // scratch capacity; more lines still work but allocate
 
-  // lambda, h1, h2, epsilon, lateral_gain from the config; the guard keeps the defaults above.
+  // lambda, h1, h2, epsilon, lateral_gain, outlier_k from the config; the guard and
+  // outlier_floor keep the defaults above.
   [[nodiscard]] static IbvsParams fromConfig(const core::ControlConfig& c) noexcept;
 };
 
@@ -98,6 +118,7 @@ struct IbvsResult {
   double e_lat = 0.0;             // the lateral error, rad (0 when not computed)
   std::size_t lateral_lines = 0;  // lines e_lat was computed from (0: no lateral term)
   std::size_t lines_matched = 0;
+  std::size_t lines_rejected = 0;  // left out as inconsistent with the majority (outlier_k)
   std::size_t lines_used = 0;
 
   [[nodiscard]] bool usable() const noexcept { return status == IbvsStatus::ok || status == IbvsStatus::guarded; }
@@ -129,6 +150,12 @@ class IbvsLaw {
   // eq. (14) and its guard, without the lateral term.
   IbvsResult computeCentroid(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N,
                              std::span<const ImageLine> I_NN);
+  // eq. (14) and the guard on lines already checked (sizes, finiteness, min_lines).
+  void guardedLaw(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N, std::span<const ImageLine> I_NN,
+                  IbvsResult& out);
+  // The lines consistent with the majority into kept_a_, kept_N_, kept_NN_; false when the
+  // rejection does not apply or would keep every line (see the file comment).
+  bool rejectOutliers(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N, std::span<const ImageLine> I_NN);
   // e_lat into out (see the file comment); uses sorted_ as scratch.
   void lateral(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N, std::span<const double> y_mid_N,
                IbvsResult& out);
@@ -137,6 +164,9 @@ class IbvsLaw {
   std::vector<double> errors_;
   std::vector<double> sorted_;
   std::vector<std::size_t> order_;
+  std::vector<ImageLine> kept_a_;
+  std::vector<ImageLine> kept_N_;
+  std::vector<ImageLine> kept_NN_;
 };
 
 }  // namespace linenav::control

@@ -57,6 +57,9 @@ DaemonConfig readConfig(YamlReader& root) {
     r.get("min_inlier_ratio", c.navigation.min_inlier_ratio, inRange(0.0, 1.0));
     r.get("lost_after_frames", c.navigation.lost_after_frames, atLeast(1));
     r.get("min_matches", c.navigation.min_matches, atLeast(1));
+    r.get("bridge_rad", c.navigation.bridge_rad, inRange(0.0, 3.2));
+    r.get("bridge_s", c.navigation.bridge_s, inRange(0.0, 60.0));
+    r.get("bridge_keys", c.navigation.bridge_keys, inRange(1, 1000));
     r.finish();
   }
   {
@@ -66,6 +69,9 @@ DaemonConfig readConfig(YamlReader& root) {
     r.get("h2", c.control.h2, inRange(0.0, 1.0));
     r.get("epsilon", c.control.epsilon, greaterThan(0.0));
     r.get("lateral_gain", c.control.lateral_gain, inRange(0.0, 20.0));
+    r.get("outlier_k", c.control.outlier_k, inRange(0.0, 100.0));
+    r.get("min_three_view_lines", c.control.min_three_view_lines, inRange(3, 1000));
+    r.get("two_view_h2", c.control.two_view_h2, inRange(0.0, 1.0));
     r.get("v_straight", c.control.v_straight, inRange(0.0, 1.2));
     r.get("v_turn", c.control.v_turn, inRange(0.0, 1.2));
     r.get("turn_omega", c.control.turn_omega, greaterThan(0.0));

@@ -46,6 +46,12 @@ struct NavigationConfig {
   double min_inlier_ratio = 0.5;     // Sec. II-C key image criterion
   int lost_after_frames = 10;        // too few matches this many frames = localization lost
   int min_matches = 8;               // fewer than this in a frame counts towards "lost"
+  // A loss of localization while turning first rotates in place on the turn's omega for at
+  // most bridge_rad and bridge_s, re-localizing over the bridge_keys key images from I_P on
+  // (pipeline/map/navigator.hpp); bridge_rad = 0: stop at once, the paper's behaviour.
+  double bridge_rad = 0.8;
+  double bridge_s = 12.0;
+  int bridge_keys = 12;
 };
 
 struct ControlConfig {
@@ -54,6 +60,9 @@ struct ControlConfig {
   double h2 = 0.0;         // weight of X_a - X_NN; h1 + h2 = 1
   double epsilon = 1e-3;   // keeps J_a +- epsilon away from zero
   double lateral_gain = 4.0;  // 1/s, lateral term beyond eq. (14) (control/ibvs_law.hpp); 0 = paper
+  double outlier_k = 3.0;     // lines inconsistent with the majority left out (control/ibvs_law.hpp); 0 = paper
+  int min_three_view_lines = 8;  // fewer lines in I_a, I_N and I_NN: eq. (13) on I_N's matches; 3 = paper
+  double two_view_h2 = 0.5;      // weight of I_NN's own eq. (13) in that fallback; 0 = I_N alone
   double v_straight = 0.15;  // m/s, corridor speed of the paper
   double v_turn = 0.075;     // m/s in turns
   double turn_omega = 0.12;  // |omega| above this (rad/s) means "turning"

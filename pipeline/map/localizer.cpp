@@ -1,6 +1,7 @@
 // Initial and successive localization (Sec. II-D); see localizer.hpp.
 #include "linenav/pipeline/map/localizer.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace linenav::map {
@@ -14,10 +15,18 @@ Localizer::Localizer(const Map& map, LocalizerParams params)
 }
 
 InitialResult Localizer::initial(const features::Features& I_a) {
+  return initialWithin(I_a, 0, static_cast<int>(map_.size()) - 1);
+}
+
+InitialResult Localizer::initialWithin(const features::Features& I_a, int first, int last) {
+  if (first > last) {
+    throw std::invalid_argument("localizer: key image range " + std::to_string(first) + ".." + std::to_string(last) +
+                                " is empty");
+  }
   InitialResult r;
   const int n = static_cast<int>(map_.size());
   initial_counts_.assign(static_cast<std::size_t>(n), 0);
-  for (int k = 0; k < n; ++k) {
+  for (int k = std::max(first, 0); k <= std::min(last, n - 1); ++k) {
     matcher_.match2(I_a, map_.key(k).features, scratch_);
     initial_counts_[static_cast<std::size_t>(k)] = static_cast<int>(scratch_.size());
     // Ties go to the earlier key image: the robot is assumed not to have passed it.

@@ -66,6 +66,10 @@ class Localizer {
   Localizer(const Map& map, LocalizerParams params = {});
 
   [[nodiscard]] InitialResult initial(const features::Features& I_a);
+  // The same over the key images first..last only (clamped to the map; the others count 0
+  // matches): re-localization near a known place, e.g. after the matches of a bare turn ran
+  // out. Throws std::invalid_argument for first > last.
+  [[nodiscard]] InitialResult initialWithin(const features::Features& I_a, int first, int last);
   // Places the robot (after initial localization or by the caller) and resets the switcher.
   void place(const Placement& p);
   [[nodiscard]] SuccessiveResult successive(const features::Features& I_a);

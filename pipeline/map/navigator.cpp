@@ -1,6 +1,8 @@
 // The repeat phase per frame; see navigator.hpp.
 #include "linenav/pipeline/map/navigator.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "linenav/pipeline/map/map_store.hpp"
@@ -25,6 +27,8 @@ NavigatorOptions NavigatorOptions::fromConfig(const core::DaemonConfig& c) {
 }
 
 namespace {
+
+constexpr double kOmegaAverage_s = 1.0;  // time constant of the omega a bridge turns on
 
 map::LocalizerParams localizerParams(const NavigatorOptions& o) {
   map::LocalizerParams p;
@@ -53,6 +57,13 @@ Navigator::Navigator(map::Map map, NavigatorOptions options)
     throw std::invalid_argument("NavigatorOptions: degenerate_hold_s = " + std::to_string(options_.degenerate_hold_s) +
                                 ": must be in [0, 10] s");
   }
+  const core::NavigationConfig& nc = options_.navigation;
+  if (!(nc.bridge_rad >= 0.0 && nc.bridge_rad <= 3.2) || !(nc.bridge_s >= 0.0 && nc.bridge_s <= 60.0) ||
+      nc.bridge_keys < 1) {
+    throw std::invalid_argument("NavigatorOptions: navigation.bridge_rad = " + std::to_string(nc.bridge_rad) +
+                                ", bridge_s = " + std::to_string(nc.bridge_s) + ", bridge_keys = " +
+                                std::to_string(nc.bridge_keys) + ": must be in [0, 3.2] rad, [0, 60] s, >= 1");
+  }
   if (options_.initial_agreement < 1) {
     throw std::invalid_argument("NavigatorOptions: initial_agreement = " + std::to_string(options_.initial_agreement) +
                                 ": must be >= 1");
@@ -62,6 +73,9 @@ Navigator::Navigator(map::Map map, NavigatorOptions options)
   l_N_.reserve(reserve);
   l_NN_.reserve(reserve);
   y_mid_N_.reserve(reserve);
+  l_a2_.reserve(reserve);
+  l_NN2_.reserve(reserve);
+  y_mid_NN_.reserve(reserve);
   speed_.requestStop(control::StopMode::immediate);
 }
 
@@ -80,6 +94,10 @@ void Navigator::restart() {
   agreement_ = 0;
   pending_ = {};
   degenerate_s_ = 0.0;
+  omega_avg_ = 0.0;
+  bridging_ = false;
+  bridges_ = 0;
+  bridges_regained_ = 0;
   speed_.requestStop(control::StopMode::immediate);
 }
 
@@ -109,11 +127,69 @@ void Navigator::localizeInitially(const features::Features& I_a, NavDiagnostics&
   speed_.resume();
 }
 
+void Navigator::becomeLost() {
+  state_ = NavState::lost;
+  unusable_ = 0;
+  last_usable_omega_ = 0.0;
+  degenerate_s_ = 0.0;
+  omega_avg_ = 0.0;
+  bridging_ = false;
+  agreement_ = 0;
+  speed_.requestStop(control::StopMode::immediate);
+}
+
+bool Navigator::startBridge() {
+  const core::NavigationConfig& c = options_.navigation;
+  if (c.bridge_rad <= 0.0 || c.bridge_s <= 0.0 || !speed_.turning() ||
+      !(std::abs(omega_avg_) >= 0.5 * options_.control.turn_omega)) {
+    return false;
+  }
+  bridging_ = true;
+  bridge_from_ = localizer_.placement();
+  bridge_omega_ = omega_avg_;
+  bridge_s_ = 0.0;
+  bridge_rad_ = 0.0;
+  agreement_ = 0;
+  pending_ = {};
+  ++bridges_;
+  speed_.requestStop(control::StopMode::immediate);
+  return true;
+}
+
+void Navigator::bridge(const features::Features& I_a, double dt, NavDiagnostics& d) {
+  const core::NavigationConfig& c = options_.navigation;
+  bridge_s_ += dt;
+  bridge_rad_ += std::abs(bridge_omega_) * dt;
+  if (bridge_s_ > c.bridge_s || bridge_rad_ > c.bridge_rad) {
+    becomeLost();
+    return;
+  }
+  const map::InitialResult r =
+      localizer_.initialWithin(I_a, bridge_from_.I_P - 1, bridge_from_.I_P + c.bridge_keys);
+  d.initial_best = r.best;
+  d.initial_matches = r.best_matches;
+  if (!r.ok) {
+    agreement_ = 0;
+    return;
+  }
+  const bool same = r.placement.I_P == pending_.I_P && r.placement.I_N == pending_.I_N;
+  agreement_ = same ? agreement_ + 1 : 1;
+  pending_ = r.placement;
+  if (agreement_ < options_.initial_agreement) return;
+  localizer_.place(r.placement);
+  bridging_ = false;
+  agreement_ = 0;
+  ++bridges_regained_;
+  speed_.resume();
+}
+
 void Navigator::control(const features::Features& I_a, const map::Placement& used, NavDiagnostics& d) {
   const std::span<const map::ControlTriplet> triplets = localizer_.triplets();
   const features::Features& N = map_->key(used.I_N).features;
   control::IbvsResult r;
-  if (used.I_NN >= 0 && triplets.size() >= law_.params().min_lines) {
+  const std::size_t min_three_view =
+      std::max(law_.params().min_lines, static_cast<std::size_t>(std::max(options_.control.min_three_view_lines, 0)));
+  if (used.I_NN >= 0 && triplets.size() >= min_three_view) {
     // eq. (14) over the lines matched in I_a, I_N and I_NN.
     const features::Features& NN = map_->key(used.I_NN).features;
     l_a_.clear();
@@ -147,9 +223,32 @@ void Navigator::control(const features::Features& I_a, const map::Placement& use
     }
     r = law_.compute(l_a_, l_N_, l_NN_, y_mid_N_);
     d.three_view = false;
+    const double w = options_.control.two_view_h2;
+    if (w > 0.0 && r.usable() && used.I_NN >= 0 && localizer_.matchesNN().size() >= law_.params().min_lines) {
+      // The look-ahead of eq. (14) kept in the fallback: eq. (13) on I_NN's own two-view
+      // matches, weighted by two_view_h2 (see core::ControlConfig).
+      const features::Features& NN = map_->key(used.I_NN).features;
+      l_a2_.clear();
+      l_NN2_.clear();
+      y_mid_NN_.clear();
+      for (const matching::Match& m : localizer_.matchesNN()) {
+        const features::Segment& a = I_a.segments[static_cast<std::size_t>(m.a)];
+        const features::Segment& nn = NN.segments[static_cast<std::size_t>(m.b)];
+        l_a2_.push_back({a.rho, a.theta});
+        l_NN2_.push_back({nn.rho, nn.theta});
+        y_mid_NN_.push_back(0.5 * (nn.an.y + nn.bn.y));
+      }
+      const control::IbvsResult r2 = law_.compute(l_a2_, l_NN2_, {}, y_mid_NN_);
+      if (r2.usable()) {
+        d.omega_NN = r2.omega;
+        d.two_view_NN = true;
+        r.omega = (1.0 - w) * r.omega + w * r2.omega;
+      }
+    }
   }
   d.ibvs = r.status;
   d.control_lines = static_cast<int>(r.lines_used);
+  d.rejected_lines = static_cast<int>(r.lines_rejected);
   d.X_a = r.X_a;
   d.X_N = r.X_N;
   d.X_NN = d.three_view ? r.X_NN : 0.0;
@@ -174,7 +273,16 @@ const NavStep& Navigator::feed(const features::Features& I_a, core::Timestamp ca
   if (state_ == NavState::initializing || state_ == NavState::lost) {
     localizeInitially(I_a, d);
   }
-  if (state_ == NavState::navigating) {
+  if (state_ == NavState::navigating && bridging_) {
+    bridge(I_a, dt, d);
+    d.bridging = bridging_;
+    d.bridge_s = bridge_s_;
+    d.bridge_rad = bridge_rad_;
+    const map::Placement& p = localizer_.placement();
+    d.I_P = p.I_P;
+    d.I_N = p.I_N;
+    d.I_NN = p.I_NN;
+  } else if (state_ == NavState::navigating) {
     const map::SuccessiveResult r = localizer_.successive(I_a);
     d.counts = r.counts;
     d.decision = r.decision;
@@ -187,10 +295,11 @@ const NavStep& Navigator::feed(const features::Features& I_a, core::Timestamp ca
         speed_.requestStop(control::StopMode::ramp);
         break;
       case map::SwitchDecision::lost:
-        state_ = NavState::lost;
-        last_usable_omega_ = 0.0;
-        degenerate_s_ = 0.0;
-        speed_.requestStop(control::StopMode::immediate);
+        if (startBridge()) {
+          d.bridging = true;
+        } else {
+          becomeLost();
+        }
         break;
       case map::SwitchDecision::switch_next:
         d.switched = true;
@@ -200,6 +309,7 @@ const NavStep& Navigator::feed(const features::Features& I_a, core::Timestamp ca
         if (d.ibvs == control::IbvsStatus::ok || d.ibvs == control::IbvsStatus::guarded) {
           omega = d.omega_law;
           last_usable_omega_ = omega;
+          if (dt > 0.0) omega_avg_ += (omega - omega_avg_) * std::min(1.0, dt / kOmegaAverage_s);
           unusable_ = 0;
           degenerate_s_ = 0.0;
           if (speed_.stopRequested()) speed_.resume();
@@ -209,11 +319,7 @@ const NavStep& Navigator::feed(const features::Features& I_a, core::Timestamp ca
           omega = last_usable_omega_;
         } else if (++unusable_ >= options_.navigation.lost_after_frames) {
           // No usable law for this long: as lost as too few matches.
-          state_ = NavState::lost;
-          unusable_ = 0;
-          last_usable_omega_ = 0.0;
-          degenerate_s_ = 0.0;
-          speed_.requestStop(control::StopMode::immediate);
+          becomeLost();
         } else if (d.ibvs == control::IbvsStatus::degenerate) {
           // Slow down on the last usable omega: bounded by lost_after_frames above.
           omega = last_usable_omega_;
@@ -231,7 +337,15 @@ const NavStep& Navigator::feed(const features::Features& I_a, core::Timestamp ca
     d.I_NN = p.I_NN;
   }
   d.state = state_;
-  step_.command = speed_.update(omega, dt);
+  d.bridges = bridges_;
+  d.bridges_regained = bridges_regained_;
+  step_.command = speed_.update(bridging_ ? bridge_omega_ : omega, dt);
+  if (bridging_) {
+    // Rotation in place (see the file comment); the stop request keeps v at 0.
+    const double limit = speed_.params().max_omega;
+    step_.command.v = 0.0;
+    step_.command.omega = std::clamp(bridge_omega_, -limit, limit);
+  }
   d.command = step_.command;
   d.processing_s = core::toSeconds(core::now() - start);
   step_.diag = d;

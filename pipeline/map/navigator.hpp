@@ -1,7 +1,8 @@
 // linenav::Navigator: the repeat phase of teach and repeat behind one call per frame.
 //
-// Load a map, feed frames (8-bit gray, undistorted, of the map's intrinsics, with their
-// capture time), get (v, omega) and a diagnostic record. Per frame:
+// Load a map, feed frames (8-bit gray, of the map's intrinsics' size, with their capture
+// time; raw camera frames: when the intrinsics carry distortion the extractor undistorts the
+// image itself, features/undistort.hpp), get (v, omega) and a diagnostic record. Per frame:
 //   1. lines of I_a are extracted (or passed in by a separate extraction stage);
 //   2. localization (Sec. II-D): initial (all key images) until placed, then successive
 //      (I_P, I_N, I_NN) with map::KeySwitcher deciding switch / end of map / lost;
@@ -13,6 +14,22 @@
 //   - lost localization (too few matches for lost_after_frames frames): immediate stop,
 //     then initial localization runs again on every frame; once it succeeds the robot
 //     resumes (v ramps up from 0);
+//   - a loss while turning (the speed profile in its turn state, the averaged omega of the
+//     last second at least half of turn_omega) is first bridged, when navigation.bridge_rad
+//     > 0: v = 0 at once and the robot rotates in place on that averaged omega, the state
+//     stays navigating, and every frame re-localizes over the key images I_P - 1 ..
+//     I_P + bridge_keys (initial localization within that window, with the same agreement
+//     rule); once that succeeds the robot is placed there and resumes (v ramps up from 0);
+//     after bridge_rad turned or bridge_s elapsed without it, the loss stands: state lost,
+//     (0, 0), initial localization over the whole map. Why it is safe: the robot does not
+//     translate during a bridge (v = 0), so it cannot drive into anything; the rotation is
+//     bounded in angle and time and continues the turn the law was commanding; and the
+//     diagnostic record counts it (bridging, bridge_s, bridge_rad, bridges). Why: in a bare
+//     corridor corner the robot turns nearly in place past a blank wall, and the few lines
+//     it sees may drop below min_matches for a second (measured in the simulated corridor
+//     with motion blur and noise: matches reached 0 at the first corner, the robot stopped
+//     facing the wall and stayed lost), while a few tenths of a radian further the view of
+//     the next corridor leg matches again;
 //   - no usable control law, on I_N and I_NN and on I_N alone: with a degenerate J_a
 //     (enough lines, all of them nearly useless for steering, e.g. a view of horizontal
 //     edges) the robot first drives on with the last usable omega and its speed for up to
@@ -85,7 +102,10 @@ struct NavDiagnostics {
   bool switched = false;
   control::IbvsStatus ibvs = control::IbvsStatus::too_few_lines;
   int control_lines = 0;     // lines the law was computed from
+  int rejected_lines = 0;    // left out as inconsistent with the majority (control.outlier_k)
   bool three_view = false;   // eq. (14) over (I_a, I_N, I_NN); false = eq. (13) on I_N
+  bool two_view_NN = false;  // the eq. (13) fallback was blended with I_NN's own (two_view_h2)
+  double omega_NN = 0.0;     // that I_NN law's omega (when two_view_NN)
   double X_a = 0.0;
   double X_N = 0.0;
   double X_NN = 0.0;
@@ -94,6 +114,11 @@ struct NavDiagnostics {
   double e_lat = 0.0;      // the law's lateral error (control/ibvs_law.hpp), rad
   int lateral_lines = 0;   // lines e_lat came from (0: no lateral term)
   double omega_law = 0.0;  // the law's omega before the speed profile
+  bool bridging = false;      // rotating in place through a loss in a turn (navigation.bridge_*)
+  double bridge_s = 0.0;      // time in the current bridge
+  double bridge_rad = 0.0;    // angle turned in it
+  int bridges = 0;            // bridges started since construction (or restart())
+  int bridges_regained = 0;   // of those, ended by re-localization
   core::VelocityCommand command;
   double processing_s = 0.0;  // time spent in feed()
 };
@@ -130,6 +155,11 @@ class Navigator {
 
  private:
   void localizeInitially(const features::Features& I_a, NavDiagnostics& d);
+  // A loss reported by the switcher: true when it starts a bridge (see the file comment).
+  bool startBridge();
+  // One frame of a bridge: re-localization near the lost placement, the bounds.
+  void bridge(const features::Features& I_a, double dt, NavDiagnostics& d);
+  void becomeLost();
   // The law on the lines this frame matched with the key images it was compared with.
   void control(const features::Features& I_a, const map::Placement& used, NavDiagnostics& d);
 
@@ -149,10 +179,21 @@ class Navigator {
   int unusable_ = 0;  // frames in a row without a usable control law
   double last_usable_omega_ = 0.0;  // held through a degenerate J_a
   double degenerate_s_ = 0.0;       // time in a row with a degenerate J_a
+  double omega_avg_ = 0.0;          // usable omega averaged over about a second (the bridge's)
+  bool bridging_ = false;
+  map::Placement bridge_from_;      // the placement localization was lost at
+  double bridge_omega_ = 0.0;
+  double bridge_s_ = 0.0;
+  double bridge_rad_ = 0.0;
+  int bridges_ = 0;
+  int bridges_regained_ = 0;
   std::vector<control::ImageLine> l_a_;
   std::vector<control::ImageLine> l_N_;
   std::vector<control::ImageLine> l_NN_;
   std::vector<double> y_mid_N_;  // normalized image y of I_N's segment midpoints
+  std::vector<control::ImageLine> l_a2_;   // I_a's lines matched with I_NN (two-view look-ahead)
+  std::vector<control::ImageLine> l_NN2_;
+  std::vector<double> y_mid_NN_;
 };
 
 }  // namespace linenav

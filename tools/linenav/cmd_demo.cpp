@@ -46,6 +46,10 @@ struct DemoArgs {
   double v_turn = sim_loop::repeatNavigatorOptions().control.v_turn;
   double h1 = sim_loop::repeatNavigatorOptions().control.h1;
   double lateral_gain = sim_loop::repeatNavigatorOptions().control.lateral_gain;
+  double outlier_k = sim_loop::repeatNavigatorOptions().control.outlier_k;
+  int min_three_view_lines = sim_loop::repeatNavigatorOptions().control.min_three_view_lines;
+  double two_view_h2 = sim_loop::repeatNavigatorOptions().control.two_view_h2;
+  double bridge_rad = sim_loop::repeatNavigatorOptions().navigation.bridge_rad;
 };
 
 NavigatorOptions navigatorOptions(const DemoArgs& a) {
@@ -56,6 +60,10 @@ NavigatorOptions navigatorOptions(const DemoArgs& a) {
   o.control.h1 = a.h1;
   o.control.h2 = 1.0 - a.h1;
   o.control.lateral_gain = a.lateral_gain;
+  o.control.outlier_k = a.outlier_k;
+  o.control.min_three_view_lines = a.min_three_view_lines;
+  o.control.two_view_h2 = a.two_view_h2;
+  o.navigation.bridge_rad = a.bridge_rad;
   return o;
 }
 
@@ -243,7 +251,7 @@ int runDemo(const DemoArgs& a) {
     repeat_trace.open(a.trace + "_repeat.csv");
     if (!repeat_trace) throw std::runtime_error(a.trace + "_repeat.csv: cannot write the repeat trace");
     repeat_trace << "t,x,y,theta,lateral,along,state,I_P,I_N,I_NN,lines,n_P_a,n_a_N,n_a_NN,n_a_N_NN,n_P_a_N,decision,"
-                    "ibvs,control_lines,three_view,X_a,X_N,X_NN,J_a,error,e_lat,lateral_lines,omega_law,v,omega\n";
+                    "ibvs,control_lines,three_view,X_a,X_N,X_NN,J_a,error,e_lat,lateral_lines,omega_law,v,omega,rejected,two_view_NN,omega_NN,bridging,bridge_rad,initial_best,initial_matches\n";
   }
   const bool tracing = !a.trace.empty();
   if (!quiet || tracing) {
@@ -257,7 +265,9 @@ int runDemo(const DemoArgs& a) {
                      << ',' << d.counts.n_P_a_N << ',' << map::toString(d.decision) << ',' << control::toString(d.ibvs)
                      << ',' << d.control_lines << ',' << d.three_view << ',' << d.X_a << ',' << d.X_N << ',' << d.X_NN
                      << ',' << d.J_a << ',' << d.error << ',' << d.e_lat << ',' << d.lateral_lines << ',' << d.omega_law
-                     << ',' << s.command.v << ',' << s.command.omega << '\n';
+                     << ',' << s.command.v << ',' << s.command.omega << ',' << d.rejected_lines << ',' << d.two_view_NN << ','
+                     << d.omega_NN << ',' << d.bridging << ',' << d.bridge_rad << ',' << d.initial_best << ','
+                     << d.initial_matches << '\n';
       }
       if (!quiet && s.diag.frame % 20 == 0) {
         std::fprintf(stderr, "\r  repeat: t %6.1f s, %-12s I_N %3d, v %.3f, omega %+.3f", t, toString(s.diag.state),
@@ -339,6 +349,22 @@ void register_demo(CLI::App& app) {
   cmd->add_option("--lateral-gain", a.lateral_gain, "gain of the lateral term beyond eq. (14), 1/s; 0 = the paper")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 20.0));
+  cmd->add_option("--outlier-k", a.outlier_k,
+                  "leave out lines whose error is this many robust scales from the majority's; 0 = the paper")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 100.0));
+  cmd->add_option("--min-three-view-lines", a.min_three_view_lines,
+                  "fewer lines matched in I_a, I_N and I_NN: eq. (13) on I_N's matches; 3 = the paper")
+      ->capture_default_str()
+      ->check(CLI::Range(3, 1000));
+  cmd->add_option("--two-view-h2", a.two_view_h2,
+                  "weight of I_NN's own eq. (13) when the law falls back to two views; 0 = I_N alone")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--bridge-rad", a.bridge_rad,
+                  "a loss while turning first rotates in place up to this angle, re-localizing; 0 = stop at once")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 3.2));
   cmd->add_option("--h1", a.h1, "weight of X_a - X_N in eq. (14); h2 = 1 - h1")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));

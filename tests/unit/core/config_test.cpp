@@ -48,7 +48,7 @@ TEST(Config, ValuesAreRead) {
 TEST(Config, UnknownKeyNamesFileLineAndKeyPath) {
   EXPECT_EQ(errorOf("control:\n  lamda: 0.4\n"),
             "test.yaml:2: control.lamda: unknown key (known here: accel, camera_offset, epsilon, h1, h2, lambda, lateral_gain, "
-            "max_omega, max_v, turn_omega, v_straight, v_turn)");
+            "max_omega, max_v, min_three_view_lines, outlier_k, turn_omega, two_view_h2, v_straight, v_turn)");
   EXPECT_EQ(errorOf("controll: {}\n").substr(0, 31), "test.yaml:1: controll: unknown ");
 }
 
