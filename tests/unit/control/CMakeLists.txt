@@ -1,6 +1,6 @@
 linenav_add_gtest(NAME control_tests LABELS control
   SOURCES line_interaction_test.cpp ibvs_law_test.cpp lateral_term_test.cpp ibvs_closed_loop_test.cpp speed_profile_test.cpp
-    safety_gate_test.cpp
+    safety_gate_test.cpp outlier_rejection_test.cpp
   DEPS linenav::control linenav::sim)
 # Replaces the global operator new to count allocations, so it is a binary of its own
 # (it also passes under ASan/UBSan: the replacement allocates with malloc).
