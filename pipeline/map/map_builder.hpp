@@ -31,8 +31,8 @@ class MapBuilder {
   MapBuilder(const core::Intrinsics& K, MapBuilderOptions options = {});
 
   // One teach frame: 8-bit gray, of the intrinsics' size, as the camera gives it (with
-  // distortion in the intrinsics the extractor undistorts it, features/undistort.hpp). Returns the id of the
-  // key image this frame caused (it may be the previous frame), if any. The image is copied
+  // distortion in the intrinsics the extractor undistorts it, features/undistort.hpp).
+  // Returns the id of the key image this frame caused (it may be the previous frame), if any. The image is copied
   // only when it may become a key image, so the caller may reuse its buffer.
   std::optional<int> addFrame(const cv::Mat& gray, double time_s, std::optional<core::Pose2> pose = std::nullopt);
   // Adds the last frame as a key image and returns the map; the builder is then empty.

@@ -6,9 +6,14 @@
 //   1. lines of I_a are extracted (or passed in by a separate extraction stage);
 //   2. localization (Sec. II-D): initial (all key images) until placed, then successive
 //      (I_P, I_N, I_NN) with map::KeySwitcher deciding switch / end of map / lost;
-//   3. omega from control::IbvsLaw over the lines matched in I_a, I_N and I_NN (eq. 14;
-//      eq. 13 with I_N alone when fewer than three lines reach I_NN), v from
-//      control::SpeedProfile (turn detection from |omega|, ramps).
+//   3. omega from control::IbvsLaw over the lines matched in I_a, I_N and I_NN (eq. 14),
+//      lines inconsistent with the majority left out (control.outlier_k); when fewer than
+//      control.min_three_view_lines lines reach I_NN, eq. (13) on I_N's two-view matches,
+//      blended with eq. (13) on I_NN's own two-view matches by control.two_view_h2 (the
+//      look-ahead of eq. 14, which the robot needs in turns: without it, with furniture
+//      moved in the simulated room, it lagged a key image, drove straight through the
+//      second turn and lost the view); v from control::SpeedProfile (turn detection from
+//      |omega|, ramps).
 // Stops, each ending in (0, 0):
 //   - end of the map (I_N is the last key image): v ramps down, the state stays end_of_map;
 //   - lost localization (too few matches for lost_after_frames frames): immediate stop,
@@ -29,7 +34,9 @@
 //     it sees may drop below min_matches for a second (measured in the simulated corridor
 //     with motion blur and noise: matches reached 0 at the first corner, the robot stopped
 //     facing the wall and stayed lost), while a few tenths of a radian further the view of
-//     the next corridor leg matches again;
+//     the next corridor leg matches again. A bridge that re-localized ends there; a later
+//     loss may start another, each with its own bounds, since each regained placement was
+//     confirmed by min_matches matches on initial_agreement frames in a row;
 //   - no usable control law, on I_N and I_NN and on I_N alone: with a degenerate J_a
 //     (enough lines, all of them nearly useless for steering, e.g. a view of horizontal
 //     edges) the robot first drives on with the last usable omega and its speed for up to

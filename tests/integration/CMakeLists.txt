@@ -4,37 +4,35 @@ foreach(world corridor room)
   set(target closed_loop_${world}_test)
   add_executable(${target} closed_loop_test.cpp)
   target_link_libraries(${target} PRIVATE linenav::sim_loop GTest::gtest GTest::gtest_main)
-  if(world STREQUAL "room")
-    set(perturbed 1)
-  else()
-    set(perturbed 0)
-  endif()
-  target_compile_definitions(${target} PRIVATE LINENAV_WORLD="${world}" LINENAV_PERTURBED=${perturbed})
+  # Both binaries carry the five perturbed repeats (people, +-30% lighting, blur, furniture
+  # moved); see below for which of them run in `make test`.
+  target_compile_definitions(${target} PRIVATE LINENAV_WORLD="${world}" LINENAV_PERTURBED=1)
   linenav_target_warnings(${target})
   linenav_apply_sanitizers(${target})
   # What holds today runs in `make test` (and CI): the taught map and initial localization in
   # both worlds, and the repeat from the offset start (completion without touching,
   # convergence within 3 m, the maximum deviation after it) - one repeat per binary, shared
   # by the two offset tests. Measured CPU time of such a binary: corridor ~105 s (teach 31 s,
-  # repeat ~70 s), room ~40 s, so with -j2 the label stays under 3 minutes. The perturbed
-  # repeats (five more in the room) stay with the bounds below: one of them still fails.
+  # repeat ~70 s), room ~40 s, so with -j2 the label stays under 3 minutes.
   set(filter "ClosedLoop.TaughtMap*:ClosedLoop.InitialLocalization*:ClosedLoop.RepeatFromOffsetStart*")
   add_test(NAME integration.closed_loop.${world} COMMAND ${target} --gtest_filter=${filter})
   set_tests_properties(integration.closed_loop.${world} PROPERTIES LABELS integration TIMEOUT 900
                        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  # The perturbed repeats of the room that complete today run in make test too, as their own
-  # entry; furniture moved (matches collapse in the second turn) stays with the bounds below.
+  # The room's five perturbed repeats (~25 s CPU each) run in make test too, as their own
+  # entry. The corridor's five complete as well, but at ~85 s CPU each (plus a 31 s teach per
+  # ctest entry) they would add some 8 minutes of CPU to a suite that must stay near 12
+  # minutes on 2 cores, so they run with `make targets` only, in the whole binary below.
   if(world STREQUAL "room")
     add_test(NAME integration.closed_loop.room.perturbed COMMAND ${target}
-             --gtest_filter=ClosedLoop.PerturbedRepeat*:-ClosedLoop.*FurnitureMoved)
+             --gtest_filter=ClosedLoop.PerturbedRepeat*)
     set_tests_properties(integration.closed_loop.room.perturbed PROPERTIES LABELS integration TIMEOUT 900
                          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   endif()
-  # The whole binary holds the issue's bounds, the perturbed repeats included, which the
-  # closed loop does not all meet yet (furniture moved in the room). It runs with
-  # `make targets`, never silently: label "targets" is only excluded from `make test`.
+  # The whole binary holds the issue's bounds, the perturbed repeats included. It runs with
+  # `make targets`, never silently: label "targets" is only excluded from `make test`. The
+  # corridor's (teach, offset repeat, five perturbed repeats) needs ~9 minutes of CPU.
   add_test(NAME targets.closed_loop.${world} COMMAND ${target})
-  set_tests_properties(targets.closed_loop.${world} PROPERTIES LABELS targets TIMEOUT 1200
+  set_tests_properties(targets.closed_loop.${world} PROPERTIES LABELS targets TIMEOUT 2400
                        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_property(GLOBAL APPEND PROPERTY LINENAV_TEST_TARGETS ${target})
 endforeach()

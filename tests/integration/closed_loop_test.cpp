@@ -130,8 +130,9 @@ TEST(ClosedLoop, InitialLocalizationPicksTheRightSegmentFrom19Of20Starts) {
   EXPECT_GE(hits, 19);
 }
 
-// Five more repeats of the 34 m corridor would take most of the suite's time budget; the
-// perturbed repeats are built into the room binary only (LINENAV_PERTURBED).
+// The perturbed repeats (LINENAV_PERTURBED): in the room binary and in the corridor's, where
+// five more repeats of the 34 m corridor (~85 s CPU each at 10 fps) run with `make targets`
+// only (tests/integration/CMakeLists.txt).
 #if LINENAV_PERTURBED
 // One test per perturbation so that `make targets` names the one that fails.
 void perturbedRepeatCompletes(const std::string& name, const std::string& list) {

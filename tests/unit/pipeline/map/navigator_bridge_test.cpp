@@ -193,6 +193,49 @@ TEST(LocalizerWithin, OnlyTheKeyImagesOfTheWindowAreCompared) {
   EXPECT_THROW((void)localizer.initialWithin(full, 2, 1), std::invalid_argument);
 }
 
+// The two-view fallback with I_NN's look-ahead (control.two_view_h2): key images whose
+// vertical lines sit 0, 0 and 12 px right; min_three_view_lines above the 24 lines forces
+// eq. (13). With two_view_h2 = w the law's omega is (1 - w) omega(I_N) + w omega(I_NN).
+map::Map shiftedMap(const Scene& s) {
+  map::Map m(s.K, map::MapParams{});
+  const float shifts[3] = {0.0F, 0.0F, 12.0F};
+  for (int k = 0; k < 3; ++k) {
+    map::KeyImage key;
+    key.frame = k;
+    key.features = s.view(0, 24, shifts[k]);
+    m.appendKeyImage(std::move(key));
+  }
+  return m;
+}
+
+TEST(NavigatorTwoView, TheFallbackBlendsInINNsOwnLaw) {
+  const Scene s;
+  NavigatorOptions alone;
+  alone.control.min_three_view_lines = 100;
+  alone.control.two_view_h2 = 0.0;
+  NavigatorOptions blended = alone;
+  blended.control.two_view_h2 = 0.4;
+  Navigator a(shiftedMap(s), alone);
+  Navigator b(shiftedMap(s), blended);
+  const features::Features view = s.view(0, 24, 4.0F);
+  double t = 0.0;
+  for (int i = 0; i < 5; ++i, t += kDt) {
+    const NavStep& sa = a.feed(view, at(t));
+    const NavStep& sb = b.feed(view, at(t));
+    if (sa.diag.state != NavState::navigating) continue;
+    ASSERT_EQ(sb.diag.state, NavState::navigating);
+    ASSERT_EQ(sa.diag.I_N, 1);
+    EXPECT_FALSE(sa.diag.three_view);
+    EXPECT_FALSE(sa.diag.two_view_NN);
+    ASSERT_TRUE(sb.diag.two_view_NN);
+    // I_NN's lines lie 8 px right of I_a's, I_N's 4 px left: opposite turns.
+    EXPECT_LT(sa.diag.omega_law, 0.0);
+    EXPECT_GT(sb.diag.omega_NN, 0.0);
+    EXPECT_NEAR(sb.diag.omega_law, 0.6 * sa.diag.omega_law + 0.4 * sb.diag.omega_NN, 1e-12);
+  }
+  EXPECT_EQ(a.state(), NavState::navigating);
+}
+
 TEST(NavigatorBridge, BoundsOutsideTheirRangeAreRefused) {
   const Scene s;
   NavigatorOptions o;
