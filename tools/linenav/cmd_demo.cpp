@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -40,6 +41,7 @@ struct DemoArgs {
   double heading_deg = 8.0;
   double start_along = 2.0;
   std::string perturb;  // sim::parsePerturbations list, applied to the repeat only
+  std::uint64_t seed = 1;  // of the perturbations' random draws (people, noise)
   double lambda = sim_loop::repeatNavigatorOptions().control.lambda;
   int min_three_view = sim_loop::TeachOptions{}.builder.selector.min_three_view_matches;
   double turn_omega = sim_loop::repeatNavigatorOptions().control.turn_omega;
@@ -174,7 +176,7 @@ int runDemo(const DemoArgs& a) {
   const core::Intrinsics K = sim::defaultIntrinsics();
   const sim::CameraMount mount;
   const bool quiet = a.json;
-  const sim::Perturbations perturb = sim::parsePerturbations(a.perturb);
+  const sim::Perturbations perturb = sim::parsePerturbations(a.perturb, a.seed);
 
   sim_loop::TeachOptions teach;
   teach.fps = a.teach_fps;
@@ -372,6 +374,7 @@ void register_demo(CLI::App& app) {
                   "instead of a repeat, probe the law on the taught path (and shifted/turned) into this CSV");
   cmd->add_option("--probe-lateral", a.probe_lateral, "probe's lateral shift, m")->capture_default_str();
   cmd->add_option("--probe-heading", a.probe_heading_deg, "probe's heading shift, deg")->capture_default_str();
+  cmd->add_option("--seed", a.seed, "seed of the perturbations (the integration tests use 7)")->capture_default_str();
   cmd->add_option("--perturb", a.perturb,
                   "perturbations of the repeat, e.g. people=3,exposure=1.3,blur=0.03,move=table:0.3:0.2");
   cmd->callback([] {
