@@ -34,6 +34,11 @@ struct MapParams {
   double min_inlier_ratio = 0.5;    // Sec. II-C
   features::DescriptorKind descriptor = features::DescriptorKind::FastLbd;
   double min_length_px = 20.0;      // extractor's shortest segment
+  // Gaussian sigma (px) of the image the descriptors were computed on
+  // (features::ExtractorOptions::describe_smoothing). A repeat must describe its frames alike
+  // or they match poorly, so the Navigator takes it from the map. Maps written before the key
+  // existed were described unsmoothed and load with 0.
+  double describe_smoothing_px = 0.0;
   std::string source;               // recording or world the frames came from
 };
 

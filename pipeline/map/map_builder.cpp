@@ -3,10 +3,12 @@
 
 namespace linenav::map {
 
-MapBuilderOptions MapBuilderOptions::fromConfig(const core::NavigationConfig& c) {
+MapBuilderOptions MapBuilderOptions::fromConfig(const core::DaemonConfig& c) {
   MapBuilderOptions o;
-  o.selector.min_three_view_matches = c.min_three_view_matches;
-  o.selector.min_inlier_ratio = c.min_inlier_ratio;
+  o.selector.min_three_view_matches = c.navigation.min_three_view_matches;
+  o.selector.min_inlier_ratio = c.navigation.min_inlier_ratio;
+  o.selector.match = matching::Match2Options::fromConfig(c.matching);
+  o.extractor = features::ExtractorOptions::fromConfig(c.features);
   return o;
 }
 
@@ -18,6 +20,7 @@ MapParams paramsOf(const MapBuilderOptions& o) {
   p.min_inlier_ratio = o.selector.min_inlier_ratio;
   p.descriptor = o.extractor.descriptor;
   p.min_length_px = o.extractor.min_length_px;
+  p.describe_smoothing_px = o.extractor.describe_smoothing;
   p.source = o.source;
   return p;
 }

@@ -219,6 +219,7 @@ std::string renderYaml(const Map& map, const std::vector<std::pair<std::size_t, 
   y << YAML::Key << "min_inlier_ratio" << YAML::Value << p.min_inlier_ratio;
   y << YAML::Key << "descriptor" << YAML::Value << toString(p.descriptor);
   y << YAML::Key << "min_length_px" << YAML::Value << p.min_length_px;
+  y << YAML::Key << "describe_smoothing_px" << YAML::Value << p.describe_smoothing_px;
   y << YAML::Key << "source" << YAML::Value << p.source;
   y << YAML::EndMap;
   y << YAML::Key << "key_images" << YAML::Value << YAML::BeginSeq;
@@ -389,6 +390,8 @@ Map loadMap(const fs::path& dir, const LoadOptions& options) {
     r.get("descriptor", descriptor, core::oneOf({"fast_lbd", "opencv_lbd"}));
     p.descriptor = descriptor == "fast_lbd" ? features::DescriptorKind::FastLbd : features::DescriptorKind::OpenCvLbd;
     r.get("min_length_px", p.min_length_px, core::greaterThan(0.0));
+    // Absent from maps written before descriptors could be smoothed: those were not.
+    r.get("describe_smoothing_px", p.describe_smoothing_px, core::inRange(0.0, 10.0));
     r.get("source", p.source);
     r.finish();
   }

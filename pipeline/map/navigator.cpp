@@ -23,6 +23,8 @@ NavigatorOptions NavigatorOptions::fromConfig(const core::DaemonConfig& c) {
   NavigatorOptions o;
   o.navigation = c.navigation;
   o.control = c.control;
+  o.extractor = features::ExtractorOptions::fromConfig(c.features);
+  o.match = matching::Match2Options::fromConfig(c.matching);
   return o;
 }
 
@@ -39,8 +41,10 @@ map::LocalizerParams localizerParams(const NavigatorOptions& o) {
 }
 
 features::ExtractorOptions extractorFor(const map::Map& m, features::ExtractorOptions o) {
-  // Descriptors must be of the map's kind or nothing would match.
+  // Descriptors must be of the map's kind, computed on an image smoothed alike, or frames
+  // would match the key images poorly.
   o.descriptor = m.params().descriptor;
+  o.describe_smoothing = m.params().describe_smoothing_px;
   return o;
 }
 

@@ -319,7 +319,7 @@ ProfileReport runProfile(const ProfileSpec& spec) {
 
   NavigatorOptions nav_options = NavigatorOptions::fromConfig(config);
   nav_options.control.lambda = spec.lambda.value_or(sim_loop::repeatNavigatorOptions().control.lambda);
-  map::MapBuilderOptions builder = map::MapBuilderOptions::fromConfig(config.navigation);
+  map::MapBuilderOptions builder = map::MapBuilderOptions::fromConfig(config);
 
   const bool replay = !spec.recording.empty();
   std::optional<sim::WorldDesc> world;

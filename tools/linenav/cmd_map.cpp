@@ -36,11 +36,11 @@ void progressBar(int done, int total, std::size_t keys) {
 }
 
 int buildMap(const std::string& recording, const std::string& out, const std::string& config_path, bool no_images) {
-  core::NavigationConfig nav;
-  if (!config_path.empty()) nav = core::loadConfig(config_path).navigation;
+  core::DaemonConfig config;
+  if (!config_path.empty()) config = core::loadConfig(config_path);
   const camera::RecordingReader rec(recording);
   const core::Intrinsics K = rec.meta().intrinsics;
-  map::MapBuilderOptions options = map::MapBuilderOptions::fromConfig(nav);
+  map::MapBuilderOptions options = map::MapBuilderOptions::fromConfig(config);
   options.keep_images = !no_images;
   options.source = fs::absolute(recording).string();
   map::MapBuilder builder(K, options);

@@ -51,6 +51,7 @@ Map testMap(int keys, bool images) {
   p.source = "unit test";
   p.min_three_view_matches = 21;
   p.min_inlier_ratio = 0.45;
+  p.describe_smoothing_px = 2.5;
   Map m(K, p);
   for (int i = 0; i < keys; ++i) {
     KeyImage k;
@@ -110,6 +111,7 @@ TEST_F(MapStoreTest, RoundTripKeepsKeyImagesGraphIntrinsicsAndParameters) {
   EXPECT_EQ(l.params().min_three_view_matches, 21);
   EXPECT_DOUBLE_EQ(l.params().min_inlier_ratio, 0.45);
   EXPECT_EQ(l.params().source, "unit test");
+  EXPECT_DOUBLE_EQ(l.params().describe_smoothing_px, 2.5);
   for (std::size_t i = 0; i < m.size(); ++i) {
     const KeyImage& a = m.keyImages()[i];
     const KeyImage& b = l.keyImages()[i];
@@ -209,6 +211,33 @@ TEST_F(MapStoreTest, LoadRefusesAnUnknownFormatVersion) {
   EXPECT_NE(e.find("map.yaml"), std::string::npos) << e;
   EXPECT_NE(e.find("version"), std::string::npos) << e;
   EXPECT_NE(e.find("unknown map format version 7"), std::string::npos) << e;
+}
+
+// Maps written before descriptors could be smoothed have no describe_smoothing_px: they were
+// described unsmoothed, and a repeat must describe its frames the same way.
+TEST_F(MapStoreTest, AMapWithoutDescribeSmoothingLoadsAsUnsmoothed) {
+  saveMap(testMap(2, false), map_dir_);
+  std::string y = yaml();
+  const auto at = y.find("describe_smoothing_px: 2.5\n");
+  ASSERT_NE(at, std::string::npos) << y;
+  y.erase(at, std::string("describe_smoothing_px: 2.5\n").size());
+  // The key sits indented under parameters; drop the indentation the erase left behind.
+  const auto line = y.rfind('\n', at);
+  y.erase(line + 1, at - line - 1);
+  writeYaml(y);
+  EXPECT_DOUBLE_EQ(loadMap(map_dir_).params().describe_smoothing_px, 0.0);
+}
+
+TEST_F(MapStoreTest, LoadRefusesAnOutOfRangeDescribeSmoothingNamingTheKey) {
+  saveMap(testMap(2, false), map_dir_);
+  std::string y = yaml();
+  const auto at = y.find("describe_smoothing_px: 2.5");
+  ASSERT_NE(at, std::string::npos);
+  y.replace(at, 26, "describe_smoothing_px: -1");
+  writeYaml(y);
+  const std::string e = loadError();
+  EXPECT_NE(e.find("map.yaml"), std::string::npos) << e;
+  EXPECT_NE(e.find("parameters.describe_smoothing_px"), std::string::npos) << e;
 }
 
 TEST_F(MapStoreTest, LoadRefusesAMapBuiltForOtherIntrinsics) {
