@@ -197,8 +197,8 @@ void RepeatPipeline::matchLoop(std::stop_token stop) {
       if (steering || d.state == NavState::end_of_map) in_loss = false;
     }
     localization_lost_.store(in_loss, std::memory_order_release);
-    nav_.store(NavPublished{d.I_P, d.I_N, d.I_NN, d.counts.n_a_N, d.counts.n_a_N_NN, d.state, step.command.v,
-                            step.command.omega});
+    nav_.store(NavPublished{d.I_P, d.I_N, d.I_NN, d.counts.n_a_N, d.counts.n_a_N_NN, d.state, d.bridging,
+                            d.bridges, step.command.v, step.command.omega});
     if (trace_) {
       trace_->navigated.append(NavRecord{item.capture, item.acquired, item.extracted, done,
                                          item.skipped + static_cast<std::uint32_t>(latest.skipped), d, step.command});
@@ -313,6 +313,8 @@ StatusSnapshot RepeatPipeline::status() const {
   s.mode = "repeat";
   const NavPublished nav = nav_.load();
   s.nav_state = toString(nav.state);
+  s.bridging = nav.bridging;
+  s.bridges = nav.bridges;
   s.key_images = static_cast<int>(navigator_.map().size());
   s.key_P = nav.I_P;
   s.key_N = nav.I_N;

@@ -51,6 +51,8 @@ struct NavPublished {
   int n_a_N = 0;
   int n_a_N_NN = 0;
   NavState state = NavState::initializing;
+  bool bridging = false;  // rotating in place through a loss in a turn (navigation.bridge_*)
+  int bridges = 0;
   double v = 0.0;
   double omega = 0.0;
 };

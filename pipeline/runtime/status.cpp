@@ -69,6 +69,8 @@ nlohmann::json toJson(const StatusSnapshot& s) {
       {"drops", s.drops},
       {"skipped", s.skipped},
       {"localization_losses", s.localization_losses},
+      {"bridging", s.bridging},
+      {"bridges", s.bridges},
       {"hold", s.hold},
       {"estop", s.estop},
       {"estop_reason", s.estop_reason},
@@ -129,6 +131,8 @@ StatusSnapshot fromJson(const nlohmann::json& j) {
   s.drops = j.value("drops", std::uint64_t{0});
   s.skipped = j.value("skipped", std::uint64_t{0});
   s.localization_losses = j.value("localization_losses", std::uint64_t{0});
+  s.bridging = j.value("bridging", false);
+  s.bridges = j.value("bridges", 0);
   s.hold = j.value("hold", false);
   s.estop = j.value("estop", false);
   s.estop_reason = j.value("estop_reason", "none");
@@ -164,8 +168,9 @@ std::string toText(const StatusSnapshot& s) {
   if (!s.map.empty()) line("Map", s.map);
   if (!s.recording.empty()) line("Recording", s.recording);
   if (!s.last_event.empty()) line("Last event", s.last_event);
-  line("Navigation", (s.nav_state.empty() ? "-" : s.nav_state) + ", localization lost " +
-                         std::to_string(s.localization_losses) + " times");
+  line("Navigation", (s.nav_state.empty() ? "-" : s.nav_state) + (s.bridging ? " (bridging a loss in a turn)" : "") +
+                         ", localization lost " + std::to_string(s.localization_losses) + " times, " +
+                         std::to_string(s.bridges) + " bridges");
   line("Key images", std::to_string(s.key_images) + " (P " + std::to_string(s.key_P) + ", N " +
                          std::to_string(s.key_N) + ", NN " + std::to_string(s.key_NN) + ")");
   line("Matches", "n(a,N) " + std::to_string(s.matches_a_N) + ", n(a,N,NN) " + std::to_string(s.matches_a_N_NN));

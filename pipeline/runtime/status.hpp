@@ -64,6 +64,8 @@ struct StatusSnapshot {
   std::uint64_t drops = 0;                // items refused by full rings
   std::uint64_t skipped = 0;              // stale items skipped by vision stages
   std::uint64_t localization_losses = 0;  // losses so far (regained within the latch time or not)
+  bool bridging = false;  // rotating in place through a loss in a turn, re-localizing (navigation.bridge_*)
+  int bridges = 0;        // such bridges since the repeat started
   bool hold = false;
   bool estop = false;
   std::string estop_reason = "none";

@@ -139,5 +139,22 @@ TEST(StatusText, KeyValueLinesInTheMannerOfChronyc) {
   EXPECT_EQ(j["estop_reason"], "stage_stall");
 }
 
+// A robot rotating in place through a loss in a turn says so, in the text and the JSON.
+TEST(StatusText, ABridgeInProgressIsShownWithTheCountOfBridges) {
+  StatusSnapshot s;
+  s.mode = "repeat";
+  s.nav_state = "navigating";
+  s.bridging = true;
+  s.bridges = 2;
+  s.localization_losses = 1;
+  const std::string text = toText(s);
+  EXPECT_NE(text.find("Navigation          : navigating (bridging a loss in a turn), localization lost 1 times, 2 bridges\n"),
+            std::string::npos)
+      << text;
+  const StatusSnapshot back = fromJson(toJson(s));
+  EXPECT_TRUE(back.bridging);
+  EXPECT_EQ(back.bridges, 2);
+}
+
 }  // namespace
 }  // namespace linenav::pipeline
