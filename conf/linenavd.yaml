@@ -45,7 +45,8 @@ features:
                                     # Blurred or noisy frames then still match sharp key images: in the
                                     # simulated corridor's first corner under blur 0.04 s + noise 2 the
                                     # matches with the nearest key image rise from 17 to 34 a frame.
-                                    # A map must be repeated with the value it was built with
+                                    # The map records the value it was built with and a repeat
+                                    # describes its frames with that one (older maps: 0)
 
 matching:
   three_view_nearest: true          # a three-view match (a, b, c) also needs c to be b's nearest line

@@ -46,12 +46,34 @@ InitialResult Localizer::initialWithin(const features::Features& I_a, int first,
   }
   if (second < 0) return r;
   // In teach order: the earlier of the two is I_P.
-  const bool second_is_next = map_.previous(second) == r.best;
+  bool second_is_next = map_.previous(second) == r.best;
+  const int prev = map_.previous(r.best);
+  const int next = map_.next(r.best);
+  if (params_.segment_check && prev >= 0 && next >= 0 && prev >= first && next <= last) {
+    // Which side of I_k: the segment whose two key images share more lines of I_a.
+    const int before = sharedLines(I_a, prev, r.best);
+    const int after = sharedLines(I_a, r.best, next);
+    if (before != after) {
+      second_is_next = after > before;
+      second = second_is_next ? next : prev;
+      r.second_matches = initial_counts_[static_cast<std::size_t>(second)];
+    }
+  }
   r.placement.I_P = second_is_next ? r.best : second;
   r.placement.I_N = second_is_next ? second : r.best;
   r.placement.I_NN = map_.next(r.placement.I_N);
   r.ok = true;
   return r;
+}
+
+int Localizer::sharedLines(const features::Features& I_a, int k1, int k2) {
+  matcher_.match2(I_a, map_.key(k1).features, m_aP_);
+  matcher_.match2(I_a, map_.key(k2).features, m_aN_);
+  in_P_.assign(I_a.size(), -1);
+  for (const matching::Match& m : m_aP_) in_P_[static_cast<std::size_t>(m.a)] = m.b;
+  int n = 0;
+  for (const matching::Match& m : m_aN_) n += in_P_[static_cast<std::size_t>(m.a)] >= 0 ? 1 : 0;
+  return n;
 }
 
 void Localizer::place(const Placement& p) {

@@ -29,6 +29,11 @@ struct LocalizerParams {
   matching::Match2Options match;
   SwitchingParams switching;
   int min_matches = 8;  // initial localization needs at least this many two-view matches
+  // Initial localization: when I_k has a neighbour on both sides, take the side whose
+  // segment's two key images share more lines of I_a (three-view chaining, as n(I_P, I_a, I_N)
+  // of the successive criteria) rather than the neighbour with the second-most two-view
+  // matches. false = the paper's rule.
+  bool segment_check = true;
 };
 
 struct Placement {
@@ -89,6 +94,9 @@ class Localizer {
   const Map& map_;
   LocalizerParams params_;
   matching::Matcher matcher_;
+  // Lines of I_a matched in both key images k1 and k2.
+  [[nodiscard]] int sharedLines(const features::Features& I_a, int k1, int k2);
+
   KeySwitcher switcher_;
   Placement placement_;
   std::vector<int> initial_counts_;

@@ -122,12 +122,55 @@ TEST(ClosedLoop, InitialLocalizationPicksTheRightSegmentFrom19Of20Starts) {
                      s <= key_along[static_cast<std::size_t>(r.placement.I_N)] + 0.25;
     hits += hit ? 1 : 0;
     if (!hit) {
-      std::printf("[%s] initial localization miss at %.2f m: I_P %d I_N %d (%d matches)\n", kWorld.c_str(), s,
-                  r.placement.I_P, r.placement.I_N, r.best_matches);
+      const auto at = [&](int k) { return k >= 0 ? key_along[static_cast<std::size_t>(k)] : -1.0; };
+      std::printf("[%s] initial localization miss at %.2f m: I_P %d (%.2f m) I_N %d (%.2f m), %d matches\n",
+                  kWorld.c_str(), s, r.placement.I_P, at(r.placement.I_P), r.placement.I_N, at(r.placement.I_N),
+                  r.best_matches);
     }
   }
   std::printf("[%s] initial localization: %d of 20 starts in the right segment\n", kWorld.c_str(), hits);
   EXPECT_GE(hits, 19);
+}
+
+// The segment check of initial localization (map::LocalizerParams::segment_check) against
+// the paper's rule (I_k's neighbour with the second-most two-view matches), on 40 starts
+// within 0.6 m of a key image, where the side of I_k is the question.
+TEST(ClosedLoop, InitialLocalizationSegmentCheckPicksTheSideAtLeastAsWellAsThePapersRule) {
+  const Taught& t = taught();
+  std::vector<double> key_along;
+  for (const map::KeyImage& k : t.teach.map.keyImages()) key_along.push_back(t.reference.project({k.pose->x, k.pose->y}).along);
+  sim::Renderer renderer(t.scene, t.K, t.mount);
+  features::Extractor extractor(t.K);
+  map::LocalizerParams paper;
+  paper.segment_check = false;
+  map::Localizer with_check(t.teach.map);
+  map::Localizer papers_rule(t.teach.map, paper);
+  std::mt19937 rng(61);
+  std::uniform_int_distribution<int> key(1, static_cast<int>(key_along.size()) - 2);
+  std::uniform_real_distribution<double> offset(-0.6, 0.6);
+  const double slack = 0.1;
+  auto hit = [&](const map::InitialResult& r, double s) {
+    return r.ok && key_along[static_cast<std::size_t>(r.placement.I_P)] - slack <= s &&
+           s <= key_along[static_cast<std::size_t>(r.placement.I_N)] + slack;
+  };
+  cv::Mat gray;
+  features::Features f;
+  int hits_check = 0;
+  int hits_paper = 0;
+  int starts = 0;
+  while (starts < 40) {
+    const double s = key_along[static_cast<std::size_t>(key(rng))] + offset(rng);
+    if (s < 0.3 || s > t.reference.length() - 0.3) continue;
+    ++starts;
+    renderer.render(sim_loop::offsetStart(t.reference, s, 0.0, 0.0), gray);
+    extractor.extract(gray, f);
+    hits_check += hit(with_check.initial(f), s) ? 1 : 0;
+    hits_paper += hit(papers_rule.initial(f), s) ? 1 : 0;
+  }
+  std::printf("[%s] right segment of 40 starts near key images: segment check %d, paper's rule %d\n",
+              kWorld.c_str(), hits_check, hits_paper);
+  EXPECT_GE(hits_check, hits_paper);
+  EXPECT_GE(hits_check, 36);
 }
 
 // The perturbed repeats (LINENAV_PERTURBED): in the room binary and in the corridor's, where
