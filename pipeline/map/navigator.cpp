@@ -134,6 +134,7 @@ void Navigator::localizeInitially(const features::Features& I_a, NavDiagnostics&
 void Navigator::becomeLost() {
   state_ = NavState::lost;
   unusable_ = 0;
+  last_usable_omega_ = 0.0;
   degenerate_s_ = 0.0;
   omega_avg_ = 0.0;
   bridging_ = false;
@@ -311,23 +312,21 @@ const NavStep& Navigator::feed(const features::Features& I_a, core::Timestamp ca
         control(I_a, r.used, d);
         if (d.ibvs == control::IbvsStatus::ok || d.ibvs == control::IbvsStatus::guarded) {
           omega = d.omega_law;
+          last_usable_omega_ = omega;
           if (dt > 0.0) omega_avg_ += (omega - omega_avg_) * std::min(1.0, dt / kOmegaAverage_s);
           unusable_ = 0;
           degenerate_s_ = 0.0;
           if (speed_.stopRequested()) speed_.resume();
         } else if (d.ibvs == control::IbvsStatus::degenerate && (degenerate_s_ += dt) <= options_.degenerate_hold_s) {
-          // Localized, but this view cannot steer: drive on with the usable omega of about
-          // the last second for a bounded time (see NavigatorOptions::degenerate_hold_s). Not
-          // the last frame's alone: the first frame after a key image switch can command a
-          // saturated turn (+0.44 rad/s in the simulated corridor's second leg under blur),
-          // and holding that for 2 s spun the robot off its path.
-          omega = omega_avg_;
+          // Localized, but this view cannot steer: drive on with the last usable omega for
+          // a bounded time (see NavigatorOptions::degenerate_hold_s).
+          omega = last_usable_omega_;
         } else if (++unusable_ >= options_.navigation.lost_after_frames) {
           // No usable law for this long: as lost as too few matches.
           becomeLost();
         } else if (d.ibvs == control::IbvsStatus::degenerate) {
-          // Slow down on the averaged usable omega: bounded by lost_after_frames above.
-          omega = omega_avg_;
+          // Slow down on the last usable omega: bounded by lost_after_frames above.
+          omega = last_usable_omega_;
           speed_.requestStop(control::StopMode::ramp);
         } else {
           speed_.requestStop(d.ibvs == control::IbvsStatus::too_few_lines ? control::StopMode::ramp

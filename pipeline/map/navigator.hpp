@@ -39,13 +39,12 @@
 //     confirmed by min_matches matches on initial_agreement frames in a row;
 //   - no usable control law, on I_N and I_NN and on I_N alone: with a degenerate J_a
 //     (enough lines, all of them nearly useless for steering, e.g. a view of horizontal
-//     edges) the robot first drives on with the usable omega averaged over about the last
-//     second (not one frame's, which a key image switch can make a saturated spike) and its speed for up to
+//     edges) the robot first drives on with the last usable omega and its speed for up to
 //     degenerate_hold_s, because localization itself is sound and stopping would freeze the
 //     robot in front of the very view that cannot steer it (measured in the simulated room:
 //     a robot stopped there, re-localized, found the same view and stopped again, for good);
 //     after that, or with too few lines, v ramps down (omega = 0 with too few lines, the
-//     averaged usable omega when degenerate) and lost_after_frames such frames in a row (a
+//     last usable omega when degenerate) and lost_after_frames such frames in a row (a
 //     third of a second at 30 fps) count as lost localization and stop the robot
 //     immediately.
 // Before initial localization succeeds the command is (0, 0).
@@ -81,7 +80,7 @@ struct NavigatorOptions {
   // Frames in a row initial localization must agree on the same (I_P, I_N) before the
   // robot moves; 1 trusts a single frame as the paper does.
   int initial_agreement = 2;
-  // Seconds in a row a degenerate J_a is driven through on the averaged usable omega before the
+  // Seconds in a row a degenerate J_a is driven through on the last usable omega before the
   // robot slows down and counts the frames towards lost (0: slow down at once).
   double degenerate_hold_s = 2.0;
 
@@ -185,8 +184,9 @@ class Navigator {
   map::Placement pending_;  // initial localization candidate awaiting agreement
   int agreement_ = 0;
   int unusable_ = 0;  // frames in a row without a usable control law
+  double last_usable_omega_ = 0.0;  // held through a degenerate J_a
   double degenerate_s_ = 0.0;       // time in a row with a degenerate J_a
-  double omega_avg_ = 0.0;          // usable omega averaged over about a second (degenerate hold, bridge)
+  double omega_avg_ = 0.0;          // usable omega averaged over about a second (the bridge's)
   bool bridging_ = false;
   map::Placement bridge_from_;      // the placement localization was lost at
   double bridge_omega_ = 0.0;

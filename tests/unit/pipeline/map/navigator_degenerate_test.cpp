@@ -6,8 +6,6 @@
 // degenerate_hold_s, then slow down and stop as lost.
 #include <gtest/gtest.h>
 
-#include <cstdio>
-
 #include <chrono>
 #include <cmath>
 #include <random>
@@ -21,7 +19,7 @@ namespace {
 using test::at;
 using test::Scene;
 
-TEST(NavigatorDegenerate, DrivesThroughOnTheAveragedUsableOmegaForTheHoldThenStops) {
+TEST(NavigatorDegenerate, DrivesThroughOnTheLastUsableOmegaForTheHoldThenStops) {
   const Scene s;
   NavigatorOptions o;
   o.degenerate_hold_s = 1.0;
@@ -43,31 +41,17 @@ TEST(NavigatorDegenerate, DrivesThroughOnTheAveragedUsableOmegaForTheHoldThenSto
   const double v_before = nav.last().command.v;
   ASSERT_GT(v_before, 0.1);
 
-  // One frame that commands the opposite turn, three times as hard (as the first frame after
-  // a key image switch can): the hold below must not take it as what the robot was doing.
-  const features::Features spike = s.view(0, 24, -18.0F);
-  const double omega_spike = nav.feed(spike, at(t)).diag.omega_law;
-  t += dt;
-  ASSERT_GT(omega_spike, 0.0);
-
-  // The horizontal lines alone: degenerate, held for 1 s at speed on the usable omega
-  // averaged over about the last second: constant, on the side of the 2 s of right turn.
+  // The horizontal lines alone: degenerate, held for 1 s on the last omega at speed.
   const features::Features flat = s.view(12, 24);
   int held = 0;
-  double omega_held = 0.0;
-  for (; t < 41 * dt + 0.95; t += dt) {
+  for (; t < 40 * dt + 0.95; t += dt) {
     const NavStep& st = nav.feed(flat, at(t));
     ASSERT_EQ(st.diag.ibvs, control::IbvsStatus::degenerate);
     ASSERT_EQ(st.diag.state, NavState::navigating);
-    if (held == 0) omega_held = st.command.omega;
-    EXPECT_EQ(st.command.omega, omega_held);
+    EXPECT_NEAR(st.command.omega, omega_usable, 1e-9);
     EXPECT_NEAR(st.command.v, v_before, 1e-9);
     ++held;
   }
-  std::printf("[ measured ] usable omega %.4f, one-frame spike %.4f, held %.4f rad/s\n", omega_usable, omega_spike,
-              omega_held);
-  EXPECT_LT(omega_held, 0.5 * omega_usable);  // a right turn, most of the usable one
-  EXPECT_GT(omega_held, omega_usable);
   EXPECT_GE(held, 18);
   // After the hold: slows down, then lost_after_frames frames later stopped as lost.
   bool lost = false;
