@@ -21,9 +21,10 @@ foreach(world corridor room)
   # The room's five perturbed repeats (~25 s CPU each) run in make test too, as their own
   # entry. The corridor's stay with `make targets` (the whole binary below): at ~85 s CPU each
   # (plus a 31 s teach per ctest entry) they would add some 8 minutes of CPU to a suite that
-  # must stay near 12 minutes on 2 cores, and motion blur does not hold yet: measured with
-  # this binary's seed (7) the robot is lost for good at the first corner (19.7 m left),
-  # while `linenav demo` (seed 1) bridges the loss and completes; the other four complete.
+  # must stay near 12 minutes on 2 cores, and motion blur does not hold yet: with this
+  # binary's seed (7) the robot now gets through the first corner but is lost for good at
+  # 15.2 m (18.3 m left), where the first frame after a key image switch commanded a
+  # saturated turn that the degenerate-J_a hold kept for 2 s; the other four complete.
   if(world STREQUAL "room")
     add_test(NAME integration.closed_loop.room.perturbed COMMAND ${target}
              --gtest_filter=ClosedLoop.PerturbedRepeat*)
