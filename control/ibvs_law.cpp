@@ -141,14 +141,8 @@ void IbvsLaw::lateral(std::span<const ImageLine> I_a, std::span<const ImageLine>
     sorted_.push_back(y_mid_N[i] > 0.0 ? d : -d);
   }
   if (sorted_.size() < params_.min_lines) return;
-  const std::size_t n = sorted_.size();
-  const std::size_t mid = n / 2;
-  std::nth_element(sorted_.begin(), sorted_.begin() + static_cast<std::ptrdiff_t>(mid), sorted_.end());
-  double median = sorted_[mid];
-  if (n % 2 == 0)
-    median = 0.5 * (median + *std::max_element(sorted_.begin(), sorted_.begin() + static_cast<std::ptrdiff_t>(mid)));
-  out.e_lat = -median;
-  out.lateral_lines = n;
+  out.lateral_lines = sorted_.size();
+  out.e_lat = -median(sorted_);
 }
 
 IbvsResult IbvsLaw::computeCentroid(std::span<const ImageLine> I_a, std::span<const ImageLine> I_N,
@@ -227,18 +221,12 @@ void IbvsLaw::guardedLaw(std::span<const ImageLine> I_a, std::span<const ImageLi
   errors_.resize(n);
   for (std::size_t i = 0; i < n; ++i) errors_[i] = footAbscissa(I_a[i]) - footAbscissa(I_N[i]);
   sorted_.assign(errors_.begin(), errors_.end());
-  const std::size_t mid = n / 2;
-  std::nth_element(sorted_.begin(), sorted_.begin() + static_cast<std::ptrdiff_t>(mid), sorted_.end());
-  double median = sorted_[mid];
-  if (n % 2 == 0) {
-    const double below = *std::max_element(sorted_.begin(), sorted_.begin() + static_cast<std::ptrdiff_t>(mid));
-    median = 0.5 * (median + below);
-  }
+  const double median_error = median(sorted_);
   order_.resize(n);
   std::iota(order_.begin(), order_.end(), std::size_t{0});
   const auto nearer = [&](std::size_t i, std::size_t j) {
-    const double di = std::abs(errors_[i] - median);
-    const double dj = std::abs(errors_[j] - median);
+    const double di = std::abs(errors_[i] - median_error);
+    const double dj = std::abs(errors_[j] - median_error);
     return di < dj || (di == dj && i < j);
   };
   std::nth_element(order_.begin(), order_.begin() + static_cast<std::ptrdiff_t>(keep), order_.end(), nearer);

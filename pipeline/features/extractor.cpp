@@ -138,11 +138,12 @@ void Extractor::detect(const cv::Mat& gray, Features& out) {
 void Extractor::describe(const cv::Mat& input, Features& out) {
   Impl& im = *impl_;
   // The segments were detected on the undistorted image of the last detect().
-  const cv::Mat& detected = im.lens ? im.lens->last() : input;
+  const cv::Mat* described = im.lens ? &im.lens->last() : &input;
   if (options_.describe_smoothing > 0.0) {
-    cv::GaussianBlur(detected, im.smoothed, cv::Size(0, 0), options_.describe_smoothing);
+    cv::GaussianBlur(*described, im.smoothed, cv::Size(0, 0), options_.describe_smoothing);
+    described = &im.smoothed;
   }
-  const cv::Mat& gray = options_.describe_smoothing > 0.0 ? im.smoothed : detected;
+  const cv::Mat& gray = *described;
   if (out.segments.empty()) {
     out.descriptors.create(0, options_.descriptor == DescriptorKind::FastLbd ? im.fast_lbd.descriptorBytes() : 32,
                            CV_8UC1);

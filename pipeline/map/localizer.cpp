@@ -51,8 +51,11 @@ InitialResult Localizer::initialWithin(const features::Features& I_a, int first,
   const int next = map_.next(r.best);
   if (params_.segment_check && prev >= 0 && next >= 0 && prev >= first && next <= last) {
     // Which side of I_k: the segment whose two key images share more lines of I_a.
-    const int before = sharedLines(I_a, prev, r.best);
-    const int after = sharedLines(I_a, r.best, next);
+    matcher_.match2(I_a, map_.key(r.best).features, m_aN_);
+    in_P_.assign(I_a.size(), -1);  // here: I_a segment -> matched I_k segment
+    for (const matching::Match& m : m_aN_) in_P_[static_cast<std::size_t>(m.a)] = m.b;
+    const int before = linesAlsoIn(I_a, prev);
+    const int after = linesAlsoIn(I_a, next);
     if (before != after) {
       second_is_next = after > before;
       second = second_is_next ? next : prev;
@@ -66,13 +69,10 @@ InitialResult Localizer::initialWithin(const features::Features& I_a, int first,
   return r;
 }
 
-int Localizer::sharedLines(const features::Features& I_a, int k1, int k2) {
-  matcher_.match2(I_a, map_.key(k1).features, m_aP_);
-  matcher_.match2(I_a, map_.key(k2).features, m_aN_);
-  in_P_.assign(I_a.size(), -1);
-  for (const matching::Match& m : m_aP_) in_P_[static_cast<std::size_t>(m.a)] = m.b;
+int Localizer::linesAlsoIn(const features::Features& I_a, int k) {
+  matcher_.match2(I_a, map_.key(k).features, m_aP_);
   int n = 0;
-  for (const matching::Match& m : m_aN_) n += in_P_[static_cast<std::size_t>(m.a)] >= 0 ? 1 : 0;
+  for (const matching::Match& m : m_aP_) n += in_P_[static_cast<std::size_t>(m.a)] >= 0 ? 1 : 0;
   return n;
 }
 

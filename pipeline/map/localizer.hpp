@@ -94,8 +94,8 @@ class Localizer {
   const Map& map_;
   LocalizerParams params_;
   matching::Matcher matcher_;
-  // Lines of I_a matched in both key images k1 and k2.
-  [[nodiscard]] int sharedLines(const features::Features& I_a, int k1, int k2);
+  // Lines of I_a matched in key image k and marked in in_P_ (matched in I_k).
+  [[nodiscard]] int linesAlsoIn(const features::Features& I_a, int k);
 
   KeySwitcher switcher_;
   Placement placement_;

@@ -32,6 +32,23 @@ namespace {
 
 constexpr double kOmegaAverage_s = 1.0;  // time constant of the omega a bridge turns on
 
+// The lines of two-view matches (I_a, key image k) for the law, with the normalized y of
+// the midpoint of k's segment (the lateral term's).
+void twoViewLines(const features::Features& I_a, const features::Features& k, std::span<const matching::Match> matches,
+                  std::vector<control::ImageLine>& l_a, std::vector<control::ImageLine>& l_k,
+                  std::vector<double>& y_mid_k) {
+  l_a.clear();
+  l_k.clear();
+  y_mid_k.clear();
+  for (const matching::Match& m : matches) {
+    const features::Segment& a = I_a.segments[static_cast<std::size_t>(m.a)];
+    const features::Segment& s = k.segments[static_cast<std::size_t>(m.b)];
+    l_a.push_back({a.rho, a.theta});
+    l_k.push_back({s.rho, s.theta});
+    y_mid_k.push_back(0.5 * (s.an.y + s.bn.y));
+  }
+}
+
 map::LocalizerParams localizerParams(const NavigatorOptions& o) {
   map::LocalizerParams p;
   p.match = o.match;
@@ -113,22 +130,25 @@ const NavStep& Navigator::feed(const cv::Mat& gray, core::Timestamp capture_time
   return s;
 }
 
-void Navigator::localizeInitially(const features::Features& I_a, NavDiagnostics& d) {
-  const map::InitialResult r = localizer_.initial(I_a);
+bool Navigator::agreeOnPlacement(const map::InitialResult& r, NavDiagnostics& d) {
   d.initial_best = r.best;
   d.initial_matches = r.best_matches;
   if (!r.ok) {
     agreement_ = 0;
-    return;
+    return false;
   }
   const bool same = r.placement.I_P == pending_.I_P && r.placement.I_N == pending_.I_N;
   agreement_ = same ? agreement_ + 1 : 1;
   pending_ = r.placement;
-  if (agreement_ < options_.initial_agreement) return;
+  if (agreement_ < options_.initial_agreement) return false;
   localizer_.place(r.placement);
-  state_ = NavState::navigating;
   agreement_ = 0;
   speed_.resume();
+  return true;
+}
+
+void Navigator::localizeInitially(const features::Features& I_a, NavDiagnostics& d) {
+  if (agreeOnPlacement(localizer_.initial(I_a), d)) state_ = NavState::navigating;
 }
 
 void Navigator::becomeLost() {
@@ -168,23 +188,10 @@ void Navigator::bridge(const features::Features& I_a, double dt, NavDiagnostics&
     becomeLost();
     return;
   }
-  const map::InitialResult r =
-      localizer_.initialWithin(I_a, bridge_from_.I_P - 1, bridge_from_.I_P + c.bridge_keys);
-  d.initial_best = r.best;
-  d.initial_matches = r.best_matches;
-  if (!r.ok) {
-    agreement_ = 0;
-    return;
+  if (agreeOnPlacement(localizer_.initialWithin(I_a, bridge_from_.I_P - 1, bridge_from_.I_P + c.bridge_keys), d)) {
+    bridging_ = false;
+    ++bridges_regained_;
   }
-  const bool same = r.placement.I_P == pending_.I_P && r.placement.I_N == pending_.I_N;
-  agreement_ = same ? agreement_ + 1 : 1;
-  pending_ = r.placement;
-  if (agreement_ < options_.initial_agreement) return;
-  localizer_.place(r.placement);
-  bridging_ = false;
-  agreement_ = 0;
-  ++bridges_regained_;
-  speed_.resume();
 }
 
 void Navigator::control(const features::Features& I_a, const map::Placement& used, NavDiagnostics& d) {
@@ -214,34 +221,14 @@ void Navigator::control(const features::Features& I_a, const map::Placement& use
   }
   if (!r.usable()) {
     // eq. (13) on I_N alone, when I_NN shares too few lines with I_a or their law failed.
-    l_a_.clear();
-    l_N_.clear();
-    l_NN_.clear();
-    y_mid_N_.clear();
-    for (const matching::Match& m : localizer_.matchesN()) {
-      const features::Segment& a = I_a.segments[static_cast<std::size_t>(m.a)];
-      const features::Segment& n = N.segments[static_cast<std::size_t>(m.b)];
-      l_a_.push_back({a.rho, a.theta});
-      l_N_.push_back({n.rho, n.theta});
-      y_mid_N_.push_back(0.5 * (n.an.y + n.bn.y));
-    }
-    r = law_.compute(l_a_, l_N_, l_NN_, y_mid_N_);
+    twoViewLines(I_a, N, localizer_.matchesN(), l_a_, l_N_, y_mid_N_);
+    r = law_.compute(l_a_, l_N_, {}, y_mid_N_);
     d.three_view = false;
     const double w = options_.control.two_view_h2;
     if (w > 0.0 && r.usable() && used.I_NN >= 0 && localizer_.matchesNN().size() >= law_.params().min_lines) {
       // The look-ahead of eq. (14) kept in the fallback: eq. (13) on I_NN's own two-view
       // matches, weighted by two_view_h2 (see core::ControlConfig).
-      const features::Features& NN = map_->key(used.I_NN).features;
-      l_a2_.clear();
-      l_NN2_.clear();
-      y_mid_NN_.clear();
-      for (const matching::Match& m : localizer_.matchesNN()) {
-        const features::Segment& a = I_a.segments[static_cast<std::size_t>(m.a)];
-        const features::Segment& nn = NN.segments[static_cast<std::size_t>(m.b)];
-        l_a2_.push_back({a.rho, a.theta});
-        l_NN2_.push_back({nn.rho, nn.theta});
-        y_mid_NN_.push_back(0.5 * (nn.an.y + nn.bn.y));
-      }
+      twoViewLines(I_a, map_->key(used.I_NN).features, localizer_.matchesNN(), l_a2_, l_NN2_, y_mid_NN_);
       const control::IbvsResult r2 = law_.compute(l_a2_, l_NN2_, {}, y_mid_NN_);
       if (r2.usable()) {
         d.omega_NN = r2.omega;
@@ -277,16 +264,7 @@ const NavStep& Navigator::feed(const features::Features& I_a, core::Timestamp ca
   if (state_ == NavState::initializing || state_ == NavState::lost) {
     localizeInitially(I_a, d);
   }
-  if (state_ == NavState::navigating && bridging_) {
-    bridge(I_a, dt, d);
-    d.bridging = bridging_;
-    d.bridge_s = bridge_s_;
-    d.bridge_rad = bridge_rad_;
-    const map::Placement& p = localizer_.placement();
-    d.I_P = p.I_P;
-    d.I_N = p.I_N;
-    d.I_NN = p.I_NN;
-  } else if (state_ == NavState::navigating) {
+  if (state_ == NavState::navigating && !bridging_) {
     const map::SuccessiveResult r = localizer_.successive(I_a);
     d.counts = r.counts;
     d.decision = r.decision;
@@ -335,6 +313,12 @@ const NavStep& Navigator::feed(const features::Features& I_a, core::Timestamp ca
         break;
     }
   } else {
+    if (state_ == NavState::navigating) {
+      bridge(I_a, dt, d);
+      d.bridging = bridging_;
+      d.bridge_s = bridge_s_;
+      d.bridge_rad = bridge_rad_;
+    }
     const map::Placement& p = localizer_.placement();
     d.I_P = p.I_P;
     d.I_N = p.I_N;

@@ -161,6 +161,9 @@ class Navigator {
   [[nodiscard]] const NavigatorOptions& options() const noexcept { return options_; }
 
  private:
+  // One frame of initial localization (over the whole map or a bridge's window): the robot is
+  // placed, and true returned, once initial_agreement frames in a row agree on (I_P, I_N).
+  bool agreeOnPlacement(const map::InitialResult& r, NavDiagnostics& d);
   void localizeInitially(const features::Features& I_a, NavDiagnostics& d);
   // A loss reported by the switcher: true when it starts a bridge (see the file comment).
   bool startBridge();

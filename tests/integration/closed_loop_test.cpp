@@ -26,6 +26,13 @@ struct Taught {
   sim::CameraMount mount;
   TeachResult teach;
   sim::Path reference;
+  std::vector<double> key_along;  // arc length of each key image's pose on the reference
+
+  // Initial localization put a start at arc length s between I_P and I_N, give or take slack.
+  [[nodiscard]] bool inSegment(const map::InitialResult& r, double s, double slack) const {
+    return r.ok && key_along[static_cast<std::size_t>(r.placement.I_P)] - slack <= s &&
+           s <= key_along[static_cast<std::size_t>(r.placement.I_N)] + slack;
+  }
 };
 
 const Taught& taught() {
@@ -38,6 +45,9 @@ const Taught& taught() {
     o.builder.keep_images = false;
     r.teach = teach(r.world, r.K, r.mount, o);
     r.reference = referencePath(r.teach.trajectory);
+    for (const map::KeyImage& k : r.teach.map.keyImages()) {
+      r.key_along.push_back(r.reference.project({k.pose->x, k.pose->y}).along);
+    }
     std::printf("[%s] teach: %d frames over %.1f m -> %zu key images (%.1f s)\n", kWorld.c_str(), r.teach.frames,
                 r.teach.length_m, r.teach.map.size(), r.teach.seconds);
     return r;
@@ -101,8 +111,7 @@ TEST(ClosedLoop, RepeatFromOffsetStartConvergesWithin3mAndStaysClose) {
 
 TEST(ClosedLoop, InitialLocalizationPicksTheRightSegmentFrom19Of20Starts) {
   const Taught& t = taught();
-  std::vector<double> key_along;
-  for (const map::KeyImage& k : t.teach.map.keyImages()) key_along.push_back(t.reference.project({k.pose->x, k.pose->y}).along);
+  const std::vector<double>& key_along = t.key_along;
   sim::Renderer renderer(t.scene, t.K, t.mount);
   features::Extractor extractor(t.K);
   map::Localizer localizer(t.teach.map);
@@ -118,8 +127,7 @@ TEST(ClosedLoop, InitialLocalizationPicksTheRightSegmentFrom19Of20Starts) {
     renderer.render(sim_loop::offsetStart(t.reference, s, lateral(rng), heading(rng)), gray);
     extractor.extract(gray, f);
     const map::InitialResult r = localizer.initial(f);
-    const bool hit = r.ok && key_along[static_cast<std::size_t>(r.placement.I_P)] - 0.25 <= s &&
-                     s <= key_along[static_cast<std::size_t>(r.placement.I_N)] + 0.25;
+    const bool hit = t.inSegment(r, s, 0.25);
     hits += hit ? 1 : 0;
     if (!hit) {
       const auto at = [&](int k) { return k >= 0 ? key_along[static_cast<std::size_t>(k)] : -1.0; };
@@ -137,8 +145,7 @@ TEST(ClosedLoop, InitialLocalizationPicksTheRightSegmentFrom19Of20Starts) {
 // within 0.6 m of a key image, where the side of I_k is the question.
 TEST(ClosedLoop, InitialLocalizationSegmentCheckPicksTheSideAtLeastAsWellAsThePapersRule) {
   const Taught& t = taught();
-  std::vector<double> key_along;
-  for (const map::KeyImage& k : t.teach.map.keyImages()) key_along.push_back(t.reference.project({k.pose->x, k.pose->y}).along);
+  const std::vector<double>& key_along = t.key_along;
   sim::Renderer renderer(t.scene, t.K, t.mount);
   features::Extractor extractor(t.K);
   map::LocalizerParams paper;
@@ -149,10 +156,6 @@ TEST(ClosedLoop, InitialLocalizationSegmentCheckPicksTheSideAtLeastAsWellAsThePa
   std::uniform_int_distribution<int> key(1, static_cast<int>(key_along.size()) - 2);
   std::uniform_real_distribution<double> offset(-0.6, 0.6);
   const double slack = 0.1;
-  auto hit = [&](const map::InitialResult& r, double s) {
-    return r.ok && key_along[static_cast<std::size_t>(r.placement.I_P)] - slack <= s &&
-           s <= key_along[static_cast<std::size_t>(r.placement.I_N)] + slack;
-  };
   cv::Mat gray;
   features::Features f;
   int hits_check = 0;
@@ -164,8 +167,8 @@ TEST(ClosedLoop, InitialLocalizationSegmentCheckPicksTheSideAtLeastAsWellAsThePa
     ++starts;
     renderer.render(sim_loop::offsetStart(t.reference, s, 0.0, 0.0), gray);
     extractor.extract(gray, f);
-    hits_check += hit(with_check.initial(f), s) ? 1 : 0;
-    hits_paper += hit(papers_rule.initial(f), s) ? 1 : 0;
+    hits_check += t.inSegment(with_check.initial(f), s, slack) ? 1 : 0;
+    hits_paper += t.inSegment(papers_rule.initial(f), s, slack) ? 1 : 0;
   }
   std::printf("[%s] right segment of 40 starts near key images: segment check %d, paper's rule %d\n",
               kWorld.c_str(), hits_check, hits_paper);
