@@ -16,7 +16,7 @@ navigation:
 control:
   outlier_k: 3.0          # as conf/linenavd.yaml: lines inconsistent with the majority left out
   min_three_view_lines: 8 # fewer three-view lines: eq. (13), blended with I_NN's by two_view_h2
-  two_view_h2: 0.5
+  two_view_h2: 0.25
 pipeline:
   lock_memory: false
   threads:

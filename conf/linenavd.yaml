@@ -76,10 +76,12 @@ control:
                                     # simulated room's turns with furniture moved a handful of
                                     # three-view lines, one of them on the moved cabinet, turned
                                     # the robot the wrong way. 3 = the paper (any usable set)
-  two_view_h2: 0.5                  # 0..1: in that fallback, weight of I_NN's own eq. (13) (its
+  two_view_h2: 0.25                 # 0..1: in that fallback, weight of I_NN's own eq. (13) (its
                                     # two-view matches) against I_N's: the look-ahead of eq. (14)
                                     # kept when three views share too few lines (without it the
-                                    # robot lags a key image in the room's turns). 0 = I_N alone
+                                    # robot lags a key image in the room's turns; 0.5 leads so far
+                                    # that it overshoots the room's first turn by 5 cm and spins on
+                                    # a key switch in the corridor under blur). 0 = I_N alone
   v_straight: 0.15                  # m/s on straight parts (the paper's corridor speed)
   v_turn: 0.075                     # m/s while turning, <= v_straight
   turn_omega: 0.12                  # |omega| above this (rad/s) means turning, > 0

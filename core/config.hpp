@@ -72,7 +72,7 @@ struct ControlConfig {
   double lateral_gain = 4.0;  // 1/s, lateral term beyond eq. (14) (control/ibvs_law.hpp); 0 = paper
   double outlier_k = 3.0;     // lines inconsistent with the majority left out (control/ibvs_law.hpp); 0 = paper
   int min_three_view_lines = 8;  // fewer lines in I_a, I_N and I_NN: eq. (13) on I_N's matches; 3 = paper
-  double two_view_h2 = 0.5;      // weight of I_NN's own eq. (13) in that fallback; 0 = I_N alone
+  double two_view_h2 = 0.25;     // weight of I_NN's own eq. (13) in that fallback; 0 = I_N alone
   double v_straight = 0.15;  // m/s, corridor speed of the paper
   double v_turn = 0.075;     // m/s in turns
   double turn_omega = 0.12;  // |omega| above this (rad/s) means "turning"
