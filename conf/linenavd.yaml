@@ -26,7 +26,11 @@ gamepad:
 
 navigation:
   map: ""                           # map directory to load at start (repeat mode); empty = idle
-  min_three_view_matches: 20        # key image criterion of Sec. II-C, >= 13
+  min_three_view_matches: 30        # key image criterion of Sec. II-C, >= 13. The paper's 20 with
+                                    # the smoothed descriptors below tracks lines further and gives
+                                    # sparser key images (simulated corridor: 55 over 33.5 m, against
+                                    # 72 with 30); under motion blur the repeat then sees too few
+                                    # matches with I_N at the second corner and is lost
   min_inlier_ratio: 0.5             # trifocal RANSAC inlier ratio criterion, 0..1
   lost_after_frames: 10             # this many poor frames in a row = localization lost, >= 1
   min_matches: 8                    # a frame with fewer matches counts as poor, >= 1

@@ -42,7 +42,7 @@ struct GamepadConfig {
 
 struct NavigationConfig {
   std::string map;  // map directory loaded at start in repeat mode; empty = idle
-  int min_three_view_matches = 20;   // Sec. II-C key image criterion
+  int min_three_view_matches = 30;   // Sec. II-C key image criterion (20 there; map::SelectorParams)
   double min_inlier_ratio = 0.5;     // Sec. II-C key image criterion
   int lost_after_frames = 10;        // too few matches this many frames = localization lost
   int min_matches = 8;               // fewer than this in a frame counts towards "lost"

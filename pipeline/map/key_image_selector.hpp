@@ -38,7 +38,10 @@
 namespace linenav::map {
 
 struct SelectorParams {
-  int min_three_view_matches = 20;  // Sec. II-C "less than 20"
+  // Sec. II-C says "less than 20"; 30 keeps the key images about as dense as 20 did before the
+  // descriptors were computed on a smoothed image (features.describe_smoothing_px), which
+  // tracks lines further: the simulated corridor has 72 key images with 30, 55 with 20.
+  int min_three_view_matches = 30;
   double min_inlier_ratio = 0.5;    // Sec. II-C "less than 0.5"
   // Three views that have barely moved (median displacement of the tracked segments'
   // midpoints between I_k and I_c below this, px) define no well-conditioned trifocal tensor:

@@ -30,7 +30,7 @@ class MapError : public std::runtime_error {
 
 // What the map was built with; saved in map.yaml so a map explains itself.
 struct MapParams {
-  int min_three_view_matches = 20;  // Sec. II-C
+  int min_three_view_matches = 30;  // Sec. II-C: 20 (map::SelectorParams says why 30)
   double min_inlier_ratio = 0.5;    // Sec. II-C
   features::DescriptorKind descriptor = features::DescriptorKind::FastLbd;
   double min_length_px = 20.0;      // extractor's shortest segment

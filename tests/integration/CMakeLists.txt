@@ -19,16 +19,20 @@ foreach(world corridor room)
   set_tests_properties(integration.closed_loop.${world} PROPERTIES LABELS integration TIMEOUT 900
                        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   # The room's five perturbed repeats (~25 s CPU each) run in make test too, as their own
-  # entry. The corridor's stay with `make targets` (the whole binary below): at ~85 s CPU each
-  # (plus a 31 s teach per ctest entry) they would add some 8 minutes of CPU to a suite that
-  # must stay near 12 minutes on 2 cores, and motion blur does not hold yet: with this
-  # binary's seed (7) the robot now gets through the first corner but is lost for good at
-  # 15.2 m (18.3 m left), where the first frame after a key image switch commanded a
-  # saturated turn that the degenerate-J_a hold kept for 2 s; the other four complete.
+  # entry. Of the corridor's (~85 s CPU each, plus a 28 s teach per ctest entry) only motion
+  # blur does, the one that came closest to failing (lost for good at the second leg until
+  # the key image criterion went to 30, navigation.min_three_view_matches); all five would
+  # add some 8 minutes of CPU to a suite that must stay near 12 minutes on 2 cores, so the
+  # other four run with `make targets` (the whole binary below).
   if(world STREQUAL "room")
     add_test(NAME integration.closed_loop.room.perturbed COMMAND ${target}
              --gtest_filter=ClosedLoop.PerturbedRepeat*)
     set_tests_properties(integration.closed_loop.room.perturbed PROPERTIES LABELS integration TIMEOUT 900
+                         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  else()
+    add_test(NAME integration.closed_loop.corridor.blur COMMAND ${target}
+             --gtest_filter=ClosedLoop.PerturbedRepeatCompletesWithMotionBlur)
+    set_tests_properties(integration.closed_loop.corridor.blur PROPERTIES LABELS integration TIMEOUT 900
                          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   endif()
   # The whole binary holds the issue's bounds, the perturbed repeats included. It runs with

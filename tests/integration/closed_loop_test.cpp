@@ -177,8 +177,8 @@ TEST(ClosedLoop, InitialLocalizationSegmentCheckPicksTheSideAtLeastAsWellAsThePa
 }
 
 // The perturbed repeats (LINENAV_PERTURBED): in the room binary and in the corridor's, where
-// five more repeats of the 34 m corridor (~85 s CPU each at 10 fps) run with `make targets`
-// only (tests/integration/CMakeLists.txt).
+// the repeats of the 34 m corridor take ~85 s CPU each at 10 fps, so only motion blur runs in
+// `make test` and the other four with `make targets` (tests/integration/CMakeLists.txt).
 #if LINENAV_PERTURBED
 // One test per perturbation so that `make targets` names the one that fails.
 void perturbedRepeatCompletes(const std::string& name, const std::string& list) {

@@ -23,7 +23,7 @@ TEST(Config, EmptyFileGivesDefaults) {
   EXPECT_EQ(c.camera.uri, "sim:corridor");
   EXPECT_DOUBLE_EQ(c.pipeline.deadline_s, 1.0 / 6.0);
   EXPECT_DOUBLE_EQ(c.control.h1 + c.control.h2, 1.0);
-  EXPECT_EQ(c.navigation.min_three_view_matches, 20);
+  EXPECT_EQ(c.navigation.min_three_view_matches, 30);
   EXPECT_FALSE(c.pipeline.acquire.cpu.has_value());
 }
 
