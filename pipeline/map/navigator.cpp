@@ -74,6 +74,10 @@ Navigator::Navigator(map::Map map, NavigatorOptions options)
       localizer_(*map_, localizerParams(options)),
       law_(control::IbvsParams::fromConfig(options.control)),
       speed_(control::SpeedProfileParams::fromConfig(options.control)) {
+  if (!(options_.degenerate_decay_s >= 0.0 && options_.degenerate_decay_s <= 10.0)) {
+    throw std::invalid_argument("NavigatorOptions: degenerate_decay_s = " + std::to_string(options_.degenerate_decay_s) +
+                                ": must be in [0, 10] s");
+  }
   if (!(options_.degenerate_hold_s >= 0.0 && options_.degenerate_hold_s <= 10.0)) {
     throw std::invalid_argument("NavigatorOptions: degenerate_hold_s = " + std::to_string(options_.degenerate_hold_s) +
                                 ": must be in [0, 10] s");
@@ -194,6 +198,11 @@ void Navigator::bridge(const features::Features& I_a, double dt, NavDiagnostics&
   }
 }
 
+double Navigator::heldOmega() const {
+  const double tau = options_.degenerate_decay_s;
+  return tau > 0.0 ? last_usable_omega_ * std::exp(-degenerate_s_ / tau) : last_usable_omega_;
+}
+
 void Navigator::control(const features::Features& I_a, const map::Placement& used, NavDiagnostics& d) {
   const std::span<const map::ControlTriplet> triplets = localizer_.triplets();
   const features::Features& N = map_->key(used.I_N).features;
@@ -298,13 +307,13 @@ const NavStep& Navigator::feed(const features::Features& I_a, core::Timestamp ca
         } else if (d.ibvs == control::IbvsStatus::degenerate && (degenerate_s_ += dt) <= options_.degenerate_hold_s) {
           // Localized, but this view cannot steer: drive on with the last usable omega for
           // a bounded time (see NavigatorOptions::degenerate_hold_s).
-          omega = last_usable_omega_;
+          omega = heldOmega();
         } else if (++unusable_ >= options_.navigation.lost_after_frames) {
           // No usable law for this long: as lost as too few matches.
           becomeLost();
         } else if (d.ibvs == control::IbvsStatus::degenerate) {
           // Slow down on the last usable omega: bounded by lost_after_frames above.
-          omega = last_usable_omega_;
+          omega = heldOmega();
           speed_.requestStop(control::StopMode::ramp);
         } else {
           speed_.requestStop(d.ibvs == control::IbvsStatus::too_few_lines ? control::StopMode::ramp

@@ -39,8 +39,8 @@
 //     confirmed by min_matches matches on initial_agreement frames in a row;
 //   - no usable control law, on I_N and I_NN and on I_N alone: with a degenerate J_a
 //     (enough lines, all of them nearly useless for steering, e.g. a view of horizontal
-//     edges) the robot first drives on with the last usable omega and its speed for up to
-//     degenerate_hold_s, because localization itself is sound and stopping would freeze the
+//     edges) the robot first drives on with the last usable omega, decaying with
+//     degenerate_decay_s, and its speed for up to degenerate_hold_s, because localization itself is sound and stopping would freeze the
 //     robot in front of the very view that cannot steer it (measured in the simulated room:
 //     a robot stopped there, re-localized, found the same view and stopped again, for good);
 //     after that, or with too few lines, v ramps down (omega = 0 with too few lines, the
@@ -83,6 +83,11 @@ struct NavigatorOptions {
   // Seconds in a row a degenerate J_a is driven through on the last usable omega before the
   // robot slows down and counts the frames towards lost (0: slow down at once).
   double degenerate_hold_s = 2.0;
+  // Time constant (s) the held omega decays to 0 with during that hold; 0 = held as is. Why:
+  // a view that cannot steer often follows a frame whose omega was a peak (a key switch, a
+  // corner's end), and a full second of it without feedback swung the heading 0.3 rad past
+  // the path in the simulated corridor under blur, where the next views no longer matched.
+  double degenerate_decay_s = 0.5;
 
   [[nodiscard]] static NavigatorOptions fromConfig(const core::DaemonConfig& c);
 };
@@ -172,6 +177,8 @@ class Navigator {
   void becomeLost();
   // The law on the lines this frame matched with the key images it was compared with.
   void control(const features::Features& I_a, const map::Placement& used, NavDiagnostics& d);
+  // The omega driven on through a degenerate J_a (degenerate_hold_s, degenerate_decay_s).
+  [[nodiscard]] double heldOmega() const;
 
   std::unique_ptr<map::Map> map_;  // stable address: the localizer refers to it
   NavigatorOptions options_;

@@ -48,6 +48,7 @@ struct DemoArgs {
   double v_turn = sim_loop::repeatNavigatorOptions().control.v_turn;
   double h1 = sim_loop::repeatNavigatorOptions().control.h1;
   double lateral_gain = sim_loop::repeatNavigatorOptions().control.lateral_gain;
+  double degenerate_decay_s = sim_loop::repeatNavigatorOptions().degenerate_decay_s;
   double outlier_k = sim_loop::repeatNavigatorOptions().control.outlier_k;
   int min_three_view_lines = sim_loop::repeatNavigatorOptions().control.min_three_view_lines;
   double two_view_h2 = sim_loop::repeatNavigatorOptions().control.two_view_h2;
@@ -62,6 +63,7 @@ NavigatorOptions navigatorOptions(const DemoArgs& a) {
   o.control.h1 = a.h1;
   o.control.h2 = 1.0 - a.h1;
   o.control.lateral_gain = a.lateral_gain;
+  o.degenerate_decay_s = a.degenerate_decay_s;
   o.control.outlier_k = a.outlier_k;
   o.control.min_three_view_lines = a.min_three_view_lines;
   o.control.two_view_h2 = a.two_view_h2;

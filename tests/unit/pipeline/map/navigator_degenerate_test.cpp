@@ -3,7 +3,7 @@
 // descriptor), a frame of the vertical and horizontal lines gives a usable law; a frame of
 // the horizontal lines alone gives J_a = mean(rho^2) < j_a_min with no near-vertical line,
 // i.e. degenerate. The robot must drive on with the last usable omega for
-// degenerate_hold_s, then slow down and stop as lost.
+// degenerate_hold_s (decaying with degenerate_decay_s), then slow down and stop as lost.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -23,6 +23,7 @@ TEST(NavigatorDegenerate, DrivesThroughOnTheLastUsableOmegaForTheHoldThenStops) 
   const Scene s;
   NavigatorOptions o;
   o.degenerate_hold_s = 1.0;
+  o.degenerate_decay_s = 0.0;  // held as is
   Navigator nav(s.makeMap(), o);
   const double dt = 0.05;
   double t = 0.0;
@@ -68,6 +69,33 @@ TEST(NavigatorDegenerate, DrivesThroughOnTheLastUsableOmegaForTheHoldThenStops) 
   EXPECT_TRUE(lost);
 }
 
+TEST(NavigatorDegenerate, TheHeldOmegaDecaysWithItsTimeConstant) {
+  const Scene s;
+  NavigatorOptions o;
+  o.degenerate_hold_s = 1.0;
+  o.degenerate_decay_s = 0.5;
+  Navigator nav(s.makeMap(), o);
+  const double dt = 0.05;
+  double t = 0.0;
+  const features::Features usable = s.view(0, 24, 6.0F);
+  double omega_usable = 0.0;
+  for (int i = 0; i < 40; ++i, t += dt) omega_usable = nav.feed(usable, at(t)).diag.omega_law;
+  ASSERT_LT(omega_usable, -0.01);
+  const double v_before = nav.last().command.v;
+
+  // After k degenerate frames, omega = omega_usable exp(-k dt / 0.5), at the same speed.
+  const features::Features flat = s.view(12, 24);
+  for (int k = 1; k <= 18; ++k, t += dt) {
+    const NavStep& st = nav.feed(flat, at(t));
+    ASSERT_EQ(st.diag.ibvs, control::IbvsStatus::degenerate);
+    EXPECT_NEAR(st.command.omega, omega_usable * std::exp(-k * dt / 0.5), 1e-9) << "frame " << k;
+    EXPECT_NEAR(st.command.v, v_before, 1e-9);
+  }
+  // A usable frame again: the law's omega, nothing of the decay left over.
+  const NavStep& st = nav.feed(usable, at(t));
+  EXPECT_NEAR(st.command.omega, st.diag.omega_law, 1e-9);
+}
+
 TEST(NavigatorDegenerate, ZeroHoldSlowsDownAtOnce) {
   const Scene s;
   NavigatorOptions o;
@@ -88,6 +116,9 @@ TEST(NavigatorDegenerate, HoldOutsideItsRangeIsRefused) {
   const Scene s;
   NavigatorOptions o;
   o.degenerate_hold_s = -1.0;
+  EXPECT_THROW(Navigator(s.makeMap(), o), std::invalid_argument);
+  o.degenerate_hold_s = 1.0;
+  o.degenerate_decay_s = -0.1;
   EXPECT_THROW(Navigator(s.makeMap(), o), std::invalid_argument);
 }
 
