@@ -350,6 +350,10 @@ void register_demo(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd->add_option("--v-turn", a.v_turn, "speed while turning, m/s")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--degenerate-decay", a.degenerate_decay_s,
+                  "time constant the omega held through a degenerate J_a decays with, s; 0 = held as is")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 10.0));
   cmd->add_option("--lateral-gain", a.lateral_gain, "gain of the lateral term beyond eq. (14), 1/s; 0 = the paper")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 20.0));
