@@ -40,13 +40,13 @@
 //   - no usable control law, on I_N and I_NN and on I_N alone: with a degenerate J_a
 //     (enough lines, all of them nearly useless for steering, e.g. a view of horizontal
 //     edges) the robot first drives on with the last usable omega, decaying with
-//     degenerate_decay_s, and its speed for up to degenerate_hold_s, because localization itself is sound and stopping would freeze the
-//     robot in front of the very view that cannot steer it (measured in the simulated room:
-//     a robot stopped there, re-localized, found the same view and stopped again, for good);
-//     after that, or with too few lines, v ramps down (omega = 0 with too few lines, the
-//     last usable omega when degenerate) and lost_after_frames such frames in a row (a
-//     third of a second at 30 fps) count as lost localization and stop the robot
-//     immediately.
+//     degenerate_decay_s, and its speed for up to degenerate_hold_s, because localization
+//     itself is sound and stopping would freeze the robot in front of the very view that
+//     cannot steer it (measured in the simulated room: a robot stopped there, re-localized,
+//     found the same view and stopped again, for good); after that, or with too few lines,
+//     v ramps down (omega = 0 with too few lines, the decaying held omega when degenerate)
+//     and lost_after_frames such frames in a row (a third of a second at 30 fps) count as
+//     lost localization and stop the robot immediately.
 // Before initial localization succeeds the command is (0, 0).
 //
 // Threads: one thread calls feed(). After the first frames the per-frame path reuses its
