@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
+#include <utility>
 
 #include "linenav/pipeline/map/map_store.hpp"
 
@@ -74,13 +76,12 @@ Navigator::Navigator(map::Map map, NavigatorOptions options)
       localizer_(*map_, localizerParams(options)),
       law_(control::IbvsParams::fromConfig(options.control)),
       speed_(control::SpeedProfileParams::fromConfig(options.control)) {
-  if (!(options_.degenerate_decay_s >= 0.0 && options_.degenerate_decay_s <= 10.0)) {
-    throw std::invalid_argument("NavigatorOptions: degenerate_decay_s = " + std::to_string(options_.degenerate_decay_s) +
-                                ": must be in [0, 10] s");
-  }
-  if (!(options_.degenerate_hold_s >= 0.0 && options_.degenerate_hold_s <= 10.0)) {
-    throw std::invalid_argument("NavigatorOptions: degenerate_hold_s = " + std::to_string(options_.degenerate_hold_s) +
-                                ": must be in [0, 10] s");
+  for (const auto& [name, seconds] : {std::pair{"degenerate_hold_s", options_.degenerate_hold_s},
+                                      std::pair{"degenerate_decay_s", options_.degenerate_decay_s}}) {
+    if (!(seconds >= 0.0 && seconds <= 10.0)) {
+      throw std::invalid_argument(std::string("NavigatorOptions: ") + name + " = " + std::to_string(seconds) +
+                                  ": must be in [0, 10] s");
+    }
   }
   const core::NavigationConfig& nc = options_.navigation;
   if (!(nc.bridge_rad >= 0.0 && nc.bridge_rad <= 3.2) || !(nc.bridge_s >= 0.0 && nc.bridge_s <= 60.0) ||
