@@ -1,19 +1,34 @@
-// Camera intrinsics from calibration files, and undistortion with maps computed once.
+// Camera intrinsics from calibration files, the calibration file we write, and undistortion
+// with maps computed once. This is the one reader and writer of calibration files: the
+// cameras (calibration: in the config), `record import` and `camera calibrate` use it.
 //
-// Two file shapes are read:
-// - OpenCV FileStorage YAML/XML as OpenCV's calibration tool (samples/cpp/calibration.cpp)
-//   writes it: camera_matrix and distortion_coefficients as !!opencv-matrix, image_width and
-//   image_height as integers;
-// - JSON with CameraMatrix (3x3 nested arrays) and DistortionCoefficients (4, 5, 8, 12 or 14
-//   numbers; only k1 k2 p1 p2 k3 are kept, the rest must be zero), optionally ImageSize
-//   [width, height] or image_width/image_height.
-// When the file names no image size, the caller's size is used. Every problem is a
+// Read: OpenCV FileStorage YAML, XML or JSON (what cv::FileStorage and OpenCV's calibration
+// sample write; YAML without the "%YAML:1.0" line, e.g. a ROS camera_info file, too), and
+// the JSON shapes of common calibration scripts. Key names are matched ignoring case, '_'
+// and '-':
+//   camera matrix   camera_matrix, CameraMatrix, K, mtx, intrinsic_matrix: 3x3 as an
+//                   opencv-matrix, {rows, cols, data}, nested rows or 9 numbers, or
+//                   {fx, fy, cx, cy}
+//   distortion      dist_coeffs, distortion_coefficients, DistortionCoefficients, D, dist,
+//                   distortion: 4, 5, 8, 12 or 14 numbers, flat or nested ([[k1, k2, p1, p2,
+//                   k3]] or one per row), an opencv-matrix / {rows, cols, data}, or
+//                   {k1, k2, p1, p2, k3}; only k1 k2 p1 p2 k3 are modelled, the rest must be 0
+//   model           distortion_model / camera_model / model: plumb_bob, radtan, pinhole,
+//                   rational_polynomial (others, e.g. equidistant, are refused)
+//   image size      image_width + image_height, resolution or image_size ([w, h] or
+//                   {width, height}); when absent the caller's size is used
+// Known metadata (RMS, avg_reprojection_error, NewCameraMatrix, ROI, flags, board sizes,
+// projection/rectification matrices, ...) is read past and listed. Any other key that
+// holds numbers, a list or a map, or whose name speaks of distortion, coefficients or a
+// model, is refused naming it: a distortion we do not understand is never dropped. Two keys
+// for the same thing with different values are refused too. Every problem is a
 // CalibrationError naming the file and the field.
 #pragma once
 
 #include <opencv2/core.hpp>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "linenav/core/types.hpp"
 
@@ -24,9 +39,72 @@ class CalibrationError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// What a calibration file held, and where each part came from.
+struct CalibrationFile {
+  core::Intrinsics intrinsics;
+  std::string matrix_key;            // key the camera matrix was read from
+  std::string distortion_key;        // empty: the file names no distortion (all zero)
+  std::string size_key;              // empty: the caller's size was used
+  std::vector<std::string> ignored;  // metadata keys read past
+};
+
 // `fallback_size` is used when the file does not state the image size; a zero size then
 // makes a missing size an error.
+[[nodiscard]] CalibrationFile readCalibration(const std::string& path, cv::Size fallback_size = {});
 [[nodiscard]] core::Intrinsics loadIntrinsics(const std::string& path, cv::Size fallback_size = {});
+
+// One line for a person: "k1 0.19942 k2 -0.20736 p1 0.00070 p2 0.00081 k3 0.04788 (from
+// DistortionCoefficients)", "none (the file names no distortion)" or "zero (from D)".
+[[nodiscard]] std::string describeDistortion(const CalibrationFile& file);
+
+// What `linenav camera calibrate` measured, written beside the intrinsics.
+struct CalibrationReport {
+  double rms_px = 0.0;  // RMS reprojection error over all corners
+  int views = 0;        // board views used
+  std::string board;    // e.g. "chessboard:9x6:0.025"
+  std::string source;   // device address or image folder
+};
+
+// Writes an OpenCV FileStorage YAML (camera_matrix and distortion_coefficients as
+// opencv-matrix, image_width, image_height, as OpenCV's calibration sample does) that
+// readCalibration() reads back exactly. Durable: a temporary file fsynced and renamed.
+void writeCalibration(const std::string& path, const core::Intrinsics& intrinsics, const CalibrationReport& report);
+
+// Calibrating a camera from views of a chessboard (OpenCV: findChessboardCorners and
+// cornerSubPix per view, calibrateCamera over all, radial-tangential k1 k2 p1 p2 k3).
+struct BoardSpec {
+  int cols = 9;  // inner corners along a row
+  int rows = 6;  // inner corners along a column
+  double square_m = 0.025;
+  [[nodiscard]] std::string text() const;  // "chessboard:9x6:0.025"
+};
+// "chessboard:COLSxROWS:SQUARE_M"; throws CalibrationError saying what is expected.
+[[nodiscard]] BoardSpec parseBoard(const std::string& text);
+
+// The board's inner corners in an 8-bit grey image, refined to subpixel, in OpenCV's row
+// order; empty when the whole board is not seen.
+[[nodiscard]] std::vector<cv::Point2f> findBoard(const cv::Mat& gray, const BoardSpec& board, bool fast_check = false);
+
+struct CalibrationOptions {
+  double max_rms_px = 1.0;  // refuse a result whose RMS reprojection error is above this
+  int min_views = 8;        // refuse fewer board views
+  bool fix_k3 = false;      // keep k3 = 0 (a normal lens seen in few views)
+};
+
+struct CalibrationResult {
+  core::Intrinsics intrinsics;
+  double rms_px = 0.0;              // over all corners of all views
+  std::vector<double> view_rms_px;  // per view, in the order given
+};
+
+// calibrateCamera over the views (each a findBoard() result). Throws CalibrationError when
+// there are fewer than options.min_views views or the solution is not a camera (focal
+// lengths <= 0, principal point outside the image). Does not judge the RMS: see
+// acceptCalibration().
+[[nodiscard]] CalibrationResult calibrate(const std::vector<std::vector<cv::Point2f>>& views, cv::Size image_size,
+                                          const BoardSpec& board, const CalibrationOptions& options = {});
+// Throws CalibrationError when the RMS is above options.max_rms_px, with both figures.
+void acceptCalibration(const CalibrationResult& result, const CalibrationOptions& options);
 
 // Removes lens distortion with cv::remap on maps computed once in the constructor.
 // The output camera keeps the input's focal lengths and principal point (alpha < 0) or

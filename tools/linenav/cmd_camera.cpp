@@ -3,17 +3,25 @@
 //   linenav camera grab DEVICE --out f.png     grab frames, save the last, print frames/s
 //   linenav camera fake-gige [--source URI]    serve a test pattern, or another camera's
 //                                              frames (sim:WORLD), as a GigE Vision camera
+//   linenav camera calibrate DEVICE|--images DIR --board chessboard:9x6:0.025 --out calib.yaml
+//                                              calibrate from board views (OpenCV), write the
+//                                              file the cameras, the daemon and import read
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <thread>
 
 #include "command.hpp"
 #include "linenav/core/clock.hpp"
+#include "linenav/drivers/camera/calibration.hpp"
 #include "linenav/drivers/camera/camera.hpp"
 #include "linenav/drivers/camera/fake_gige.hpp"
+#include "linenav/drivers/camera/image_import.hpp"
 
 namespace linenav::tools {
 
@@ -166,10 +174,155 @@ int runFakeGige(camera::FakeGigeOptions options, const std::string& source_uri, 
   return 0;
 }
 
+struct CalibrateArgs {
+  std::string device;
+  camera::OpenOptions open;
+  std::string images;
+  std::string board = "chessboard:9x6:0.025";
+  std::string out;
+  camera::CalibrationOptions options;
+  int views = 20;
+  double seconds = 120.0;
+};
+
+// A view from a live camera is kept when the board moved since every kept view: its centre
+// by a tenth of the image width, or its apparent size by 15 %, or it turned (the corner
+// grid's first row by 10 degrees), so the views differ enough to constrain the lens.
+struct ViewShape {
+  cv::Point2f centre;
+  double size = 0.0;
+  double angle = 0.0;
+};
+
+ViewShape shapeOf(const std::vector<cv::Point2f>& c, const camera::BoardSpec& b) {
+  ViewShape s;
+  for (const cv::Point2f& p : c) s.centre += p;
+  s.centre *= 1.0F / static_cast<float>(c.size());
+  const cv::Point2f row = c[static_cast<std::size_t>(b.cols - 1)] - c[0];
+  const cv::Point2f col = c[static_cast<std::size_t>((b.rows - 1) * b.cols)] - c[0];
+  s.size = std::sqrt(std::abs(static_cast<double>(row.cross(col))));
+  s.angle = std::atan2(row.y, row.x);
+  return s;
+}
+
+bool novel(const ViewShape& v, const std::vector<ViewShape>& kept, int width) {
+  for (const ViewShape& k : kept) {
+    const bool moved = cv::norm(v.centre - k.centre) > 0.1 * width;
+    const bool scaled = std::abs(v.size - k.size) > 0.15 * k.size;
+    const bool turned = std::abs(std::remainder(v.angle - k.angle, 2 * CV_PI)) > 10.0 * CV_PI / 180.0;
+    if (!moved && !scaled && !turned) return false;
+  }
+  return true;
+}
+
+int runCalibrate(CalibrateArgs a) {
+  const camera::BoardSpec board = camera::parseBoard(a.board);
+  if (a.device.empty() == a.images.empty()) {
+    std::fprintf(stderr, "linenav camera calibrate: give a DEVICE or --images DIR (one of them)\n");
+    return 2;
+  }
+  std::vector<std::vector<cv::Point2f>> views;
+  std::vector<std::string> names;
+  cv::Size size;
+  std::string source;
+  if (!a.images.empty()) {
+    source = "images:" + a.images;
+    const std::vector<std::filesystem::path> files = camera::listImages(a.images);
+    if (files.empty()) {
+      std::fprintf(stderr, "linenav camera calibrate: %s: no images (.png, .jpg, .jpeg, .pgm)\n", a.images.c_str());
+      return 1;
+    }
+    for (const std::filesystem::path& f : files) {
+      const cv::Mat gray = cv::imread(f.string(), cv::IMREAD_GRAYSCALE);
+      if (gray.empty()) {
+        std::fprintf(stderr, "linenav camera calibrate: %s: cannot be read as an image\n", f.c_str());
+        return 1;
+      }
+      if (size.area() == 0) size = gray.size();
+      if (gray.size() != size) {
+        std::fprintf(stderr, "linenav camera calibrate: %s: is %dx%d but %s is %dx%d (one camera, one size)\n",
+                     f.c_str(), gray.cols, gray.rows, files.front().c_str(), size.width, size.height);
+        return 1;
+      }
+      std::vector<cv::Point2f> corners = camera::findBoard(gray, board);
+      std::printf("  %s: %s\n", f.filename().c_str(), corners.empty() ? "no board" : "board found");
+      if (!corners.empty()) {
+        views.push_back(std::move(corners));
+        names.push_back(f.filename().string());
+      }
+    }
+  } else {
+    source = a.device;
+    auto cam = camera::openCamera(a.device, a.open);
+    std::printf("%s\nshow the %s board at different places, distances and angles; %d views wanted\n",
+                cam->describe().c_str(), board.text().c_str(), a.views);
+    const core::Intrinsics& k = cam->intrinsics();
+    size = cv::Size(k.width, k.height);
+    cv::Mat frame(k.height, k.width, cam->imageType());
+    cv::Mat gray;
+    std::vector<ViewShape> kept;
+    const core::Timestamp end = core::now() + core::fromSeconds(a.seconds);
+    core::Timestamp last_kept{};
+    while (static_cast<int>(views.size()) < a.views && core::now() < end) {
+      const camera::GrabResult r = cam->grab(frame, core::fromSeconds(2.0));
+      if (r.status == camera::GrabResult::Status::Timeout) continue;
+      if (!r.ok()) {
+        std::printf("camera: %s%s%s; calibrating with the %zu views kept\n", statusName(r.status),
+                    r.error.empty() ? "" : ": ", r.error.c_str(), views.size());
+        break;
+      }
+      if (frame.channels() == 1) {
+        gray = frame;
+      } else {
+        cv::cvtColor(frame, gray, cv::COLOR_BGR2GRAY);
+      }
+      if (r.receive_time - last_kept < core::fromSeconds(0.3)) continue;
+      std::vector<cv::Point2f> corners = camera::findBoard(gray, board, /*fast_check=*/true);
+      if (corners.empty()) continue;
+      const ViewShape shape = shapeOf(corners, board);
+      if (!novel(shape, kept, size.width)) continue;
+      kept.push_back(shape);
+      last_kept = r.receive_time;
+      views.push_back(std::move(corners));
+      names.push_back("view " + std::to_string(views.size()));
+      std::printf("  view %zu/%d kept (board centre %.0f, %.0f)\n", views.size(), a.views, shape.centre.x,
+                  shape.centre.y);
+      std::fflush(stdout);
+    }
+  }
+  std::printf("%zu views with the whole board\n", views.size());
+  const camera::CalibrationResult result = camera::calibrate(views, size, board, a.options);
+  // The worst views first: what to retake when the RMS is refused.
+  std::vector<std::size_t> order(views.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t x, std::size_t y) { return result.view_rms_px[x] > result.view_rms_px[y]; });
+  for (std::size_t i = 0; i < std::min<std::size_t>(3, order.size()); ++i) {
+    std::printf("  worst views: %s %.3f px\n", names[order[i]].c_str(), result.view_rms_px[order[i]]);
+  }
+  const core::Intrinsics& k = result.intrinsics;
+  std::printf("RMS reprojection error %.3f px over %zu views (limit %.3f px)\n", result.rms_px, views.size(),
+              a.options.max_rms_px);
+  std::printf("  %dx%d fx %.3f fy %.3f cx %.3f cy %.3f\n  distortion k1 %.6f k2 %.6f p1 %.6f p2 %.6f k3 %.6f\n",
+              k.width, k.height, k.fx, k.fy, k.cx, k.cy, k.distortion[0], k.distortion[1], k.distortion[2],
+              k.distortion[3], k.distortion[4]);
+  camera::acceptCalibration(result, a.options);
+  camera::CalibrationReport report;
+  report.rms_px = result.rms_px;
+  report.views = static_cast<int>(views.size());
+  report.board = board.text();
+  report.source = source;
+  camera::writeCalibration(a.out, k, report);
+  // Read back through the reader every consumer uses, so what was written is what they get.
+  const camera::CalibrationFile back = camera::readCalibration(a.out);
+  std::printf("wrote %s (distortion %s)\n", a.out.c_str(), camera::describeDistortion(back).c_str());
+  return 0;
+}
+
 }  // namespace
 
 void register_camera(CLI::App& app) {
-  CLI::App& group = commandGroup(app, "camera", "Camera bring-up: info, grab, a fake GigE Vision camera");
+  CLI::App& group = commandGroup(app, "camera", "Camera bring-up: info, grab, calibrate, a fake GigE Vision camera");
 
   static CameraArgs info_args;
   CLI::App* info = group.add_subcommand("info", "Open a camera and print what it is and what it negotiated");
@@ -187,6 +340,41 @@ void register_camera(CLI::App& app) {
   grab->add_option("--timeout", grab_args.timeout_s, "seconds to wait for each frame")->capture_default_str();
   grab->callback([] {
     const int rc = runGrab(grab_args);
+    if (rc != 0) exitWith(rc);
+  });
+
+  static CalibrateArgs cal;
+  CLI::App* calibrate = group.add_subcommand(
+      "calibrate", "Calibrate a camera from chessboard views (live or a folder of images) and write its calibration");
+  calibrate->add_option("DEVICE", cal.device, "camera address (or give --images)");
+  calibrate->add_option("--images", cal.images, "folder of board images instead of a camera");
+  calibrate->add_option("--board", cal.board, "chessboard:COLSxROWS:SQUARE_M, inner corners and square side")
+      ->capture_default_str();
+  calibrate->add_option("--out", cal.out, "calibration file to write (OpenCV YAML)")->required();
+  calibrate->add_option("--max-rms", cal.options.max_rms_px, "refuse an RMS reprojection error above this, px")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  calibrate->add_option("--min-views", cal.options.min_views, "refuse fewer board views")
+      ->capture_default_str()
+      ->check(CLI::Range(3, 1000));
+  calibrate->add_flag("--fix-k3", cal.options.fix_k3, "keep k3 = 0 (a normal lens, few views)");
+  calibrate->add_option("--views", cal.views, "live camera: views to collect")
+      ->capture_default_str()
+      ->check(CLI::Range(3, 1000));
+  calibrate->add_option("--seconds", cal.seconds, "live camera: give up collecting after this long")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  calibrate->add_option("--width", cal.open.width, "live camera: requested width, pixels")->capture_default_str();
+  calibrate->add_option("--height", cal.open.height, "live camera: requested height, pixels")->capture_default_str();
+  calibrate->add_option("--fps", cal.open.fps, "live camera: requested frame rate")->capture_default_str();
+  calibrate->callback([] {
+    int rc = 1;
+    try {
+      rc = runCalibrate(cal);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "linenav camera calibrate: %s\n", e.what());
+      rc = 1;
+    }
     if (rc != 0) exitWith(rc);
   });
 

@@ -1,5 +1,6 @@
-// Calibration files (OpenCV YAML as the calibration tool writes it, JSON with CameraMatrix /
-// DistortionCoefficients) and undistortion with precomputed maps.
+// Calibration files (OpenCV YAML as the calibration tool writes it, the JSON shapes of
+// calibration scripts, ROS camera_info), refusal of what could hide a distortion, the file
+// `camera calibrate` writes, and undistortion with precomputed maps.
 #include "linenav/drivers/camera/calibration.hpp"
 
 #include <gtest/gtest.h>
@@ -91,6 +92,169 @@ TEST(Calibration, ReadsJsonWithCameraMatrixAndDistortionCoefficients) {
   EXPECT_DOUBLE_EQ(in.distortion[0], 0.19941623511989434);
   EXPECT_DOUBLE_EQ(in.distortion[4], 0.047875485130274044);
   EXPECT_NE(errorOf(path).find("image_width: missing"), std::string::npos) << errorOf(path);
+  const CalibrationFile f = readCalibration(path, cv::Size(640, 480));
+  EXPECT_EQ(f.distortion_key, "DistortionCoefficients");
+  EXPECT_EQ(f.ignored, (std::vector<std::string>{"RMS", "ROI"}));
+  EXPECT_NE(describeDistortion(f).find("k1 0.199416"), std::string::npos) << describeDistortion(f);
+}
+
+// The shape a common OpenCV script writes (json.dump of calibrateCamera's outputs): the
+// distortion nested as one row, the size as "resolution". It used to import as "no
+// distortion".
+TEST(Calibration, ReadsTheJsonOfCalibrationScriptsWithTheDistortionKept) {
+  TempDir dir;
+  const std::string path = dir.write("script.json", R"({
+    "camera_matrix": [[520.5, 0.0, 321.25], [0.0, 519.75, 240.5], [0.0, 0.0, 1.0]],
+    "dist_coeffs": [[-0.28, 0.07, 0.001, -0.0005, 0.01]],
+    "resolution": [640, 480],
+    "rms": 0.21
+  })");
+  const CalibrationFile f = readCalibration(path);
+  EXPECT_EQ(f.intrinsics.width, 640);
+  EXPECT_EQ(f.intrinsics.height, 480);
+  EXPECT_DOUBLE_EQ(f.intrinsics.fx, 520.5);
+  EXPECT_DOUBLE_EQ(f.intrinsics.cy, 240.5);
+  const std::array<double, 5> want{-0.28, 0.07, 0.001, -0.0005, 0.01};
+  EXPECT_EQ(f.intrinsics.distortion, want);
+  EXPECT_EQ(f.distortion_key, "dist_coeffs");
+  EXPECT_EQ(f.size_key, "resolution");
+  EXPECT_EQ(describeDistortion(f), "k1 -0.28 k2 0.07 p1 0.001 p2 -0.0005 k3 0.01 (from dist_coeffs)");
+}
+
+TEST(Calibration, ReadsEveryNamingAndNestingOfTheCommonShapes) {
+  TempDir dir;
+  const std::array<double, 5> want{-0.2, 0.05, 0.0, 0.0, 0.0};
+  const std::vector<std::pair<std::string, std::string>> files = {
+      {"k_d.json", R"({"K": [500, 0, 320, 0, 501, 240, 0, 0, 1], "D": [-0.2, 0.05, 0, 0],
+                      "image_width": 640, "image_height": 480})"},
+      {"mtx_dist.json", R"({"mtx": [[500, 0, 320], [0, 501, 240], [0, 0, 1]],
+                           "dist": [[-0.2], [0.05], [0.0], [0.0], [0.0]], "ImageSize": [640, 480]})"},
+      {"camel.json", R"({"cameraMatrix": [[500, 0, 320], [0, 501, 240], [0, 0, 1]],
+                        "distCoeffs": {"k1": -0.2, "k2": 0.05}, "resolution": {"width": 640, "height": 480}})"},
+      {"flat.json", R"({"fx": 500, "fy": 501, "cx": 320, "cy": 240, "k1": -0.2, "k2": 0.05,
+                       "width": 640, "height": 480})"},
+      // A ROS camera_info file: YAML without the %YAML line, matrices as {rows, cols, data}.
+      {"ros.yaml",
+       "image_width: 640\nimage_height: 480\ncamera_name: narrow\ncamera_matrix:\n  rows: 3\n"
+       "  cols: 3\n  data: [500, 0, 320, 0, 501, 240, 0, 0, 1]\ndistortion_model: plumb_bob\n"
+       "distortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [-0.2, 0.05, 0, 0, 0]\n"
+       "rectification_matrix:\n  rows: 3\n  cols: 3\n  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]\n"
+       "projection_matrix:\n  rows: 3\n  cols: 4\n  data: [500, 0, 320, 0, 0, 501, 240, 0, 0, 0, 1, 0]\n"},
+      // Both names for the same matrix, equal: one camera.
+      {"both.json", R"({"K": [500, 0, 320, 0, 501, 240, 0, 0, 1], "camera_matrix": [[500, 0, 320], [0, 501, 240],
+                       [0, 0, 1]], "D": [-0.2, 0.05, 0, 0, 0], "resolution": [640, 480]})"},
+  };
+  for (const auto& [name, text] : files) {
+    const std::string path = dir.write(name, text);
+    CalibrationFile f;
+    try {
+      f = readCalibration(path);
+    } catch (const CalibrationError& e) {
+      ADD_FAILURE() << name << ": " << e.what();
+      continue;
+    }
+    EXPECT_EQ(f.intrinsics.width, 640) << name;
+    EXPECT_DOUBLE_EQ(f.intrinsics.fy, 501.0) << name;
+    EXPECT_DOUBLE_EQ(f.intrinsics.cx, 320.0) << name;
+    EXPECT_EQ(f.intrinsics.distortion, want) << name;
+    EXPECT_FALSE(f.distortion_key.empty()) << name;
+  }
+
+  // What cv::FileStorage itself writes as JSON (matrices as typed maps).
+  const std::string fs_json = dir.file("fs.json");
+  {
+    cv::FileStorage out(fs_json, cv::FileStorage::WRITE | cv::FileStorage::FORMAT_JSON);
+    out << "image_width" << 640 << "image_height" << 480;
+    out << "camera_matrix" << cv::Mat(cv::Matx33d(500, 0, 320, 0, 501, 240, 0, 0, 1));
+    out << "distortion_coefficients" << cv::Mat(cv::Matx<double, 1, 5>(-0.2, 0.05, 0, 0, 0));
+  }
+  const CalibrationFile f = readCalibration(fs_json);
+  EXPECT_EQ(f.intrinsics.distortion, want);
+  EXPECT_DOUBLE_EQ(f.intrinsics.fy, 501.0);
+}
+
+// A key the reader does not understand may be where a tool put the lens model: the file is
+// refused naming it, never imported without it.
+TEST(Calibration, RefusesAKeyThatCouldHoldADistortionNamingIt) {
+  TempDir dir;
+  const std::string k = R"("camera_matrix": [[500, 0, 320], [0, 501, 240], [0, 0, 1]], "resolution": [640, 480])";
+  struct Case {
+    std::string name;
+    std::string text;
+    std::string expect;
+  };
+  const std::vector<Case> cases = {
+      {"kc.json", "{" + k + R"(, "kc": [-0.2, 0.05, 0, 0, 0]})",
+       "kc: not understood, and it could hold a lens distortion"},
+      {"radial.json", "{" + k + R"(, "radial_distortion": [-0.2, 0.05]})", "radial_distortion: not understood"},
+      {"kalibr.json", R"({"cam0": {"intrinsics": [500, 501, 320, 240], "distortion_coeffs": [-0.2, 0.05, 0, 0]}})",
+       "cam0: not understood"},
+      {"fisheye.json", "{" + k + R"(, "D": [0.1, 0.01, 0.0, 0.0], "distortion_model": "equidistant"})",
+       "distortion_model: = equidistant: only the radial-tangential lens model"},
+      {"named.json", "{" + k + R"(, "lens_type": "wide"})", "lens_type: not understood"},
+      {"inmatrix.json", R"({"camera_matrix": {"rows": 3, "cols": 3, "data": [500, 0, 320, 0, 501, 240, 0, 0, 1],
+                           "distortion": [-0.2]}, "resolution": [640, 480]})",
+       "camera_matrix.distortion: not understood in a matrix"},
+      {"differ.json", "{" + k + R"(, "D": [-0.2, 0.05, 0, 0, 0], "dist_coeffs": [-0.3, 0.05, 0, 0, 0]})",
+       "D: and dist_coeffs both give the distortion and they differ"},
+      {"differ_k.json", "{" + k + R"(, "K": [510, 0, 320, 0, 501, 240, 0, 0, 1]})",
+       "camera_matrix: and K both give the camera matrix and they differ"},
+  };
+  for (const Case& c : cases) {
+    const std::string path = dir.write(c.name, c.text);
+    const std::string e = errorOf(path);
+    EXPECT_NE(e.find(path + ": " + c.expect), std::string::npos) << c.name << ": " << e;
+  }
+  // A plain string key cannot hold a distortion: read past, and listed.
+  const std::string named = dir.write("name.json", "{" + k + R"(, "camera_name": "front", "operator": "jo"})");
+  EXPECT_EQ(readCalibration(named).ignored, (std::vector<std::string>{"camera_name", "operator"}));
+  EXPECT_EQ(describeDistortion(readCalibration(named)), "none (the file names no distortion)");
+}
+
+TEST(Calibration, WrittenCalibrationReadsBackExactly) {
+  TempDir dir;
+  core::Intrinsics in;
+  in.width = 752;
+  in.height = 480;
+  in.fx = 461.123456789;
+  in.fy = 460.987654321;
+  in.cx = 377.5;
+  in.cy = 241.25;
+  in.distortion = {-0.2834, 0.0739, 0.00019, 1.76e-05, -0.0123};
+  CalibrationReport report;
+  report.rms_px = 0.187;
+  report.views = 23;
+  report.board = "chessboard:9x6:0.025";
+  report.source = "v4l2:/dev/video0";
+  const std::string path = dir.file("calib.yaml");
+  writeCalibration(path, in, report);
+  const CalibrationFile back = readCalibration(path);
+  EXPECT_EQ(back.intrinsics.width, 752);
+  EXPECT_EQ(back.intrinsics.height, 480);
+  EXPECT_DOUBLE_EQ(back.intrinsics.fx, in.fx);
+  EXPECT_DOUBLE_EQ(back.intrinsics.fy, in.fy);
+  EXPECT_DOUBLE_EQ(back.intrinsics.cx, in.cx);
+  EXPECT_DOUBLE_EQ(back.intrinsics.cy, in.cy);
+  EXPECT_EQ(back.intrinsics.distortion, in.distortion);
+  EXPECT_EQ(back.distortion_key, "distortion_coefficients");
+  EXPECT_FALSE(fs::exists(path + ".tmp"));
+}
+
+TEST(Calibration, BoardSpecsAreParsedOrRefusedWithTheExpectedForm) {
+  const BoardSpec b = parseBoard("chessboard:9x6:0.025");
+  EXPECT_EQ(b.cols, 9);
+  EXPECT_EQ(b.rows, 6);
+  EXPECT_DOUBLE_EQ(b.square_m, 0.025);
+  EXPECT_EQ(b.text(), "chessboard:9x6:0.025");
+  for (const char* bad : {"9x6", "chessboard:9x6", "chessboard:9y6:0.02", "chessboard:9x6:2", "circles:9x6:0.02",
+                          "chessboard:2x6:0.02", "chessboard:9x6:0.02mm"}) {
+    try {
+      (void)parseBoard(bad);
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const CalibrationError& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string("--board ") + bad), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(Calibration, ReadsHandWrittenPlainYaml) {

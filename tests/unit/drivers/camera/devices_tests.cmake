@@ -1,7 +1,7 @@
 # Real-device camera drivers: calibration, URI parsing, V4L2, Aravis against the in-process
 # fake GigE Vision camera.
 linenav_add_gtest(NAME camera_devices_tests LABELS "drivers;camera"
-  SOURCES calibration_test.cpp v4l2_camera_test.cpp
+  SOURCES calibration_test.cpp board_calibration_test.cpp v4l2_camera_test.cpp
   DEPS linenav::camera)
 
 # The fake GigE Vision camera listens on 127.0.0.1:3956, which only one process can hold,
