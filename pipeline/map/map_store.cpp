@@ -6,12 +6,12 @@
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
-#include <opencv2/imgcodecs.hpp>
-
 #include <cerrno>
 #include <cinttypes>
 #include <cstring>
 #include <fstream>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
 #include <random>
 #include <sstream>
 
@@ -24,12 +24,7 @@ namespace linenav::map {
 namespace fs = std::filesystem;
 
 std::uint64_t fnv1a64(std::span<const std::uint8_t> bytes) noexcept {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (std::uint8_t b : bytes) {
-    h ^= b;
-    h *= 0x100000001b3ULL;
-  }
-  return h;
+  return core::fnv1a64(bytes);
 }
 
 namespace {
@@ -40,11 +35,7 @@ constexpr std::size_t kHeaderBytes = 8 + 4 * 4 + 4 * 2;
 
 std::string errnoText() { return std::strerror(errno); }
 
-std::string hex64(std::uint64_t v) {
-  char buf[19];
-  std::snprintf(buf, sizeof buf, "0x%016" PRIx64, v);
-  return buf;
-}
+using core::hex64;
 
 void putU32(std::vector<std::uint8_t>& out, std::uint32_t v) {
   for (int i = 0; i < 4; ++i) out.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
@@ -138,51 +129,7 @@ features::Features decodeLines(const std::vector<std::uint8_t>& bytes, const cor
   return f;
 }
 
-// Writes a whole file and fsyncs it.
-void writeFileSynced(const fs::path& path, std::span<const std::uint8_t> bytes) {
-  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw MapError(path.string() + ": cannot create: " + errnoText());
-  std::size_t done = 0;
-  while (done < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const std::string why = errnoText();
-      ::close(fd);
-      throw MapError(path.string() + ": write failed: " + why);
-    }
-    done += static_cast<std::size_t>(n);
-  }
-  if (::fsync(fd) != 0) {
-    const std::string why = errnoText();
-    ::close(fd);
-    throw MapError(path.string() + ": fsync failed: " + why);
-  }
-  if (::close(fd) != 0) throw MapError(path.string() + ": close failed: " + errnoText());
-}
-
 void fsyncDir(const fs::path& dir) { core::syncPathOrThrow<MapError>(dir, true); }
-
-std::vector<std::uint8_t> readFile(const fs::path& path, const std::string& field) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw MapError(path.string() + ": cannot open (named by map.yaml " + field + ")");
-  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw MapError(path.string() + ": read error");
-  return bytes;
-}
-
-void verify(const fs::path& path, const std::vector<std::uint8_t>& bytes, std::uint64_t size, const std::string& sum,
-            const std::string& field) {
-  if (bytes.size() != size) {
-    throw MapError(path.string() + ": " + std::to_string(bytes.size()) + " bytes but map.yaml " + field + ".bytes says " +
-                   std::to_string(size) + (bytes.size() < size ? " (truncated)" : " (extra data)"));
-  }
-  const std::string actual = hex64(fnv1a64(bytes));
-  if (actual != sum) {
-    throw MapError(path.string() + ": checksum mismatch: FNV-1a 64 of the file is " + actual + " but map.yaml " + field +
-                   ".fnv1a64 says " + sum + " (the file is corrupted)");
-  }
-}
 
 std::string keyName(int id) {
   char buf[16];
@@ -195,8 +142,47 @@ void emitPose(YAML::Emitter& y, const core::Pose2& p) {
     << YAML::Key << "y" << YAML::Value << p.y << YAML::Key << "theta" << YAML::Value << p.theta << YAML::EndMap;
 }
 
-std::string renderYaml(const Map& map, const std::vector<std::pair<std::size_t, std::uint64_t>>& lines,
-                       const std::vector<std::pair<std::size_t, std::uint64_t>>& images) {
+// The files beside map.yaml, as its manifest lists them: written (fsynced) by add(), each
+// with its size and checksum, so map.yaml's fields name a blob by its file name only.
+class BlobWriter {
+ public:
+  explicit BlobWriter(fs::path dir) : dir_(std::move(dir)) {}
+
+  // Writes DIR/name and returns name, the reference map.yaml stores.
+  std::string add(const std::string& name, std::span<const std::uint8_t> bytes) {
+    if (const std::string why = core::writeWholeFile(dir_ / name, bytes, core::WriteSync::fsync); !why.empty()) {
+      throw MapError((dir_ / name).string() + ": " + why);
+    }
+    blobs_.push_back({name, bytes.size(), core::fnv1a64(bytes)});
+    return name;
+  }
+
+  void emit(YAML::Emitter& y) const {
+    y << YAML::Key << "blobs" << YAML::Value << YAML::BeginSeq;
+    for (const Blob& b : blobs_) {
+      y << YAML::Flow << YAML::BeginMap << YAML::Key << "file" << YAML::Value << b.file << YAML::Key << "bytes"
+        << YAML::Value << b.bytes << YAML::Key << "fnv1a64" << YAML::Value << hex64(b.fnv1a64) << YAML::EndMap;
+    }
+    y << YAML::EndSeq;
+  }
+
+ private:
+  struct Blob {
+    std::string file;
+    std::size_t bytes;
+    std::uint64_t fnv1a64;
+  };
+  fs::path dir_;
+  std::vector<Blob> blobs_;
+};
+
+// Blob references of one key image in map.yaml (empty image: none stored).
+struct KeyBlobs {
+  std::string lines;
+  std::string image;
+};
+
+std::string renderYaml(const Map& map, const std::vector<KeyBlobs>& files, const BlobWriter& blobs) {
   const core::Intrinsics& K = map.intrinsics();
   const MapParams& p = map.params();
   YAML::Emitter y;
@@ -206,6 +192,11 @@ std::string renderYaml(const Map& map, const std::vector<std::pair<std::size_t, 
   y << YAML::BeginMap;
   y << YAML::Key << "format" << YAML::Value << "linenav-map";
   y << YAML::Key << "version" << YAML::Value << kMapFormatVersion;
+  y << YAML::Key << "manifest" << YAML::Value << YAML::BeginMap;
+  y << YAML::Key << "key_images" << YAML::Value << map.size();
+  y << YAML::Key << "edges" << YAML::Value << map.edges().size();
+  blobs.emit(y);
+  y << YAML::EndMap;
   y << YAML::Key << "intrinsics" << YAML::Value << YAML::BeginMap;
   y << YAML::Key << "width" << YAML::Value << K.width << YAML::Key << "height" << YAML::Value << K.height;
   y << YAML::Key << "fx" << YAML::Value << K.fx << YAML::Key << "fy" << YAML::Value << K.fy;
@@ -231,16 +222,8 @@ std::string renderYaml(const Map& map, const std::vector<std::pair<std::size_t, 
     y << YAML::Key << "time_s" << YAML::Value << k.time_s;
     if (k.pose) emitPose(y, *k.pose);
     y << YAML::Key << "segments" << YAML::Value << k.features.size();
-    y << YAML::Key << "lines" << YAML::Value << YAML::Flow << YAML::BeginMap;
-    y << YAML::Key << "file" << YAML::Value << ("keys/" + keyName(k.id) + ".lines");
-    y << YAML::Key << "bytes" << YAML::Value << lines[i].first;
-    y << YAML::Key << "fnv1a64" << YAML::Value << hex64(lines[i].second) << YAML::EndMap;
-    if (images[i].first > 0) {
-      y << YAML::Key << "image" << YAML::Value << YAML::Flow << YAML::BeginMap;
-      y << YAML::Key << "file" << YAML::Value << ("keys/" + keyName(k.id) + ".png");
-      y << YAML::Key << "bytes" << YAML::Value << images[i].first;
-      y << YAML::Key << "fnv1a64" << YAML::Value << hex64(images[i].second) << YAML::EndMap;
-    }
+    y << YAML::Key << "lines" << YAML::Value << files[i].lines;
+    if (!files[i].image.empty()) y << YAML::Key << "image" << YAML::Value << files[i].image;
     y << YAML::EndMap;
   }
   y << YAML::EndSeq;
@@ -251,7 +234,7 @@ std::string renderYaml(const Map& map, const std::vector<std::pair<std::size_t, 
   }
   y << YAML::EndSeq;
   y << YAML::EndMap;
-  return std::string(y.c_str()) + "\n";
+  return core::sealYaml(std::string(y.c_str()) + "\n");
 }
 
 // Removes a directory tree, ignoring errors (used for leftovers only).
@@ -260,27 +243,104 @@ void removeQuietly(const fs::path& p) {
   fs::remove_all(p, ec);
 }
 
-// A file next to map.yaml with its size and checksum, as map.yaml refers to it.
-struct BlobRef {
-  std::string file;
-  std::uint64_t bytes = 0;
-  std::string fnv1a64;
+// The blobs map.yaml's manifest lists; each is checked (relative name inside the map, regular
+// file reached without links, recorded size) before a byte of it is read, then its checksum.
+// finish() refuses a listed blob that no field referred to.
+class BlobReader {
+ public:
+  BlobReader(fs::path dir, std::string yaml, std::vector<core::YamlReader> items)
+      : dir_(std::move(dir)), yaml_(std::move(yaml)) {
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      core::YamlReader& r = items[i];
+      Entry e;
+      e.field = "manifest.blobs[" + std::to_string(i) + "]";
+      r.require("file", e.file, core::nonEmpty());
+      if (const std::string why = core::checkRelativeName(e.file); !why.empty()) r.fail("file", e.file + ": " + why);
+      r.require("bytes", e.bytes);
+      r.require("fnv1a64", e.fnv1a64, core::nonEmpty());
+      r.finish();
+      if (!index_.emplace(e.file, entries_.size()).second) r.fail("file", e.file + ": listed twice");
+      entries_.push_back(std::move(e));
+    }
+  }
+
+  std::vector<std::uint8_t> read(const std::string& file, const std::string& field) {
+    Entry& e = find(file, field);
+    core::CheckedFile f = core::readRegularFile(dir_, e.file, e.bytes);
+    if (!f.error.empty()) throw MapError(f.error + " (" + where(e, field) + ")");
+    const std::string actual = hex64(core::fnv1a64(f.bytes));
+    if (actual != e.fnv1a64) {
+      throw MapError((dir_ / e.file).string() + ": checksum mismatch: its FNV-1a 64 is " + actual + " but " + yaml_ +
+                     " " + e.field + ".fnv1a64 (" + field + ") says " + e.fnv1a64 + ": the file is corrupted");
+    }
+    return std::move(f.bytes);
+  }
+
+  // The checks that need no reading: name, type, size.
+  void check(const std::string& file, const std::string& field) {
+    Entry& e = find(file, field);
+    const core::CheckedFile f = core::readRegularFile(dir_, e.file, e.bytes, /*read=*/false);
+    if (!f.error.empty()) throw MapError(f.error + " (" + where(e, field) + ")");
+  }
+
+  void finish() const {
+    for (const Entry& e : entries_) {
+      if (!e.used)
+        throw MapError(yaml_ + ": " + e.field + " = " + e.file + ": listed, but no field of the map refers to it");
+    }
+  }
+
+ private:
+  struct Entry {
+    std::string file;
+    std::uint64_t bytes = 0;
+    std::string fnv1a64;
+    std::string field;
+    bool used = false;
+  };
+
+  Entry& find(const std::string& file, const std::string& field) {
+    const auto it = index_.find(file);
+    if (it == index_.end()) {
+      throw MapError(yaml_ + ": " + field + " = " + file + ": not listed in manifest.blobs (every file of the map is)");
+    }
+    Entry& e = entries_[it->second];
+    if (e.used) throw MapError(yaml_ + ": " + field + " = " + file + ": already used by another field");
+    e.used = true;
+    return e;
+  }
+
+  std::string where(const Entry& e, const std::string& field) const {
+    return "map.yaml " + e.field + ", named by " + field;
+  }
+
+  fs::path dir_;
+  std::string yaml_;
+  std::vector<Entry> entries_;
+  std::map<std::string, std::size_t> index_;
 };
 
-BlobRef readBlobRef(core::YamlReader& parent, const std::string& key) {
-  BlobRef b;
-  core::YamlReader r = parent.section(key);
-  r.require("file", b.file, core::nonEmpty());
-  r.require("bytes", b.bytes);
-  r.require("fnv1a64", b.fnv1a64, core::nonEmpty());
-  r.finish();
-  return b;
-}
-
-std::vector<std::uint8_t> readVerified(const fs::path& path, const BlobRef& ref, const std::string& field) {
-  std::vector<std::uint8_t> data = readFile(path, field + ".file");
-  verify(path, data, ref.bytes, ref.fnv1a64, field);
-  return data;
+// The seal of map.yaml failed: a map of an older format gets told how to rebuild it.
+[[noreturn]] void refuseUnsealed(const std::string& yaml_path, const std::string& text, const core::SealCheck& seal) {
+  const std::string rebuild = "rebuild it from its recording: linenav map build RECORDING MAP";
+  if (!core::hasSealLine(text)) {
+    int version = 0;
+    std::string source;
+    try {
+      const YAML::Node root = YAML::Load(text);
+      version = root["version"].as<int>(0);
+      source = root["parameters"]["source"].as<std::string>("");
+    } catch (const YAML::Exception&) {
+      version = 0;
+    }
+    if (version >= 1 && version < kMapFormatVersion) {
+      throw MapError(yaml_path + ": version: map format version " + std::to_string(version) +
+                     " has no checksum or manifest, so damage to it cannot be detected; this build reads version " +
+                     std::to_string(kMapFormatVersion) + ": " + rebuild +
+                     (source.empty() ? std::string() : " (it was built from " + source + ")"));
+    }
+  }
+  throw MapError(yaml_path + ": " + seal.field + ": " + seal.what + "; " + rebuild);
 }
 
 }  // namespace
@@ -304,24 +364,27 @@ void saveMap(const Map& map, const fs::path& dir_in, const SaveOptions& options)
                                  std::to_string(rd()));
   try {
     fs::create_directory(tmp);
+    // Leftovers of killed saves of this map; stamped by the file system's clock, like them.
+    (void)core::removeStaleTemporaries(parent, "." + target.filename().string() + ".tmp-", fs::last_write_time(tmp));
     fs::create_directory(tmp / "keys");
-    std::vector<std::pair<std::size_t, std::uint64_t>> lines(map.size());
-    std::vector<std::pair<std::size_t, std::uint64_t>> images(map.size(), {0, 0});
+    BlobWriter blobs(tmp);
+    std::vector<KeyBlobs> files(map.size());
     std::vector<std::uint8_t> png;
     for (std::size_t i = 0; i < map.size(); ++i) {
       const KeyImage& k = map.keyImages()[i];
-      const std::vector<std::uint8_t> bytes = encodeLines(k.features);
-      writeFileSynced(tmp / "keys" / (keyName(k.id) + ".lines"), bytes);
-      lines[i] = {bytes.size(), fnv1a64(bytes)};
+      files[i].lines = blobs.add("keys/" + keyName(k.id) + ".lines", encodeLines(k.features));
       if (options.images && !k.image.empty()) {
         if (!cv::imencode(".png", k.image, png)) throw MapError("key image " + std::to_string(k.id) + ": PNG encoding failed");
-        writeFileSynced(tmp / "keys" / (keyName(k.id) + ".png"), png);
-        images[i] = {png.size(), fnv1a64(png)};
+        files[i].image = blobs.add("keys/" + keyName(k.id) + ".png", png);
       }
     }
-    const std::string yaml = renderYaml(map, lines, images);
-    writeFileSynced(tmp / "map.yaml",
-                    std::span(reinterpret_cast<const std::uint8_t*>(yaml.data()), yaml.size()));
+    const std::string yaml = renderYaml(map, files, blobs);
+    if (const std::string why = core::writeWholeFile(
+            tmp / "map.yaml", std::span(reinterpret_cast<const std::uint8_t*>(yaml.data()), yaml.size()),
+            core::WriteSync::fsync);
+        !why.empty()) {
+      throw MapError((tmp / "map.yaml").string() + ": " + why);
+    }
     fsyncDir(tmp / "keys");
     fsyncDir(tmp);
 
@@ -348,11 +411,19 @@ void saveMap(const Map& map, const fs::path& dir_in, const SaveOptions& options)
 }
 
 Map loadMap(const fs::path& dir, const LoadOptions& options) {
-  const fs::path yaml_path = dir / "map.yaml";
+  const fs::path yaml_file = dir / "map.yaml";
+  const std::string yaml_path = yaml_file.string();
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw MapError(dir.string() + ": no such map directory");
-  if (!fs::exists(yaml_path, ec)) throw MapError(yaml_path.string() + ": missing (not a linenav map directory)");
-  core::YamlReader root = core::YamlReader::fromFile(yaml_path.string());
+  if (!fs::exists(fs::symlink_status(yaml_file, ec)))
+    throw MapError(yaml_path + ": missing (not a linenav map directory)");
+  core::CheckedFile file = core::readSmallFile(yaml_file, 256ULL << 20);
+  if (!file.error.empty()) throw MapError(file.error);
+  const std::string text(file.bytes.begin(), file.bytes.end());
+  const core::SealCheck seal = core::checkSeal(text);
+  if (!seal.ok) refuseUnsealed(yaml_path, text, seal);
+  // The seal is verified: what is parsed is exactly what saveMap wrote, without the seal.
+  core::YamlReader root = core::YamlReader::fromString(text.substr(0, seal.body_bytes), yaml_path);
 
   std::string format;
   root.require("format", format);
@@ -363,6 +434,14 @@ Map loadMap(const fs::path& dir, const LoadOptions& options) {
     root.fail("version", "unknown map format version " + std::to_string(version) + ": this build reads version " +
                              std::to_string(kMapFormatVersion));
   }
+
+  std::size_t manifest_keys = 0;
+  std::size_t manifest_edges = 0;
+  core::YamlReader manifest = root.section("manifest");
+  manifest.require("key_images", manifest_keys);
+  manifest.require("edges", manifest_edges);
+  BlobReader blobs(dir, yaml_path, manifest.sequence("blobs", false));
+  manifest.finish();
 
   core::Intrinsics K;
   {
@@ -379,7 +458,7 @@ Map loadMap(const fs::path& dir, const LoadOptions& options) {
     d.finish();
     r.finish();
   }
-  if (options.camera) checkIntrinsics(K, *options.camera, yaml_path.string());
+  if (options.camera) checkIntrinsics(K, *options.camera, yaml_path);
 
   MapParams p;
   {
@@ -398,6 +477,10 @@ Map loadMap(const fs::path& dir, const LoadOptions& options) {
 
   Map map(K, p);
   std::vector<core::YamlReader> keys = root.sequence("key_images");
+  if (keys.size() != manifest_keys) {
+    throw MapError(yaml_path + ": manifest.key_images = " + std::to_string(manifest_keys) + " but key_images lists " +
+                   std::to_string(keys.size()));
+  }
   for (std::size_t i = 0; i < keys.size(); ++i) {
     core::YamlReader& r = keys[i];
     KeyImage k;
@@ -417,23 +500,25 @@ Map loadMap(const fs::path& dir, const LoadOptions& options) {
     }
     int segments = 0;
     r.require("segments", segments, core::atLeast(0));
-    const std::string lines_field = "key_images[" + std::to_string(i) + "].lines";
-    const BlobRef lines = readBlobRef(r, "lines");
-    const fs::path lines_path = dir / lines.file;
-    const std::vector<std::uint8_t> data = readVerified(lines_path, lines, lines_field);
-    k.features = decodeLines(data, K, static_cast<std::size_t>(segments), lines_path.string());
+    const std::string field = "key_images[" + std::to_string(i) + "]";
+    std::string lines_file;
+    r.require("lines", lines_file, core::nonEmpty());
+    const std::vector<std::uint8_t> data = blobs.read(lines_file, field + ".lines");
+    const std::string lines_path = (dir / lines_file).string();
+    k.features = decodeLines(data, K, static_cast<std::size_t>(segments), lines_path);
     if (k.features.kind != p.descriptor) {
-      throw MapError(lines_path.string() + ": descriptor kind differs from map.yaml parameters.descriptor = " +
+      throw MapError(lines_path + ": descriptor kind differs from map.yaml parameters.descriptor = " +
                      std::string(toString(p.descriptor)));
     }
-    if (r.has("image")) {
-      const BlobRef image = readBlobRef(r, "image");
+    std::string image_file;
+    r.get("image", image_file, core::nonEmpty());
+    if (!image_file.empty()) {
       if (options.images) {
-        const std::string image_field = "key_images[" + std::to_string(i) + "].image";
-        const fs::path image_path = dir / image.file;
-        const std::vector<std::uint8_t> png = readVerified(image_path, image, image_field);
+        const std::vector<std::uint8_t> png = blobs.read(image_file, field + ".image");
         k.image = cv::imdecode(png, cv::IMREAD_GRAYSCALE);
-        if (k.image.empty()) throw MapError(image_path.string() + ": not a decodable PNG");
+        if (k.image.empty()) throw MapError((dir / image_file).string() + ": not a decodable PNG");
+      } else {
+        blobs.check(image_file, field + ".image");
       }
     }
     r.finish();
@@ -441,6 +526,10 @@ Map loadMap(const fs::path& dir, const LoadOptions& options) {
   }
 
   std::vector<core::YamlReader> edges = root.sequence("edges", false);
+  if (edges.size() != manifest_edges) {
+    throw MapError(yaml_path + ": manifest.edges = " + std::to_string(manifest_edges) + " but edges lists " +
+                   std::to_string(edges.size()));
+  }
   for (std::size_t i = 0; i < edges.size(); ++i) {
     Edge e;
     edges[i].require("from", e.from);
@@ -452,6 +541,7 @@ Map loadMap(const fs::path& dir, const LoadOptions& options) {
       edges[i].fail("from", err.what());
     }
   }
+  blobs.finish();
   root.finish();
   return map;
 }

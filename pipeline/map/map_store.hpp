@@ -1,6 +1,7 @@
 // The map on disk (DESIGN.md, "Data on disk"):
 //
-//   MAP/map.yaml               format, version, intrinsics, parameters, key images, edges
+//   MAP/map.yaml               format, version, manifest, intrinsics, parameters, key
+//                              images, edges, then the seal (core/durable_file.hpp)
 //   MAP/keys/NNNNNN.lines      per key image: its segments' endpoints and descriptors
 //   MAP/keys/NNNNNN.png        per key image: the image (optional)
 //
@@ -11,13 +12,27 @@
 // on load from the endpoints and the map's intrinsics by features::makeSegment, the same
 // function the extractor uses, so a loaded map matches the one that was saved.
 //
-// map.yaml records each file's size and FNV-1a 64 checksum; load refuses a file whose size
-// or checksum differs, naming the file and the map.yaml field.
+// Nothing is misread (format version 2):
+// - map.yaml is sealed: its last lines hold the FNV-1a 64 of each top-level section and of
+//   the whole file above them. One changed byte, a truncation (at an entry boundary or not)
+//   or appended data is refused, naming the section that changed. The seal is generic:
+//   fields added to map.yaml are covered without a change here.
+// - manifest: {key_images: N, edges: E, blobs: [{file, bytes, fnv1a64}, ...]} lists every
+//   file of the map once; key images name their files (lines:, image:) by those names. Load
+//   refuses counts that differ from what map.yaml lists, a name that is not listed, a listed
+//   file nothing refers to, and a blob whose name is absolute or leaves the directory, that
+//   is not a regular file reached without symbolic links (lstat: no /dev/zero, no FIFO) or
+//   whose size differs from the recorded one, before reading it; then its checksum.
+// - Maps of format version 1 (no seal, no manifest) are refused with the command that
+//   rebuilds them from their recording: a map is derived data, rebuilt in a minute, and a
+//   version-1 file cannot be told from a damaged one.
 //
-// Save is atomic: everything is written into a temporary directory next to the target,
-// each file and the directories are fsynced, then the directory is renamed into place (an
-// existing map is swapped out with renameat2(RENAME_EXCHANGE) and removed afterwards), so a
-// crash leaves either the old map or the new one, never a mixture.
+// Save is atomic: everything is written into a temporary directory next to the target
+// (.NAME.tmp-PID-RANDOM), each file and the directories are fsynced, then the directory is
+// renamed into place (an existing map is swapped out with renameat2(RENAME_EXCHANGE) and
+// removed afterwards), so a crash leaves either the old map or the new one, never a mixture.
+// Temporary directories a killed save left behind are removed by the next save of the same
+// map when they are older than it and their process is gone.
 #pragma once
 
 #include <cstdint>
@@ -29,7 +44,7 @@
 
 namespace linenav::map {
 
-inline constexpr int kMapFormatVersion = 1;
+inline constexpr int kMapFormatVersion = 2;
 
 struct SaveOptions {
   bool images = true;  // write the key images that have one

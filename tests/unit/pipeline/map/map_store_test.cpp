@@ -1,17 +1,21 @@
 // The map store: a saved map loads back identical, and load refuses damaged or foreign maps
 // with an error that names the file and the field.
-#include <gtest/gtest.h>
+#include "linenav/pipeline/map/map_store.hpp"
 
-#include <opencv2/imgproc.hpp>
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgproc.hpp>
 #include <random>
 #include <string>
 
+#include "linenav/core/durable_file.hpp"
 #include "linenav/core/yaml_reader.hpp"
 #include "linenav/pipeline/features/line_geometry.hpp"
-#include "linenav/pipeline/map/map_store.hpp"
 #include "linenav/pipeline/map/navigator.hpp"
 
 namespace linenav::map {
@@ -84,6 +88,20 @@ class MapStoreTest : public ::testing::Test {
     return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
   }
   void writeYaml(const std::string& text) const { std::ofstream(map_dir_ / "map.yaml") << text; }
+  // map.yaml without its seal (the sections and checksum lines).
+  std::string unsealed() const {
+    const std::string y = yaml();
+    const auto at = y.rfind("\nsections: {");
+    return y.substr(0, at + 1);
+  }
+  // A deliberate edit, sealed again: what a crafted or hand-repaired file looks like, so
+  // the checks behind the seal are what refuses it.
+  void writeResealed(const std::string& text) const { writeYaml(core::sealYaml(text)); }
+  static void replaceOnce(std::string& text, const std::string& from, const std::string& to) {
+    const auto at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from << " not in\n" << text;
+    text.replace(at, from.size(), to);
+  }
 
   // The message of the MapError or ConfigError that loading throws ("" if none).
   std::string loadError(const LoadOptions& o = {}) const {
@@ -181,7 +199,7 @@ TEST_F(MapStoreTest, LoadRefusesAFlippedByteWithAChecksumError) {
   const std::string e = loadError();
   EXPECT_NE(e.find("000002.lines"), std::string::npos) << e;
   EXPECT_NE(e.find("checksum mismatch"), std::string::npos) << e;
-  EXPECT_NE(e.find("key_images[2].lines.fnv1a64"), std::string::npos) << e;
+  EXPECT_NE(e.find("manifest.blobs[2].fnv1a64 (key_images[2].lines)"), std::string::npos) << e;
 }
 
 TEST_F(MapStoreTest, LoadRefusesACorruptedKeyImagePng) {
@@ -202,11 +220,9 @@ TEST_F(MapStoreTest, LoadRefusesACorruptedKeyImagePng) {
 
 TEST_F(MapStoreTest, LoadRefusesAnUnknownFormatVersion) {
   saveMap(testMap(2, false), map_dir_);
-  std::string y = yaml();
-  const auto at = y.find("version: 1");
-  ASSERT_NE(at, std::string::npos);
-  y.replace(at, 10, "version: 7");
-  writeYaml(y);
+  std::string y = unsealed();
+  replaceOnce(y, "version: 2", "version: 7");
+  writeResealed(y);
   const std::string e = loadError();
   EXPECT_NE(e.find("map.yaml"), std::string::npos) << e;
   EXPECT_NE(e.find("version"), std::string::npos) << e;
@@ -217,24 +233,17 @@ TEST_F(MapStoreTest, LoadRefusesAnUnknownFormatVersion) {
 // described unsmoothed, and a repeat must describe its frames the same way.
 TEST_F(MapStoreTest, AMapWithoutDescribeSmoothingLoadsAsUnsmoothed) {
   saveMap(testMap(2, false), map_dir_);
-  std::string y = yaml();
-  const auto at = y.find("describe_smoothing_px: 2.5\n");
-  ASSERT_NE(at, std::string::npos) << y;
-  y.erase(at, std::string("describe_smoothing_px: 2.5\n").size());
-  // The key sits indented under parameters; drop the indentation the erase left behind.
-  const auto line = y.rfind('\n', at);
-  y.erase(line + 1, at - line - 1);
-  writeYaml(y);
+  std::string y = unsealed();
+  replaceOnce(y, "  describe_smoothing_px: 2.5\n", "");
+  writeResealed(y);
   EXPECT_DOUBLE_EQ(loadMap(map_dir_).params().describe_smoothing_px, 0.0);
 }
 
 TEST_F(MapStoreTest, LoadRefusesAnOutOfRangeDescribeSmoothingNamingTheKey) {
   saveMap(testMap(2, false), map_dir_);
-  std::string y = yaml();
-  const auto at = y.find("describe_smoothing_px: 2.5");
-  ASSERT_NE(at, std::string::npos);
-  y.replace(at, 26, "describe_smoothing_px: -1");
-  writeYaml(y);
+  std::string y = unsealed();
+  replaceOnce(y, "describe_smoothing_px: 2.5", "describe_smoothing_px: -1");
+  writeResealed(y);
   const std::string e = loadError();
   EXPECT_NE(e.find("map.yaml"), std::string::npos) << e;
   EXPECT_NE(e.find("parameters.describe_smoothing_px"), std::string::npos) << e;
@@ -255,11 +264,9 @@ TEST_F(MapStoreTest, LoadRefusesAMapBuiltForOtherIntrinsics) {
 
 TEST_F(MapStoreTest, LoadRefusesASegmentCountThatDisagreesWithTheFile) {
   saveMap(testMap(2, false), map_dir_);
-  std::string y = yaml();
-  const auto at = y.find("segments: 40");
-  ASSERT_NE(at, std::string::npos);
-  y.replace(at, 12, "segments: 41");
-  writeYaml(y);
+  std::string y = unsealed();
+  replaceOnce(y, "segments: 40", "segments: 41");
+  writeResealed(y);
   const std::string e = loadError();
   EXPECT_NE(e.find("000000.lines"), std::string::npos) << e;
   EXPECT_NE(e.find("map.yaml says 41"), std::string::npos) << e;
@@ -267,11 +274,9 @@ TEST_F(MapStoreTest, LoadRefusesASegmentCountThatDisagreesWithTheFile) {
 
 TEST_F(MapStoreTest, LoadRefusesAnEdgeToAMissingKeyImage) {
   saveMap(testMap(2, false), map_dir_);
-  std::string y = yaml();
-  const auto at = y.find("{from: 0, to: 1}");
-  ASSERT_NE(at, std::string::npos) << y;
-  y.replace(at, 16, "{from: 0, to: 5}");
-  writeYaml(y);
+  std::string y = unsealed();
+  replaceOnce(y, "{from: 0, to: 1}", "{from: 0, to: 5}");
+  writeResealed(y);
   const std::string e = loadError();
   EXPECT_NE(e.find("edges[0]"), std::string::npos) << e;
   EXPECT_NE(e.find("out of range"), std::string::npos) << e;
@@ -299,6 +304,167 @@ TEST_F(MapStoreTest, NavigatorCommandsNothingUntilInitialLocalizationSucceeds) {
     EXPECT_EQ(s.diag.state, NavState::initializing);
     EXPECT_EQ(s.diag.lines, 0);
   }
+}
+
+// The example: fx changed from 500 to 9500 loaded without complaint.
+TEST_F(MapStoreTest, LoadRefusesAMapYamlWithOneByteChangedNamingTheSection) {
+  saveMap(testMap(3, false), map_dir_);
+  const std::string original = yaml();
+  std::string y = original;
+  replaceOnce(y, "fx: 500", "fx: 9500");
+  writeYaml(y);
+  std::string e = loadError();
+  EXPECT_NE(e.find("map.yaml: intrinsics: changed after the file was written"), std::string::npos) << e;
+  y = original;
+  replaceOnce(y, "x: 0.59999999999999998", "x: 0.69999999999999998");  // key image 2's pose
+  writeYaml(y);
+  e = loadError();
+  EXPECT_NE(e.find("map.yaml: key_images: changed after the file was written"), std::string::npos) << e;
+  // One flipped bit anywhere, the seal's own lines included: every position refused. The
+  // sweep runs on the seal check the loader applies first (in memory: a few of these go
+  // through the disk above and below).
+  for (std::size_t at = 0; at < original.size(); ++at) {
+    std::string flipped = original;
+    flipped[at] = static_cast<char>(flipped[at] ^ 0x04);
+    const core::SealCheck c = core::checkSeal(flipped);
+    EXPECT_FALSE(c.ok) << "byte " << at << " ('" << original[at] << "') flipped and the seal still holds";
+    EXPECT_FALSE(c.field.empty() || c.what.empty()) << "byte " << at;
+  }
+  for (const std::size_t at : {std::size_t{0}, original.size() / 3, original.size() - 2}) {
+    std::string flipped = original;
+    flipped[at] = static_cast<char>(flipped[at] ^ 0x04);
+    writeYaml(flipped);
+    EXPECT_NE(loadError().find("map.yaml: "), std::string::npos) << "byte " << at;
+  }
+  writeYaml(original);
+  EXPECT_EQ(loadError(), "");
+}
+
+// The example: cut at an entry boundary, map.yaml loaded as 3 key images, 0 edges.
+TEST_F(MapStoreTest, LoadRefusesATruncatedMapYaml) {
+  saveMap(testMap(4, false), map_dir_);
+  const std::string original = yaml();
+  const auto edges = original.find("\nedges:");
+  ASSERT_NE(edges, std::string::npos);
+  for (const std::size_t cut : {edges + 1, original.find("  - id: 3"), original.size() - 1, original.size() / 2}) {
+    writeYaml(original.substr(0, cut));
+    const std::string e = loadError();
+    EXPECT_NE(e.find("map.yaml: checksum: missing"), std::string::npos) << "cut at " << cut << ": " << e;
+    EXPECT_NE(e.find("truncated"), std::string::npos) << e;
+  }
+  writeYaml(original + "edges: []\n");
+  const std::string e = loadError();
+  EXPECT_NE(e.find("checksum: the checksum line is not the file's last line"), std::string::npos) << e;
+}
+
+TEST_F(MapStoreTest, LoadRefusesManifestCountsThatDifferFromTheEntries) {
+  saveMap(testMap(3, false), map_dir_);
+  const std::string original = unsealed();
+  std::string y = original;
+  replaceOnce(y, "  key_images: 3\n", "  key_images: 4\n");
+  writeResealed(y);
+  std::string e = loadError();
+  EXPECT_NE(e.find("map.yaml: manifest.key_images = 4 but key_images lists 3"), std::string::npos) << e;
+  y = original;
+  replaceOnce(y, "  edges: 2\n", "  edges: 1\n");
+  writeResealed(y);
+  e = loadError();
+  EXPECT_NE(e.find("map.yaml: manifest.edges = 1 but edges lists 2"), std::string::npos) << e;
+  // A key image naming a file the manifest does not list.
+  y = original;
+  replaceOnce(y, "lines: keys/000001.lines", "lines: keys/000009.lines");
+  writeResealed(y);
+  e = loadError();
+  EXPECT_NE(e.find("key_images[1].lines = keys/000009.lines: not listed in manifest.blobs"), std::string::npos) << e;
+  // A listed blob nothing refers to.
+  y = original;
+  replaceOnce(y, "lines: keys/000002.lines", "lines: keys/000001.lines");
+  writeResealed(y);
+  e = loadError();
+  EXPECT_NE(e.find("key_images[2].lines = keys/000001.lines: already used"), std::string::npos) << e;
+}
+
+// The examples: /etc/passwd was opened and /dev/zero read until 1.1 GB of memory.
+TEST_F(MapStoreTest, LoadRefusesBlobPathsOutsideTheMapNamingTheField) {
+  saveMap(testMap(2, false), map_dir_);
+  const std::string original = unsealed();
+  for (const std::string& bad : {std::string("/etc/passwd"), std::string("/dev/zero"),
+                                 std::string("../../../../../../dev/zero"), std::string("keys/../../outside.lines")}) {
+    std::string y = original;
+    replaceOnce(y, "{file: keys/000000.lines,", "{file: " + bad + ",");
+    replaceOnce(y, "lines: keys/000000.lines", "lines: " + bad);
+    writeResealed(y);
+    const std::string e = loadError();
+    EXPECT_NE(e.find("map.yaml:"), std::string::npos) << bad << ": " << e;
+    EXPECT_NE(e.find("manifest.blobs[0].file"), std::string::npos) << bad << ": " << e;
+    EXPECT_NE(e.find(bad.front() == '/' ? "an absolute path" : "'..' would leave the directory"), std::string::npos)
+        << bad << ": " << e;
+  }
+}
+
+TEST_F(MapStoreTest, LoadRefusesABlobThatIsALinkADeviceOrAFifoBeforeReadingIt) {
+  saveMap(testMap(2, true), map_dir_);
+  const fs::path lines = map_dir_ / "keys" / "000000.lines";
+  fs::remove(lines);
+  fs::create_symlink("/dev/zero", lines);
+  std::string e = loadError();
+  EXPECT_NE(e.find("000000.lines: is a symbolic link"), std::string::npos) << e;
+  EXPECT_NE(e.find("manifest.blobs[0], named by key_images[0].lines"), std::string::npos) << e;
+  fs::remove(lines);
+  ASSERT_EQ(::mkfifo(lines.c_str(), 0600), 0);
+  e = loadError();  // must not block on the FIFO
+  EXPECT_NE(e.find("000000.lines: is a FIFO, expected a regular file"), std::string::npos) << e;
+  // A link to a regular file of the right size is refused too: the map holds its own files.
+  saveMap(testMap(2, true), map_dir_);
+  const fs::path copy = dir_ / "elsewhere.png";
+  fs::copy_file(map_dir_ / "keys" / "000001.png", copy);
+  fs::remove(map_dir_ / "keys" / "000001.png");
+  fs::create_symlink(copy, map_dir_ / "keys" / "000001.png");
+  e = loadError();
+  EXPECT_NE(e.find("000001.png: is a symbolic link"), std::string::npos) << e;
+  // ... even when images are not loaded: the checks need no reading.
+  LoadOptions no_images;
+  no_images.images = false;
+  e = loadError(no_images);
+  EXPECT_NE(e.find("000001.png: is a symbolic link"), std::string::npos) << e;
+  // A linked keys/ directory is refused like a linked file.
+  saveMap(testMap(2, false), map_dir_);
+  fs::rename(map_dir_ / "keys", dir_ / "keys-elsewhere");
+  fs::create_directory_symlink(dir_ / "keys-elsewhere", map_dir_ / "keys");
+  e = loadError();
+  EXPECT_NE(e.find("keys: is a symbolic link, expected a directory"), std::string::npos) << e;
+}
+
+TEST_F(MapStoreTest, LoadRefusesAVersion1MapWithTheCommandThatRebuildsIt) {
+  saveMap(testMap(2, false), map_dir_);
+  std::string y = unsealed();
+  replaceOnce(y, "version: 2", "version: 1");
+  writeYaml(y);
+  const std::string e = loadError();
+  EXPECT_NE(e.find("map.yaml: version: map format version 1 has no checksum"), std::string::npos) << e;
+  EXPECT_NE(e.find("linenav map build RECORDING MAP (it was built from unit test)"), std::string::npos) << e;
+}
+
+TEST_F(MapStoreTest, SaveRemovesTemporaryDirectoriesOfKilledSaves) {
+  // A process that has ended: its pid names a save that can no longer be running.
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) ::_exit(0);
+  ASSERT_EQ(::waitpid(child, nullptr, 0), child);
+  const auto old = fs::file_time_type::clock::now() - std::chrono::hours(1);
+  const fs::path stale = dir_ / (".map.tmp-" + std::to_string(child) + "-42");
+  const fs::path running = dir_ / ".map.tmp-1-42";  // pid 1 is alive: its save may be running
+  const fs::path other = dir_ / (".other.tmp-" + std::to_string(child) + "-42");
+  for (const fs::path& p : {stale, running, other}) {
+    fs::create_directories(p / "keys");
+    std::ofstream(p / "map.yaml") << "half";
+    fs::last_write_time(p, old);
+  }
+  saveMap(testMap(2, false), map_dir_);
+  EXPECT_FALSE(fs::exists(stale));
+  EXPECT_TRUE(fs::exists(running));
+  EXPECT_TRUE(fs::exists(other)) << "another map's leftovers are its own save's to remove";
+  EXPECT_EQ(loadMap(map_dir_).size(), 2U);
 }
 
 TEST(Fnv1a64, MatchesTheReferenceValues) {
