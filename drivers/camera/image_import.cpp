@@ -4,14 +4,19 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cctype>
 #include <cmath>
+#include <condition_variable>
 #include <cstdlib>
+#include <exception>
 #include <fstream>
 #include <map>
+#include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
+#include <thread>
 
 #include "linenav/core/durable_file.hpp"
 #include "linenav/drivers/camera/calibration.hpp"
@@ -224,6 +229,133 @@ std::vector<core::Pose2> planarPoses(const std::vector<cv::Matx44d>& camera_to_w
   return out;
 }
 
+namespace {
+
+// The bytes of an input image (a symbolic link to an image is fine: it is the user's input).
+std::vector<std::uint8_t> readInput(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw ImportError(file.string() + ": cannot open");
+  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) throw ImportError(file.string() + ": read error");
+  return bytes;
+}
+
+// An 8-bit grey PNG (IHDR colour type 0, bit depth 8): what a recording stores, so its bytes
+// can be kept as they are once it decoded.
+bool isGray8Png(const std::vector<std::uint8_t>& b) {
+  static const std::uint8_t signature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  return b.size() > 33 && std::equal(signature, signature + 8, b.begin()) &&
+         std::equal(b.begin() + 12, b.begin() + 16, "IHDR") && b[24] == 8 && b[25] == 0;
+}
+
+// One frame, ready to write.
+struct Prepared {
+  std::vector<std::uint8_t> png;
+  std::uint64_t fnv1a64 = 0;
+  bool copied = false;
+};
+
+Prepared prepare(const fs::path& file, cv::Size size, const fs::path& first) {
+  std::vector<std::uint8_t> bytes = readInput(file);
+  const cv::Mat img = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
+  if (img.empty()) throw ImportError(file.string() + ": cannot be read as an image (corrupt or not an image)");
+  if (img.size() != size) {
+    throw ImportError(file.string() + ": is " + sizeText(img.size()) + " but " + first.string() + " is " +
+                      sizeText(size) + " (all images must have one size)");
+  }
+  Prepared p;
+  if (img.type() == CV_8UC1 && isGray8Png(bytes)) {
+    p.png = std::move(bytes);
+    p.copied = true;
+  } else {
+    p.png = encodeFrame(toGray(img, file));
+  }
+  p.fnv1a64 = core::fnv1a64(p.png);
+  return p;
+}
+
+// Frames prepared by worker threads, handed to the writer in frame order. A worker takes
+// the next frame number and waits while it is `window` or more ahead of the writer, so at
+// most `window` prepared frames are held. Offline tool, not the per-frame path: a mutex and
+// condition variables are the plain tool here.
+class FramePipeline {
+ public:
+  FramePipeline(const std::vector<fs::path>& files, cv::Size size, int threads)
+      : files_(files), size_(size), window_(static_cast<std::size_t>(4 * threads)), slots_(window_) {
+    workers_.reserve(static_cast<std::size_t>(threads));
+    for (int t = 0; t < threads; ++t) workers_.emplace_back([this] { work(); });
+  }
+  ~FramePipeline() {
+    {
+      std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    space_.notify_all();
+    for (std::thread& t : workers_) t.join();
+  }
+  FramePipeline(const FramePipeline&) = delete;
+  FramePipeline& operator=(const FramePipeline&) = delete;
+
+  // Frame i (called for 0, 1, 2, ... in order); rethrows a worker's error for it.
+  Prepared take(std::size_t i) {
+    Slot& slot = slots_[i % window_];
+    std::unique_lock lock(mutex_);
+    ready_.wait(lock, [&] { return slot.full; });
+    Slot got = std::move(slot);
+    slot = Slot();
+    taken_ = i + 1;
+    lock.unlock();
+    space_.notify_all();
+    if (got.error) std::rethrow_exception(got.error);
+    return std::move(got.value);
+  }
+
+ private:
+  struct Slot {
+    Prepared value;
+    std::exception_ptr error;
+    bool full = false;
+  };
+
+  void work() {
+    while (true) {
+      const std::size_t i = next_.fetch_add(1, std::memory_order_relaxed);
+      if (i >= files_.size()) return;
+      {
+        std::unique_lock lock(mutex_);
+        space_.wait(lock, [&] { return stop_ || i < taken_ + window_; });
+        if (stop_) return;
+      }
+      Slot s;
+      try {
+        s.value = prepare(files_[i], size_, files_.front());
+      } catch (...) {
+        s.error = std::current_exception();
+      }
+      s.full = true;
+      {
+        std::lock_guard lock(mutex_);
+        slots_[i % window_] = std::move(s);
+      }
+      ready_.notify_all();
+    }
+  }
+
+  const std::vector<fs::path>& files_;
+  cv::Size size_;
+  std::size_t window_;
+  std::vector<Slot> slots_;
+  std::mutex mutex_;
+  std::condition_variable ready_;
+  std::condition_variable space_;
+  std::size_t taken_ = 0;
+  bool stop_ = false;
+  std::atomic<std::size_t> next_{0};
+  std::vector<std::thread> workers_;
+};
+
+}  // namespace
+
 ImportResult importImages(const ImportOptions& o) {
   if (!(o.rate_hz > 0.0) || !std::isfinite(o.rate_hz)) {
     throw ImportError("rate = " + std::to_string(o.rate_hz) + " Hz: must be > 0");
@@ -242,17 +374,16 @@ ImportResult importImages(const ImportOptions& o) {
   }
 
   // The first image fixes the size; the calibration must agree with it.
-  auto read = [](const fs::path& file) {
-    const cv::Mat img = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
-    if (img.empty()) throw ImportError(file.string() + ": cannot be read as an image (corrupt or not an image)");
-    return toGray(img, file);
-  };
-  cv::Mat first = read(result.images.front());
+  const cv::Mat first = cv::imdecode(readInput(result.images.front()), cv::IMREAD_UNCHANGED);
+  if (first.empty()) {
+    throw ImportError(result.images.front().string() + ": cannot be read as an image (corrupt or not an image)");
+  }
   try {
-    result.intrinsics = loadIntrinsics(o.intrinsics.string(), first.size());
+    result.calibration = readCalibration(o.intrinsics.string(), first.size());
   } catch (const CalibrationError& e) {
     throw ImportError(e.what());
   }
+  result.intrinsics = result.calibration.intrinsics;
   const cv::Size calibrated(result.intrinsics.width, result.intrinsics.height);
   if (calibrated != first.size()) {
     throw ImportError(o.intrinsics.string() + ": calibrated for " + sizeText(calibrated) + " images but " +
@@ -264,27 +395,29 @@ ImportResult importImages(const ImportOptions& o) {
   std::error_code ec;
   fs::create_directories(target.parent_path(), ec);
   if (ec) throw ImportError(target.parent_path().string() + ": cannot create: " + ec.message());
-  const fs::path tmp =
-      target.parent_path() / ("." + target.filename().string() + ".importing-" + std::to_string(::getpid()));
+  const std::string prefix = "." + target.filename().string() + ".importing-";
+  const fs::path tmp = target.parent_path() / (prefix + std::to_string(::getpid()));
   fs::remove_all(tmp, ec);
   try {
-    // Durable: every frame and row is on disk before recording.yaml is, and that before the
-    // rename, so a crash never leaves something at the target that loads half-written.
-    RecordingWriter writer(tmp.string(), /*durable=*/true);
-    for (std::size_t i = 0; i < result.images.size(); ++i) {
-      const cv::Mat gray = i == 0 ? first : read(result.images[i]);
-      if (gray.size() != first.size()) {
-        throw ImportError(result.images[i].string() + ": is " + sizeText(gray.size()) + " but " +
-                          result.images.front().string() + " is " + sizeText(first.size()) +
-                          " (all images must have one size)");
-      }
+    // Private until renamed, so durable by batches (see Durability::batch).
+    RecordingWriter writer(tmp.string(), Durability::batch, o.batch_frames);
+    // Leftovers of killed imports to this target, older than this one's directory.
+    (void)core::removeStaleTemporaries(target.parent_path(), prefix, fs::last_write_time(tmp));
+    const unsigned cores = std::max(1U, std::thread::hardware_concurrency());
+    result.threads = o.threads > 0 ? o.threads : static_cast<int>(cores);
+    FramePipeline pipeline(result.images, first.size(), result.threads);
+    const std::size_t n = result.images.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      const Prepared frame = pipeline.take(i);
       RecordingRow row;
       row.capture_ns = std::llround(1e9 * static_cast<double>(i) / o.rate_hz);
       if (!poses.empty()) {
         row.ground_truth = planar[i];
         row.camera_to_world = poses[i];
       }
-      writer.write(gray, row);
+      writer.writeEncoded(frame.png, row, frame.fnv1a64);
+      ++(frame.copied ? result.copied : result.encoded);
+      if (o.progress) o.progress(i + 1, n);
     }
     RecordingMeta meta;
     meta.intrinsics = result.intrinsics;
@@ -292,6 +425,7 @@ ImportResult importImages(const ImportOptions& o) {
     meta.rate_hz = o.rate_hz;
     writer.finish(meta);
     result.frames = writer.frames();
+    result.syncs = writer.batchSyncs();
     // Another process may have taken the name meanwhile; rename then fails instead of
     // replacing it, since the target is a non-empty directory or rename refuses.
     if (fs::exists(target)) throw ImportError(o.out.string() + ": appeared during the import; not replaced");
@@ -300,6 +434,9 @@ ImportResult importImages(const ImportOptions& o) {
     // The rename itself is durable only once the parent directory is.
     // Best effort: the recording is already in place and complete if this fails.
     (void)core::syncPath(target.parent_path().empty() ? fs::path(".") : target.parent_path(), true);
+  } catch (const RecordingError& e) {
+    fs::remove_all(tmp, ec);
+    throw ImportError(e.what());
   } catch (...) {
     fs::remove_all(tmp, ec);
     throw;

@@ -197,6 +197,7 @@ TEST(RecordingPoses, ReaderRefusesAPosesFileThatDoesNotMatchTheIndex) {
   ImportOptions o = optionsFor(d);
   o.poses = d.poses();
   (void)importImages(o);
+  const RecordingMeta meta = RecordingReader(d.out().string()).meta();
   const fs::path csv = d.out() / "poses.csv";
   std::vector<std::string> lines;
   {
@@ -204,9 +205,13 @@ TEST(RecordingPoses, ReaderRefusesAPosesFileThatDoesNotMatchTheIndex) {
     for (std::string l; std::getline(in, l);) lines.push_back(l);
   }
   ASSERT_EQ(lines.size(), 4U);
+  // Each edit is followed by a new manifest, so the check of the content is what refuses it.
   auto rewrite = [&](const std::vector<std::string>& ls) {
-    std::ofstream out(csv);
-    for (const std::string& l : ls) out << l << '\n';
+    {
+      std::ofstream out(csv);
+      for (const std::string& l : ls) out << l << '\n';
+    }
+    writeRecordingYaml(d.out().string(), meta);
   };
   rewrite({lines[0], lines[1], lines[2]});
   std::string e = readerErrorOf(d.out());
@@ -221,6 +226,11 @@ TEST(RecordingPoses, ReaderRefusesAPosesFileThatDoesNotMatchTheIndex) {
   EXPECT_NE(e.find("poses.csv:3: field 2 = 'x"), std::string::npos) << e;
   rewrite(lines);
   EXPECT_EQ(readerErrorOf(d.out()), "no error");
+  // Without a new manifest, any edit is refused by the checksum.
+  { std::ofstream(csv, std::ios::app) << "\n"; }
+  e = readerErrorOf(d.out());
+  EXPECT_NE(e.find("poses.csv: "), std::string::npos) << e;
+  EXPECT_NE(e.find("manifest.files[1]"), std::string::npos) << e;
 }
 
 TEST(RecordingPoses, WriterRefusesRowsWithAndWithoutPosesMixed) {
@@ -356,7 +366,71 @@ TEST(ImageImport, AKilledImportLeavesNoRecordingAtTheTarget) {
   ASSERT_TRUE(WIFSIGNALED(status)) << "the import finished before it was killed; the test proves nothing";
   EXPECT_FALSE(fs::exists(d.out()));
   // What it left is hidden and refused as incomplete.
-  EXPECT_THROW((void)RecordingReader(partial.parent_path().parent_path().string()), RecordingError);
+  const fs::path leftover = partial.parent_path().parent_path();
+  EXPECT_THROW((void)RecordingReader(leftover.string()), RecordingError);
+  // The next import to the same target removes it (its process is gone) and succeeds.
+  fs::create_directories(d.root() / "few");
+  for (int n = 0; n < 2; ++n) {
+    ASSERT_TRUE(cv::imwrite((d.root() / "few" / ("f" + std::to_string(n) + ".png")).string(),
+                            cv::Mat(240, 320, CV_8UC1, cv::Scalar(40 * n))));
+  }
+  ImportOptions again;
+  again.images = d.root() / "few";
+  again.intrinsics = intrinsics;
+  again.out = d.out();
+  (void)importImages(again);
+  EXPECT_FALSE(fs::exists(leftover));
+  EXPECT_EQ(RecordingReader(d.out().string()).size(), 2U);
+}
+
+TEST(ImageImport, GreyPngsAreStoredByteForByteAndOthersConverted) {
+  TempDir d("copy");
+  std::vector<std::string> sources;
+  for (int n = 0; n < 6; ++n) {
+    cv::Mat grey;
+    cv::cvtColor(colourFrame(30 * n), grey, cv::COLOR_BGR2GRAY);
+    const fs::path file = d.images() / ("g" + std::to_string(n) + ".png");
+    // Compression 9: not what the recorder writes, so a copy is told from a re-encoding.
+    ASSERT_TRUE(cv::imwrite(file.string(), n == 4 ? colourFrame(30 * n) : grey, {cv::IMWRITE_PNG_COMPRESSION, 9}));
+    std::ifstream in(file, std::ios::binary);
+    sources.emplace_back(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  ImportOptions o = optionsFor(d);
+  o.threads = 3;
+  o.batch_frames = 2;
+  const ImportResult r = importImages(o);
+  EXPECT_EQ(r.copied, 5);
+  EXPECT_EQ(r.encoded, 1);
+  EXPECT_EQ(r.threads, 3);
+  EXPECT_EQ(r.syncs, 4);  // after frames 2, 4, 6, and the final one
+  const RecordingReader rec(d.out().string());
+  for (std::size_t i = 0; i < rec.size(); ++i) {
+    std::ifstream in(framePath(d.out().string(), static_cast<std::int64_t>(i)), std::ios::binary);
+    const std::string stored((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (i == 4) {
+      EXPECT_NE(stored, sources[i]) << "a colour PNG must be converted";
+    } else {
+      EXPECT_EQ(stored, sources[i]) << "frame " << i;
+    }
+    cv::Mat frame;
+    rec.frame(i, frame);
+    cv::Mat want;
+    cv::cvtColor(colourFrame(30 * static_cast<int>(i)), want, cv::COLOR_BGR2GRAY);
+    EXPECT_EQ(cv::norm(frame, want, cv::NORM_INF), 0.0) << "frame " << i;
+  }
+}
+
+TEST(ImageImport, ReportsTheDistortionItKeptAndTheKeyItCameFrom) {
+  TempDir d("distortion");
+  cv::imwrite((d.images() / "a1.png").string(), colourFrame(10));
+  ImportOptions o = optionsFor(d);
+  o.intrinsics = d.write("script.json",
+                         "{\"camera_matrix\": [[200, 0, 80], [0, 201, 60], [0, 0, 1]],"
+                         " \"dist_coeffs\": [[-0.3, 0.1, 0.001, 0.002, -0.02]], \"resolution\": [160, 120]}");
+  const ImportResult r = importImages(o);
+  EXPECT_EQ(r.intrinsics.distortion, (std::array<double, 5>{-0.3, 0.1, 0.001, 0.002, -0.02}));
+  EXPECT_EQ(describeDistortion(r.calibration), "k1 -0.3 k2 0.1 p1 0.001 p2 0.002 k3 -0.02 (from dist_coeffs)");
+  EXPECT_DOUBLE_EQ(RecordingReader(d.out().string()).meta().intrinsics.distortion[0], -0.3);
 }
 
 }  // namespace
