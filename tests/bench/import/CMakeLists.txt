@@ -1,0 +1,1 @@
+linenav_add_benchmark(NAME bench_import SOURCES bench_import.cpp DEPS linenav::camera linenav::sim)
