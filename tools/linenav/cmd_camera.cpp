@@ -262,7 +262,6 @@ int runCalibrate(CalibrateArgs a) {
     cv::Mat gray;
     std::vector<ViewShape> kept;
     const core::Timestamp end = core::now() + core::fromSeconds(a.seconds);
-    core::Timestamp last_kept{};
     while (static_cast<int>(views.size()) < a.views && core::now() < end) {
       const camera::GrabResult r = cam->grab(frame, core::fromSeconds(2.0));
       if (r.status == camera::GrabResult::Status::Timeout) continue;
@@ -276,13 +275,11 @@ int runCalibrate(CalibrateArgs a) {
       } else {
         cv::cvtColor(frame, gray, cv::COLOR_BGR2GRAY);
       }
-      if (r.receive_time - last_kept < core::fromSeconds(0.3)) continue;
       std::vector<cv::Point2f> corners = camera::findBoard(gray, board, /*fast_check=*/true);
       if (corners.empty()) continue;
       const ViewShape shape = shapeOf(corners, board);
       if (!novel(shape, kept, size.width)) continue;
       kept.push_back(shape);
-      last_kept = r.receive_time;
       views.push_back(std::move(corners));
       names.push_back("view " + std::to_string(views.size()));
       std::printf("  view %zu/%d kept (board centre %.0f, %.0f)\n", views.size(), a.views, shape.centre.x,
