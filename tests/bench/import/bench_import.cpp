@@ -8,9 +8,13 @@
 // every frame decoded and re-encoded, and each frame fsynced, renamed and its directory and
 // index fsynced (Durability::per_frame): the "before" figure on the same machine, same data.
 //
+// cpu_ms_per_frame is the CPU of all the import's threads per frame: on a shared machine the
+// wall-time rate shows the load, this shows the cost.
+//
 // LINENAV_BENCH_IMPORT_FRAMES sets the sequence length (default 300). The frames go to
 // $TMPDIR (default /tmp); the recordings are written beside them and removed.
 #include <benchmark/benchmark.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -87,25 +91,38 @@ const Sources& sources() {
   return s;
 }
 
+// CPU seconds of the whole process (every thread), user and system: what the import costs
+// whatever else the machine runs.
+double processCpuSeconds() {
+  rusage u{};
+  ::getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 void importFrom(benchmark::State& state, const fs::path& images) {
   const Sources& s = sources();
   const fs::path out = s.root / "rec";
   std::int64_t frames = 0;
   camera::ImportResult last;
+  double cpu = 0.0;
   for (auto _ : state) {
     state.PauseTiming();
     fs::remove_all(out);
     state.ResumeTiming();
+    const double cpu0 = processCpuSeconds();
     camera::ImportOptions o;
     o.images = images;
     o.intrinsics = s.intrinsics;
     o.out = out;
     o.threads = static_cast<int>(state.range(0));
     last = camera::importImages(o);
+    cpu += processCpuSeconds() - cpu0;
     frames += last.frames;
   }
   fs::remove_all(out);
   state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
+  state.counters["cpu_ms_per_frame"] = 1e3 * cpu / static_cast<double>(frames);
   state.counters["copied"] = static_cast<double>(last.copied);
   state.counters["syncs"] = last.syncs;
 }
@@ -124,10 +141,12 @@ void BM_ImportBaseline(benchmark::State& state) {
   const std::vector<fs::path> files = camera::listImages(s.grey);
   const int n = std::min<int>(static_cast<int>(files.size()), 100);
   std::int64_t frames = 0;
+  double cpu = 0.0;
   for (auto _ : state) {
     state.PauseTiming();
     fs::remove_all(out);
     state.ResumeTiming();
+    const double cpu0 = processCpuSeconds();
     camera::RecordingWriter writer(out.string(), camera::Durability::per_frame);
     for (int i = 0; i < n; ++i) {
       const cv::Mat img = cv::imread(files[static_cast<std::size_t>(i)].string(), cv::IMREAD_UNCHANGED);
@@ -138,10 +157,12 @@ void BM_ImportBaseline(benchmark::State& state) {
     camera::RecordingMeta meta;
     meta.intrinsics = sim::defaultIntrinsics();
     writer.finish(meta);
+    cpu += processCpuSeconds() - cpu0;
     frames += n;
   }
   fs::remove_all(out);
   state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
+  state.counters["cpu_ms_per_frame"] = 1e3 * cpu / static_cast<double>(frames);
 }
 
 }  // namespace
