@@ -134,7 +134,8 @@ void BM_ImportColourPng(benchmark::State& state) {
   importFrom(state, sources().colour);
 }
 
-// The import before batching, frame by frame: decode, grey, encode, per-frame fsyncs.
+// The import before batching, frame by frame: decode, grey, encode (level 3), per-frame
+// fsyncs.
 void BM_ImportBaseline(benchmark::State& state) {
   const Sources& s = sources();
   const fs::path out = s.root / "baseline";
@@ -152,7 +153,10 @@ void BM_ImportBaseline(benchmark::State& state) {
       const cv::Mat img = cv::imread(files[static_cast<std::size_t>(i)].string(), cv::IMREAD_UNCHANGED);
       camera::RecordingRow row;
       row.capture_ns = i * 100'000'000LL;
-      writer.write(img, row);
+      // As the recorder encoded before: zlib level 3, default strategy.
+      std::vector<std::uint8_t> png;
+      cv::imencode(".png", img, png, {cv::IMWRITE_PNG_COMPRESSION, 3});
+      writer.writeEncoded(png, row);
     }
     camera::RecordingMeta meta;
     meta.intrinsics = sim::defaultIntrinsics();
