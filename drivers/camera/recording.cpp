@@ -18,6 +18,7 @@
 #include "linenav/core/clock.hpp"
 #include "linenav/core/durable_file.hpp"
 #include "linenav/core/yaml_reader.hpp"
+#include "linenav/drivers/camera/recording_tables.hpp"
 
 namespace linenav::camera {
 
@@ -25,30 +26,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr const char* kHeaderV1 = "frame,capture_ns,odom_x,odom_y,odom_theta,v,omega,gt_x,gt_y,gt_theta";
-constexpr const char* kHeader =
-    "frame,capture_ns,odom_x,odom_y,odom_theta,v,omega,gt_x,gt_y,gt_theta,frame_bytes,frame_fnv1a64";
-constexpr const char* kPosesHeader = "frame,r00,r01,r02,t0,r10,r11,r12,t1,r20,r21,r22,t2";
-constexpr const char* kFieldNames[] = {"frame", "capture_ns", "odom_x", "odom_y",   "odom_theta",  "v",
-                                       "omega", "gt_x",       "gt_y",   "gt_theta", "frame_bytes", "frame_fnv1a64"};
 constexpr std::uint64_t kMaxYamlBytes = 16ULL << 20;
 constexpr std::uint64_t kMaxTableBytes = 4ULL << 30;
 constexpr unsigned char kPngSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-
-std::string num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.9g", v);
-  return buf;
-}
-
-std::vector<std::string> splitCsv(const std::string& line) {
-  std::vector<std::string> out;
-  std::string field;
-  std::stringstream in(line);
-  while (std::getline(in, field, ',')) out.push_back(field);
-  if (!line.empty() && line.back() == ',') out.emplace_back();
-  return out;
-}
 
 // The frame's file name relative to the recording directory.
 std::string frameName(std::int64_t frame) {
@@ -65,143 +45,8 @@ void syncPath(const std::string& path, bool directory = false) {
   core::syncPathOrThrow<RecordingError>(path, directory);
 }
 
-std::string formatRow(const RecordingRow& row) {
-  std::string s = std::to_string(row.frame) + ',' + std::to_string(row.capture_ns) + ',' + num(row.odometry.x) + ',' +
-                  num(row.odometry.y) + ',' + num(row.odometry.theta) + ',' + num(row.v) + ',' + num(row.omega) + ',';
-  if (row.ground_truth) {
-    s += num(row.ground_truth->x) + ',' + num(row.ground_truth->y) + ',' + num(row.ground_truth->theta);
-  } else {
-    s += ",,";
-  }
-  s += ',' + std::to_string(row.frame_bytes) + ',' + core::hex64(row.frame_fnv1a64) + '\n';
-  return s;
-}
-
 std::string text(const std::vector<std::uint8_t>& bytes) {
   return std::string(bytes.begin(), bytes.end());
-}
-
-// index.csv -> rows; `v1` accepts the format-1 header and rows (no frame columns), for the
-// upgrade.
-std::vector<RecordingRow> parseIndex(const std::string& content, const std::string& file, bool v1_allowed) {
-  std::vector<RecordingRow> rows;
-  std::stringstream in(content);
-  std::string line;
-  if (!std::getline(in, line) || (line != kHeader && !(v1_allowed && line == kHeaderV1))) {
-    throw RecordingError(file + ":1: expected the header '" + std::string(kHeader) + "'");
-  }
-  const bool v1 = line == kHeaderV1;
-  const std::size_t fields = v1 ? 10 : 12;
-  int line_no = 1;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (line.empty()) continue;
-    const std::string where = file + ":" + std::to_string(line_no);
-    const std::vector<std::string> f = splitCsv(line);
-    if (f.size() != fields) {
-      throw RecordingError(where + ": expected " + std::to_string(fields) + " comma-separated fields, got " +
-                           std::to_string(f.size()));
-    }
-    double v[10] = {};
-    for (std::size_t i = 0; i < 10; ++i) {
-      if (i >= 7 && f[i].empty()) continue;
-      try {
-        std::size_t used = 0;
-        v[i] = std::stod(f[i], &used);
-        if (used != f[i].size()) throw std::invalid_argument(f[i]);
-      } catch (const std::exception&) {
-        throw RecordingError(where + ": " + kFieldNames[i] + " = '" + f[i] + "': expected a number");
-      }
-    }
-    RecordingRow row;
-    try {
-      row.frame = std::stoll(f[0]);
-      row.capture_ns = std::stoll(f[1]);
-    } catch (const std::exception&) {
-      throw RecordingError(where + ": frame and capture_ns must be integers");
-    }
-    if (row.frame != static_cast<std::int64_t>(rows.size())) {
-      throw RecordingError(where + ": frame = " + f[0] + ": expected " + std::to_string(rows.size()) +
-                           " (frames are numbered consecutively from 0)");
-    }
-    if (!rows.empty() && row.capture_ns < rows.back().capture_ns) {
-      throw RecordingError(where + ": capture_ns = " + f[1] + ": goes back in time");
-    }
-    row.odometry = {v[2], v[3], v[4]};
-    row.v = v[5];
-    row.omega = v[6];
-    const bool gt = !f[7].empty() || !f[8].empty() || !f[9].empty();
-    if (gt) {
-      if (f[7].empty() || f[8].empty() || f[9].empty()) {
-        throw RecordingError(where + ": ground truth needs all of gt_x, gt_y, gt_theta or none");
-      }
-      row.ground_truth = core::Pose2{v[7], v[8], v[9]};
-    }
-    if (!v1) {
-      char* end = nullptr;
-      errno = 0;
-      const unsigned long long bytes = std::strtoull(f[10].c_str(), &end, 10);
-      if (f[10].empty() || *end != '\0' || errno != 0 || bytes == 0 || f[10][0] == '-') {
-        throw RecordingError(where + ": frame_bytes = '" + f[10] + "': expected the frame file's size in bytes");
-      }
-      row.frame_bytes = bytes;
-      const std::string& h = f[11];
-      bool hex = h.size() == 18 && h.compare(0, 2, "0x") == 0;
-      for (std::size_t i = 2; hex && i < h.size(); ++i) hex = std::isxdigit(static_cast<unsigned char>(h[i])) != 0;
-      if (!hex) throw RecordingError(where + ": frame_fnv1a64 = '" + h + "': expected 0x and 16 hex digits");
-      row.frame_fnv1a64 = std::strtoull(h.c_str() + 2, nullptr, 16);
-    }
-    rows.push_back(row);
-  }
-  return rows;
-}
-
-// poses.csv -> one camera-to-world matrix per row of index.csv.
-std::vector<cv::Matx44d> parsePoses(const std::string& content, const std::string& file, std::size_t frames) {
-  std::stringstream in(content);
-  std::string line;
-  if (!std::getline(in, line) || line != kPosesHeader) {
-    throw RecordingError(file + ":1: expected the header '" + std::string(kPosesHeader) + "'");
-  }
-  std::vector<cv::Matx44d> out;
-  int line_no = 1;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (line.empty()) continue;
-    const std::string where = file + ":" + std::to_string(line_no);
-    const std::vector<std::string> f = splitCsv(line);
-    if (f.size() != 13) {
-      throw RecordingError(where + ": expected 13 comma-separated fields (frame and 12 matrix entries), got " +
-                           std::to_string(f.size()));
-    }
-    if (f[0] != std::to_string(out.size())) {
-      throw RecordingError(where + ": frame = '" + f[0] + "': expected " + std::to_string(out.size()) +
-                           " (one pose per frame of index.csv, in order)");
-    }
-    if (out.size() >= frames) {
-      throw RecordingError(where + ": pose for frame " + f[0] + " but index.csv has " + std::to_string(frames) +
-                           " frames");
-    }
-    cv::Matx44d m = cv::Matx44d::eye();
-    for (int i = 0; i < 12; ++i) {
-      const std::string& t = f[static_cast<std::size_t>(i) + 1];
-      double v = 0.0;
-      try {
-        std::size_t used = 0;
-        v = std::stod(t, &used);
-        if (used != t.size() || !std::isfinite(v)) throw std::invalid_argument(t);
-      } catch (const std::exception&) {
-        throw RecordingError(where + ": field " + std::to_string(i + 2) + " = '" + t + "': expected a finite number");
-      }
-      m(i / 4, i % 4) = v;
-    }
-    out.push_back(m);
-  }
-  if (out.size() != frames) {
-    throw RecordingError(file + ": has " + std::to_string(out.size()) + " poses but index.csv has " +
-                         std::to_string(frames) + " frames");
-  }
-  return out;
 }
 
 // The fields every format shares (all but the frame count and the manifest).
@@ -289,7 +134,7 @@ RecordingWriter::RecordingWriter(std::string dir, Durability durability, int bat
   if (ec) throw RecordingError(dir_ + ": cannot create the recording directory: " + ec.message());
   index_.open(fs::path(dir_) / "index.csv");
   if (!index_) throw RecordingError(dir_ + "/index.csv: cannot create");
-  index_ << kHeader << '\n';
+  index_ << kIndexHeader << '\n';
   if (durability_ != Durability::none) {
     index_.flush();
     index_fd_ = ::open((fs::path(dir_) / "index.csv").c_str(), O_RDONLY | O_CLOEXEC);
@@ -340,7 +185,7 @@ void RecordingWriter::writeEncoded(std::span<const std::uint8_t> png, RecordingR
              !why.empty()) {
     throw RecordingError(path + ": " + why);
   }
-  index_ << formatRow(row);
+  index_ << formatIndexRow(row);
   if (durability_ == Durability::per_frame) {
     index_.flush();
     syncFd(index_fd_, dir_ + "/index.csv");
@@ -352,15 +197,7 @@ void RecordingWriter::writeEncoded(std::span<const std::uint8_t> png, RecordingR
       if (!poses_) throw RecordingError(dir_ + "/poses.csv: cannot create");
       poses_ << kPosesHeader << '\n';
     }
-    char buf[32];
-    poses_ << row.frame;
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 4; ++c) {
-        std::snprintf(buf, sizeof buf, "%.17g", (*row.camera_to_world)(r, c));
-        poses_ << ',' << buf;
-      }
-    }
-    poses_ << '\n';
+    poses_ << formatPosesRow(row.frame, *row.camera_to_world);
     if (!poses_) throw RecordingError(dir_ + "/poses.csv: write failed");
   }
   ++next_;
@@ -622,8 +459,8 @@ UpgradeResult upgradeRecording(const std::string& dir) {
     if (!p.error.empty()) throw RecordingError(p.error);
     (void)parsePoses(text(p.bytes), poses.string(), rows.size());
   }
-  std::string table = std::string(kHeader) + '\n';
-  for (const RecordingRow& row : rows) table += formatRow(row);
+  std::string table = std::string(kIndexHeader) + '\n';
+  for (const RecordingRow& row : rows) table += formatIndexRow(row);
   core::replaceFileDurably<RecordingError>(index, table);
   writeRecordingYaml(dir, meta);
   result.frames = static_cast<std::int64_t>(rows.size());

@@ -20,6 +20,7 @@
 #include "linenav/core/clock.hpp"
 #include "linenav/drivers/camera/calibration.hpp"
 #include "linenav/drivers/camera/camera.hpp"
+#include "linenav/drivers/camera/chessboard_calibration.hpp"
 #include "linenav/drivers/camera/fake_gige.hpp"
 #include "linenav/drivers/camera/image_import.hpp"
 

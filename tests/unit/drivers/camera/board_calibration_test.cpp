@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "linenav/drivers/camera/calibration.hpp"
+#include "linenav/drivers/camera/chessboard_calibration.hpp"
 #include "linenav/drivers/camera/image_import.hpp"
 
 namespace linenav::camera {

@@ -11,6 +11,8 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "linenav/drivers/camera/chessboard_calibration.hpp"
+
 namespace linenav::camera {
 namespace {
 
