@@ -18,8 +18,13 @@ configure_file(linenav/commands.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/linenav_comma
 get_property(all_libs GLOBAL PROPERTY LINENAV_LIBRARIES)
 linenav_add_executable(NAME linenav INSTALL
   SOURCES linenav/main.cpp ${command_sources} ${CMAKE_CURRENT_BINARY_DIR}/linenav_commands.cpp
-  DEPS ${all_libs} CLI11::CLI11 nlohmann_json::nlohmann_json)
+  DEPS ${all_libs} linenav_cli CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_include_directories(linenav PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/linenav)
 
-# Other binaries (linenavd, linenavctl) live in their own folders.
+# Other binaries (linenavd, linenavctl) and what the three share (common/: --version, exit
+# codes, progress, man page and completion generators) live in their own folders.
 linenav_add_subdirectories()
+# The daemon and the client share the command-line conventions (linked here so that their
+# own folders need no edit).
+target_link_libraries(linenavd PRIVATE linenav_cli)
+target_link_libraries(linenavctl PRIVATE linenav_cli)

@@ -1,9 +1,17 @@
-// Shared helpers for the `linenav` subcommand files (cmd_*.cpp).
+// Shared helpers for the `linenav` subcommand files (cmd_*.cpp). The conventions all three
+// tools share (exit codes, progress, --version) are in tools/common/.
 #pragma once
 
 #include <CLI/CLI.hpp>
 
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
 #include <string>
+
+#include "linenav/core/types.hpp"
+#include "linenav/tools/common/cli.hpp"
+#include "linenav/tools/common/progress.hpp"
 
 namespace linenav::tools {
 
@@ -18,7 +26,26 @@ inline CLI::App& commandGroup(CLI::App& app, const std::string& name, const std:
   return *group;
 }
 
-// Ends the command with an exit code (CLI11 passes it through without printing).
+// Ends the command with an exit code (CLI11 passes it through without printing); the
+// codes are ExitCode in tools/common/cli.hpp.
 [[noreturn]] inline void exitWith(int code) { throw CLI::RuntimeError(code); }
+
+// The --json flag every reporting command takes, with the same help text.
+inline CLI::Option* addJsonFlag(CLI::App* cmd, bool& json) {
+  return cmd->add_flag("--json", json, "print the report as one JSON object on stdout");
+}
+
+// One JSON document on one line of stdout (what --json prints).
+inline void printJson(const nlohmann::json& j) {
+  std::printf("%s\n", j.dump().c_str());
+  std::fflush(stdout);
+}
+
+// The JSON shapes several reports share.
+inline nlohmann::json toJson(const core::Intrinsics& k) {
+  return {{"width", k.width}, {"height", k.height}, {"fx", k.fx},          {"fy", k.fy},
+          {"cx", k.cx},       {"cy", k.cy},         {"distortion", k.distortion}};
+}
+inline nlohmann::json toJson(const core::Pose2& p) { return {{"x", p.x}, {"y", p.y}, {"theta", p.theta}}; }
 
 }  // namespace linenav::tools

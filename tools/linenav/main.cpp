@@ -1,12 +1,16 @@
 // `linenav`: the offline and bring-up tool (map, demo, profile, sim, robot, camera ...).
-// Subcommands live in cmd_*.cpp; see tools/CMakeLists.txt.
+// Subcommands live in cmd_*.cpp; see tools/CMakeLists.txt. The conventions every tool
+// shares (--version, exit codes, "did you mean", man page) are in tools/common/cli.hpp.
 #include <CLI/CLI.hpp>
 
 #include <exception>
 #include <iostream>
 
+#include "command.hpp"
 #include "linenav/core/log.hpp"
 #include "linenav/core/yaml_reader.hpp"
+#include "linenav/tools/common/cli.hpp"
+#include "linenav/tools/common/tool_docs.hpp"
 
 namespace linenav::tools {
 void registerCommands(CLI::App& app);
@@ -24,16 +28,14 @@ int main(int argc, char** argv) {
     linenav::core::setupLogging(options);
   });
   linenav::tools::registerCommands(app);
+  linenav::tools::finishCommandLine(app, linenav::tools::linenavDoc());
   try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return linenav::tools::parseCommandLine(app, argc, argv).value_or(linenav::tools::kExitOk);
   } catch (const linenav::core::ConfigError& e) {
     std::cerr << "linenav: " << e.what() << "\n";
-    return 2;
+    return linenav::tools::kExitUsage;
   } catch (const std::exception& e) {
     std::cerr << "linenav: " << e.what() << "\n";
-    return 1;
+    return linenav::tools::kExitFailure;
   }
-  return 0;
 }

@@ -12,6 +12,7 @@
 
 #include "linenav/pipeline/runtime/control_socket.hpp"
 #include "linenav/pipeline/runtime/status.hpp"
+#include "linenav/tools/common/tool_docs.hpp"
 
 namespace {
 
@@ -50,7 +51,9 @@ int main(int argc, char** argv) {
   std::string map;
   app.add_subcommand("repeat", "Load MAP and repeat its path")->add_option("MAP", map)->required();
 
-  CLI11_PARSE(app, argc, argv);
+  // --version, exit codes in --help, "did you mean" (tools/common/cli.hpp).
+  linenav::tools::finishCommandLine(app, linenav::tools::linenavctlDoc());
+  if (const auto rc = linenav::tools::parseCommandLine(app, argc, argv)) return *rc;
   try {
     const std::string cmd = app.get_subcommands().front()->get_name();
     if (cmd == "status") {

@@ -17,6 +17,7 @@
 #include "linenav/core/thread.hpp"
 #include "linenav/pipeline/runtime/control_socket.hpp"
 #include "linenav/pipeline/runtime/daemon.hpp"
+#include "linenav/tools/common/tool_docs.hpp"
 
 namespace {
 
@@ -32,7 +33,9 @@ int main(int argc, char** argv) {
   bool check_only = false;
   app.add_option("-c,--config", config_path, "configuration file")->capture_default_str();
   app.add_flag("--check", check_only, "validate the configuration and exit");
-  CLI11_PARSE(app, argc, argv);
+  // --version, exit codes in --help, "did you mean" (tools/common/cli.hpp).
+  linenav::tools::finishCommandLine(app, linenav::tools::linenavdDoc());
+  if (const auto rc = linenav::tools::parseCommandLine(app, argc, argv)) return *rc;
 
   linenav::core::DaemonConfig config;
   try {
