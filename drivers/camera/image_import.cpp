@@ -285,6 +285,7 @@ ImportResult importImages(const ImportOptions& o) {
         row.camera_to_world = poses[i];
       }
       writer.write(gray, row);
+      if (o.progress) o.progress(i + 1, result.images.size());
     }
     RecordingMeta meta;
     meta.intrinsics = result.intrinsics;

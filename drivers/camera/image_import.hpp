@@ -21,6 +21,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <opencv2/core.hpp>
 #include <optional>
 #include <stdexcept>
@@ -42,6 +43,8 @@ struct ImportOptions {
   std::filesystem::path out;         // recording directory to create (must not exist)
   double rate_hz = 10.0;             // frame rate the images were taken at
   std::filesystem::path poses;       // folder of 4x4 pose files; empty: none
+  // Called after each frame is written (frames done, frames in all); may be empty.
+  std::function<void(std::size_t done, std::size_t total)> progress;
 };
 
 struct ImportResult {

@@ -441,8 +441,9 @@ ProfileReport runProfile(const ProfileSpec& spec) {
       pipeline.release();
     }
     last = t;
+    if (spec.on_repeat) spec.on_repeat(core::toSeconds(t - start), s);
     if (t >= end) break;
-    if (t >= next_say) {
+    if (!spec.on_repeat && t >= next_say) {
       say(std::to_string(static_cast<int>(core::toSeconds(t - start))) + " s: " + s.nav_state + ", frames " +
           std::to_string(s.frames) + ", misses " + std::to_string(s.deadline_misses));
       next_say += 10s;

@@ -22,6 +22,7 @@
 
 #include "linenav/core/config.hpp"
 #include "linenav/pipeline/runtime/profile.hpp"
+#include "linenav/pipeline/runtime/status.hpp"
 
 namespace linenav::pipeline {
 
@@ -38,6 +39,9 @@ struct ProfileSpec {
   bool release_latches = true;   // release a latched stop and go on, counting it
   core::DaemonConfig config = defaultProfileConfig();
   std::function<void(const std::string&)> progress;  // one-line progress messages
+  // Called about every 100 ms while the repeat runs (seconds elapsed of `seconds`, the
+  // pipeline's status), in place of the progress message every 10 s; may be empty.
+  std::function<void(double elapsed_s, const StatusSnapshot& status)> on_repeat;
 
   // The daemon's defaults with conf/linenavd.yaml's thread layout: acquire and extract on
   // CPU 0, match, control and the watchdog on CPU 1, SCHED_FIFO 50..80; memory not locked.

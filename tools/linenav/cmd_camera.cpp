@@ -25,7 +25,13 @@ struct CameraArgs {
   std::string out;
   int frames = 1;
   double timeout_s = 2.0;
+  bool json = false;
 };
+
+nlohmann::json countersJson(const camera::Camera& cam) {
+  const camera::CameraCounters c = cam.counters();
+  return {{"completed", c.completed}, {"failed", c.failed}, {"underruns", c.underruns}, {"timeouts", c.timeouts}};
+}
 
 void addOpenOptions(CLI::App* cmd, CameraArgs& a) {
   cmd->add_option("DEVICE", a.device, "camera address: aravis:ID-OR-IP, v4l2:/dev/videoN, replay:DIR, sim:WORLD")
@@ -59,8 +65,21 @@ void printCounters(const camera::Camera& cam) {
 
 int runInfo(const CameraArgs& a) {
   auto cam = camera::openCamera(a.device, a.open);
-  std::printf("%s\n", cam->describe().c_str());
   const core::Intrinsics& k = cam->intrinsics();
+  if (a.json) {
+    cv::Mat frame(k.height, k.width, cam->imageType());
+    const camera::GrabResult r = cam->grab(frame, core::fromSeconds(a.timeout_s));
+    printJson({{"device", a.device},
+               {"description", cam->describe()},
+               {"width", k.width},
+               {"height", k.height},
+               {"intrinsics", k.valid() ? toJson(k) : nlohmann::json(nullptr)},
+               {"first_frame", statusName(r.status)},
+               {"error", r.error},
+               {"counters", countersJson(*cam)}});
+    return r.ok() ? 0 : kExitDevice;
+  }
+  std::printf("%s\n", cam->describe().c_str());
   if (k.valid()) {
     std::printf("  intrinsics: %dx%d fx %.3f fy %.3f cx %.3f cy %.3f, distortion %.5f %.5f %.5f %.5f %.5f\n", k.width,
                 k.height, k.fx, k.fy, k.cx, k.cy, k.distortion[0], k.distortion[1], k.distortion[2], k.distortion[3],
@@ -72,16 +91,16 @@ int runInfo(const CameraArgs& a) {
   const camera::GrabResult r = cam->grab(frame, core::fromSeconds(a.timeout_s));
   std::printf("  first frame: %s%s%s\n", statusName(r.status), r.error.empty() ? "" : ": ", r.error.c_str());
   printCounters(*cam);
-  return r.ok() ? 0 : 3;
+  return r.ok() ? 0 : kExitDevice;
 }
 
 int runGrab(const CameraArgs& a) {
   if (a.frames < 1) {
     std::fprintf(stderr, "linenav camera grab: --frames %d: must be >= 1\n", a.frames);
-    return 2;
+    return kExitUsage;
   }
   auto cam = camera::openCamera(a.device, a.open);
-  std::printf("%s\n", cam->describe().c_str());
+  if (!a.json) std::printf("%s\n", cam->describe().c_str());
   const core::Intrinsics& k = cam->intrinsics();
   cv::Mat frame(k.height, k.width, cam->imageType());
   int received = 0;
@@ -100,8 +119,27 @@ int runGrab(const CameraArgs& a) {
     if (r.status == camera::GrabResult::Status::Timeout && ++timeouts_in_a_row < 3) continue;
     std::fprintf(stderr, "linenav camera grab: %s after %d frames%s%s\n", statusName(r.status), received,
                  r.error.empty() ? "" : ": ", r.error.c_str());
-    rc = r.status == camera::GrabResult::Status::End && received > 0 ? 0 : 3;
+    rc = r.status == camera::GrabResult::Status::End && received > 0 ? 0 : kExitDevice;
     break;
+  }
+  if (a.json) {
+    bool written = false;
+    if (received > 0 && !a.out.empty()) {
+      written = cv::imwrite(a.out, frame);
+      if (!written) {
+        std::fprintf(stderr, "linenav camera grab: cannot write %s\n", a.out.c_str());
+        rc = rc == 0 ? kExitFailure : rc;
+      }
+    }
+    const double seconds = core::toSeconds(last - first);
+    printJson({{"device", a.device},
+               {"description", cam->describe()},
+               {"received", received},
+               {"seconds", received > 1 ? seconds : 0.0},
+               {"frames_per_s", received > 1 && seconds > 0.0 ? (received - 1) / seconds : 0.0},
+               {"counters", countersJson(*cam)},
+               {"out", written ? nlohmann::json(a.out) : nlohmann::json(nullptr)}});
+    return rc;
   }
   if (received > 1) {
     const double seconds = core::toSeconds(last - first);
@@ -123,7 +161,7 @@ int runGrab(const CameraArgs& a) {
 
 volatile std::sig_atomic_t g_stop = 0;
 
-int runFakeGige(camera::FakeGigeOptions options, const std::string& source_uri, double seconds) {
+int runFakeGige(camera::FakeGigeOptions options, const std::string& source_uri, double seconds, bool json) {
   camera::FrameSource source;
   std::shared_ptr<std::atomic<std::uint64_t>> misses;
   std::string what = "a moving test pattern";
@@ -152,18 +190,45 @@ int runFakeGige(camera::FakeGigeOptions options, const std::string& source_uri, 
     };
   }
   camera::FakeGigeCamera fake(options, source);
-  std::printf("fake GigE Vision camera serial %s on %s (open it as aravis:%s) serving %s; %s\n", options.serial.c_str(),
+  if (json) {
+    printJson({{"event", "ready"},
+               {"serial", options.serial},
+               {"address", options.address},
+               {"device", "aravis:" + options.address},
+               {"serving", what},
+               {"width", options.width},
+               {"height", options.height}});
+  } else {
+    std::printf("fake GigE Vision camera serial %s on %s (open it as aravis:%s) serving %s; %s\n", options.serial.c_str(),
               options.address.c_str(), options.address.c_str(), what.c_str(),
               seconds > 0 ? ("for " + std::to_string(seconds) + " s").c_str() : "Ctrl-C to stop");
-  std::fflush(stdout);
+    std::fflush(stdout);
+  }
   std::signal(SIGINT, [](int) { g_stop = 1; });
   std::signal(SIGTERM, [](int) { g_stop = 1; });
   const core::Timestamp end = core::now() + core::fromSeconds(seconds);
   while (g_stop == 0 && (seconds <= 0 || core::now() < end)) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  if (json) {
+    printJson({{"event", "stopped"},
+               {"frames_served", fake.framesServed()},
+               {"black_frames", misses ? nlohmann::json(misses->load()) : nlohmann::json(nullptr)}});
+    return 0;
+  }
   std::printf("served %llu frames", static_cast<unsigned long long>(fake.framesServed()));
   if (misses) std::printf(", %llu sent black (source late)", static_cast<unsigned long long>(misses->load()));
   std::printf("\n");
   return 0;
+}
+
+// A camera that cannot be opened (bad address, absent or failing device) ends the command
+// with kExitDevice and the driver's message.
+int deviceGuarded(const char* what, int (*fn)(const CameraArgs&), const CameraArgs& a) {
+  try {
+    return fn(a);
+  } catch (const camera::CameraError& e) {
+    std::fprintf(stderr, "linenav camera %s: %s\n", what, e.what());
+    return kExitDevice;
+  }
 }
 
 }  // namespace
@@ -174,8 +239,9 @@ void register_camera(CLI::App& app) {
   static CameraArgs info_args;
   CLI::App* info = group.add_subcommand("info", "Open a camera and print what it is and what it negotiated");
   addOpenOptions(info, info_args);
+  addJsonFlag(info, info_args.json);
   info->callback([] {
-    const int rc = runInfo(info_args);
+    const int rc = deviceGuarded("info", runInfo, info_args);
     if (rc != 0) exitWith(rc);
   });
 
@@ -185,8 +251,9 @@ void register_camera(CLI::App& app) {
   grab->add_option("--out", grab_args.out, "write the last frame here (PNG, lossless)");
   grab->add_option("--frames", grab_args.frames, "frames to grab")->capture_default_str();
   grab->add_option("--timeout", grab_args.timeout_s, "seconds to wait for each frame")->capture_default_str();
+  addJsonFlag(grab, grab_args.json);
   grab->callback([] {
-    const int rc = runGrab(grab_args);
+    const int rc = deviceGuarded("grab", runGrab, grab_args);
     if (rc != 0) exitWith(rc);
   });
 
@@ -202,8 +269,10 @@ void register_camera(CLI::App& app) {
   fake->add_option("--fps", fake_options.fps, "initial frame rate")->capture_default_str();
   fake->add_option("--seconds", fake_seconds, "stop after this long (0 = until Ctrl-C)")->capture_default_str();
   fake->add_option("--source", fake_source, "serve this camera's frames (e.g. sim:WORLD) instead of a test pattern");
+  static bool fake_json = false;
+  fake->add_flag("--json", fake_json, "one JSON line when serving and one when stopped, instead of text");
   fake->callback([] {
-    const int rc = runFakeGige(fake_options, fake_source, fake_seconds);
+    const int rc = runFakeGige(fake_options, fake_source, fake_seconds, fake_json);
     if (rc != 0) exitWith(rc);
   });
 }

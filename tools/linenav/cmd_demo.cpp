@@ -197,13 +197,12 @@ int runDemo(const DemoArgs& a) {
       recording->write(gray, row);
     };
   }
+  Progress teach_progress("demo teach", 0, "frames", !quiet);
   if (!quiet) {
     std::printf("linenav demo: %s (%s)\n", world.name.c_str(), world.description.c_str());
-    teach.on_progress = [](int frame, double t) {
-      if (frame % 50 == 0) {
-        std::fprintf(stderr, "\r  teach: t %6.1f s, %d frames", t, frame);
-        std::fflush(stderr);
-      }
+    std::fflush(stdout);
+    teach.on_progress = [&teach_progress](int frame, double t) {
+      teach_progress.update(frame, std::to_string(static_cast<int>(t)) + " s simulated");
     };
   }
   std::ofstream teach_trace;
@@ -234,9 +233,9 @@ int runDemo(const DemoArgs& a) {
                  taught.collision ? ": touched " : "", taught.collision ? taught.collision->what.c_str() : "");
     return 1;
   }
+  teach_progress.finish(std::to_string(taught.map.size()) + " key images");
   if (!a.save_map.empty()) map::saveMap(taught.map, a.save_map);
   if (!quiet) {
-    std::fprintf(stderr, "\n");
     std::printf("teach: %d frames at %.0f fps over %.1f m -> %zu key images (%.1f s incl. mapping)\n", taught.frames,
                 a.teach_fps, taught.length_m, taught.map.size(), taught.seconds);
     if (!a.keep.empty()) std::printf("       recording kept in %s\n", a.keep.c_str());
@@ -258,6 +257,7 @@ int runDemo(const DemoArgs& a) {
                     "ibvs,control_lines,three_view,X_a,X_N,X_NN,J_a,error,e_lat,lateral_lines,omega_law,v,omega,rejected,two_view_NN,omega_NN,bridging,bridge_rad,initial_best,initial_matches\n";
   }
   const bool tracing = !a.trace.empty();
+  Progress repeat_progress("demo repeat", reference.length(), "m", !quiet);
   if (!quiet || tracing) {
     rep.on_step = [&, quiet, tracing](const NavStep& s, const core::Pose2& p, double t) {
       if (tracing) {
@@ -273,14 +273,16 @@ int runDemo(const DemoArgs& a) {
                      << d.omega_NN << ',' << d.bridging << ',' << d.bridge_rad << ',' << d.initial_best << ','
                      << d.initial_matches << '\n';
       }
-      if (!quiet && s.diag.frame % 20 == 0) {
-        std::fprintf(stderr, "\r  repeat: t %6.1f s, %-12s I_N %3d, v %.3f, omega %+.3f", t, toString(s.diag.state),
-                     s.diag.I_N, s.command.v, s.command.omega);
-        std::fflush(stderr);
+      if (!quiet) {
+        char detail[96];
+        std::snprintf(detail, sizeof detail, "t %.1f s, %s, I_N %d, v %.3f, omega %+.3f", t, toString(s.diag.state),
+                      s.diag.I_N, s.command.v, s.command.omega);
+        repeat_progress.update(std::max(0.0, reference.project({p.x, p.y}).along), detail);
       }
     };
   }
   const sim_loop::RepeatResult r = sim_loop::repeat(world, K, mount, taught.map, reference, rep);
+  repeat_progress.finish();
   const sim::Scene repeat_scene = sim::buildScene(sim::applyWorldEdits(world, perturb));
   const std::string plot = a.plot.empty() ? "demo_" + a.world + ".png" : a.plot;
   sim_loop::plotTopView(repeat_scene, taught.map, taught.trajectory, r.trajectory, plot);
@@ -303,7 +305,6 @@ int runDemo(const DemoArgs& a) {
     j["plot"] = plot;
     std::printf("%s\n", j.dump().c_str());
   } else {
-    std::fprintf(stderr, "\n");
     std::printf("repeat: start %.2f m lateral, %.0f deg heading, %.1f m along; %d frames at %.0f fps%s%s\n", a.lateral,
                 a.heading_deg, a.start_along, r.frames, a.fps, a.perturb.empty() ? "" : "; perturbed: ",
                 a.perturb.c_str());

@@ -26,16 +26,22 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void progressBar(int done, int total, std::size_t keys) {
-  const int width = 40;
-  const double f = total > 0 ? std::min(1.0, static_cast<double>(done) / total) : 0.0;
-  const int filled = static_cast<int>(f * width);
-  std::fprintf(stderr, "\r  [%.*s%*s] %5d/%d frames, %zu key images", filled,
-               "########################################", width - filled, "", done, total, keys);
-  std::fflush(stderr);
+std::string keyImagesText(std::size_t n) { return std::to_string(n) + (n == 1 ? " key image" : " key images"); }
+
+nlohmann::json keyImagesJson(const map::Map& m) {
+  nlohmann::json keys = nlohmann::json::array();
+  for (const map::KeyImage& k : m.keyImages()) {
+    keys.push_back({{"id", k.id},
+                    {"frame", k.frame},
+                    {"time_s", k.time_s},
+                    {"segments", k.features.size()},
+                    {"pose", k.pose ? toJson(*k.pose) : nlohmann::json(nullptr)}});
+  }
+  return keys;
 }
 
-int buildMap(const std::string& recording, const std::string& out, const std::string& config_path, bool no_images) {
+int buildMap(const std::string& recording, const std::string& out, const std::string& config_path, bool no_images,
+             bool json) {
   core::DaemonConfig config;
   if (!config_path.empty()) config = core::loadConfig(config_path);
   const camera::RecordingReader rec(recording);
@@ -48,6 +54,7 @@ int buildMap(const std::string& recording, const std::string& out, const std::st
   cv::Mat gray(K.height, K.width, CV_8UC1);
   const auto t0 = std::chrono::steady_clock::now();
   const std::int64_t first_ns = rec.rows().empty() ? 0 : rec.rows().front().capture_ns;
+  Progress progress("map build", total, "frames");
   for (std::size_t i = 0; i < rec.size(); ++i) {
     const camera::RecordingRow& row = rec.rows()[i];
     rec.frame(i, gray);
@@ -55,12 +62,11 @@ int buildMap(const std::string& recording, const std::string& out, const std::st
     // places the key images for people and plots; navigation never uses it.
     (void)builder.addFrame(gray, 1e-9 * static_cast<double>(row.capture_ns - first_ns),
                            row.ground_truth ? *row.ground_truth : row.odometry);
-    if (builder.frames() % 10 == 0) progressBar(builder.frames(), total, builder.keyImages());
+    progress.update(builder.frames(), keyImagesText(builder.keyImages()));
   }
   const int frames = builder.frames();
   const map::Map m = builder.finish();
-  progressBar(frames, std::max(total, frames), m.size());
-  std::fprintf(stderr, "\n");
+  progress.finish(keyImagesText(m.size()));
   if (m.size() < 2) {
     std::fprintf(stderr, "linenav map build: %s: %d frames gave %zu key image(s); a map needs two\n", recording.c_str(),
                  frames, m.size());
@@ -68,6 +74,16 @@ int buildMap(const std::string& recording, const std::string& out, const std::st
   }
   map::saveMap(m, out);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (json) {
+    printJson({{"recording", recording},
+               {"map", out},
+               {"frames", frames},
+               {"key_images", m.size()},
+               {"edges", m.edges().size()},
+               {"seconds", secs},
+               {"keys", keyImagesJson(m)}});
+    return 0;
+  }
   std::printf("%d frames -> %zu key images (%.1f s), saved to %s\n", frames, m.size(), secs, out.c_str());
   std::printf("  id  frame   time_s  segments  pose (x, y, theta)\n");
   for (const map::KeyImage& k : m.keyImages()) {
@@ -78,7 +94,7 @@ int buildMap(const std::string& recording, const std::string& out, const std::st
   return 0;
 }
 
-int showMap(const std::string& dir, const std::string& out, int columns) {
+int showMap(const std::string& dir, const std::string& out, int columns, bool json) {
   const map::Map m = map::loadMap(dir);
   const int tw = 320;
   const int th = 240;
@@ -134,6 +150,25 @@ int showMap(const std::string& dir, const std::string& out, int columns) {
     std::fprintf(stderr, "linenav map show: %s: cannot write\n", out.c_str());
     return 1;
   }
+  if (json) {
+    nlohmann::json edges = nlohmann::json::array();
+    for (const map::Edge& e : m.edges()) edges.push_back({e.from, e.to});
+    const map::MapParams& p = m.params();
+    printJson({{"map", dir},
+               {"key_images", m.size()},
+               {"edges", m.edges().size()},
+               {"sheet", out},
+               {"intrinsics", toJson(m.intrinsics())},
+               {"params",
+                {{"min_three_view_matches", p.min_three_view_matches},
+                 {"min_inlier_ratio", p.min_inlier_ratio},
+                 {"min_length_px", p.min_length_px},
+                 {"describe_smoothing_px", p.describe_smoothing_px},
+                 {"source", p.source}}},
+               {"keys", keyImagesJson(m)},
+               {"graph", edges}});
+    return 0;
+  }
   std::printf("%zu key images, %zu edges; contact sheet written to %s\n", m.size(), m.edges().size(), out.c_str());
   return 0;
 }
@@ -148,12 +183,14 @@ void register_map(CLI::App& app) {
   static std::string out;
   static std::string config;
   static bool no_images = false;
+  static bool build_json = false;
   build->add_option("RECORDING", recording, "teach recording directory")->required();
   build->add_option("MAP", out, "map directory to write (replaced atomically)")->required();
   build->add_option("--config", config, "daemon config whose navigation section gives the key image criteria");
   build->add_flag("--no-images", no_images, "do not store the key image pixels");
+  addJsonFlag(build, build_json);
   build->callback([] {
-    const int rc = buildMap(recording, out, config, no_images);
+    const int rc = buildMap(recording, out, config, no_images, build_json);
     if (rc != 0) exitWith(rc);
   });
 
@@ -161,11 +198,13 @@ void register_map(CLI::App& app) {
   static std::string dir;
   static std::string sheet = "sheet.png";
   static int columns = 6;
+  static bool show_json = false;
   show->add_option("MAP", dir, "map directory")->required();
   show->add_option("--out", sheet, "PNG to write")->capture_default_str();
   show->add_option("--columns", columns, "key images per row")->capture_default_str()->check(CLI::Range(1, 64));
+  addJsonFlag(show, show_json);
   show->callback([] {
-    const int rc = showMap(dir, sheet, columns);
+    const int rc = showMap(dir, sheet, columns, show_json);
     if (rc != 0) exitWith(rc);
   });
 }

@@ -31,8 +31,18 @@ int runProfileCommand(ProfileArgs& a) {
   if (a.lambda > 0.0) spec.lambda = a.lambda;
   if (a.stress >= 0) spec.stress = a.stress;
   spec.release_latches = !a.no_release;
-  spec.progress = [](const std::string& m) { std::fprintf(stderr, "linenav profile: %s\n", m.c_str()); };
+  // Messages (teaching, map built, latches) as lines; the timed repeat as a bar or lines.
+  Progress progress("linenav profile", 0, "s");
+  spec.progress = [&progress](const std::string& m) { progress.note(m); };
+  bool repeating = false;
+  spec.on_repeat = [&](double elapsed_s, const pipeline::StatusSnapshot& s) {
+    if (!repeating) progress.restart("linenav profile", spec.seconds, "s");
+    repeating = true;
+    progress.update(elapsed_s, s.nav_state + ", " + std::to_string(s.frames) + " frames, " +
+                                   std::to_string(s.deadline_misses) + " deadline misses");
+  };
   const pipeline::ProfileReport r = pipeline::runProfile(spec);
+  progress.finish();
   if (!a.png.empty()) pipeline::writeHistogramPng(r, a.png);
   if (a.json) {
     nlohmann::json j = pipeline::toJson(r);

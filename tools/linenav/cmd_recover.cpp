@@ -19,9 +19,18 @@ void register_recover(CLI::App& app) {
   auto dir = std::make_shared<std::string>();
   CLI::App* cmd = record.add_subcommand("recover", "Complete a recording whose recorder crashed (frames kept up to the last one written)");
   cmd->add_option("DIR", *dir, "recording directory")->required();
-  cmd->callback([dir] {
+  auto json = std::make_shared<bool>(false);
+  addJsonFlag(cmd, *json);
+  cmd->callback([dir, json] {
     try {
       const pipeline::RecoveryResult r = pipeline::recoverRecording(*dir);
+      if (*json) {
+        printJson({{"recording", *dir},
+                   {"frames", r.frames},
+                   {"torn_rows", r.torn_rows},
+                   {"stray_frames", r.stray_frames}});
+        return;
+      }
       std::printf("%s: recovered %lld frames (%lld torn index rows dropped, %lld stray frame files removed)\n",
                   dir->c_str(), static_cast<long long>(r.frames), static_cast<long long>(r.torn_rows),
                   static_cast<long long>(r.stray_frames));

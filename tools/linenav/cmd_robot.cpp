@@ -54,7 +54,14 @@ struct RobotArgs {
   double w = 0.0;
   std::string duration = "2s";
   bool vel2 = false;
+  bool json = false;
 };
+
+nlohmann::json stateJson(const pioneer::RobotState& s) {
+  return {{"pose", toJson(s.pose)},     {"v", s.v},
+          {"omega", s.omega},           {"battery_v", s.battery_v},
+          {"motors_enabled", s.motors_enabled}};
+}
 
 pioneer::ArcosOptions optionsFor(const RobotArgs& a, bool enable_motors) {
   pioneer::ArcosOptions o;
@@ -71,11 +78,29 @@ int runInfo(const RobotArgs& a) {
     robot_ptr->connect();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "linenav robot info: %s\n", e.what());
-    return 1;
+    return kExitDevice;
   }
   pioneer::Robot& robot = *robot_ptr;
   const pioneer::RobotIdentity id = robot.identity();
   const pioneer::RobotState s = robot.state();
+  if (a.json) {
+    nlohmann::json sonar = nlohmann::json::array();
+    for (std::size_t i = 0; i < pioneer::kStateSonar; ++i) {
+      sonar.push_back((s.sonar_seen & (1u << i)) ? nlohmann::json(s.sonar_m[i]) : nlohmann::json(nullptr));
+    }
+    nlohmann::json j = stateJson(s);
+    j.update({{"port", a.port},
+              {"name", id.name},
+              {"class", id.robot_class},
+              {"subclass", id.subclass},
+              {"model_known", id.model_known},
+              {"stall", {{"left", s.left_stall}, {"right", s.right_stall}}},
+              {"bumpers", {{"front", s.front_bumpers}, {"rear", s.rear_bumpers}}},
+              {"sonar_m", sonar}});
+    printJson(j);
+    robot.disconnect();
+    return 0;
+  }
   std::printf("robot %s\n", a.port.c_str());
   std::printf("  name: %s\n  class: %s\n  subclass: %s%s\n", id.name.c_str(), id.robot_class.c_str(),
               id.subclass.c_str(), id.model_known ? "" : " (unknown model: P3-DX conversion factors assumed)");
@@ -110,13 +135,13 @@ int runDrive(const RobotArgs& a) {
     robot_ptr->connect();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "linenav robot drive: %s\n", e.what());
-    return 1;
+    return kExitDevice;
   }
   pioneer::Robot& robot = *robot_ptr;
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
   const pioneer::RobotState start = robot.state();
-  std::printf("driving %s at v %.3f m/s, omega %.3f rad/s for %.2f s (Ctrl-C stops)\n", a.port.c_str(), a.v, a.w,
+  if (!a.json) std::printf("driving %s at v %.3f m/s, omega %.3f rad/s for %.2f s (Ctrl-C stops)\n", a.port.c_str(), a.v, a.w,
               seconds);
   robot.command({a.v, a.w});
   const core::Timestamp end = core::now() + core::fromSeconds(seconds);
@@ -126,10 +151,10 @@ int runDrive(const RobotArgs& a) {
     const pioneer::RobotState s = robot.state();
     if (s.link != pioneer::LinkState::kConnected) {
       std::fprintf(stderr, "linenav robot drive: link %s: %s\n", pioneer::toString(s.link), s.reason().c_str());
-      rc = 1;
+      rc = kExitDevice;
       break;
     }
-    if (core::now() >= next_print) {
+    if (core::now() >= next_print && !a.json) {
       printState(s);
       next_print += std::chrono::milliseconds(500);
     }
@@ -144,10 +169,21 @@ int runDrive(const RobotArgs& a) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   const pioneer::RobotState s = robot.state();
-  printState(s);
-  std::printf("  moved %.3f m; %llu SIPs, %llu bad packets dropped\n",
-              std::hypot(s.pose.x - start.pose.x, s.pose.y - start.pose.y), static_cast<unsigned long long>(s.sips),
-              static_cast<unsigned long long>(s.bad_packets));
+  const double moved = std::hypot(s.pose.x - start.pose.x, s.pose.y - start.pose.y);
+  if (a.json) {
+    nlohmann::json j = stateJson(s);
+    j.update({{"port", a.port},
+              {"requested", {{"v", a.v}, {"omega", a.w}, {"seconds", seconds}}},
+              {"completed", rc == 0 && !g_interrupted.load()},
+              {"moved_m", moved},
+              {"sips", s.sips},
+              {"bad_packets", s.bad_packets}});
+    printJson(j);
+  } else {
+    printState(s);
+    std::printf("  moved %.3f m; %llu SIPs, %llu bad packets dropped\n", moved, static_cast<unsigned long long>(s.sips),
+                static_cast<unsigned long long>(s.bad_packets));
+  }
   robot.disconnect();
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
@@ -163,6 +199,7 @@ void register_robot(CLI::App& app) {
   auto* info = group.add_subcommand("info", "Connect and print name, class, subclass, battery, pose, motor state");
   info->add_option("PORT", args->port, "/dev/ttyS0, /dev/ttyUSB0, tcp:HOST:PORT or sim:")->required();
   info->add_option("--baud", args->baud, "serial baud rate")->capture_default_str();
+  addJsonFlag(info, args->json);
   info->callback([args] {
     const int rc = runInfo(*args);
     if (rc != 0) exitWith(rc);
@@ -175,6 +212,7 @@ void register_robot(CLI::App& app) {
   drive->add_option("--for", args->duration, "how long: 2s, 500ms, 1.5")->capture_default_str();
   drive->add_option("--baud", args->baud, "serial baud rate")->capture_default_str();
   drive->add_flag("--vel2", args->vel2, "send wheel speeds (VEL2) instead of VEL + RVEL");
+  addJsonFlag(drive, args->json);
   drive->callback([args] {
     const int rc = runDrive(*args);
     if (rc != 0) exitWith(rc);

@@ -58,6 +58,7 @@ struct ViewArgs {
   std::uint64_t seed = 1;
   double time_s = 0.0;
   bool colour = false;
+  bool json = false;
   CameraArgs camera;
 };
 
@@ -66,6 +67,7 @@ struct PlotArgs {
   std::string out = "top.png";
   std::string recording;
   double scale = 40.0;
+  bool json = false;
 };
 
 struct RecordArgs {
@@ -79,6 +81,7 @@ struct RecordArgs {
   double slip_omega = 0.0;
   double sigma_v = 0.0;
   double sigma_omega = 0.0;
+  bool json = false;
   CameraArgs camera;
 };
 
@@ -114,17 +117,27 @@ int runView(const ViewArgs& args) {
     std::fprintf(stderr, "linenav sim view: cannot write %s\n", args.out.c_str());
     return 1;
   }
+  const auto hit = sim::checkCollision(view.scene(), pose);
+  if (args.json) {
+    printJson({{"out", args.out},
+               {"width", image.cols},
+               {"height", image.rows},
+               {"colour", args.colour},
+               {"world", world.name},
+               {"pose", toJson(pose)},
+               {"collision", hit ? nlohmann::json(hit->what) : nlohmann::json(nullptr)}});
+    return 0;
+  }
   std::printf("wrote %s (%dx%d %s, world %s, pose %.3f,%.3f,%.3f)\n", args.out.c_str(), image.cols, image.rows,
               args.colour ? "colour" : "gray", world.name.c_str(), pose.x, pose.y, pose.theta);
-  if (const auto hit = sim::checkCollision(view.scene(), pose)) {
-    std::printf("note: a robot at this pose would touch %s\n", hit->what.c_str());
-  }
+  if (hit) std::printf("note: a robot at this pose would touch %s\n", hit->what.c_str());
   return 0;
 }
 
 int runPlot(const PlotArgs& args) {
   const sim::Scene scene = sim::buildScene(sim::loadWorld(sim::findWorld(args.world)));
   sim::TopView top(scene, args.scale);
+  std::size_t recorded = 0;
   if (!args.recording.empty()) {
     const camera::RecordingReader rec(args.recording);
     std::vector<core::Pose2> truth, odom;
@@ -132,6 +145,7 @@ int runPlot(const PlotArgs& args) {
       odom.push_back(r.odometry);
       if (r.ground_truth) truth.push_back(*r.ground_truth);
     }
+    recorded = rec.size();
     top.drawPath(odom, cv::Scalar(0, 0, 220), 1);
     top.drawPath(truth, cv::Scalar(0, 160, 0), 2);
     top.label("recording " + args.recording + ": green ground truth, red odometry (" + std::to_string(rec.size()) +
@@ -141,6 +155,16 @@ int runPlot(const PlotArgs& args) {
   if (!cv::imwrite(args.out, top.image())) {
     std::fprintf(stderr, "linenav sim plot: cannot write %s\n", args.out.c_str());
     return 1;
+  }
+  if (args.json) {
+    printJson({{"out", args.out},
+               {"width", top.image().cols},
+               {"height", top.image().rows},
+               {"world", scene.name},
+               {"path_m", scene.path.length()},
+               {"recording", args.recording.empty() ? nlohmann::json(nullptr) : nlohmann::json(args.recording)},
+               {"recording_frames", recorded}});
+    return 0;
   }
   std::printf("wrote %s (%dx%d, world %s, centre line %.1f m)\n", args.out.c_str(), top.image().cols,
               top.image().rows, scene.name.c_str(), scene.path.length());
@@ -160,13 +184,12 @@ int runRecord(const RecordArgs& args) {
   spec.teach.seed = args.seed;
   spec.teach.max_frames = args.frames;
   spec.teach.odometry = {args.slip_v, args.slip_omega, args.sigma_v, args.sigma_omega};
-  spec.progress = [](std::int64_t frames, double t) {
-    if (frames % 100 == 0) {
-      std::printf("  %lld frames, %.1f s simulated\n", static_cast<long long>(frames), t);
-      std::fflush(stdout);
-    }
+  Progress progress("sim record", args.frames > 0 ? args.frames : 0, "frames");
+  spec.progress = [&progress](std::int64_t frames, double t) {
+    progress.update(static_cast<double>(frames), std::to_string(static_cast<long long>(t)) + " s simulated");
   };
   const sim::TeachRecordingResult r = sim::recordTeachRun(spec);
+  progress.finish();
   const sim::TeachResult& result = r.run;
   if (result.collision) {
     std::fprintf(stderr,
@@ -174,14 +197,24 @@ int runRecord(const RecordArgs& args) {
                  "(no recording.yaml)\n",
                  result.collision->what.c_str(), result.final_pose.x, result.final_pose.y, result.time_s,
                  args.out.c_str());
-    return 2;
+    return kExitFailure;
   }
   if (result.timed_out) {
     std::fprintf(stderr, "linenav sim record: FAILED: did not reach the end of the path in %.0f s; %s left incomplete\n",
                  result.time_s, args.out.c_str());
-    return 2;
+    return kExitFailure;
   }
   const double drift = std::hypot(result.final_odometry.x - result.final_pose.x, result.final_odometry.y - result.final_pose.y);
+  if (args.json) {
+    printJson({{"recording", args.out},
+               {"frames", r.frames},
+               {"completed", result.completed},
+               {"simulated_s", result.time_s},
+               {"distance_m", result.distance},
+               {"max_lateral_m", result.max_lateral},
+               {"odometry_drift_m", drift}});
+    return 0;
+  }
   std::printf(
       "recorded %lld frames to %s: %s, %.1f s simulated, %.2f m driven, max %.3f m off the centre line, odometry drift "
       "%.3f m\n",
@@ -216,6 +249,7 @@ void register_sim(CLI::App& app) {
   v->add_option("--seed", view.seed, "seed of the perturbations")->capture_default_str();
   v->add_option("--time", view.time_s, "simulated time, s (moves people, exposure drift)")->capture_default_str();
   v->add_flag("--colour", view.colour, "colour (BGR) instead of gray");
+  addJsonFlag(v, view.json);
   addCameraOptions(v, view.camera);
   v->callback([] { guarded(runView, view); });
 
@@ -225,6 +259,7 @@ void register_sim(CLI::App& app) {
   p->add_option("--out", plot.out, "output PNG")->capture_default_str();
   p->add_option("--recording", plot.recording, "overlay this recording's ground truth and odometry");
   p->add_option("--scale", plot.scale, "pixels per metre")->capture_default_str();
+  addJsonFlag(p, plot.json);
   p->callback([] { guarded(runPlot, plot); });
 
   static RecordArgs rec;
@@ -239,6 +274,7 @@ void register_sim(CLI::App& app) {
   r->add_option("--slip-omega", rec.slip_omega, "odometry: fractional error of measured yaw rate")->capture_default_str();
   r->add_option("--noise-v", rec.sigma_v, "odometry: white noise on speed, m/s")->capture_default_str();
   r->add_option("--noise-omega", rec.sigma_omega, "odometry: white noise on yaw rate, rad/s")->capture_default_str();
+  addJsonFlag(r, rec.json);
   addCameraOptions(r, rec.camera);
   r->callback([] { guarded(runRecord, rec); });
 }

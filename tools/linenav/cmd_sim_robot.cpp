@@ -28,16 +28,17 @@ struct SimRobotArgs {
   std::string subclass = "p3dx-sh";
   double watchdog_s = 2.0;
   double battery_v = 12.8;
+  bool json = false;
 };
 
 int runSimRobot(const SimRobotArgs& a) {
   if (a.listen.empty() == a.pty.empty()) {
     std::fprintf(stderr, "linenav sim robot: give exactly one of --listen tcp:HOST:PORT or --pty LINK\n");
-    return 2;
+    return kExitUsage;
   }
   if (!(a.watchdog_s > 0.0)) {
     std::fprintf(stderr, "linenav sim robot: --watchdog = %g: must be > 0 s\n", a.watchdog_s);
-    return 2;
+    return kExitUsage;
   }
   sim::SimPioneerOptions o;
   o.name = a.name;
@@ -58,7 +59,12 @@ int runSimRobot(const SimRobotArgs& a) {
   }
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
-  if (a.pty.empty()) {
+  if (a.json) {
+    printJson({{"event", "ready"},
+               {"address", sim->address()},
+               {"pty", a.pty.empty() ? nlohmann::json(nullptr) : nlohmann::json(sim->slavePath())},
+               {"link", a.pty.empty() ? nlohmann::json(nullptr) : nlohmann::json(a.pty)}});
+  } else if (a.pty.empty()) {
     std::printf("simulated Pioneer listening on %s\n", sim->address().c_str());
   } else {
     std::printf("simulated Pioneer on %s -> %s\n", sim->address().c_str(), sim->slavePath().c_str());
@@ -66,6 +72,14 @@ int runSimRobot(const SimRobotArgs& a) {
   std::fflush(stdout);
   while (!g_stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   const sim::SimTruth t = sim->truth();
+  if (a.json) {
+    printJson({{"event", "stopped"},
+               {"sessions", t.sessions},
+               {"sips_sent", t.sips_sent},
+               {"commands", t.commands},
+               {"watchdog_stops", t.watchdog_trips}});
+    return 0;
+  }
   std::printf("simulated Pioneer stopped: %llu sessions, %llu SIPs sent, %llu commands, %llu watchdog stops\n",
               static_cast<unsigned long long>(t.sessions), static_cast<unsigned long long>(t.sips_sent),
               static_cast<unsigned long long>(t.commands), static_cast<unsigned long long>(t.watchdog_trips));
@@ -85,6 +99,7 @@ void register_sim_robot(CLI::App& app) {
   cmd->add_option("--watchdog", args->watchdog_s, "seconds without a command before the wheels stop")
       ->capture_default_str();
   cmd->add_option("--battery", args->battery_v, "reported battery voltage, V")->capture_default_str();
+  cmd->add_flag("--json", args->json, "one JSON line when listening and one when stopped, instead of text");
   cmd->callback([args] {
     const int rc = runSimRobot(*args);
     if (rc != 0) exitWith(rc);
