@@ -34,7 +34,7 @@ include(LinenavHelpers)
 include(LinenavDependencies)
 
 # Left to right in the data path; a library never depends on one further right.
-foreach(folder core control drivers pipeline tools conf systemd)
+foreach(folder core control drivers pipeline tools conf systemd packaging)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${folder}/CMakeLists.txt)
     add_subdirectory(${folder})
   endif()
@@ -42,6 +42,7 @@ endforeach()
 
 linenav_add_umbrella()
 linenav_install_package()
+include(LinenavPackaging)
 
 if(LINENAV_BUILD_TESTS)
   enable_testing()
