@@ -15,7 +15,9 @@ endif()
 
 option(LINENAV_BUILD_TESTS "Build the tests" ON)
 option(LINENAV_BUILD_BENCH "Build the Google Benchmark binaries" ON)
-option(LINENAV_WERROR "Treat warnings in linenav's own code as errors" ON)
+# Warnings are errors for developers and CI (CMakePresets.json: dev, ci, ci-release), not for
+# users: a new compiler's new warning must not stop someone building a release.
+option(LINENAV_WERROR "Treat warnings in linenav's own code as errors" OFF)
 set(LINENAV_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address,undefined' or 'thread'")
 option(LINENAV_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 

@@ -1,20 +1,23 @@
 # Entry points for people and CI. `make demo` and `make test` work on a fresh Debian 12
-# machine: both install what is missing first (tools/install-deps), then configure and build.
+# machine: both install what is missing first (tools/install-deps, one list per purpose),
+# then configure and build only what they need.
 BUILD      ?= build
 JOBS       ?= $(shell nproc)
 GENERATOR  ?= Ninja
 CMAKE_ARGS ?=
 CTEST_ARGS ?=
 
-.PHONY: all deps configure build test demo targets bench sanitize sanitize-core fuzz format clean
+.PHONY: all deps configure build test demo targets bench sanitize sanitize-core fuzz release package format clean
 
 all: build
 
+# What `make test` needs: building, the tests, the benchmarks (compiled by `make test` so
+# they cannot rot) and the package tools (the package test).
 deps:
-	@./tools/install-deps
+	@./tools/install-deps build test bench package
 
 configure: deps
-	@cmake -S . -B $(BUILD) -G $(GENERATOR) -DCMAKE_BUILD_TYPE=RelWithDebInfo $(CMAKE_ARGS) >/dev/null
+	@cmake -S . -B $(BUILD) -G $(GENERATOR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DLINENAV_BUILD_TESTS=ON -DLINENAV_BUILD_BENCH=ON $(CMAKE_ARGS) >/dev/null
 
 build: configure
 	@cmake --build $(BUILD) -j $(JOBS)
@@ -24,8 +27,13 @@ test: build
 	@ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS) -LE targets $(CTEST_ARGS)
 
 # Teach, map and repeat in the simulated corridor (both turns) from an offset start; prints
-# the figures and writes the top view. `--world room` runs the room.
-demo: build
+# the figures and writes the top view. `--world room` runs the room. Installs only the build
+# list and builds only the linenav tool and its libraries; a fresh tree is configured without
+# tests and benchmarks (their packages are not installed), an existing one is left as it is.
+demo:
+	@./tools/install-deps build
+	@cmake -S . -B $(BUILD) -G $(GENERATOR) -DCMAKE_BUILD_TYPE=RelWithDebInfo $(if $(wildcard $(BUILD)/CMakeCache.txt),,-DLINENAV_BUILD_TESTS=OFF -DLINENAV_BUILD_BENCH=OFF) $(CMAKE_ARGS) >/dev/null
+	@cmake --build $(BUILD) -j $(JOBS) --target linenav
 	@$(BUILD)/tools/linenav demo --world corridor
 
 # Tests of goals not met yet: they print the measured figures and fail where a bound is missed.
@@ -60,11 +68,27 @@ sanitize-core: deps
 	@cmake --build $(BUILD)-tsan -j $(JOBS) --target core_tests core_concurrency_tests
 	@ctest --test-dir $(BUILD)-tsan --output-on-failure -j $(JOBS) -L concurrency
 
+# A Release build of the libraries and tools (no tests), installing to /usr: what a user
+# after speed or a packager builds, and what CI checks with warnings as errors
+# (CMAKE_ARGS=-DLINENAV_WERROR=ON). Same settings as the `release` preset.
+RELEASE ?= $(BUILD)-release
+release:
+	@./tools/install-deps build
+	@cmake -S . -B $(RELEASE) -G $(GENERATOR) -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX=/usr -DLINENAV_BUILD_TESTS=OFF -DLINENAV_BUILD_BENCH=OFF $(CMAKE_ARGS) >/dev/null
+	@cmake --build $(RELEASE) -j $(JOBS)
+
+# The Debian package of the Release build: $(RELEASE)/linenav_<version>_<arch>.deb
+# (`dpkg -c` lists it, `apt install ./linenav_*.deb` installs it).
+package: release
+	@./tools/install-deps package
+	@cd $(RELEASE) && cpack -G DEB
+
 # libFuzzer on the ARCOS decoder for a bounded time, in its own clang build tree. New
 # inputs go to $(BUILD)-fuzz/corpus; the checked-in seeds (tests/fuzz/corpus/decoder) are
 # only read. Copy a crash or a new interesting input there to keep it as a regression test.
 FUZZ_SECONDS ?= 60
-fuzz: deps
+fuzz:
+	@./tools/install-deps build test fuzz
 	@cmake -S . -B $(BUILD)-fuzz -G $(GENERATOR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DLINENAV_FUZZ=ON -DLINENAV_BUILD_BENCH=OFF >/dev/null
 	@cmake --build $(BUILD)-fuzz -j $(JOBS) --target fuzz_arcos_decoder
 	@mkdir -p $(BUILD)-fuzz/corpus
@@ -74,4 +98,4 @@ format:
 	@git ls-files '*.cpp' '*.hpp' | xargs clang-format -i
 
 clean:
-	rm -rf $(BUILD) $(BUILD)-asan $(BUILD)-tsan $(BUILD)-fuzz
+	rm -rf $(BUILD) $(BUILD)-asan $(BUILD)-tsan $(BUILD)-fuzz $(RELEASE)

@@ -3,7 +3,9 @@
 # test folder needs no edit here. Labels: the library name (core, matching, ...),
 # "concurrency" for tests TSan should run, "no-sanitize" for tests too slow under ASan.
 find_package(GTest REQUIRED)
-find_package(benchmark REQUIRED)
+if(LINENAV_BUILD_BENCH)
+  find_package(benchmark REQUIRED)  # tools/install-deps bench
+endif()
 include(GoogleTest)
 
 file(GLOB_RECURSE test_lists CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/CMakeLists.txt)
