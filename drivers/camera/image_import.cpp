@@ -264,8 +264,13 @@ ImportResult importImages(const ImportOptions& o) {
   std::error_code ec;
   fs::create_directories(target.parent_path(), ec);
   if (ec) throw ImportError(target.parent_path().string() + ": cannot create: " + ec.message());
-  const fs::path tmp =
-      target.parent_path() / ("." + target.filename().string() + ".importing-" + std::to_string(::getpid()));
+  // Appended piece by piece: `"." + std::string&&` makes GCC 12 at -O3 (Release) report a
+  // bogus -Wrestrict inside basic_string::_M_replace (GCC bug 105329).
+  std::string tmp_name = ".";
+  tmp_name += target.filename().string();
+  tmp_name += ".importing-";
+  tmp_name += std::to_string(::getpid());
+  const fs::path tmp = target.parent_path() / tmp_name;
   fs::remove_all(tmp, ec);
   try {
     // Durable: every frame and row is on disk before recording.yaml is, and that before the
