@@ -16,7 +16,7 @@ set(CPACK_PACKAGE_NAME linenav)
 set(CPACK_PACKAGE_VENDOR "the linenav authors")
 set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "teach-and-repeat visual navigation from line segments (Pioneer 3DX)")
-set(CPACK_PACKAGE_DESCRIPTION
+string(CONCAT CPACK_PACKAGE_DESCRIPTION
     "linenav lets a mobile robot with one forward camera follow a path it was shown once, using only 2D line "
     "segments in images (Bista, Robuffo Giordano and Chaumette, RA-L 2016). The package holds the real-time "
     "daemon linenavd and its systemd unit, the status client linenavctl, the offline and bring-up tool linenav, "
@@ -30,9 +30,9 @@ set(CPACK_DEBIAN_PACKAGE_MAINTAINER "${LINENAV_PACKAGE_MAINTAINER}")
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-set(CPACK_DEBIAN_PACKAGE_SUGGESTS
-    "libopencv-dev, libopencv-contrib-dev, libeigen3-dev, libaravis-dev, libusb-1.0-0-dev, libspdlog-dev, "
-    "libfmt-dev, libyaml-cpp-dev, nlohmann-json3-dev, libsystemd-dev, aravis-tools")
+string(CONCAT CPACK_DEBIAN_PACKAGE_SUGGESTS
+       "libopencv-dev, libopencv-contrib-dev, libeigen3-dev, libaravis-dev, libusb-1.0-0-dev, libspdlog-dev, "
+       "libfmt-dev, libyaml-cpp-dev, nlohmann-json3-dev, libsystemd-dev, aravis-tools")
 
 # Maintainer scripts and the conffile list, with the paths this configuration installs.
 set(LINENAV_DEB_DIR ${PROJECT_BINARY_DIR}/packaging/debian)

@@ -5,6 +5,9 @@
 # The Debian package (cmake/LinenavPackaging.cmake) takes exactly what these rules install.
 
 set(generated ${CMAKE_CURRENT_BINARY_DIR})
+# The generators run the tools just built; under LINENAV_SANITIZE a leak report at exit
+# (from a library's static state) must not fail the build.
+set(run_tool ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=0)
 find_program(LINENAV_GZIP gzip)
 set(doc_outputs "")
 foreach(entry linenav:1 linenavd:8 linenavctl:1)
@@ -15,13 +18,13 @@ foreach(entry linenav:1 linenavd:8 linenavctl:1)
   set(completion ${generated}/bash-completion/${tool})
   add_custom_command(OUTPUT ${page}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${generated}/man
-    COMMAND ${tool} --generate-man ${page}
+    COMMAND ${run_tool} $<TARGET_FILE:${tool}> --generate-man ${page}
     DEPENDS ${tool}
     COMMENT "Man page ${tool}(${section}) from ${tool}'s command tree"
     VERBATIM)
   add_custom_command(OUTPUT ${completion}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${generated}/bash-completion
-    COMMAND ${tool} --generate-bash-completion ${completion}
+    COMMAND ${run_tool} $<TARGET_FILE:${tool}> --generate-bash-completion ${completion}
     DEPENDS ${tool}
     COMMENT "Bash completion of ${tool}"
     VERBATIM)
@@ -58,5 +61,6 @@ install(CODE [[
   else()
     set(linenav_conf_dir "${CMAKE_INSTALL_PREFIX}/etc/linenav")
   endif()
-  file(INSTALL DESTINATION "$ENV{DESTDIR}${linenav_conf_dir}" TYPE FILE FILES "${linenav_conf_source}")
+  # file(INSTALL) puts DESTDIR (CPack's staging root) in front itself.
+  file(INSTALL DESTINATION "${linenav_conf_dir}" TYPE FILE FILES "${linenav_conf_source}")
 ]])
