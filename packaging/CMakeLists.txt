@@ -64,3 +64,21 @@ install(CODE [[
   # file(INSTALL) puts DESTDIR (CPack's staging root) in front itself.
   file(INSTALL DESTINATION "${linenav_conf_dir}" TYPE FILE FILES "${linenav_conf_source}")
 ]])
+
+# `cmake --install --strip` and the package (CPACK_STRIP_FILES) strip the executables;
+# CMake leaves static libraries alone, so their debug sections (200 MB in a RelWithDebInfo
+# tree) are stripped here, as dh_strip does for a Debian -dev package.
+if(CMAKE_STRIP)
+  install(CODE "set(linenav_strip \"${CMAKE_STRIP}\")\nset(linenav_libdir \"${CMAKE_INSTALL_LIBDIR}\")")
+  install(CODE [[
+    if(CMAKE_INSTALL_DO_STRIP)
+      file(GLOB linenav_archives "$ENV{DESTDIR}${CMAKE_INSTALL_PREFIX}/${linenav_libdir}/liblinenav_*.a")
+      foreach(archive IN LISTS linenav_archives)
+        execute_process(COMMAND "${linenav_strip}" --strip-debug "${archive}" RESULT_VARIABLE rc)
+        if(NOT rc EQUAL 0)
+          message(FATAL_ERROR "${linenav_strip} --strip-debug ${archive} failed (${rc})")
+        endif()
+      endforeach()
+    endif()
+  ]])
+endif()
