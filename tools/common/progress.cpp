@@ -23,6 +23,9 @@ std::string format(const char* fmt, double a, double b = 0.0) {
   return buf;
 }
 
+// Whole amounts (frames) as integers, others (seconds, metres) with one decimal.
+std::string amount(double x) { return format(x == std::floor(x) ? "%.0f" : "%.1f", x); }
+
 }  // namespace
 
 Progress::Mode Progress::defaultMode() {
@@ -66,10 +69,17 @@ void Progress::restart(std::string label, double total, std::string unit) {
 std::string Progress::figures() const {
   std::string out;
   if (total_ > 0.0) {
-    out = format("%3.0f%% (%.0f", 100.0 * std::clamp(done_ / total_, 0.0, 1.0), done_);
-    out += format("/%.0f ", total_) + unit_ + ")";
+    out = format("%3.0f%% (", 100.0 * std::clamp(done_ / total_, 0.0, 1.0));
+    out += amount(done_);
+    out += '/';
+    out += amount(total_);
+    out += ' ';
+    out += unit_;
+    out += ')';
   } else {
-    out = format("%.0f ", done_) + unit_;
+    out = amount(done_);
+    out += ' ';
+    out += unit_;
   }
   if (!detail_.empty()) out += ", " + detail_;
   return out;
