@@ -395,8 +395,14 @@ ImportResult importImages(const ImportOptions& o) {
   std::error_code ec;
   fs::create_directories(target.parent_path(), ec);
   if (ec) throw ImportError(target.parent_path().string() + ": cannot create: " + ec.message());
-  const std::string prefix = "." + target.filename().string() + ".importing-";
-  const fs::path tmp = target.parent_path() / (prefix + std::to_string(::getpid()));
+  // Appended piece by piece: `"." + std::string&&` makes GCC 12 at -O3 (Release) report a
+  // bogus -Wrestrict inside basic_string::_M_replace (GCC bug 105329).
+  std::string prefix = ".";
+  prefix += target.filename().string();
+  prefix += ".importing-";
+  std::string tmp_name = prefix;
+  tmp_name += std::to_string(::getpid());
+  const fs::path tmp = target.parent_path() / tmp_name;
   fs::remove_all(tmp, ec);
   try {
     // Private until renamed, so durable by batches (see Durability::batch).

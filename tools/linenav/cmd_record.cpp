@@ -3,12 +3,11 @@
 // (drivers/camera/image_import.hpp), ready for `linenav map build` and `linenav localize`.
 // `linenav record upgrade DIR`: a recording of an older format checked and brought to the
 // current one (drivers/camera/recording.hpp).
-#include <unistd.h>
-
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
 #include <exception>
+#include <optional>
 #include <string>
 
 #include "command.hpp"
@@ -16,41 +15,6 @@
 #include "linenav/drivers/camera/recording.hpp"
 
 namespace linenav::tools {
-
-namespace {
-
-// Progress on stderr: redrawn in place on a terminal at most 10 times a second, otherwise a
-// plain line per tenth of the work, so a log never holds '\r'. (A local stand-in until the
-// tools share one progress helper.)
-class ImportProgress {
- public:
-  ImportProgress() : terminal_(::isatty(STDERR_FILENO) == 1) {}
-  void operator()(std::size_t done, std::size_t total) {
-    const auto now = std::chrono::steady_clock::now();
-    const double seconds = std::chrono::duration<double>(now - start_).count();
-    const double rate = seconds > 0.0 ? static_cast<double>(done) / seconds : 0.0;
-    if (terminal_) {
-      if (done < total && now - last_ < std::chrono::milliseconds(100)) return;
-      last_ = now;
-      std::fprintf(stderr, "\rrecord import: %zu/%zu frames, %.0f frames/s%s", done, total, rate,
-                   done == total ? "\n" : "");
-    } else {
-      const std::size_t tenth = total > 0 ? done * 10 / total : 10;
-      if (tenth == last_tenth_ && done < total) return;
-      last_tenth_ = tenth;
-      std::fprintf(stderr, "record import: %zu/%zu frames, %.0f frames/s\n", done, total, rate);
-    }
-    std::fflush(stderr);
-  }
-
- private:
-  bool terminal_;
-  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
-  std::chrono::steady_clock::time_point last_{};
-  std::size_t last_tenth_ = 0;
-};
-
-}  // namespace
 
 void register_record(CLI::App& app) {
   CLI::App& group = commandGroup(app, "record", "Make and convert recordings");
@@ -60,6 +24,7 @@ void register_record(CLI::App& app) {
   static std::string intrinsics;
   static std::string out;
   static std::string poses;
+  static bool json = false;
   import->add_option("--images", images, "folder of images, ordered by name (numbers compare by value)")->required();
   import
       ->add_option("--intrinsics", intrinsics,
@@ -75,18 +40,41 @@ void register_record(CLI::App& app) {
   import->add_option("--threads", options.threads, "decode/encode threads (0: one per core)")
       ->capture_default_str()
       ->check(CLI::Range(0, 64));
+  addJsonFlag(import, json);
   import->callback([] {
     options.images = images;
   options.intrinsics = intrinsics;
   options.out = out;
   options.poses = poses;
-  ImportProgress progress;
-  options.progress = [&progress](std::size_t done, std::size_t total) { progress(done, total); };
   try {
+    std::optional<Progress> progress;  // from the first frame on, when the total is known
+    options.progress = [&progress](std::size_t done, std::size_t total) {
+      if (!progress) progress.emplace("record import", static_cast<double>(total), "frames", !json);
+      progress->update(static_cast<double>(done));
+    };
     const auto start = std::chrono::steady_clock::now();
     const camera::ImportResult r = camera::importImages(options);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (progress) progress->finish();
     const core::Intrinsics& K = r.intrinsics;
+    if (json) {
+      printJson({{"images", images},
+                 {"recording", out},
+                 {"frames", r.frames},
+                 {"seconds", seconds},
+                 {"intrinsics", toJson(K)},
+                 {"intrinsics_from", r.calibration.matrix_key},
+                 {"distortion", camera::describeDistortion(r.calibration)},
+                 {"distortion_kept", K.hasDistortion()},
+                 {"calibration_keys_ignored", r.calibration.ignored},
+                 {"copied", r.copied},
+                 {"encoded", r.encoded},
+                 {"threads", r.threads},
+                 {"syncs", r.syncs},
+                 {"poses", r.poses},
+                 {"rate_hz", options.rate_hz}});
+      return;
+    }
     std::printf("%lld frames (%dx%d) from %s -> %s in %.1f s (%.0f frames/s)\n", static_cast<long long>(r.frames),
                 K.width, K.height, images.c_str(), out.c_str(), seconds,
                 seconds > 0.0 ? static_cast<double>(r.frames) / seconds : 0.0);
@@ -123,6 +111,6 @@ upgrade->callback([] {
     exitWith(1);
   }
 });
-}  // namespace linenav::tools
+}
 
 }  // namespace linenav::tools
