@@ -1,22 +1,25 @@
 # linenavd configuration. Every key is optional; the value shown is the default unless a
-# comment says otherwise. Unknown keys and out-of-range values stop the daemon with a
-# message naming the key. Units are SI (m, rad, s) unless the name says otherwise.
+# comment says otherwise. Unknown keys, keys given twice, unclosed quotes, non-finite numbers
+# (.inf, .nan) and out-of-range values stop the daemon with a message naming the file, the
+# line and the key. Units are SI (m, rad, s) unless the name says otherwise. `linenavd --check`
+# also checks the device addresses' form without opening anything.
 
 camera:
   # Device address: aravis:ID-OR-IP, v4l2:/dev/videoN, replay:RECORDING-DIR, sim:WORLD.
   uri: "aravis:192.168.1.10"        # this file targets the robot; default sim:corridor
   width: 640                        # pixels, 16..8192
   height: 480                       # pixels, 16..8192
-  fps: 30                           # frames per second requested from the camera, > 0
+  fps: 30                           # frames per second requested from the camera, (0, 1000]
   calibration: ""                   # OpenCV calibration YAML; empty = the map's intrinsics
   undistort: true                   # remap frames with the calibration's distortion
-  lost_after_s: 1.0                 # no frame for this long = camera lost (E_STOP), > 0
+  lost_after_s: 1.0                 # no frame for this long = camera lost (E_STOP), (0, 10]
 
 robot:
   port: "/dev/ttyS0"                # /dev/ttyS0, /dev/ttyUSB0, tcp:HOST:PORT, sim:; default sim:
   baud: 9600                        # 9600 19200 38400 57600 115200
   command_period_s: 0.1             # resend the latest velocity at least this often, 0.01..0.5
-  link_timeout_s: 0.5               # no SIP for this long = robot link lost, > 0
+  link_timeout_s: 0.5               # no SIP for this long = robot link lost, (0, 2] and longer than
+                                    # command_period_s (the controller stops by itself after ~2 s)
   reconnect: never                  # never | always
 
 gamepad:
@@ -26,14 +29,14 @@ gamepad:
 
 navigation:
   map: ""                           # map directory to load at start (repeat mode); empty = idle
-  min_three_view_matches: 30        # key image criterion of Sec. II-C, >= 13. The paper's 20 with
+  min_three_view_matches: 30        # key image criterion of Sec. II-C, 13..10000. The paper's 20 with
                                     # the smoothed descriptors below tracks lines further and gives
                                     # sparser key images (simulated corridor: 55 over 33.5 m, against
                                     # 72 with 30); under motion blur the repeat then sees too few
                                     # matches with I_N at the second corner and is lost
   min_inlier_ratio: 0.5             # trifocal RANSAC inlier ratio criterion, 0..1
-  lost_after_frames: 10             # this many poor frames in a row = localization lost, >= 1
-  min_matches: 8                    # a frame with fewer matches counts as poor, >= 1
+  lost_after_frames: 10             # this many poor frames in a row = localization lost, 1..1000
+  min_matches: 8                    # a frame with fewer matches counts as poor, 1..10000
   bridge_rad: 0.8                   # rad, 0..3.2: a loss of localization while turning first
                                     # rotates in place (v = 0) on the turn's omega for at most this
                                     # angle and bridge_s, re-localizing near the lost place; then
@@ -59,13 +62,13 @@ matching:
                                     # the synthetic corridor
 
 control:
-  lambda: 1.5                       # IBVS gain of eq. (13)/(14), > 0 (0.5 lags so far in the
+  lambda: 1.5                       # IBVS gain of eq. (13)/(14), (0, 100] (0.5 lags so far in the
                                     # simulated room's turns that it loses the key images)
   h1: 1.0                           # weight of (X_a - X_N) in eq. (14), 0..1 (the paper leaves it
                                     # open; 0.6 with h2 0.4 leads the turns by a key image more:
                                     # the simulated repeats cut the corners 2-4 cm further)
   h2: 0.0                           # weight of (X_a - X_NN); h1 + h2 must be 1
-  epsilon: 0.001                    # keeps J_a +- epsilon away from zero, > 0
+  epsilon: 0.001                    # keeps J_a +- epsilon away from zero, (0, 1]
   lateral_gain: 4.0                 # 1/s, 0..20: omega += -lateral_gain * e_lat, the tilt of the
                                     # lines along the path (floor-wall edges, rails, tile joints)
                                     # against I_N's; beyond eq. (14), which barely sees a lateral
@@ -88,16 +91,16 @@ control:
                                     # a key switch in the corridor under blur). 0 = I_N alone
   v_straight: 0.15                  # m/s on straight parts (the paper's corridor speed)
   v_turn: 0.075                     # m/s while turning, <= v_straight
-  turn_omega: 0.12                  # |omega| above this (rad/s) means turning, > 0
+  turn_omega: 0.12                  # |omega| above this (rad/s) means turning, (0, 5.24]
   max_v: 1.2                        # m/s, Pioneer 3DX limit
   max_omega: 5.23                   # rad/s (300 deg/s), Pioneer 3DX limit
-  accel: 0.3                        # m/s^2 ramp on v, > 0
+  accel: 0.3                        # m/s^2 ramp on v, (0, 10]
   camera_offset: 0.13               # delta of Fig. 4: camera ahead of the rotation centre, m
 
 pipeline:
-  deadline_s: 0.1666667             # capture time + this = deadline of a command (6 Hz)
-  stall_s: 0.5                      # a stage silent this long latches E_STOP, > 0
-  max_consecutive_misses: 3         # this many missed deadlines in a row latch E_STOP, >= 1
+  deadline_s: 0.1666667             # capture time + this = deadline of a command (6 Hz), 0.01..2
+  stall_s: 0.5                      # a stage silent this long latches E_STOP, (0, 5]
+  max_consecutive_misses: 3         # this many missed deadlines in a row latch E_STOP, 1..1000
   lost_latch_s: 1.0                 # localization lost this long latches E_STOP, 0..10 s; a loss that
                                     # initial localization regains sooner only stops the robot (zero
                                     # velocity at once) and is counted in status (0 = latch at once)
@@ -105,7 +108,8 @@ pipeline:
   frame_pool_slots: 16              # preallocated image buffers, 2..256
   lock_memory: true                 # mlockall at start (falls back with a warning)
   watchdog_hz: 100                  # watchdog wake-up rate, 10..1000
-  threads:                          # per stage: cpu to pin to, SCHED_FIFO priority 1..99
+  threads:                          # per stage: cpu to pin to (one this machine has: 0..N-1),
+                                    # SCHED_FIFO priority 1..99
     acquire:  {cpu: 0, priority: 60}
     extract:  {cpu: 0, priority: 50}
     match:    {cpu: 1, priority: 50}
@@ -121,7 +125,7 @@ state:
 
 teach:
   driver: gamepad                   # gamepad | path (scripted: follows the simulated world's path)
-  record_hz: 10                     # frames written per second while teaching, <= camera.fps
+  record_hz: 10                     # frames written per second while teaching, (0, camera.fps]
 
 log:
   level: info                       # trace debug info warn error critical off

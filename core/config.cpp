@@ -1,15 +1,31 @@
 // Reading and validating DaemonConfig; see config.hpp. Keep conf/linenavd.yaml in step.
 #include "linenav/core/config.hpp"
 
+#include <sched.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <cmath>
 
 namespace linenav::core {
 
 namespace {
 
+// A stage pinned to a CPU this machine does not have would run unpinned (core/thread.hpp):
+// the config is for the machine the daemon runs on, so that is refused here.
+int machineCpus() {
+  const long n = ::sysconf(_SC_NPROCESSORS_CONF);
+  return n > 0 ? static_cast<int>(std::min<long>(n, CPU_SETSIZE)) : 1;
+}
+
 void readThread(YamlReader& parent, const std::string& key, StageThreadConfig& out) {
   YamlReader r = parent.section(key);
-  r.getOptional<int>("cpu", out.cpu, atLeast(0));
+  const int cpus = machineCpus();
+  r.getOptional<int>("cpu", out.cpu, Check<int>([cpus](const int& cpu) {
+                       return (cpu >= 0 && cpu < cpus) ? std::string()
+                                                       : "must be in [0, " + std::to_string(cpus - 1) +
+                                                             "] (this machine has " + std::to_string(cpus) + " CPUs)";
+                     }));
   r.getOptional<int>("priority", out.priority, inRange(1, 99));
   r.finish();
 }
@@ -23,10 +39,10 @@ DaemonConfig readConfig(YamlReader& root) {
     r.get("uri", c.camera.uri, nonEmpty());
     r.get("width", c.camera.width, inRange(16, 8192));
     r.get("height", c.camera.height, inRange(16, 8192));
-    r.get("fps", c.camera.fps, greaterThan(0.0));
+    r.get("fps", c.camera.fps, aboveAndAtMost(0.0, 1000.0));
     r.get("calibration", c.camera.calibration);
     r.get("undistort", c.camera.undistort);
-    r.get("lost_after_s", c.camera.lost_after_s, greaterThan(0.0));
+    r.get("lost_after_s", c.camera.lost_after_s, aboveAndAtMost(0.0, 10.0));
     r.finish();
   }
   {
@@ -39,8 +55,14 @@ DaemonConfig readConfig(YamlReader& root) {
             }
           }));
     r.get("command_period_s", c.robot.command_period_s, inRange(0.01, 0.5));
-    r.get("link_timeout_s", c.robot.link_timeout_s, greaterThan(0.0));
+    r.get("link_timeout_s", c.robot.link_timeout_s, aboveAndAtMost(0.0, 2.0));
     r.get("reconnect", c.robot.reconnect, oneOf({"never", "always"}));
+    // The driver sends at least every command_period_s and each command is answered by a
+    // SIP; a shorter timeout would call every healthy link lost (pioneer::ArcosOptions).
+    if (c.robot.link_timeout_s <= c.robot.command_period_s) {
+      r.fail("link_timeout_s", numberText(c.robot.link_timeout_s) + " s must be longer than robot.command_period_s (" +
+                                   numberText(c.robot.command_period_s) + " s)");
+    }
     r.finish();
   }
   {
@@ -53,10 +75,10 @@ DaemonConfig readConfig(YamlReader& root) {
   {
     YamlReader r = root.section("navigation");
     r.get("map", c.navigation.map);
-    r.get("min_three_view_matches", c.navigation.min_three_view_matches, atLeast(13));
+    r.get("min_three_view_matches", c.navigation.min_three_view_matches, inRange(13, 10000));
     r.get("min_inlier_ratio", c.navigation.min_inlier_ratio, inRange(0.0, 1.0));
-    r.get("lost_after_frames", c.navigation.lost_after_frames, atLeast(1));
-    r.get("min_matches", c.navigation.min_matches, atLeast(1));
+    r.get("lost_after_frames", c.navigation.lost_after_frames, inRange(1, 1000));
+    r.get("min_matches", c.navigation.min_matches, inRange(1, 10000));
     r.get("bridge_rad", c.navigation.bridge_rad, inRange(0.0, 3.2));
     r.get("bridge_s", c.navigation.bridge_s, inRange(0.0, 60.0));
     r.get("bridge_keys", c.navigation.bridge_keys, inRange(1, 1000));
@@ -74,20 +96,20 @@ DaemonConfig readConfig(YamlReader& root) {
   }
   {
     YamlReader r = root.section("control");
-    r.get("lambda", c.control.lambda, greaterThan(0.0));
+    r.get("lambda", c.control.lambda, aboveAndAtMost(0.0, 100.0));
     r.get("h1", c.control.h1, inRange(0.0, 1.0));
     r.get("h2", c.control.h2, inRange(0.0, 1.0));
-    r.get("epsilon", c.control.epsilon, greaterThan(0.0));
+    r.get("epsilon", c.control.epsilon, aboveAndAtMost(0.0, 1.0));
     r.get("lateral_gain", c.control.lateral_gain, inRange(0.0, 20.0));
     r.get("outlier_k", c.control.outlier_k, inRange(0.0, 100.0));
     r.get("min_three_view_lines", c.control.min_three_view_lines, inRange(3, 1000));
     r.get("two_view_h2", c.control.two_view_h2, inRange(0.0, 1.0));
     r.get("v_straight", c.control.v_straight, inRange(0.0, 1.2));
     r.get("v_turn", c.control.v_turn, inRange(0.0, 1.2));
-    r.get("turn_omega", c.control.turn_omega, greaterThan(0.0));
+    r.get("turn_omega", c.control.turn_omega, aboveAndAtMost(0.0, 5.24));
     r.get("max_v", c.control.max_v, inRange(0.0, 1.2));
     r.get("max_omega", c.control.max_omega, inRange(0.0, 5.24));
-    r.get("accel", c.control.accel, greaterThan(0.0));
+    r.get("accel", c.control.accel, aboveAndAtMost(0.0, 10.0));
     r.get("camera_offset", c.control.camera_offset, inRange(-1.0, 1.0));
     if (std::abs(c.control.h1 + c.control.h2 - 1.0) > 1e-9) {
       r.fail("h2", "h1 + h2 must be 1 (eq. 14), got " + std::to_string(c.control.h1 + c.control.h2));
@@ -100,8 +122,8 @@ DaemonConfig readConfig(YamlReader& root) {
   {
     YamlReader r = root.section("pipeline");
     r.get("deadline_s", c.pipeline.deadline_s, inRange(0.01, 2.0));
-    r.get("stall_s", c.pipeline.stall_s, greaterThan(0.0));
-    r.get("max_consecutive_misses", c.pipeline.max_consecutive_misses, atLeast(1));
+    r.get("stall_s", c.pipeline.stall_s, aboveAndAtMost(0.0, 5.0));
+    r.get("max_consecutive_misses", c.pipeline.max_consecutive_misses, inRange(1, 1000));
     r.get("lost_latch_s", c.pipeline.lost_latch_s, inRange(0.0, 10.0));
     r.get("ring_capacity", c.pipeline.ring_capacity, Check<int>([](const int& n) {
             return (n >= 2 && n <= 1024 && (n & (n - 1)) == 0) ? std::string()
@@ -132,7 +154,7 @@ DaemonConfig readConfig(YamlReader& root) {
   {
     YamlReader r = root.section("teach");
     r.get("driver", c.teach.driver, oneOf({"gamepad", "path"}));
-    r.get("record_hz", c.teach.record_hz, greaterThan(0.0));
+    r.get("record_hz", c.teach.record_hz, aboveAndAtMost(0.0, 1000.0));
     if (c.teach.record_hz > c.camera.fps) r.fail("record_hz", "must not exceed camera.fps");
     r.finish();
   }

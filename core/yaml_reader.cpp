@@ -4,6 +4,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "linenav/core/yaml_scan.hpp"
+
 namespace linenav::core {
 
 Check<std::string> oneOf(std::vector<std::string> choices) {
@@ -32,6 +34,12 @@ YamlReader YamlReader::fromFile(const std::string& path) {
 }
 
 YamlReader YamlReader::fromString(const std::string& text, const std::string& name) {
+  const auto refuse = [&name](const YamlTextProblem& p) {
+    throw ConfigError(name + ":" + std::to_string(p.line) + ": " + (p.key_path.empty() ? "" : p.key_path + ": ") +
+                      p.what);
+  };
+  // Before parsing: yaml-cpp would read an unclosed quote to the next quote or the end.
+  if (const auto open = findOpenQuote(text)) refuse(*open);
   YAML::Node root;
   try {
     root = YAML::Load(text);
@@ -44,11 +52,12 @@ YamlReader YamlReader::fromString(const std::string& text, const std::string& na
   if (!root.IsMap()) {
     throw ConfigError(name + ": expected a mapping at the top level");
   }
+  if (const auto duplicate = findDuplicateKey(root)) refuse(*duplicate);
   return YamlReader(root, name, "");
 }
 
-YamlReader::YamlReader(YAML::Node node, std::string file, std::string path)
-    : node_(std::move(node)), file_(std::move(file)), path_(std::move(path)) {}
+YamlReader::YamlReader(const YAML::Node& node, std::string file, std::string path)
+    : node_(node), file_(std::move(file)), path_(std::move(path)) {}
 
 std::string YamlReader::keyPath(const std::string& key) const {
   if (key.empty()) return path_;

@@ -4,12 +4,16 @@
 // the value and what was expected, e.g.
 //   conf/linenavd.yaml:14: control.lambda = -0.4: must be > 0
 // A section reader remembers which keys were read; finish() turns any other key into an
-// "unknown key" error, so a typo never silently falls back to a default.
+// "unknown key" error, so a typo never silently falls back to a default. Numbers must be
+// finite; a key given twice and a quote left open are refused (yaml_scan.hpp).
 #pragma once
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <limits>
 #include <optional>
@@ -30,20 +34,41 @@ class ConfigError : public std::runtime_error {
 template <typename T>
 using Check = std::function<std::string(const T&)>;
 
+// A number as a message shows it: the shortest text that reads back (0.1, not
+// 0.10000000000000001).
+template <typename T>
+std::string numberText(T v) {
+  if constexpr (std::is_floating_point_v<T>) {
+    char buf[32];
+    for (int digits = 6; digits <= 17; ++digits) {
+      std::snprintf(buf, sizeof buf, "%.*g", digits, static_cast<double>(v));
+      if (std::strtod(buf, nullptr) == static_cast<double>(v)) break;
+    }
+    return buf;
+  } else {
+    return std::to_string(v);
+  }
+}
+
 template <typename T>
 Check<T> greaterThan(T bound) {
-  return [bound](const T& v) { return v > bound ? std::string() : "must be > " + YAML::Node(bound).as<std::string>(); };
+  return [bound](const T& v) { return v > bound ? std::string() : "must be > " + numberText(bound); };
 }
 template <typename T>
 Check<T> atLeast(T bound) {
-  return [bound](const T& v) { return v >= bound ? std::string() : "must be >= " + YAML::Node(bound).as<std::string>(); };
+  return [bound](const T& v) { return v >= bound ? std::string() : "must be >= " + numberText(bound); };
 }
 template <typename T>
 Check<T> inRange(T lo, T hi) {
   return [lo, hi](const T& v) {
-    return (v >= lo && v <= hi) ? std::string()
-                                : "must be in [" + YAML::Node(lo).as<std::string>() + ", " +
-                                      YAML::Node(hi).as<std::string>() + "]";
+    return (v >= lo && v <= hi) ? std::string() : "must be in [" + numberText(lo) + ", " + numberText(hi) + "]";
+  };
+}
+// (lo, hi]: for rates and timeouts, which must be positive and have a sane ceiling.
+template <typename T>
+Check<T> aboveAndAtMost(T lo, T hi) {
+  return [lo, hi](const T& v) {
+    return (v > lo && v <= hi) ? std::string() : "must be in (" + numberText(lo) + ", " + numberText(hi) + "]";
   };
 }
 Check<std::string> oneOf(std::vector<std::string> choices);
@@ -55,7 +80,7 @@ class YamlReader {
   static YamlReader fromFile(const std::string& path);
   static YamlReader fromString(const std::string& text, const std::string& name);
 
-  YamlReader(YAML::Node node, std::string file, std::string path);
+  YamlReader(const YAML::Node& node, std::string file, std::string path);
 
   // Optional key: leaves `out` (the default) alone when absent.
   template <typename T>
@@ -121,16 +146,23 @@ class YamlReader {
       } else if constexpr (std::is_integral_v<T>) {
         // Parse through long long so "1.5" and "abc" both fail as not-an-integer.
         const long long wide = child.as<long long>();
-        if (wide < static_cast<long long>(std::numeric_limits<T>::lowest()) ||
-            static_cast<unsigned long long>(wide) > static_cast<unsigned long long>(std::numeric_limits<T>::max())) {
-          failAt(child, key, child.Scalar(), "integer out of range for the field");
-        }
+        const bool fits = std::is_signed_v<T>
+                              ? wide >= static_cast<long long>(std::numeric_limits<T>::lowest()) &&
+                                    wide <= static_cast<long long>(std::numeric_limits<T>::max())
+                              : wide >= 0 && static_cast<unsigned long long>(wide) <=
+                                                 static_cast<unsigned long long>(std::numeric_limits<T>::max());
+        if (!fits) failAt(child, key, child.Scalar(), "integer out of range for the field");
         value = static_cast<T>(wide);
       } else {
         value = child.as<T>();
       }
     } catch (const YAML::BadConversion&) {
       failAt(child, key, child.Scalar(), expectedName<T>());
+    }
+    if constexpr (std::is_floating_point_v<T>) {
+      // yaml-cpp reads .inf and .nan; no field of ours means either (a timeout of .inf
+      // would even make the conversion to a duration undefined).
+      if (!std::isfinite(value)) failAt(child, key, child.Scalar(), "expected a finite number");
     }
   }
 

@@ -1,8 +1,11 @@
 // Config loading: defaults, the shipped conf/linenavd.yaml, and the exact error messages
-// for an unknown key, a wrong type and an out-of-range value.
+// for an unknown key, a wrong type and an out-of-range value, and one test per hole that
+// yaml-cpp or the old ranges let through (non-finite numbers, absurd timeouts, a CPU the
+// machine lacks, duplicate keys, an unclosed quote, a link timeout below the command period).
 #include "linenav/core/config.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <string>
 
@@ -61,7 +64,7 @@ TEST(Config, WrongTypeNamesExpectedType) {
 }
 
 TEST(Config, OutOfRangeValueSaysWhatIsAllowed) {
-  EXPECT_EQ(errorOf("control:\n  lambda: -0.4\n"), "test.yaml:2: control.lambda = -0.4: must be > 0");
+  EXPECT_EQ(errorOf("control:\n  lambda: -0.4\n"), "test.yaml:2: control.lambda = -0.4: must be in (0, 100]");
   EXPECT_EQ(errorOf("pipeline:\n  ring_capacity: 6\n"),
             "test.yaml:2: pipeline.ring_capacity = 6: must be a power of two in [2, 1024]");
   EXPECT_EQ(errorOf("pipeline:\n  threads:\n    acquire: {priority: 120}\n"),
@@ -83,6 +86,77 @@ TEST(Config, MissingFileAndSyntaxErrorsAreClear) {
     EXPECT_STREQ(e.what(), "/nonexistent/linenavd.yaml: cannot open file");
   }
   EXPECT_EQ(errorOf("control: [1, 2\n").substr(0, 31), "test.yaml:2: YAML syntax error:");
+}
+
+TEST(Config, NonFiniteNumbersAreRefusedForEveryTimeout) {
+  // .inf converted to a duration is undefined behaviour; .nan fails every comparison.
+  EXPECT_EQ(errorOf("pipeline:\n  stall_s: .inf\n"), "test.yaml:2: pipeline.stall_s = .inf: expected a finite number");
+  EXPECT_EQ(errorOf("camera:\n  lost_after_s: .inf\n"),
+            "test.yaml:2: camera.lost_after_s = .inf: expected a finite number");
+  EXPECT_EQ(errorOf("robot:\n  link_timeout_s: .Inf\n"),
+            "test.yaml:2: robot.link_timeout_s = .Inf: expected a finite number");
+  EXPECT_EQ(errorOf("control:\n  lambda: .nan\n"), "test.yaml:2: control.lambda = .nan: expected a finite number");
+  EXPECT_EQ(errorOf("control:\n  camera_offset: -.inf\n"),
+            "test.yaml:2: control.camera_offset = -.inf: expected a finite number");
+}
+
+TEST(Config, TimeoutsOfABillionSecondsAreRefused) {
+  EXPECT_EQ(errorOf("pipeline:\n  stall_s: 1e9\n"), "test.yaml:2: pipeline.stall_s = 1e9: must be in (0, 5]");
+  EXPECT_EQ(errorOf("camera:\n  lost_after_s: 1e9\n"), "test.yaml:2: camera.lost_after_s = 1e9: must be in (0, 10]");
+  EXPECT_EQ(errorOf("robot:\n  link_timeout_s: 1e9\n"), "test.yaml:2: robot.link_timeout_s = 1e9: must be in (0, 2]");
+  EXPECT_EQ(errorOf("camera:\n  fps: 1e9\n"), "test.yaml:2: camera.fps = 1e9: must be in (0, 1000]");
+  EXPECT_EQ(errorOf("teach:\n  record_hz: 0\n"), "test.yaml:2: teach.record_hz = 0: must be in (0, 1000]");
+  // The bounds themselves are accepted.
+  const DaemonConfig c =
+      parseConfig("pipeline: {stall_s: 5}\ncamera: {lost_after_s: 10}\nrobot: {link_timeout_s: 2}\n", "t.yaml");
+  EXPECT_DOUBLE_EQ(c.pipeline.stall_s, 5.0);
+  EXPECT_DOUBLE_EQ(c.camera.lost_after_s, 10.0);
+  EXPECT_DOUBLE_EQ(c.robot.link_timeout_s, 2.0);
+}
+
+TEST(Config, ACpuThisMachineLacksIsRefused) {
+  const long cpus = ::sysconf(_SC_NPROCESSORS_CONF);
+  ASSERT_GT(cpus, 0);
+  const std::string last = std::to_string(cpus - 1);
+  EXPECT_EQ(parseConfig("pipeline: {threads: {match: {cpu: " + last + "}}}\n", "t.yaml").pipeline.match.cpu, cpus - 1);
+  EXPECT_EQ(errorOf("pipeline:\n  threads:\n    match: {cpu: 999}\n"),
+            "test.yaml:3: pipeline.threads.match.cpu = 999: must be in [0, " + last + "] (this machine has " +
+                std::to_string(cpus) + " CPUs)");
+  EXPECT_EQ(errorOf("pipeline:\n  threads:\n    match: {cpu: " + std::to_string(cpus) + "}\n").substr(0, 49),
+            "test.yaml:3: pipeline.threads.match.cpu = " + std::to_string(cpus) + ": must");
+  EXPECT_EQ(errorOf("pipeline:\n  threads:\n    watchdog: {cpu: -1}\n").substr(0, 53),
+            "test.yaml:3: pipeline.threads.watchdog.cpu = -1: must");
+}
+
+TEST(Config, ADuplicateKeyIsRefusedNotSilentlyDropped) {
+  // yaml-cpp keeps the first of two equal keys; the second would be ignored.
+  EXPECT_EQ(errorOf("control:\n  lambda: 1.5\n  lambda: 0.4\n"),
+            "test.yaml:3: control.lambda: duplicate key (first given at line 2)");
+  EXPECT_EQ(errorOf("camera: {fps: 30}\nrobot: {}\ncamera: {fps: 10}\n"),
+            "test.yaml:3: camera: duplicate key (first given at line 1)");
+  EXPECT_EQ(errorOf("pipeline:\n  threads:\n    match: {cpu: 0, cpu: 1}\n"),
+            "test.yaml:3: pipeline.threads.match.cpu: duplicate key (first given at line 3)");
+}
+
+TEST(Config, AnUnclosedQuoteIsRefusedInsteadOfSwallowingTheNextKeys) {
+  // yaml-cpp 0.7 accepts both: the value runs on to the end of the file, and
+  // robot.port would silently keep its default.
+  EXPECT_EQ(errorOf("camera:\n  uri: \"aravis:192.168.1.10\nrobot:\n  port: /dev/ttyUSB0\n"),
+            "test.yaml:2: camera.uri: the double quote opening this value is not closed on its line");
+  EXPECT_EQ(errorOf("log:\n  file: '/var/log/linenav.log\n"),
+            "test.yaml:2: log.file: the single quote opening this value is not closed on its line");
+  EXPECT_EQ(errorOf("pipeline:\n  threads:\n    match: {cpu: \"1}\n"),
+            "test.yaml:3: pipeline.threads.match.cpu: the double quote opening this value is not closed on its line");
+}
+
+TEST(Config, ALinkTimeoutNotLongerThanTheCommandPeriodIsRefused) {
+  // The daemon's driver refuses it at start (pioneer::ArcosOptions); --check must too.
+  EXPECT_EQ(errorOf("robot:\n  command_period_s: 0.2\n  link_timeout_s: 0.1\n"),
+            "test.yaml:3: robot.link_timeout_s: 0.1 s must be longer than robot.command_period_s (0.2 s)");
+  EXPECT_EQ(errorOf("robot:\n  command_period_s: 0.5\n").substr(0, 45),
+            "test.yaml:2: robot.link_timeout_s: 0.5 s must");
+  EXPECT_DOUBLE_EQ(
+      parseConfig("robot: {command_period_s: 0.05, link_timeout_s: 0.12}\n", "t.yaml").robot.link_timeout_s, 0.12);
 }
 
 }  // namespace
