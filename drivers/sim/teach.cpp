@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "linenav/drivers/sim/pure_pursuit.hpp"
+
 namespace linenav::sim {
 
 WheelOdometry::WheelOdometry(core::Pose2 start, OdometryNoise noise, std::uint64_t seed)
@@ -52,7 +54,7 @@ TeachResult runTeach(const Scene& scene, const TeachOptions& options,
       break;
     }
     const double remaining = path.length() - proj.along;
-    if (remaining < 0.03) {
+    if (remaining < kPathEndTolerance) {
       result.completed = true;
       break;
     }
@@ -60,20 +62,7 @@ TeachResult runTeach(const Scene& scene, const TeachOptions& options,
       result.timed_out = true;
       break;
     }
-    // Pure pursuit towards the point `lookahead` further along the centre line.
-    const double v = path.distanceToCorner(proj.along) < speeds.turn_zone ? speeds.turn_speed : speeds.speed;
-    const double target_along = proj.along + options.lookahead;
-    Eigen::Vector2d goal = path.pointAt(target_along);
-    if (target_along > path.length()) {
-      // Past the end: extend along the last segment so the heading stays put.
-      const auto& w = path.waypoints();
-      const Eigen::Vector2d dir = (w.back() - w[w.size() - 2]).normalized();
-      goal = w.back() + (target_along - path.length()) * dir;
-    }
-    const double alpha = core::wrapAngle(std::atan2(goal.y() - pose.y, goal.x() - pose.x) - pose.theta);
-    const double v_cmd = std::abs(alpha) > 1.2 ? 0.0 : v;  // far off heading: turn on the spot first
-    const double omega = std::abs(alpha) > 1.2 ? std::copysign(0.5, alpha) : 2.0 * v * std::sin(alpha) / options.lookahead;
-    robot.command({v_cmd, omega});
+    robot.command(pursue(path, speeds, pose, proj, options.lookahead));
     const core::VelocityCommand before = robot.velocity();
     robot.step(options.dt);
     // The unicycle drives each step at its mean speeds; the encoders see the same.
