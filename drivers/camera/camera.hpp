@@ -8,6 +8,16 @@
 //   reallocated: the acquisition stage passes a header onto FramePool memory.
 // - It waits at most `timeout`; Timeout is not an error, Lost is (the device vanished or
 //   stopped delivering and could not be recovered), End means a finite source is exhausted.
+//
+// Lifecycle, read like pioneer::Robot's connect()/disconnect(): a camera is open once it is
+// constructed (address resolved, device found and configured, errors thrown there);
+// start() makes it deliver, stop() makes it stop delivering and release what delivery holds
+// (a stream, a schedule); start() may follow again. Both are idempotent, stop() never
+// throws, and grab() on a stopped camera returns Timeout after `timeout`. Whoever opens a
+// camera starts it (drivers/devices does, as it connects the robot); the pipeline stages
+// only grab. The default start() and stop() do nothing: they suit a camera that delivers
+// from open on and holds nothing to release; a driver that does hold something overrides
+// both. The owner calls them while no thread grabs.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -54,6 +64,10 @@ class Camera {
   Camera(const Camera&) = delete;
   Camera& operator=(const Camera&) = delete;
 
+  // See the lifecycle above. Throws CameraError when delivery cannot start.
+  virtual void start() {}
+  virtual void stop() noexcept {}
+
   [[nodiscard]] virtual GrabResult grab(cv::Mat& out, core::Duration timeout) = 0;
   // Intrinsics of the images grab() returns (after any undistortion the camera applies).
   [[nodiscard]] virtual const core::Intrinsics& intrinsics() const = 0;
@@ -64,9 +78,10 @@ class Camera {
   [[nodiscard]] virtual CameraCounters counters() const { return {}; }
 };
 
-// Opens a camera by its address (DESIGN.md, "Device addresses"):
-//   aravis:ID-OR-IP, v4l2:/dev/videoN, replay:RECORDING-DIR, sim:WORLD
-// Throws CameraError naming the address and what is wrong.
+// Opens a real camera by its address (docs/architecture.md, "Device addresses"):
+//   aravis:ID-OR-IP, v4l2:/dev/videoN, replay:RECORDING-DIR
+// The stand-ins' schemes (sim:WORLD) are added by drivers/devices, which is what tools and
+// the daemon open devices through. Throws CameraError naming the address and what is wrong.
 struct OpenOptions {
   int width = 640;
   int height = 480;

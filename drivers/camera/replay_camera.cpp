@@ -9,8 +9,22 @@ ReplayCamera::ReplayCamera(const std::string& dir, ReplayOptions options) : read
   if (reader_.size() == 0) throw RecordingError(dir + ": recording has no frames");
 }
 
+void ReplayCamera::start() {
+  if (stopped_ && start_ != core::Timestamp{} && next_ < reader_.size()) {
+    const std::int64_t offset_ns =
+        reader_.rows()[next_].capture_ns - reader_.rows().front().capture_ns + loop_offset_ns_;
+    start_ = core::now() - core::Duration(offset_ns);
+  }
+  stopped_ = false;
+}
+
 GrabResult ReplayCamera::grab(cv::Mat& out, core::Duration timeout) {
   GrabResult r;
+  if (stopped_) {
+    core::sleepUntil(core::now() + timeout);
+    ++counters_.timeouts;
+    return r;  // Timeout
+  }
   if (next_ >= reader_.size()) {
     if (!options_.loop) {
       r.status = GrabResult::Status::End;

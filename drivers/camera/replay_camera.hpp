@@ -25,6 +25,10 @@ class ReplayCamera final : public Camera {
  public:
   explicit ReplayCamera(const std::string& dir, ReplayOptions options = {});
 
+  // stop() pauses the replay; start() resumes it with the next frame due at once and the
+  // recorded intervals kept from there.
+  void start() override;
+  void stop() noexcept override { stopped_ = true; }
   [[nodiscard]] GrabResult grab(cv::Mat& out, core::Duration timeout) override;
   [[nodiscard]] const core::Intrinsics& intrinsics() const override { return reader_.meta().intrinsics; }
   [[nodiscard]] std::string describe() const override;
@@ -38,6 +42,7 @@ class ReplayCamera final : public Camera {
   core::Timestamp start_{};
   std::int64_t loop_offset_ns_ = 0;
   CameraCounters counters_;
+  bool stopped_ = false;
 };
 
 }  // namespace linenav::camera

@@ -4,16 +4,18 @@
 //   linenav camera fake-gige [--source URI]    serve a test pattern, or another camera's
 //                                              frames (sim:WORLD), as a GigE Vision camera
 #include <CLI/CLI.hpp>
-#include <csignal>
-#include <cstdio>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include <csignal>
+#include <cstdio>
 #include <thread>
 
 #include "command.hpp"
 #include "linenav/core/clock.hpp"
 #include "linenav/drivers/camera/camera.hpp"
 #include "linenav/drivers/camera/fake_gige.hpp"
+#include "linenav/drivers/devices/simulated.hpp"
 
 namespace linenav::tools {
 
@@ -58,7 +60,8 @@ void printCounters(const camera::Camera& cam) {
 }
 
 int runInfo(const CameraArgs& a) {
-  auto cam = camera::openCamera(a.device, a.open);
+  auto cam = devices::openCamera(a.device, a.open, devices::allDevices());
+  cam->start();
   std::printf("%s\n", cam->describe().c_str());
   const core::Intrinsics& k = cam->intrinsics();
   if (k.valid()) {
@@ -80,7 +83,8 @@ int runGrab(const CameraArgs& a) {
     std::fprintf(stderr, "linenav camera grab: --frames %d: must be >= 1\n", a.frames);
     return 2;
   }
-  auto cam = camera::openCamera(a.device, a.open);
+  auto cam = devices::openCamera(a.device, a.open, devices::allDevices());
+  cam->start();
   std::printf("%s\n", cam->describe().c_str());
   const core::Intrinsics& k = cam->intrinsics();
   cv::Mat frame(k.height, k.width, cam->imageType());
@@ -133,7 +137,8 @@ int runFakeGige(camera::FakeGigeOptions options, const std::string& source_uri, 
     open.width = options.width;
     open.height = options.height;
     open.fps = options.fps;
-    std::shared_ptr<camera::Camera> cam = camera::openCamera(source_uri, open);
+    std::shared_ptr<camera::Camera> cam = devices::openCamera(source_uri, open, devices::allDevices());
+    cam->start();
     options.width = cam->intrinsics().width;
     options.height = cam->intrinsics().height;
     misses = std::make_shared<std::atomic<std::uint64_t>>(0);

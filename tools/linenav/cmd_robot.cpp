@@ -14,8 +14,8 @@
 #include <thread>
 
 #include "command.hpp"
+#include "linenav/drivers/devices/simulated.hpp"
 #include "linenav/drivers/pioneer/arcos_robot.hpp"
-#include "linenav/drivers/sim/pioneer/open_robot.hpp"
 
 namespace linenav::tools {
 
@@ -67,7 +67,8 @@ pioneer::ArcosOptions optionsFor(const RobotArgs& a, bool enable_motors) {
 int runInfo(const RobotArgs& a) {
   std::unique_ptr<pioneer::Robot> robot_ptr;
   try {
-    robot_ptr = sim::openRobot(a.port, optionsFor(a, false));  // info never turns the motors on
+    robot_ptr =
+        devices::openRobot(a.port, optionsFor(a, false), devices::allDevices());  // info never turns the motors on
     robot_ptr->connect();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "linenav robot info: %s\n", e.what());
@@ -106,7 +107,7 @@ int runDrive(const RobotArgs& a) {
   const double seconds = parseDuration(a.duration);
   std::unique_ptr<pioneer::Robot> robot_ptr;
   try {
-    robot_ptr = sim::openRobot(a.port, optionsFor(a, true));
+    robot_ptr = devices::openRobot(a.port, optionsFor(a, true), devices::allDevices());
     robot_ptr->connect();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "linenav robot drive: %s\n", e.what());

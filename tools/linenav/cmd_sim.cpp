@@ -17,7 +17,7 @@
 
 #include "command.hpp"
 #include "linenav/drivers/camera/recording.hpp"
-#include "linenav/drivers/camera/sim_camera.hpp"
+#include "linenav/drivers/sim/camera/sim_camera.hpp"
 #include "linenav/drivers/sim/perturb.hpp"
 #include "linenav/drivers/sim/plot.hpp"
 #include "linenav/drivers/sim/renderer.hpp"

@@ -15,6 +15,8 @@
 #include "linenav/core/config.hpp"
 #include "linenav/core/log.hpp"
 #include "linenav/core/thread.hpp"
+#include "linenav/drivers/devices/check.hpp"
+#include "linenav/drivers/devices/simulated.hpp"
 #include "linenav/pipeline/runtime/control_socket.hpp"
 #include "linenav/pipeline/runtime/daemon.hpp"
 
@@ -36,7 +38,8 @@ int main(int argc, char** argv) {
 
   linenav::core::DaemonConfig config;
   try {
-    config = linenav::core::loadConfig(config_path);
+    config = check_only ? linenav::devices::checkConfigFile(config_path, linenav::devices::allDevices())
+                        : linenav::core::loadConfig(config_path);
   } catch (const linenav::core::ConfigError& e) {
     std::cerr << "linenavd: " << e.what() << "\n";
     return 2;

@@ -7,4 +7,4 @@ linenav_add_library(NAME sim_pioneer FOLDER drivers/sim/pioneer
 # plus the simulated camera following it, shared by linenavd and `linenav profile`.
 linenav_add_library(NAME sim_bench FOLDER drivers/sim/pioneer
   SOURCES sim_bench.cpp
-  PUBLIC_DEPS linenav::sim_pioneer linenav::camera)
+  PUBLIC_DEPS linenav::sim_pioneer linenav::sim_camera)

@@ -1,4 +1,4 @@
-// Robot address dispatch; see open_robot.hpp.
+// The simulated Pioneer behind the real driver; see open_robot.hpp.
 #include "linenav/drivers/sim/pioneer/open_robot.hpp"
 
 namespace linenav::sim {
@@ -13,16 +13,6 @@ std::unique_ptr<pioneer::Robot> openRobot(const std::string& address, pioneer::A
                                           SimPioneerOptions sim_options) {
   if (address == "sim:" || address == "sim") {
     return std::make_unique<SimulatedRobot>(std::move(sim_options), std::move(options));
-  }
-  if (address.rfind("tcp:", 0) == 0) {
-    try {
-      (void)pioneer::parseTcpAddress(address);
-    } catch (const pioneer::TransportError& e) {
-      throw pioneer::RobotError(e.what());
-    }
-  } else if (address.empty() || address.find(':') != std::string::npos) {
-    throw pioneer::RobotError("robot address '" + address +
-                              "': expected /dev/ttyS0, /dev/ttyUSB0 (serial), tcp:HOST:PORT or sim:");
   }
   return std::make_unique<pioneer::ArcosRobot>(address, std::move(options));
 }

@@ -1,10 +1,7 @@
-// Opens a robot by the addresses DESIGN.md gives them: "/dev/ttyS0", "/dev/ttyUSB0"
-// (serial ARCOS), "tcp:HOST:PORT" (ARCOS over TCP, e.g. a simulator on 8101), and "sim:"
-// (the simulated Pioneer, started in-process on a pty and reached through the same
-// ArcosRobot driver, so everything above it runs the real code path).
-//
-// It lives beside the simulated Pioneer rather than in drivers/pioneer because "sim:"
-// needs it, and the driver library must not depend on its own stand-in.
+// The simulated Pioneer as a pioneer::Robot: the simulator started in-process on a pty and
+// reached through the real ArcosRobot driver, so everything above it runs the real code
+// path. drivers/devices opens it for the robot address "sim:" (every robot address is
+// dispatched there, docs/architecture.md "Device addresses").
 #pragma once
 
 #include <memory>
@@ -41,8 +38,10 @@ class SimulatedRobot final : public pioneer::Robot {
   std::unique_ptr<pioneer::ArcosRobot> robot_;
 };
 
-// Not connected yet: call connect(). Throws pioneer::RobotError for a malformed address
-// (the transport itself is opened by connect()).
+// Transitional, for pipeline/runtime/daemon.cpp's own openDevices only: "sim:" is the
+// simulated robot, anything else an ArcosRobot on that address (whose form its transport
+// checks at connect()). Everything else opens robots through devices::openRobot; delete
+// this when the daemon does too.
 [[nodiscard]] std::unique_ptr<pioneer::Robot> openRobot(const std::string& address,
                                                         pioneer::ArcosOptions options = {},
                                                         SimPioneerOptions sim_options = {});

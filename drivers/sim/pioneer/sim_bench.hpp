@@ -16,9 +16,9 @@
 
 #include "linenav/core/clock.hpp"
 #include "linenav/drivers/camera/camera.hpp"
-#include "linenav/drivers/camera/sim_camera.hpp"
 #include "linenav/drivers/pioneer/arcos_robot.hpp"
 #include "linenav/drivers/pioneer/transport.hpp"
+#include "linenav/drivers/sim/camera/sim_camera.hpp"
 #include "linenav/drivers/sim/pioneer/open_robot.hpp"
 #include "linenav/drivers/sim/world.hpp"
 

@@ -10,6 +10,7 @@
 #include <optional>
 #include <thread>
 
+#include "linenav/drivers/devices/simulated.hpp"
 #include "linenav/drivers/pioneer/arcos_robot.hpp"
 #include "linenav/drivers/pioneer/codec.hpp"
 #include "linenav/drivers/pioneer/model.hpp"
@@ -429,7 +430,8 @@ TEST(PioneerBenchTcp, DriverRunsOverTcpLikeMobileSim) {
 }
 
 TEST(PioneerBenchSimAddress, SimAddressRunsTheRealDriverOverAPty) {
-  std::unique_ptr<Robot> robot = sim::openRobot("sim:", benchOptions());
+  const devices::DeviceRegistry registry = devices::allDevices();
+  std::unique_ptr<Robot> robot = devices::openRobot("sim:", benchOptions(), registry);
   auto* simulated = dynamic_cast<sim::SimulatedRobot*>(robot.get());
   ASSERT_NE(simulated, nullptr);
   EXPECT_EQ(simulated->simulator().address().rfind("/dev/pts/", 0), 0u) << simulated->simulator().address();
@@ -440,8 +442,8 @@ TEST(PioneerBenchSimAddress, SimAddressRunsTheRealDriverOverAPty) {
   EXPECT_TRUE(waitUntil([&] { return simulated->simulator().truth().pose.x > 0.02; }, 2s));
   EXPECT_NEAR(simulated->simulator().truth().commanded.v, 0.2, 1e-9);
   robot->disconnect();
-  EXPECT_THROW((void)sim::openRobot("udp:1.2.3.4:5"), RobotError);
-  EXPECT_THROW((void)sim::openRobot("tcp:nohost"), RobotError);
+  EXPECT_THROW((void)devices::openRobot("udp:1.2.3.4:5", {}, registry), RobotError);
+  EXPECT_THROW((void)devices::openRobot("tcp:nohost", {}, registry), RobotError);
 }
 
 }  // namespace

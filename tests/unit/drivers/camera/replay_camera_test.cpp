@@ -74,6 +74,26 @@ TEST(ReplayCamera, PacedReplayKeepsRecordedIntervals) {
   fs::remove_all(dir);
 }
 
+TEST(ReplayCamera, StopPausesAndStartResumesWithTheRecordedIntervals) {
+  const std::string dir = makeRecording("pause", 3);
+  ReplayCamera cam(dir, {true, false});
+  cv::Mat img;
+  const GrabResult a = cam.grab(img, std::chrono::seconds(1));
+  ASSERT_TRUE(a.ok());
+  cam.stop();
+  EXPECT_EQ(cam.grab(img, std::chrono::milliseconds(150)).status, GrabResult::Status::Timeout);
+  cam.start();
+  // The frame after the pause is due at once, the one after it 100 ms later.
+  const GrabResult b = cam.grab(img, std::chrono::milliseconds(0));
+  ASSERT_TRUE(b.ok());
+  EXPECT_EQ(b.sequence, 1u);
+  EXPECT_GE(b.capture_time - a.capture_time, std::chrono::milliseconds(150));
+  const GrabResult c = cam.grab(img, std::chrono::seconds(1));
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ(c.capture_time - b.capture_time, std::chrono::milliseconds(100));
+  fs::remove_all(dir);
+}
+
 TEST(ReplayCamera, OpenCameraRefusesAnIncompleteRecording) {
   const std::string dir = makeRecording("incomplete", 2, false);
   try {

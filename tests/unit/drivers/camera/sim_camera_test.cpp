@@ -1,12 +1,14 @@
 // SimCamera renders from the pose its source reports, stamps and labels every frame, and is
 // what `sim:WORLD` opens.
-#include <gtest/gtest.h>
+#include "linenav/drivers/sim/camera/sim_camera.hpp"
 
+#include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
+#include <thread>
 
-#include "linenav/drivers/camera/sim_camera.hpp"
+#include "linenav/drivers/devices/simulated.hpp"
 
 namespace linenav::sim {
 namespace {
@@ -61,9 +63,34 @@ TEST(SimCamera, PacedCameraTimesOutBeforeTheNextFrameIsDue) {
 }
 
 TEST(SimCamera, OpenCameraSimSchemeOpensTheNamedWorld) {
-  const auto cam = camera::openCamera("sim:room");
+  const devices::DeviceRegistry registry = devices::allDevices();
+  const auto cam = devices::openCamera("sim:room", {}, registry);
   EXPECT_NE(cam->describe().find("'room'"), std::string::npos) << cam->describe();
-  EXPECT_THROW((void)camera::openCamera("sim:atlantis"), camera::CameraError);
+  EXPECT_THROW((void)devices::openCamera("sim:atlantis", {}, registry), camera::CameraError);
+  // The real drivers alone do not know the stand-in's scheme.
+  EXPECT_THROW((void)camera::openCamera("sim:room"), camera::CameraError);
+}
+
+TEST(SimCamera, StoppedItRendersNothingAndStartedItRunsAFreshSchedule) {
+  const WorldDesc world = loadWorld(findWorld("room"));
+  SimCameraOptions o;
+  o.fps = 2.0;  // a 500 ms period: far longer than a render
+  const PoseSample s{{2.0, 0.0, 0.0}, {}, {}, 1.0};
+  SimCamera cam(
+      world, [&] { return s; }, o);
+  cv::Mat img;
+  ASSERT_TRUE(cam.grab(img, std::chrono::seconds(1)).ok());
+  cam.stop();
+  EXPECT_EQ(cam.grab(img, std::chrono::milliseconds(100)).status, camera::GrabResult::Status::Timeout);
+  EXPECT_EQ(cam.counters().completed, 1u);
+  // Started after a pause of several periods: one frame at once, the next a period later
+  // (not a burst catching up), and the pause is no underrun.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+  cam.start();
+  ASSERT_TRUE(cam.grab(img, std::chrono::seconds(0)).ok());
+  EXPECT_EQ(cam.grab(img, std::chrono::seconds(0)).status, camera::GrabResult::Status::Timeout);
+  EXPECT_EQ(cam.counters().underruns, 0u);
+  EXPECT_EQ(cam.counters().completed, 2u);
 }
 
 TEST(SimCamera, PerturbationsChangeTheFrameDeterministically) {

@@ -5,7 +5,7 @@
 #include <filesystem>
 
 #include "linenav/drivers/camera/replay_camera.hpp"
-#include "linenav/drivers/camera/sim_camera.hpp"
+#include "linenav/drivers/sim/camera/sim_camera.hpp"
 
 namespace linenav::sim {
 namespace {

@@ -2,7 +2,8 @@ linenav_add_gtest(NAME sim_tests LABELS sim
   SOURCES world_test.cpp kinematics_test.cpp renderer_test.cpp edge_drawing_test.cpp teach_test.cpp
           perturb_test.cpp
   DEPS linenav::sim opencv_ximgproc)
-# The simulated and replay cameras and recordings live in drivers/camera; their tests sit in
+# The replay camera and recordings live in drivers/camera, the simulated camera in
+# drivers/sim/camera; their tests sit in
 # tests/unit/drivers/camera (sim_*, replay_*, recording_*) and are built here so the
 # camera test folder stays free for the other camera drivers.
 linenav_add_gtest(NAME sim_camera_tests LABELS "sim;camera"
@@ -10,4 +11,4 @@ linenav_add_gtest(NAME sim_camera_tests LABELS "sim;camera"
           ${CMAKE_CURRENT_SOURCE_DIR}/../camera/sim_camera_test.cpp
           ${CMAKE_CURRENT_SOURCE_DIR}/../camera/replay_camera_test.cpp
           ${CMAKE_CURRENT_SOURCE_DIR}/../camera/sim_recording_test.cpp
-  DEPS linenav::camera linenav::sim)
+  DEPS linenav::camera linenav::sim_camera linenav::devices_sim)

@@ -1,5 +1,5 @@
 // SimCamera: renders the simulated world at the pose source's current robot pose.
-#include "linenav/drivers/camera/sim_camera.hpp"
+#include "linenav/drivers/sim/camera/sim_camera.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -16,10 +16,16 @@ SimCamera::SimCamera(const WorldDesc& world, PoseSource source, SimCameraOptions
 }
 
 SimCamera::SimCamera(const WorldDesc& world, const PoseChannel& channel, SimCameraOptions options)
-    : SimCamera(world, [&channel] { return channel.latest(); }, std::move(options)) {}
+    : SimCamera(
+          world, [&channel] { return channel.latest(); }, std::move(options)) {}
 
 camera::GrabResult SimCamera::grab(cv::Mat& out, core::Duration timeout) {
   camera::GrabResult r;
+  if (stopped_) {
+    core::sleepUntil(core::now() + timeout);
+    ++counters_.timeouts;
+    return r;  // Timeout
+  }
   if (options_.paced) {
     const core::Timestamp now = core::now();
     if (next_due_ == core::Timestamp{}) next_due_ = now;
@@ -56,8 +62,8 @@ camera::GrabResult SimCamera::grab(cv::Mat& out, core::Duration timeout) {
 std::string SimCamera::describe() const {
   char buf[160];
   std::snprintf(buf, sizeof buf, "simulated camera in world '%s', %dx%d %s, fx %.1f, %s %.1f fps", world_name_.c_str(),
-                options_.intrinsics.width, options_.intrinsics.height, options_.colour ? "colour" : "gray", options_.intrinsics.fx,
-                options_.paced ? "paced at" : "unpaced, nominal", options_.fps);
+                options_.intrinsics.width, options_.intrinsics.height, options_.colour ? "colour" : "gray",
+                options_.intrinsics.fx, options_.paced ? "paced at" : "unpaced, nominal", options_.fps);
   return buf;
 }
 

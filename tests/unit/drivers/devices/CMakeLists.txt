@@ -1,0 +1,3 @@
+linenav_add_gtest(NAME devices_tests LABELS devices
+  SOURCES devices_test.cpp
+  DEPS linenav::devices_sim)
