@@ -1,0 +1,56 @@
+# The allowed dependencies between linenav's libraries (docs/architecture.md, "Libraries").
+# At configure time every library's and tool's direct link dependencies are written to
+# library_edges.txt; the test compares them with allowed_dependencies.txt, so a new edge
+# (or a library the table does not know) fails until the table, and with it the design,
+# is changed on purpose.
+get_property(linenav_libs GLOBAL PROPERTY LINENAV_LIBRARIES)
+set(edges "")
+foreach(target IN LISTS linenav_libs ITEMS linenav linenavd linenavctl)
+  if(NOT TARGET ${target})
+    continue()
+  endif()
+  get_target_property(deps ${target} LINK_LIBRARIES)
+  if(NOT deps)
+    set(deps "")
+  endif()
+  set(names "")
+  foreach(dep IN LISTS deps)
+    if(TARGET ${dep})
+      get_target_property(aliased ${dep} ALIASED_TARGET)
+      if(aliased)
+        set(dep ${aliased})
+      endif()
+    endif()
+    string(REGEX REPLACE "^linenav_" "" dep "${dep}")
+    list(APPEND names "${dep}")
+  endforeach()
+  list(REMOVE_DUPLICATES names)
+  list(SORT names)
+  string(REGEX REPLACE "^linenav_" "" name "${target}")
+  list(JOIN names " " joined)
+  string(APPEND edges "${name}: ${joined}\n")
+endforeach()
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/library_edges.txt "${edges}")
+
+add_test(NAME LibraryDependenciesAreTheAllowedOnes
+  COMMAND ${CMAKE_COMMAND} -DEDGES=${CMAKE_CURRENT_BINARY_DIR}/library_edges.txt
+          -DALLOWED=${CMAKE_CURRENT_SOURCE_DIR}/allowed_dependencies.txt
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_dependencies.cmake)
+set_tests_properties(LibraryDependenciesAreTheAllowedOnes PROPERTIES LABELS architecture)
+
+# The checker itself must fail on what it exists to catch: a new edge, and a production
+# library reaching the simulator through another library.
+function(linenav_dependency_check_refuses name edges allowed message)
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/${name}_edges.txt "${edges}")
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/${name}_allowed.txt "${allowed}")
+  add_test(NAME LibraryDependencyCheckRefuses${name}
+    COMMAND ${CMAKE_COMMAND} -DEDGES=${CMAKE_CURRENT_BINARY_DIR}/${name}_edges.txt
+            -DALLOWED=${CMAKE_CURRENT_BINARY_DIR}/${name}_allowed.txt
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/check_dependencies.cmake)
+  set_tests_properties(LibraryDependencyCheckRefuses${name} PROPERTIES LABELS architecture
+    PASS_REGULAR_EXPRESSION "${message}")
+endfunction()
+linenav_dependency_check_refuses(ANewEdge "core: yaml-cpp opencv_core\n" "core: yaml-cpp\nproduction: core\n"
+  "core -> opencv_core: not an allowed dependency")
+linenav_dependency_check_refuses(TheSimulatorInProduction "core:\nsim: core\nmid: sim\ntop: mid\n"
+  "core:\nsim: core\nmid: sim\ntop: mid\nproduction: core top\n" "top reaches sim \\(top -> mid -> sim\\)")
