@@ -73,19 +73,21 @@
 
 namespace linenav::control {
 
+// The defaults are the shipped config's (conf/linenavd.yaml, core::ControlConfig). The
+// paper's eq. (14) exactly: lateral_gain 0, outlier_k 0, h1 + h2 = 1 of one's choice.
 struct IbvsParams {
-  double lambda = 0.5;    // gain, > 0
-  double h1 = 0.6;        // weight of X_a - X_N
-  double h2 = 0.4;        // weight of X_a - X_NN; h1 + h2 = 1
+  double lambda = 1.5;    // gain, > 0
+  double h1 = 1.0;        // weight of X_a - X_N
+  double h2 = 0.0;        // weight of X_a - X_NN; h1 + h2 = 1
   double epsilon = 1e-3;  // > 0
   // |J_a| below this triggers the median guard; 0 disables it. The paper saw J_a > 1 in most
   // cases; at 0.1 the effective gain lambda / J_a is already ten times the nominal one.
   double j_a_min = 0.1;
   // omega += -lateral_gain * e_lat (see the file comment), 1/s; 0 = the paper's law.
-  double lateral_gain = 0.0;
+  double lateral_gain = 4.0;
   // Lines with a residual above outlier_k robust scales are left out (see the file comment);
   // 0 = every matched line, the paper's law.
-  double outlier_k = 0.0;
+  double outlier_k = 3.0;
   double outlier_floor = 0.01;  // lower bound of the robust scale, normalized image units
   std::size_t min_lines = 3;     // fewer matched lines: no command (too_few_lines)
   std::size_t max_lines = 1024;  // scratch capacity; more lines still work but allocate

@@ -23,6 +23,7 @@
 #include "linenav/control/ibvs_law.hpp"
 #include "linenav/control/line_interaction.hpp"
 #include "linenav/drivers/sim/kinematics.hpp"
+#include "paper_law.hpp"
 #include "projection.hpp"
 
 namespace linenav::control {
@@ -103,7 +104,7 @@ LoopRun drive(double heading0, double lateral0, double omega_sign = 1.0) {
   const std::vector<Segment> world = corridor();
   const View N = look(world, {3.0, 0.0, 0.0});
   const View NN = look(world, {4.0, 0.0, 0.0});
-  IbvsLaw law;  // lambda 0.5, h1 0.6, h2 0.4
+  IbvsLaw law(paperLaw());  // lambda 0.5, h1 0.6, h2 0.4
   constexpr double v = 0.15;
   constexpr double dt = 1.0 / 6.0;
   core::Pose2 pose{0.0, lateral0, heading0};
@@ -148,7 +149,7 @@ LoopRun drive(double heading0, double lateral0, double omega_sign = 1.0) {
 }
 
 double bound(const LoopRun& r) {
-  const double lambda = IbvsParams{}.lambda;
+  const double lambda = paperLaw().lambda;
   return std::abs(r.e0) * std::exp(-lambda * r.min_k * r.T) + 1.5 * r.max_J_v * 0.15 / (lambda * r.min_k);
 }
 

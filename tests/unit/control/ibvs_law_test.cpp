@@ -7,7 +7,12 @@
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
+#include <tuple>
 #include <vector>
+
+#include "linenav/core/config.hpp"
+#include "linenav/tests/support/configs.hpp"
+#include "paper_law.hpp"
 
 namespace linenav::control {
 namespace {
@@ -23,7 +28,7 @@ constexpr double pi = std::numbers::pi;
 //   error = 0.6 (-1/30 + 1/10) + 0.4 (-1/30) = 0.04 - 0.013333 = 2/75
 //   omega = -0.5 / (2.33/3 + 0.001) * 2/75 = -(1/75) / (2.333/3) = -1 / 58.325 = -0.0171453
 TEST(IbvsLaw, MatchesAHandComputedThreeLineCase) {
-  IbvsLaw law;
+  IbvsLaw law(paperLaw());
   const std::vector<ImageLine> a{{0.10, 0.0}, {0.20, pi / 3}, {0.30, pi}};
   const std::vector<ImageLine> N{{0.05, 0.0}, {0.10, pi / 3}, {0.40, pi}};
   const std::vector<ImageLine> NN{{0.00, 0.0}, {0.30, pi / 3}, {0.15, pi}};
@@ -40,7 +45,7 @@ TEST(IbvsLaw, MatchesAHandComputedThreeLineCase) {
 }
 
 TEST(IbvsLaw, WithoutNNItIsEquation13) {
-  IbvsLaw law;
+  IbvsLaw law(paperLaw());
   const std::vector<ImageLine> a{{0.10, 0.0}, {0.20, pi / 3}, {0.30, pi}};
   const std::vector<ImageLine> N{{0.05, 0.0}, {0.10, pi / 3}, {0.40, pi}};
   const IbvsResult r = law.compute(a, N, {});
@@ -53,7 +58,7 @@ TEST(IbvsLaw, WithoutNNItIsEquation13) {
 // Vertical lines further right in I_a than in I_N: the robot must turn right (omega < 0),
 // which moves the scene left in the image. With the lines to the left, it turns left.
 TEST(IbvsLaw, LinesShiftedRightTurnTheRobotRight) {
-  IbvsLaw law;
+  IbvsLaw law(paperLaw());
   const std::vector<ImageLine> N{{-0.2, 0.0}, {0.0, 0.0}, {0.25, 0.05}};
   std::vector<ImageLine> right = N;
   std::vector<ImageLine> left = N;
@@ -73,7 +78,7 @@ TEST(IbvsLaw, LinesShiftedRightTurnTheRobotRight) {
 // (rho, theta) and (-rho, theta + pi) are the same line; the law must not care which the
 // line detector produced.
 TEST(IbvsLaw, IndependentOfTheLineParameterization) {
-  IbvsLaw law;
+  IbvsLaw law(paperLaw());
   const std::vector<ImageLine> a{{0.12, 0.1}, {-0.3, 0.4}, {0.2, 2.0}, {0.05, -1.2}};
   const std::vector<ImageLine> N{{0.10, 0.12}, {-0.33, 0.38}, {0.18, 1.9}, {0.02, -1.1}};
   std::vector<ImageLine> a_flipped = a;
@@ -87,7 +92,7 @@ TEST(IbvsLaw, IndependentOfTheLineParameterization) {
 // Horizontal lines (theta = pi/2) have J_a terms -rho^2: four of them make J_a < 0, and the
 // denominator must be J_a - epsilon, not J_a + epsilon.
 TEST(IbvsLaw, EpsilonTakesTheSignOfJa) {
-  IbvsParams p;
+  IbvsParams p = paperLaw();
   p.j_a_min = 0.0;  // guard off, to see the raw law
   p.epsilon = 0.01;
   IbvsLaw law(p);
@@ -115,7 +120,7 @@ TEST(IbvsLaw, EpsilonTakesTheSignOfJa) {
 // max(3, ceil(5/2)) = 3 lines nearest it are the verticals (J_a = 1.0103), so the command must
 // equal the law on those three alone.
 TEST(IbvsLaw, GuardUsesTheLinesNearTheMedianErrorWhenJaIsSmall) {
-  IbvsParams p;
+  IbvsParams p = paperLaw();
   p.j_a_min = 0.5;
   IbvsLaw law(p);
   const std::vector<ImageLine> a{{0.10, 0.0}, {0.12, 0.0}, {0.08, 0.0}, {0.8, pi / 2 - 0.1}, {0.8, pi / 2 + 0.1}};
@@ -139,7 +144,7 @@ TEST(IbvsLaw, GuardUsesTheLinesNearTheMedianErrorWhenJaIsSmall) {
   EXPECT_LT(r.omega, 0.0);
 
   // With the default threshold (0.1) the same lines pass unguarded.
-  const IbvsResult unguarded = IbvsLaw().compute(a, N, NN);
+  const IbvsResult unguarded = IbvsLaw(paperLaw()).compute(a, N, NN);
   EXPECT_EQ(unguarded.status, IbvsStatus::ok);
   EXPECT_EQ(unguarded.lines_used, 5u);
 }
@@ -147,7 +152,7 @@ TEST(IbvsLaw, GuardUsesTheLinesNearTheMedianErrorWhenJaIsSmall) {
 // Only horizontal lines: J_a = -mean(rho^2) = -0.075 over all four, and |J_a| <= 0.0967 on
 // any three of them; the heading is not observable and the caller must stop.
 TEST(IbvsLaw, ReportsDegenerateWhenTheMedianSubsetIsSingularToo) {
-  IbvsLaw law;
+  IbvsLaw law(paperLaw());
   const std::vector<ImageLine> a{{0.1, pi / 2}, {0.2, pi / 2}, {0.3, pi / 2}, {0.4, pi / 2}};
   const std::vector<ImageLine> N{{0.1, pi / 2 + 0.01}, {0.2, pi / 2}, {0.3, pi / 2 - 0.02}, {0.4, pi / 2}};
   const IbvsResult r = law.compute(a, N, N);
@@ -164,7 +169,7 @@ TEST(IbvsLaw, ReportsDegenerateWhenTheMedianSubsetIsSingularToo) {
 // horizontals, J_a = 0.0051: singular as well. The fallback keeps the three verticals
 // (cos^2 theta >= 0.5), and their law is the command.
 TEST(IbvsLaw, FallsBackToNearVerticalLinesWhenTheMedianSubsetIsSingular) {
-  IbvsLaw law;
+  IbvsLaw law(paperLaw());
   std::vector<ImageLine> a{{0.10, 0.0}, {0.12, 0.0}, {0.08, 0.0}, {1.0, pi / 2}, {1.0, pi / 2}, {1.0, pi / 2}};
   for (int i = 0; i < 5; ++i) a.push_back({0.05, pi / 2});
   std::vector<ImageLine> N = a;
@@ -177,7 +182,7 @@ TEST(IbvsLaw, FallsBackToNearVerticalLinesWhenTheMedianSubsetIsSingular) {
   EXPECT_EQ(r.lines_matched, 11u);
   const std::vector<ImageLine> a3(a.begin(), a.begin() + 3);
   const std::vector<ImageLine> N3(N.begin(), N.begin() + 3);
-  const IbvsResult expected = IbvsLaw().compute(a3, N3, N3);
+  const IbvsResult expected = IbvsLaw(paperLaw()).compute(a3, N3, N3);
   ASSERT_EQ(expected.status, IbvsStatus::ok);
   EXPECT_NEAR(r.omega, expected.omega, 1e-15);
   EXPECT_NEAR(r.J_a, 3.0308 / 3.0, 1e-12);
@@ -185,7 +190,7 @@ TEST(IbvsLaw, FallsBackToNearVerticalLinesWhenTheMedianSubsetIsSingular) {
 }
 
 TEST(IbvsLaw, RefusesTooFewLinesAndBadInput) {
-  IbvsLaw law;
+  IbvsLaw law(paperLaw());
   const std::vector<ImageLine> two{{0.1, 0.0}, {0.2, 0.0}};
   const std::vector<ImageLine> three{{0.1, 0.0}, {0.2, 0.0}, {0.3, 0.0}};
   EXPECT_EQ(law.compute(two, two, two).status, IbvsStatus::too_few_lines);
@@ -200,7 +205,7 @@ TEST(IbvsLaw, RefusesTooFewLinesAndBadInput) {
 }
 
 TEST(IbvsLaw, RejectsBadParametersNamingThem) {
-  IbvsParams p;
+  IbvsParams p = paperLaw();
   p.lambda = -0.4;
   try {
     IbvsLaw law(p);
@@ -216,17 +221,32 @@ TEST(IbvsLaw, RejectsBadParametersNamingThem) {
   EXPECT_THROW(IbvsLaw{p}, std::invalid_argument);
 }
 
-TEST(IbvsLaw, TakesGainsFromTheConfig) {
-  core::ControlConfig c;
-  c.lambda = 0.8;
-  c.h1 = 0.3;
-  c.h2 = 0.7;
-  c.epsilon = 0.02;
-  const IbvsParams p = IbvsParams::fromConfig(c);
-  EXPECT_EQ(p.lambda, 0.8);
-  EXPECT_EQ(p.h1, 0.3);
-  EXPECT_EQ(p.h2, 0.7);
-  EXPECT_EQ(p.epsilon, 0.02);
+// The gains of the config's control section reach the law: the hand-computed case above
+// with lambda 0.8, h1 0.3, h2 0.7 read from YAML, against eq. (14) worked out for them.
+TEST(IbvsLaw, TheConfigsGainsAreTheOnesTheLawApplies) {
+  const core::DaemonConfig c = core::parseConfig(
+      "control: {lambda: 0.8, h1: 0.3, h2: 0.7, epsilon: 0.02, lateral_gain: 0, outlier_k: 0}\n", "t.yaml");
+  IbvsLaw law(IbvsParams::fromConfig(c.control));
+  const std::vector<ImageLine> a{{0.10, 0.0}, {0.20, pi / 3}, {0.30, pi}};
+  const std::vector<ImageLine> N{{0.05, 0.0}, {0.10, pi / 3}, {0.40, pi}};
+  const std::vector<ImageLine> NN{{0.00, 0.0}, {0.30, pi / 3}, {0.15, pi}};
+  const IbvsResult r = law.compute(a, N, NN);
+  ASSERT_EQ(r.status, IbvsStatus::ok);
+  // X_a - X_N = 1/15, X_a - X_NN = -1/30: error = 0.3/15 - 0.7/30 = -1/300;
+  // omega = -0.8 / (2.33/3 + 0.02) * (-1/300).
+  EXPECT_NEAR(r.error, -1.0 / 300.0, 1e-12);
+  EXPECT_NEAR(r.omega, 0.8 / (2.33 / 3.0 + 0.02) / 300.0, 1e-12);
+}
+
+// One set of defaults: a default-built law is the one the daemon runs with the shipped
+// config (and with an empty one), so a test of IbvsLaw{} tests what the robot does.
+TEST(IbvsLaw, DefaultsAreTheShippedConfigs) {
+  const auto gains = [](const IbvsParams& p) {
+    return std::tuple(p.lambda, p.h1, p.h2, p.epsilon, p.lateral_gain, p.outlier_k);
+  };
+  for (const core::DaemonConfig& c : test::shippedAndEmptyConfigs()) {
+    EXPECT_EQ(gains(IbvsParams{}), gains(IbvsParams::fromConfig(c.control)));
+  }
 }
 
 }  // namespace

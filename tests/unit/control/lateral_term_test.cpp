@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "linenav/control/ibvs_law.hpp"
+#include "paper_law.hpp"
 #include "projection.hpp"
 
 namespace linenav::control {
@@ -57,7 +58,7 @@ View look(const std::vector<Line3>& world, const core::Pose2& robot, const std::
 }
 
 IbvsParams withGain(double gain) {
-  IbvsParams p;
+  IbvsParams p = paperLaw();
   p.lambda = 1.5;
   p.lateral_gain = gain;
   return p;
@@ -171,7 +172,7 @@ TEST(IbvsLateralTerm, TooFewUsableLinesLeaveTheTermOut) {
 }
 
 TEST(IbvsLateralTerm, NegativeGainIsRefused) {
-  IbvsParams p;
+  IbvsParams p = paperLaw();
   p.lateral_gain = -1.0;
   EXPECT_THROW(IbvsLaw{p}, std::invalid_argument);
 }

@@ -12,6 +12,7 @@
 #include "linenav/control/ibvs_law.hpp"
 #include "linenav/control/safety_gate.hpp"
 #include "linenav/control/speed_profile.hpp"
+#include "paper_law.hpp"
 
 namespace {
 std::atomic<bool> g_counting{false};
@@ -54,7 +55,7 @@ TEST(NoAllocation, TheCounterSeesAnAllocation) {
 }
 
 TEST(NoAllocation, IbvsLawComputeOnBothPaths) {
-  IbvsParams p;
+  IbvsParams p = paperLaw();
   p.j_a_min = 0.5;
   IbvsLaw law(p);
   std::vector<ImageLine> a;
@@ -79,7 +80,7 @@ TEST(NoAllocation, IbvsLawComputeOnBothPaths) {
 }
 
 TEST(NoAllocation, IbvsLawComputeWithTheLateralTerm) {
-  IbvsParams p;
+  IbvsParams p = paperLaw();
   p.lateral_gain = 4.0;
   IbvsLaw law(p);
   std::vector<ImageLine> a;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "linenav/control/ibvs_law.hpp"
+#include "paper_law.hpp"
 
 namespace linenav::control {
 namespace {
@@ -35,7 +36,7 @@ Lines rotation(int extra, double extra_error) {
 }
 
 IbvsParams params(double k) {
-  IbvsParams p;
+  IbvsParams p = paperLaw();
   p.outlier_k = k;
   return p;
 }
@@ -113,7 +114,7 @@ TEST(OutlierRejection, AMajorityOfMovedLinesWins) {
 
 TEST(OutlierRejection, NegativeOrNonFiniteParametersAreRefused) {
   EXPECT_THROW(IbvsLaw(params(-1.0)), std::invalid_argument);
-  IbvsParams p;
+  IbvsParams p = paperLaw();
   p.outlier_floor = 0.0;
   EXPECT_THROW((IbvsLaw(p)), std::invalid_argument);
 }

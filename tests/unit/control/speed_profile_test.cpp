@@ -6,6 +6,10 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <tuple>
+
+#include "linenav/core/config.hpp"
+#include "linenav/tests/support/configs.hpp"
 
 namespace linenav::control {
 namespace {
@@ -173,23 +177,39 @@ TEST(SpeedProfile, RejectsInconsistentParametersNamingThem) {
   EXPECT_THROW(SpeedProfile{p}, std::invalid_argument);
 }
 
-TEST(SpeedProfile, TakesItsParametersFromTheConfig) {
-  core::ControlConfig c;
-  c.v_straight = 0.2;
-  c.v_turn = 0.1;
-  c.turn_omega = 0.2;
-  c.accel = 0.5;
-  c.max_v = 0.8;
-  c.max_omega = 2.0;
-  const SpeedProfileParams p = SpeedProfileParams::fromConfig(c);
-  EXPECT_EQ(p.v_straight, 0.2);
-  EXPECT_EQ(p.v_turn, 0.1);
-  EXPECT_EQ(p.turn_omega, 0.2);
-  EXPECT_EQ(p.turn_omega_exit, 0.1);
-  EXPECT_EQ(p.accel, 0.5);
-  EXPECT_EQ(p.max_v, 0.8);
-  EXPECT_EQ(p.max_omega, 2.0);
-  EXPECT_NO_THROW(SpeedProfile{p});
+// The config's control section shapes the speed: read from YAML, v ramps at its accel to its
+// v_straight, a turn (|omega| above its turn_omega) brings v down to its v_turn, and the
+// output is clamped to its max_v and max_omega.
+TEST(SpeedProfile, TheConfigsSpeedsAreTheOnesItDrives) {
+  const core::DaemonConfig c = core::parseConfig(
+      "control: {v_straight: 0.2, v_turn: 0.1, turn_omega: 0.2, accel: 0.5, max_v: 0.8, max_omega: 0.25}\n", "t.yaml");
+  SpeedProfileParams p = SpeedProfileParams::fromConfig(c.control);
+  p.turn_hold_s = 0.0;
+  SpeedProfile sp(p);
+  EXPECT_NEAR(sp.update(0.0, 0.1).v, 0.05, 1e-12);  // 0.5 m/s^2 for 0.1 s
+  for (int k = 0; k < 10; ++k) (void)sp.update(0.0, 0.1);
+  EXPECT_NEAR(sp.update(0.0, 0.1).v, 0.2, 1e-12);
+  // 0.15 rad/s is below this turn_omega (0.2) though above the default's 0.12: no turn.
+  EXPECT_NEAR(sp.update(0.15, 0.1).v, 0.2, 1e-12);
+  EXPECT_FALSE(sp.turning());
+  core::VelocityCommand turn{};
+  for (int k = 0; k < 10; ++k) turn = sp.update(0.3, 0.1);
+  EXPECT_TRUE(sp.turning());
+  EXPECT_NEAR(turn.v, 0.1, 1e-12);
+  EXPECT_DOUBLE_EQ(turn.omega, 0.25);  // clamped to this max_omega
+  // Out of the turn below turn_omega_exit = turn_omega / 2 = 0.1.
+  (void)sp.update(0.09, 0.1);
+  EXPECT_FALSE(sp.turning());
+}
+
+// One set of defaults: a default-built profile is the shipped config's.
+TEST(SpeedProfile, DefaultsAreTheShippedConfigs) {
+  const auto speeds = [](const SpeedProfileParams& p) {
+    return std::tuple(p.v_straight, p.v_turn, p.turn_omega, p.turn_omega_exit, p.accel, p.max_v, p.max_omega);
+  };
+  for (const core::DaemonConfig& c : test::shippedAndEmptyConfigs()) {
+    EXPECT_EQ(speeds(SpeedProfileParams{}), speeds(SpeedProfileParams::fromConfig(c.control)));
+  }
 }
 
 }  // namespace
