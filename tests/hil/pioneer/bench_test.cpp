@@ -18,20 +18,12 @@
 #include "linenav/drivers/sim/kinematics.hpp"
 #include "linenav/drivers/sim/pioneer/open_robot.hpp"
 #include "linenav/drivers/sim/pioneer/sim_pioneer.hpp"
+#include "linenav/tests/support/wait.hpp"
 
 namespace linenav::pioneer {
 namespace {
 
 using namespace std::chrono_literals;
-
-bool waitUntil(const std::function<bool()>& done, core::Duration timeout) {
-  const core::Timestamp deadline = core::now() + timeout;
-  while (core::now() < deadline) {
-    if (done()) return true;
-    std::this_thread::sleep_for(2ms);
-  }
-  return done();
-}
 
 double ms(core::Duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
 
@@ -65,7 +57,7 @@ TEST_F(PioneerBench, HandshakeNamesTheRobotAndOpensTheSession) {
   EXPECT_EQ(id.subclass, "p3dx-sh");
   EXPECT_TRUE(id.model_known);
   EXPECT_DOUBLE_EQ(robot->model().dist_conv_mm, 1.0);
-  ASSERT_TRUE(waitUntil([&] { return robot->state().motors_enabled; }, 1s)) << "ENABLE 1 not reflected in SIPs";
+  ASSERT_TRUE(test::waitFor([&] { return robot->state().motors_enabled; }, 1s)) << "ENABLE 1 not reflected in SIPs";
   const RobotState s = robot->state();
   EXPECT_EQ(s.link, LinkState::kConnected);
   EXPECT_GT(s.sips, 0u);
@@ -92,7 +84,7 @@ TEST_F(PioneerBench, DrivesAtTheCommandedSpeed) {
   auto robot = connectRobot();
   robot->command({0.3, 0.0});
   // 0.3 m/s at 0.3 m/s^2 takes 1 s.
-  ASSERT_TRUE(waitUntil([&] { return sim_->truth().velocity.v == 0.3; }, 2s)) << sim_->truth().velocity.v;
+  ASSERT_TRUE(test::waitFor([&] { return sim_->truth().velocity.v == 0.3; }, 2s)) << sim_->truth().velocity.v;
   EXPECT_NEAR(sim_->truth().commanded.v, 0.3, 1e-9);
   std::this_thread::sleep_for(250ms);  // two SIPs at full speed
   EXPECT_NEAR(robot->state().v, 0.3, 0.0005);  // wheel speeds in 1 mm/s
@@ -107,7 +99,7 @@ TEST_F(PioneerBench, OdometryMatchesTheCommandedMotion) {
   const double v = velocityFromArgument(velocityArgument(0.25, robot->model()));
   const double omega = rotVelocityFromArgument(rotVelocityArgument(0.3, robot->model()));
   // Ramp: v needs 0.83 s at 0.3 m/s^2, omega 0.17 s at 100 deg/s^2.
-  ASSERT_TRUE(waitUntil([&] { return std::abs(robot->state().v - v) < 0.0015; }, 2s));
+  ASSERT_TRUE(test::waitFor([&] { return std::abs(robot->state().v - v) < 0.0015; }, 2s));
   std::this_thread::sleep_for(150ms);
   const RobotState a = robot->state();
   std::this_thread::sleep_for(1s);
@@ -128,7 +120,8 @@ TEST_F(PioneerBench, OdometryMatchesTheCommandedMotion) {
 
   // Stopped, the host's odometry and the simulator's ground truth agree to quantisation.
   robot->stop();
-  ASSERT_TRUE(waitUntil([&] { return sim_->truth().velocity.v == 0.0 && sim_->truth().velocity.omega == 0.0; }, 3s));
+  ASSERT_TRUE(
+      test::waitFor([&] { return sim_->truth().velocity.v == 0.0 && sim_->truth().velocity.omega == 0.0; }, 3s));
   std::this_thread::sleep_for(250ms);  // two more SIPs with the final pose
   const core::Pose2 host = robot->state().pose;
   const core::Pose2 truth = sim_->truth().pose;
@@ -142,17 +135,17 @@ TEST_F(PioneerBench, OdometryMatchesTheCommandedMotion) {
 TEST_F(PioneerBench, EmergencyStopHaltsTheWheelsWithinOneSipCycle) {
   auto robot = connectRobot();
   robot->command({0.5, 0.0});
-  ASSERT_TRUE(waitUntil([&] { return sim_->truth().velocity.v > 0.45; }, 3s));
+  ASSERT_TRUE(test::waitFor([&] { return sim_->truth().velocity.v > 0.45; }, 3s));
   const core::Timestamp t0 = core::now();
   robot->emergencyStop();
-  ASSERT_TRUE(waitUntil([&] { return sim_->truth().estop_wheels_stopped != core::Timestamp{}; }, 500ms));
+  ASSERT_TRUE(test::waitFor([&] { return sim_->truth().estop_wheels_stopped != core::Timestamp{}; }, 500ms));
   const sim::SimTruth truth = sim_->truth();
   const double latency_ms = ms(truth.estop_wheels_stopped - t0);
   std::printf("E_STOP: call to wheels stopped on the simulated robot: %.2f ms (SIP cycle 100 ms)\n", latency_ms);
   EXPECT_LT(latency_ms, 100.0);
   EXPECT_EQ(truth.left_wheel, 0.0);
   EXPECT_EQ(truth.right_wheel, 0.0);
-  ASSERT_TRUE(waitUntil([&] { return !sim_->truth().motors_enabled; }, 500ms)) << "E_STOP should turn motors off";
+  ASSERT_TRUE(test::waitFor([&] { return !sim_->truth().motors_enabled; }, 500ms)) << "E_STOP should turn motors off";
   // Latched: motion commands are refused until the motors are enabled again.
   robot->command({0.3, 0.0});
   EXPECT_EQ(robot->refusedCommands(), 1u);
@@ -160,9 +153,9 @@ TEST_F(PioneerBench, EmergencyStopHaltsTheWheelsWithinOneSipCycle) {
   EXPECT_EQ(sim_->truth().velocity.v, 0.0);
   EXPECT_TRUE(robot->state().estop_latched);
   robot->enableMotors(true);
-  ASSERT_TRUE(waitUntil([&] { return sim_->truth().motors_enabled; }, 500ms));
+  ASSERT_TRUE(test::waitFor([&] { return sim_->truth().motors_enabled; }, 500ms));
   robot->command({0.1, 0.0});
-  EXPECT_TRUE(waitUntil([&] { return sim_->truth().velocity.v > 0.05; }, 1s));
+  EXPECT_TRUE(test::waitFor([&] { return sim_->truth().velocity.v > 0.05; }, 1s));
 }
 
 // A host written with the codec directly, for what ArcosRobot never does (fall silent,
@@ -225,26 +218,26 @@ TEST_F(PioneerBench, SilentHostIsStoppedByTheSimulatedWatchdog) {
   RawHost host(sim_->address());
   host.handshake();
   host.send(encodePacket(command::kVel, std::int16_t{200}));
-  ASSERT_TRUE(waitUntil([&] { return sim_->truth().velocity.v > 0.19; }, 2s));
+  ASSERT_TRUE(test::waitFor([&] { return sim_->truth().velocity.v > 0.19; }, 2s));
   // From here the host says nothing.
   const core::Timestamp last_command = sim_->truth().last_command_time;
-  ASSERT_TRUE(waitUntil([&] { return sim_->truth().watchdog_trips > 0; }, 3s)) << "watchdog never fired";
+  ASSERT_TRUE(test::waitFor([&] { return sim_->truth().watchdog_trips > 0; }, 3s)) << "watchdog never fired";
   const sim::SimTruth tripped = sim_->truth();
   const double silence_ms = ms(tripped.watchdog_tripped_at - last_command);
   std::printf("simulated watchdog fired after %.1f ms of silence (configured 2000 ms)\n", silence_ms);
   EXPECT_GE(silence_ms, 2000.0);
   EXPECT_LT(silence_ms, 2050.0);  // one 5 ms physics step, plus slack for a loaded machine
   // Decelerating from 0.2 m/s at 0.3 m/s^2: stopped within 0.67 s.
-  EXPECT_TRUE(waitUntil([&] { return sim_->truth().velocity.v == 0.0; }, 1s));
+  EXPECT_TRUE(test::waitFor([&] { return sim_->truth().velocity.v == 0.0; }, 1s));
 }
 
 TEST_F(PioneerBench, SetoMovesTheReportedOdometryOriginNotTheRobot) {
   RawHost host(sim_->address());
   host.handshake();
   host.send(encodePacket(command::kVel, std::int16_t{300}));
-  ASSERT_TRUE(waitUntil([&] { return sim_->truth().pose.x > 0.2; }, 3s));
+  ASSERT_TRUE(test::waitFor([&] { return sim_->truth().pose.x > 0.2; }, 3s));
   host.send(encodePacket(command::kStop));
-  ASSERT_TRUE(waitUntil([&] { return sim_->truth().velocity.v == 0.0; }, 3s));
+  ASSERT_TRUE(test::waitFor([&] { return sim_->truth().velocity.v == 0.0; }, 3s));
   const double x_before = sim_->truth().pose.x;
   host.send(encodePacket(command::kSetO));
   std::this_thread::sleep_for(250ms);
@@ -256,7 +249,7 @@ TEST_F(PioneerBench, SetoMovesTheReportedOdometryOriginNotTheRobot) {
   // A valid command the simulator does not model is counted, not silently dropped.
   const std::uint64_t ignored = sim_->truth().ignored_commands;
   host.send(encodePacket(command::kSetA, std::int16_t{500}));
-  EXPECT_TRUE(waitUntil([&] { return sim_->truth().ignored_commands == ignored + 1; }, 500ms));
+  EXPECT_TRUE(test::waitFor([&] { return sim_->truth().ignored_commands == ignored + 1; }, 500ms));
 }
 
 TEST_F(PioneerBench, CommandsAreRepeatedWithinTheCommandPeriod) {
@@ -277,14 +270,14 @@ TEST_F(PioneerBench, Vel2CarriesWheelSpeeds) {
   o.use_vel2 = true;
   auto robot = connectRobot(o);
   robot->command({0.2, 0.5});
-  ASSERT_TRUE(waitUntil([&] { return sim_->truth().commanded.v > 0.0; }, 1s));
+  ASSERT_TRUE(test::waitFor([&] { return sim_->truth().commanded.v > 0.0; }, 1s));
   const sim::SimTruth t = sim_->truth();
   // Wheels in 20 mm/s steps: each wheel within 10 mm/s of what was asked.
   const double track = robot->model().trackWidth();
   EXPECT_NEAR(t.commanded.v, 0.2, 0.01);
   EXPECT_NEAR(t.commanded.omega, 0.5, 0.02 / track);
   robot->commandWheels(-0.1, 0.1);
-  ASSERT_TRUE(waitUntil([&] { return sim_->truth().commanded.v == 0.0; }, 1s));
+  ASSERT_TRUE(test::waitFor([&] { return sim_->truth().commanded.v == 0.0; }, 1s));
   EXPECT_NEAR(sim_->truth().commanded.omega, 0.2 / track, 1e-9);
 }
 
@@ -310,7 +303,8 @@ TEST_F(PioneerBench, CorruptedAndDroppedBytesAreSurvived) {
   EXPECT_GT(s.sips, 15u);
   // Positions are absolute in every SIP, so lost SIPs cost no odometry.
   robot->stop();
-  ASSERT_TRUE(waitUntil([&] { return sim_->truth().velocity.v == 0.0 && sim_->truth().velocity.omega == 0.0; }, 3s));
+  ASSERT_TRUE(
+      test::waitFor([&] { return sim_->truth().velocity.v == 0.0 && sim_->truth().velocity.omega == 0.0; }, 3s));
   std::this_thread::sleep_for(250ms);
   const core::Pose2 host = robot->state().pose;
   const core::Pose2 truth = sim_->truth().pose;
@@ -319,10 +313,10 @@ TEST_F(PioneerBench, CorruptedAndDroppedBytesAreSurvived) {
 
 TEST_F(PioneerBench, VanishedPeerIsDetectedWithinTheLinkTimeout) {
   auto robot = connectRobot();  // link_timeout 500 ms
-  ASSERT_TRUE(waitUntil([&] { return robot->state().sips > 2; }, 1s));
+  ASSERT_TRUE(test::waitFor([&] { return robot->state().sips > 2; }, 1s));
   const core::Timestamp last_sip = robot->state().sip_time;
   sim_->setHang(true);
-  ASSERT_TRUE(waitUntil([&] { return robot->state().link == LinkState::kLost; }, 2s));
+  ASSERT_TRUE(test::waitFor([&] { return robot->state().link == LinkState::kLost; }, 2s));
   const core::Timestamp detected = core::now();
   const RobotState s = robot->state();
   const double after_last_sip = ms(detected - s.sip_time);
@@ -336,11 +330,11 @@ TEST_F(PioneerBench, VanishedPeerIsDetectedWithinTheLinkTimeout) {
 TEST_F(PioneerBench, LostLinkAsksTheRobotToStop) {
   auto robot = connectRobot();
   robot->command({0.3, 0.0});
-  ASSERT_TRUE(waitUntil([&] { return sim_->truth().velocity.v > 0.2; }, 2s));
+  ASSERT_TRUE(test::waitFor([&] { return sim_->truth().velocity.v > 0.2; }, 2s));
   // SIPs vanish but the simulator still reads: the driver's parting VEL 0 must get through.
   sim_->setSipDelay(10s);
-  ASSERT_TRUE(waitUntil([&] { return robot->state().link == LinkState::kLost; }, 2s));
-  EXPECT_TRUE(waitUntil([&] { return sim_->truth().commanded.v == 0.0; }, 200ms));
+  ASSERT_TRUE(test::waitFor([&] { return robot->state().link == LinkState::kLost; }, 2s));
+  EXPECT_TRUE(test::waitFor([&] { return sim_->truth().commanded.v == 0.0; }, 200ms));
   EXPECT_EQ(sim_->truth().watchdog_trips, 0u) << "the stop came from the driver, not the watchdog";
 }
 
@@ -353,14 +347,14 @@ TEST_F(PioneerBench, SipsDelayedWithinTheLinkTimeoutAreTolerated) {
   EXPECT_GT(s.sips, 10u);
   // A longer delay opens a gap longer than the link timeout.
   sim_->setSipDelay(900ms);
-  EXPECT_TRUE(waitUntil([&] { return robot->state().link == LinkState::kLost; }, 2s));
+  EXPECT_TRUE(test::waitFor([&] { return robot->state().link == LinkState::kLost; }, 2s));
 }
 
 TEST_F(PioneerBench, ClosedConnectionIsDetectedAtOnce) {
   auto robot = connectRobot();
   const core::Timestamp t0 = core::now();
   sim_->disconnect();
-  ASSERT_TRUE(waitUntil([&] { return robot->state().link == LinkState::kLost; }, 1s));
+  ASSERT_TRUE(test::waitFor([&] { return robot->state().link == LinkState::kLost; }, 1s));
   const double latency = ms(core::now() - t0);
   std::printf("pty hang-up detected in %.1f ms: %s\n", latency, robot->state().reason().c_str());
   EXPECT_LT(latency, 100.0);
@@ -373,22 +367,23 @@ TEST_F(PioneerBench, ReconnectPolicyAlwaysResumesAfterAHang) {
   o.reconnect_delay = 100ms;
   auto robot = connectRobot(o);
   sim_->setHang(true);
-  ASSERT_TRUE(waitUntil([&] { return robot->state().link == LinkState::kLost; }, 2s));
+  ASSERT_TRUE(test::waitFor([&] { return robot->state().link == LinkState::kLost; }, 2s));
   sim_->setHang(false);
   // The simulator still has the old session open: the driver must CLOSE it and handshake.
-  ASSERT_TRUE(waitUntil([&] { return robot->state().link == LinkState::kConnected; }, 3s)) << robot->state().reason();
+  ASSERT_TRUE(test::waitFor([&] { return robot->state().link == LinkState::kConnected; }, 3s))
+      << robot->state().reason();
   EXPECT_EQ(robot->state().reconnects, 1u);
   EXPECT_EQ(sim_->truth().sessions, 2u);
   robot->command({0.1, 0.0});
-  EXPECT_TRUE(waitUntil([&] { return sim_->truth().velocity.v > 0.05; }, 2s));
+  EXPECT_TRUE(test::waitFor([&] { return sim_->truth().velocity.v > 0.05; }, 2s));
 }
 
 TEST_F(PioneerBench, CleanDisconnectStopsTurnsMotorsOffAndCloses) {
   auto robot = connectRobot();
   robot->command({0.3, 0.0});
-  ASSERT_TRUE(waitUntil([&] { return sim_->truth().velocity.v > 0.2; }, 2s));
+  ASSERT_TRUE(test::waitFor([&] { return sim_->truth().velocity.v > 0.2; }, 2s));
   robot->disconnect();
-  ASSERT_TRUE(waitUntil([&] { return sim_->truth().session == sim::SessionState::kWaitSync0; }, 500ms));
+  ASSERT_TRUE(test::waitFor([&] { return sim_->truth().session == sim::SessionState::kWaitSync0; }, 500ms));
   const sim::SimTruth t = sim_->truth();
   EXPECT_FALSE(t.motors_enabled);
   EXPECT_EQ(t.commanded.v, 0.0);
@@ -420,7 +415,7 @@ TEST(PioneerBenchTcp, DriverRunsOverTcpLikeMobileSim) {
   robot.connect();
   EXPECT_EQ(robot.identity().subclass, "p3dx-sh");
   robot.command({0.2, 0.0});
-  EXPECT_TRUE(waitUntil([&] { return robot.state().v > 0.1; }, 2s));
+  EXPECT_TRUE(test::waitFor([&] { return robot.state().v > 0.1; }, 2s));
   robot.disconnect();
   // A second host after the first left gets a fresh session.
   ArcosRobot again(sim->address(), benchOptions());
@@ -439,7 +434,7 @@ TEST(PioneerBenchSimAddress, SimAddressRunsTheRealDriverOverAPty) {
   EXPECT_EQ(robot->identity().name, "linenav-sim");
   robot->command({0.2, 0.0});
   // Ground truth readable from this thread while the simulator's thread moves it.
-  EXPECT_TRUE(waitUntil([&] { return simulated->simulator().truth().pose.x > 0.02; }, 2s));
+  EXPECT_TRUE(test::waitFor([&] { return simulated->simulator().truth().pose.x > 0.02; }, 2s));
   EXPECT_NEAR(simulated->simulator().truth().commanded.v, 0.2, 1e-9);
   robot->disconnect();
   EXPECT_THROW((void)devices::openRobot("udp:1.2.3.4:5", {}, registry), RobotError);

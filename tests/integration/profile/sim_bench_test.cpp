@@ -10,6 +10,7 @@
 
 #include "linenav/drivers/pioneer/codec.hpp"
 #include "linenav/drivers/pioneer/model.hpp"
+#include "linenav/tests/support/wait.hpp"
 
 namespace linenav::sim {
 namespace {
@@ -17,13 +18,6 @@ namespace {
 using namespace std::chrono_literals;
 
 // Waits until pred() holds or `limit` passes; returns pred().
-template <typename Pred>
-bool waitFor(Pred pred, core::Duration limit) {
-  const core::Timestamp end = core::now() + limit;
-  while (!pred() && core::now() < end) std::this_thread::sleep_for(1ms);
-  return pred();
-}
-
 TEST(SimBench, WireTapLogsTheCommandAsWrittenBeforeTheRobotReceivesIt) {
   const WorldDesc world = loadWorld(findWorld("room"));
   SimBenchOptions o;
@@ -46,7 +40,7 @@ TEST(SimBench, WireTapLogsTheCommandAsWrittenBeforeTheRobotReceivesIt) {
     }
     return nullptr;
   };
-  ASSERT_TRUE(waitFor([&] { return written() != nullptr; }, 1s)) << "VEL 100 mm/s + RVEL never written";
+  ASSERT_TRUE(test::waitFor([&] { return written() != nullptr; }, 1s)) << "VEL 100 mm/s + RVEL never written";
   const WireWrite& w = *written();
   EXPECT_TRUE(w.ok);
   EXPECT_GE(w.end, w.start);
@@ -54,7 +48,7 @@ TEST(SimBench, WireTapLogsTheCommandAsWrittenBeforeTheRobotReceivesIt) {
   EXPECT_LT(core::toSeconds(w.end - issued), 0.5);
 
   // The simulated Pioneer's side received that command no earlier than the write began.
-  ASSERT_TRUE(waitFor([&] { return bench.robot().simulator().truth().commanded.v > 0.05; }, 1s));
+  ASSERT_TRUE(test::waitFor([&] { return bench.robot().simulator().truth().commanded.v > 0.05; }, 1s));
   const SimTruth truth = bench.robot().simulator().truth();
   EXPECT_NEAR(truth.commanded.v, 0.1, 0.002);
   EXPECT_NEAR(truth.commanded.omega, 0.2, 0.02);
@@ -68,7 +62,7 @@ TEST(SimBench, WireTapIgnoresPacketsThatAreNotMotionCommands) {
   SimBench bench(world, o);
   const WireLog& log = *bench.wire();
   bench.robot().command({0.05, 0.0});
-  ASSERT_TRUE(waitFor([&] { return log.size() >= 2; }, 1s)) << "the motion command was not logged";
+  ASSERT_TRUE(test::waitFor([&] { return log.size() >= 2; }, 1s)) << "the motion command was not logged";
   // From here the driver writes E_STOP, ENABLE 0 and then only PULSE (every 200 ms): none
   // of them is a motion command, so nothing more may be logged.
   bench.robot().emergencyStop();

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "linenav/drivers/usb/usb_error.hpp"
+#include "linenav/tests/support/wait.hpp"
 
 namespace linenav::usb {
 namespace {
@@ -64,34 +65,24 @@ class Bus {
   std::unique_ptr<PluggedPad> next_;
 };
 
-template <typename Pred>
-bool waitFor(Pred pred, core::Duration limit) {
-  const auto until = core::now() + limit;
-  while (core::now() < until) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(1ms);
-  }
-  return pred();
-}
-
 TEST(GamepadSupervisor, ReplugIsFollowedAndUnplugStopsAtOnce) {
   Bus bus;
   GamepadSupervisor sup([&bus] { return bus.open(); }, {}, 10s);  // retries only on arrival here
-  ASSERT_TRUE(waitFor([&] { return !sup.lastError().empty(); }, 1s));
+  ASSERT_TRUE(test::waitFor([&] { return !sup.lastError().empty(); }, 1s));
   EXPECT_NE(sup.lastError().find("no supported gamepad"), std::string::npos) << sup.lastError();
   EXPECT_EQ(sup.output().reason, TeleopReason::NoReport);
 
   auto unplug = bus.plug(kEstop);  // the teacher presses e-stop...
   sup.deviceArrived();
-  ASSERT_TRUE(waitFor([&] { return sup.output().estop_requests == 1; }, 1s));
+  ASSERT_TRUE(test::waitFor([&] { return sup.output().estop_requests == 1; }, 1s));
   unplug->store(true);  // ...and the cable comes out
   const auto gone = core::now();
-  ASSERT_TRUE(waitFor([&] { return sup.output().reason == TeleopReason::Disconnected; }, 1s));
+  ASSERT_TRUE(test::waitFor([&] { return sup.output().reason == TeleopReason::Disconnected; }, 1s));
   EXPECT_LT(core::toSeconds(core::now() - gone), 0.1);
 
   bus.plug(kDriveForward);
   sup.deviceArrived();
-  ASSERT_TRUE(waitFor([&] { return sup.output().reason == TeleopReason::Moving; }, 1s));
+  ASSERT_TRUE(test::waitFor([&] { return sup.output().reason == TeleopReason::Moving; }, 1s));
   EXPECT_DOUBLE_EQ(sup.output().command.v, 0.3);
   EXPECT_EQ(sup.output().estop_requests, 1U);  // survived the re-plug
   EXPECT_EQ(sup.connections(), 2U);
@@ -102,7 +93,7 @@ TEST(GamepadSupervisor, RetriesPeriodicallyWithoutHotplug) {
   GamepadSupervisor sup([&bus] { return bus.open(); }, {}, 50ms);
   std::this_thread::sleep_for(30ms);
   bus.plug(kDriveForward);  // no deviceArrived(): found by the periodic retry
-  ASSERT_TRUE(waitFor([&] { return sup.output().reason == TeleopReason::Moving; }, 1s));
+  ASSERT_TRUE(test::waitFor([&] { return sup.output().reason == TeleopReason::Moving; }, 1s));
   EXPECT_EQ(sup.connections(), 1U);
 }
 
@@ -110,7 +101,7 @@ TEST(GamepadSupervisor, LibusbWiringRejectsABadAddressAndStartsWithoutAPad) {
   UsbContext ctx;
   EXPECT_THROW((void)superviseGamepad(ctx, "usb:xbox"), UsbError);
   auto sup = superviseGamepad(ctx, "usb:auto");
-  ASSERT_TRUE(waitFor([&] { return !sup->lastError().empty(); }, 1s));
+  ASSERT_TRUE(test::waitFor([&] { return !sup->lastError().empty(); }, 1s));
   EXPECT_EQ(sup->output().command.v, 0.0);
   EXPECT_FALSE(sup->output().connected);
 }

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "linenav/drivers/usb/usb_error.hpp"
+#include "linenav/tests/support/wait.hpp"
 
 namespace linenav::usb {
 namespace {
@@ -91,21 +92,11 @@ const Bytes kDriveForward = {0x01, 0x80, 0x00, 0x80, 0x80, 0x08, 0x01, 0x06};
 const Bytes kNeutral = {0x01, 0x80, 0x80, 0x80, 0x80, 0x08, 0x00, 0x06};
 const Bytes kEstop = {0x01, 0x80, 0x00, 0x80, 0x80, 0x48, 0x01, 0x06};  // B + LB
 
-template <typename Pred>
-bool waitFor(Pred pred, core::Duration limit) {
-  const auto until = core::now() + limit;
-  while (core::now() < until) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(1ms);
-  }
-  return pred();
-}
-
 TEST(Gamepad, RecordedReportsDriveTheRobot) {
   auto link = std::make_unique<FakeLink>(kF710D, std::vector<Step>{{ReadResult::Status::Ok, kNeutral}}, kDriveForward);
   Gamepad pad(std::move(link));
   EXPECT_EQ(pad.model(), GamepadModel::F710DirectInput);
-  ASSERT_TRUE(waitFor([&] { return pad.output().reason == TeleopReason::Moving; }, 1s));
+  ASSERT_TRUE(test::waitFor([&] { return pad.output().reason == TeleopReason::Moving; }, 1s));
   const TeleopOutput o = pad.output();
   EXPECT_DOUBLE_EQ(o.command.v, 0.3);
   EXPECT_DOUBLE_EQ(o.command.omega, 0.0);
@@ -116,10 +107,10 @@ TEST(Gamepad, SilentPadGoesStaleWithin200ms) {
   auto link = std::make_unique<FakeLink>(kF710D, std::vector<Step>{}, kDriveForward);
   FakeLink* raw = link.get();
   Gamepad pad(std::move(link));
-  ASSERT_TRUE(waitFor([&] { return pad.output().reason == TeleopReason::Moving; }, 1s));
+  ASSERT_TRUE(test::waitFor([&] { return pad.output().reason == TeleopReason::Moving; }, 1s));
   raw->stopRepeating();
   const auto silent = core::now();
-  ASSERT_TRUE(waitFor([&] { return pad.output().reason == TeleopReason::ReportsStale; }, 1s));
+  ASSERT_TRUE(test::waitFor([&] { return pad.output().reason == TeleopReason::ReportsStale; }, 1s));
   const double after = core::toSeconds(core::now() - silent);
   EXPECT_LT(after, 0.3);  // 200 ms rule plus the last in-flight report
   EXPECT_EQ(pad.output().command.v, 0.0);
@@ -135,14 +126,14 @@ TEST(Gamepad, UnplugStopsAtOnceAndEndsTheThread) {
   drive[8] = 0xff;
   for (int i = 0; i < 5; ++i) raw->push({ReadResult::Status::Ok, drive});
   Gamepad pad(std::move(link));
-  ASSERT_TRUE(waitFor([&] { return pad.counters().reports == 5; }, 1s));
+  ASSERT_TRUE(test::waitFor([&] { return pad.counters().reports == 5; }, 1s));
   EXPECT_EQ(pad.output().reason, TeleopReason::Moving);
   raw->push({ReadResult::Status::NoDevice, {}});
   const auto unplugged = core::now();
-  ASSERT_TRUE(waitFor([&] { return pad.output().reason == TeleopReason::Disconnected; }, 1s));
+  ASSERT_TRUE(test::waitFor([&] { return pad.output().reason == TeleopReason::Disconnected; }, 1s));
   EXPECT_LT(core::toSeconds(core::now() - unplugged), 0.1);  // far inside the 200 ms staleness
   EXPECT_EQ(pad.output().command.v, 0.0);
-  EXPECT_TRUE(waitFor([&] { return !pad.running(); }, 1s));
+  EXPECT_TRUE(test::waitFor([&] { return !pad.running(); }, 1s));
   EXPECT_NE(pad.lastProblem().find("NO_DEVICE"), std::string::npos) << pad.lastProblem();
 }
 
@@ -150,13 +141,13 @@ TEST(Gamepad, GarbageAndReadErrorsAreCountedAndNeverKeepTheRobotMoving) {
   auto link = std::make_unique<FakeLink>(kF710D, std::vector<Step>{{ReadResult::Status::Ok, kDriveForward}});
   FakeLink* raw = link.get();
   Gamepad pad(std::move(link));
-  ASSERT_TRUE(waitFor([&] { return pad.output().reason == TeleopReason::Moving; }, 1s));
+  ASSERT_TRUE(test::waitFor([&] { return pad.output().reason == TeleopReason::Moving; }, 1s));
   const auto start = core::now();
   for (int i = 0; i < 30; ++i) {
     raw->push({ReadResult::Status::Ok, Bytes{0x07, 0x80, 0x00}});  // malformed
     raw->push({ReadResult::Status::Error, {}});
   }
-  ASSERT_TRUE(waitFor([&] { return pad.output().reason == TeleopReason::ReportsStale; }, 1s));
+  ASSERT_TRUE(test::waitFor([&] { return pad.output().reason == TeleopReason::ReportsStale; }, 1s));
   EXPECT_LT(core::toSeconds(core::now() - start), 0.3);
   EXPECT_GE(pad.counters().malformed, 1U);
   EXPECT_GE(pad.counters().read_errors, 1U);
@@ -167,7 +158,7 @@ TEST(Gamepad, EstopPressReachesTheDaemonSide) {
   auto link = std::make_unique<FakeLink>(
       kF710D, std::vector<Step>{{ReadResult::Status::Ok, kDriveForward}, {ReadResult::Status::Ok, kEstop}}, kEstop);
   Gamepad pad(std::move(link));
-  ASSERT_TRUE(waitFor([&] { return pad.output().estop_requests == 1; }, 1s));
+  ASSERT_TRUE(test::waitFor([&] { return pad.output().estop_requests == 1; }, 1s));
   EXPECT_EQ(pad.output().reason, TeleopReason::EstopHeld);
   EXPECT_EQ(pad.output().command.v, 0.0);
 }

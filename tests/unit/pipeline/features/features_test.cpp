@@ -1,27 +1,19 @@
 // Line features: the (rho, theta) convention, polarity orientation, theta continuity and the
 // extractor's input checks, on drawn images whose edges are known.
+#include "linenav/pipeline/features/features.hpp"
+
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 #include <cmath>
 #include <numbers>
-#include <opencv2/imgproc.hpp>
 
-#include "linenav/pipeline/features/features.hpp"
+#include "linenav/tests/support/intrinsics.hpp"
 
 namespace linenav::features {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-
-core::Intrinsics intrinsics() {
-  core::Intrinsics K;
-  K.width = 640;
-  K.height = 480;
-  K.fx = K.fy = 500.0;
-  K.cx = 319.5;
-  K.cy = 239.5;
-  return K;
-}
 
 // Dark image with the half-plane on the +n side of a line through (cx, cy) made bright, with
 // n = (cos a, sin a) in pixels.
@@ -54,7 +46,7 @@ TEST(LineGeometry, CanonicalThetaLiesInItsRange) {
 }
 
 TEST(LineGeometry, HomogeneousLinePassesThroughBothNormalizedEndpoints) {
-  const core::Intrinsics K = intrinsics();
+  const core::Intrinsics K = test::testIntrinsics();
   const Segment s = makeSegment({100.0F, 50.0F}, {400.0F, 300.0F}, K);
   EXPECT_NEAR(std::hypot(s.l[0], s.l[1]), 1.0, 1e-12);
   EXPECT_NEAR(s.l[0] * s.an.x + s.l[1] * s.an.y + s.l[2], 0.0, 1e-9);
@@ -66,7 +58,7 @@ TEST(LineGeometry, HomogeneousLinePassesThroughBothNormalizedEndpoints) {
 }
 
 TEST(Extractor, OrientsEverySegmentWithTheBrighterSideOnItsNormal) {
-  Extractor ex(intrinsics());
+  Extractor ex(test::testIntrinsics());
   for (double a = -kPi; a < kPi; a += kPi / 12.0) {
     const cv::Mat img = halfPlane(a);
     const Features f = ex.extract(img);
@@ -87,7 +79,7 @@ TEST(Extractor, OrientsEverySegmentWithTheBrighterSideOnItsNormal) {
 // An edge turning through vertical and through horizontal, of either polarity, keeps a
 // continuous theta (no jump to theta + pi) and a continuous rho.
 TEST(Extractor, ThetaAndRhoAreContinuousAsAnEdgeTurnsThroughVerticalAndHorizontal) {
-  Extractor ex(intrinsics());
+  Extractor ex(test::testIntrinsics());
   for (const double base : {0.0, kPi / 2.0, kPi, -kPi / 2.0}) {
     double prev_theta = 0.0;
     double prev_rho = 0.0;
@@ -113,7 +105,7 @@ TEST(Extractor, DescriptorsHaveOneRowPerSegmentAndAreDeterministic) {
   for (auto kind : {DescriptorKind::FastLbd, DescriptorKind::OpenCvLbd}) {
     ExtractorOptions o;
     o.descriptor = kind;
-    Extractor ex(intrinsics(), o);
+    Extractor ex(test::testIntrinsics(), o);
     const Features a = ex.extract(img);
     const Features b = ex.extract(img);
     ASSERT_GE(a.size(), 8U);
@@ -130,7 +122,7 @@ TEST(Extractor, MaxLinesKeepsTheLongest) {
   for (int k = 0; k < 8; ++k) cv::rectangle(img, cv::Rect(20 + 75 * k, 40, 40, 60 + 40 * k), cv::Scalar(200), cv::FILLED);
   ExtractorOptions o;
   o.max_lines = 5;
-  Extractor ex(intrinsics(), o);
+  Extractor ex(test::testIntrinsics(), o);
   const Features f = ex.extract(img);
   ASSERT_EQ(f.size(), 5U);
   for (std::size_t i = 1; i < f.size(); ++i) EXPECT_GE(f.segments[i - 1].length, f.segments[i].length);
@@ -138,7 +130,7 @@ TEST(Extractor, MaxLinesKeepsTheLongest) {
 }
 
 TEST(Extractor, RefusesImagesOfTheWrongSizeOrTypeNamingTheProblem) {
-  Extractor ex(intrinsics());
+  Extractor ex(test::testIntrinsics());
   try {
     (void)ex.extract(cv::Mat(240, 320, CV_8U, cv::Scalar(0)));
     FAIL() << "no exception";
@@ -147,12 +139,12 @@ TEST(Extractor, RefusesImagesOfTheWrongSizeOrTypeNamingTheProblem) {
     EXPECT_NE(std::string(e.what()).find("640x480"), std::string::npos) << e.what();
   }
   EXPECT_THROW((void)ex.extract(cv::Mat(480, 640, CV_8UC3, cv::Scalar(0, 0, 0))), std::invalid_argument);
-  core::Intrinsics bad = intrinsics();
+  core::Intrinsics bad = test::testIntrinsics();
   bad.fx = 0.0;
   EXPECT_THROW(Extractor{bad}, std::invalid_argument);
   ExtractorOptions o;
   o.min_length_px = 1.0F;
-  EXPECT_THROW((Extractor{intrinsics(), o}), std::invalid_argument);
+  EXPECT_THROW((Extractor{test::testIntrinsics(), o}), std::invalid_argument);
 }
 
 TEST(Extractor, DescriptorSmoothingChangesOnlyTheDescriptors) {
@@ -164,8 +156,8 @@ TEST(Extractor, DescriptorSmoothingChangesOnlyTheDescriptors) {
   raw.describe_smoothing = 0.0;
   ExtractorOptions smooth;
   smooth.describe_smoothing = 3.0;
-  Extractor a(intrinsics(), raw);
-  Extractor b(intrinsics(), smooth);
+  Extractor a(test::testIntrinsics(), raw);
+  Extractor b(test::testIntrinsics(), smooth);
   const Features fa = a.extract(img);
   const Features fb = b.extract(img);
   ASSERT_GE(fa.size(), 8U);
@@ -191,7 +183,7 @@ TEST(Extractor, SmoothingComesFromTheConfigAndOutOfRangeIsRefused) {
   ExtractorOptions o;
   o.describe_smoothing = 11.0;
   try {
-    Extractor ex(intrinsics(), o);
+    Extractor ex(test::testIntrinsics(), o);
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("describe_smoothing"), std::string::npos) << e.what();
