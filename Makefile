@@ -6,7 +6,7 @@ GENERATOR  ?= Ninja
 CMAKE_ARGS ?=
 CTEST_ARGS ?=
 
-.PHONY: all deps configure build test demo targets bench sanitize sanitize-core fuzz format clean
+.PHONY: all deps configure build test demo targets bench sanitize sanitize-core fuzz format format-check tidy tidy-changed lint clean
 
 all: build
 
@@ -72,6 +72,25 @@ fuzz: deps
 
 format:
 	@git ls-files '*.cpp' '*.hpp' | xargs clang-format -i
+
+# clang-format --dry-run -Werror on the lines changed since the merge base with main
+# (.ci/format-check; FORMAT_ALL=1 checks every file whole, FORMAT_BASE=REV another base).
+format-check:
+	@./.ci/format-check
+
+# clang-tidy (.clang-tidy) over the libraries' sources, in parallel, on the compile commands
+# of $(BUILD). TIDY_FILES narrows it (a regex on paths).
+TIDY_FILES ?= ^$(CURDIR)/(core|control|drivers|pipeline)/.*\.cpp$$
+tidy: configure
+	@run-clang-tidy -quiet -p $(BUILD) -j $(JOBS) '$(TIDY_FILES)' > $(BUILD)/clang-tidy.log 2>&1 \
+	  || { grep -E 'error:|warning:' $(BUILD)/clang-tidy.log | sort -u; echo "clang-tidy: see $(BUILD)/clang-tidy.log"; exit 1; }
+	@echo "clang-tidy: no findings in the libraries"
+
+# The same over the library sources changed since the merge base with main (what CI runs).
+tidy-changed: configure
+	@./.ci/tidy-changed $(BUILD) $(JOBS)
+
+lint: format-check tidy-changed
 
 clean:
 	rm -rf $(BUILD) $(BUILD)-asan $(BUILD)-tsan $(BUILD)-fuzz

@@ -72,7 +72,7 @@ std::jthread startThread(const ThreadOptions& options, std::function<void(std::s
   std::future<ThreadReport> result = configured.get_future();
   std::jthread thread([options, body = std::move(body), &configured](std::stop_token stop) mutable {
     configured.set_value(configureCurrentThread(options));
-    body(stop);
+    body(std::move(stop));
   });
   ThreadReport got = result.get();
   if (report != nullptr) {
