@@ -1,5 +1,5 @@
 # linenav: line-segment visual navigation for a Pioneer 3DX (Bista et al. 2016).
-# One library per top-level folder (see DESIGN.md), each exported as linenav::<name>,
+# One library per top-level folder (docs/architecture.md), each exported as linenav::<name>,
 # plus the umbrella linenav::linenav.
 cmake_minimum_required(VERSION 3.25)
 project(linenav VERSION 0.1.0 DESCRIPTION "Line-segment IBVS navigation daemon" LANGUAGES C CXX)

@@ -1,6 +1,7 @@
-# Test tree: unit/ mirrors the source folders; integration/, hil/, fuzz/ and bench/ as in
-# DESIGN.md. Every folder below that has a CMakeLists.txt is added, at any depth, so a new
-# test folder needs no edit here. Labels: the library name (core, matching, ...),
+# Test tree: unit/ mirrors the source folders; integration/, hil/, fuzz/, bench/,
+# architecture/ (the library dependency check) and support/ (shared helpers). Every folder
+# below that has a CMakeLists.txt is added, at any depth, so a new test folder needs no edit
+# here. Labels: the library name (core, matching, ...),
 # "concurrency" for tests TSan should run, "no-sanitize" for tests too slow under ASan.
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)

@@ -2,8 +2,8 @@
 // hotplug notification (or a clear "hotplug unsupported" when the platform has none),
 // enumeration, and the GamepadLink over a device's interrupt IN endpoint.
 //
-// Addresses (DESIGN.md): usb:VID:PID (hex, e.g. usb:046d:c219) or usb:auto (the first
-// connected device of a supported model).
+// Addresses (docs/architecture.md, "Device addresses"): usb:VID:PID (hex, e.g.
+// usb:046d:c219) or usb:auto (the first connected device of a supported model).
 #pragma once
 
 #include <atomic>

@@ -1,4 +1,4 @@
-// The per-frame calls of the control stage allocate nothing (STYLE.md, real-time code):
+// The per-frame calls of the control stage allocate nothing (docs/style.md, "Real-time code"):
 // IbvsLaw::compute on its normal and guarded paths, SpeedProfile::update, SafetyGate::admit.
 // This binary replaces the global operator new to count allocations made while counting.
 #include <gtest/gtest.h>
