@@ -94,7 +94,7 @@ FrameSource frameSourceFrom(std::shared_ptr<Camera> camera, std::chrono::nanosec
   if (!camera) throw CameraError("frame source: no camera");
   if (camera->imageType() != CV_8UC1) throw CameraError("frame source " + camera->describe() + ": not 8-bit gray");
   auto scratch = std::make_shared<cv::Mat>();
-  return [camera, timeout, misses, scratch](cv::Mat& frame, std::uint64_t) {
+  return [camera = std::move(camera), timeout, misses = std::move(misses), scratch](cv::Mat& frame, std::uint64_t) {
     const core::Intrinsics& k = camera->intrinsics();
     const bool direct = frame.type() == CV_8UC1 && frame.cols == k.width && frame.rows == k.height;
     cv::Mat& target = direct ? frame : *scratch;

@@ -86,7 +86,7 @@ sim::SimCameraOptions cameraOptionsFor(const camera::OpenOptions& options) {
 
 }  // namespace
 
-void addSimulatedDevices(DeviceRegistry& registry, SimulationOptions options) {
+void addSimulatedDevices(DeviceRegistry& registry, const SimulationOptions& options) {
   registry.addCamera(
       "sim", {"sim:WORLD", checkWorld, [](const std::string& uri, const camera::OpenOptions& o, OpenContext& context) {
                 Simulation& s = simulationOf(context);
@@ -131,9 +131,9 @@ void addSimulatedDevices(DeviceRegistry& registry, SimulationOptions options) {
       });
 }
 
-DeviceRegistry allDevices(SimulationOptions options) {
+DeviceRegistry allDevices(const SimulationOptions& options) {
   DeviceRegistry r = realDevices();
-  addSimulatedDevices(r, std::move(options));
+  addSimulatedDevices(r, options);
   return r;
 }
 

@@ -22,10 +22,10 @@ struct SimulationOptions {
   double teach_lookahead = 1.0;      // m, the scripted driver's: a smooth operator
 };
 
-void addSimulatedDevices(DeviceRegistry& registry, SimulationOptions options = {});
+void addSimulatedDevices(DeviceRegistry& registry, const SimulationOptions& options = {});
 
 // realDevices() plus the simulated ones.
-[[nodiscard]] DeviceRegistry allDevices(SimulationOptions options = {});
+[[nodiscard]] DeviceRegistry allDevices(const SimulationOptions& options = {});
 
 // The simulated Pioneer of a set opened through this registration (tests inject faults and
 // read what it received); nullptr when the robot is not simulated.

@@ -16,6 +16,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <utility>
 
 #include "linenav/core/types.hpp"
 #include "linenav/drivers/pioneer/codec.hpp"
@@ -84,7 +85,7 @@ struct Identity {
 // afterwards each SIP adds the shortest wrapped difference to the previous one.
 class Odometry {
  public:
-  explicit Odometry(ModelParams model = {}) noexcept : model_(model) {}
+  explicit Odometry(ModelParams model = {}) noexcept : model_(std::move(model)) {}
   void reset() noexcept { started_ = false; }
   void setModel(const ModelParams& model) noexcept { model_ = model; }
   core::Pose2 update(const Sip& sip) noexcept;

@@ -27,8 +27,10 @@ template <bool Checked>
   for (int r = 0; r < rows; ++r) {
     const float x = xs[r];
     const float y = ys[r];
-    int ix = static_cast<int>(x + 0.5F);
-    int iy = static_cast<int>(y + 0.5F);
+    // x, y >= -0.5 on both paths (checked, or inside the image), where truncating x + 0.5
+    // rounds to nearest; lround would put a libm call in the per-sample loop.
+    int ix = static_cast<int>(x + 0.5F);  // NOLINT(bugprone-incorrect-roundings)
+    int iy = static_cast<int>(y + 0.5F);  // NOLINT(bugprone-incorrect-roundings)
     std::uint32_t v = 0;
     if constexpr (Checked) {
       const bool ok = x >= -0.5F && y >= -0.5F && x < max_x && y < max_y;

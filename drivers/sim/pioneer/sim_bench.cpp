@@ -49,13 +49,13 @@ pioneer::IoResult WireTap::write(std::span<const std::uint8_t> bytes, core::Dura
   return r;
 }
 
-SimBench::SimBench(const WorldDesc& world, SimBenchOptions options) {
+SimBench::SimBench(const WorldDesc& world, const SimBenchOptions& options) {
   connect(options.keep_start ? options.pioneer : pioneerAtPathStart(world, options.pioneer), options.arcos,
           options.wire_log_capacity);
   camera_ = cameraFollowing(world, *robot_, options.camera);
 }
 
-SimBench::SimBench(SimBenchOptions options) {
+SimBench::SimBench(const SimBenchOptions& options) {
   connect(options.pioneer, options.arcos, options.wire_log_capacity);
 }
 

@@ -90,9 +90,9 @@ struct SimBenchOptions {
 class SimBench {
  public:
   // Robot at the world's path start (unless keep_start) and a camera following it.
-  SimBench(const WorldDesc& world, SimBenchOptions options = {});
+  SimBench(const WorldDesc& world, const SimBenchOptions& options = {});
   // Robot only, at options.pioneer.start (e.g. behind a recording's replay).
-  explicit SimBench(SimBenchOptions options);
+  explicit SimBench(const SimBenchOptions& options);
   ~SimBench();
   SimBench(const SimBench&) = delete;
   SimBench& operator=(const SimBench&) = delete;
