@@ -54,3 +54,7 @@ linenav_dependency_check_refuses(ANewEdge "core: yaml-cpp opencv_core\n" "core: 
   "core -> opencv_core: not an allowed dependency")
 linenav_dependency_check_refuses(TheSimulatorInProduction "core:\nsim: core\nmid: sim\ntop: mid\n"
   "core:\nsim: core\nmid: sim\ntop: mid\nproduction: core top\n" "top reaches sim \\(top -> mid -> sim\\)")
+
+linenav_add_gtest(NAME architecture_tests LABELS architecture
+  SOURCES defaults_test.cpp
+  DEPS linenav::map linenav::control)
