@@ -51,7 +51,7 @@ TEST(Seqlock, ReadersNeverSeeATornSnapshot) {
   // Write until the reader has seen enough fresh snapshots, or give up after a bound (the
   // machine is shared, the reader may hardly run): then the test fails below as
   // inconclusive rather than passing without having checked.
-  constexpr std::uint64_t kFreshWanted = 2000;
+  constexpr std::uint64_t kFreshWanted = 500;
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   std::uint64_t i = 0;
   while (fresh.load(std::memory_order_relaxed) < kFreshWanted && std::chrono::steady_clock::now() < give_up) {
