@@ -9,11 +9,12 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
-#include <csignal>
-#include <cstdio>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include <csignal>
+#include <cstdio>
 #include <thread>
 
 #include "command.hpp"
@@ -23,6 +24,7 @@
 #include "linenav/drivers/camera/chessboard_calibration.hpp"
 #include "linenav/drivers/camera/fake_gige.hpp"
 #include "linenav/drivers/camera/image_import.hpp"
+#include "linenav/drivers/devices/simulated.hpp"
 
 namespace linenav::tools {
 
@@ -73,7 +75,8 @@ void printCounters(const camera::Camera& cam) {
 }
 
 int runInfo(const CameraArgs& a) {
-  auto cam = camera::openCamera(a.device, a.open);
+  auto cam = devices::openCamera(a.device, a.open, devices::allDevices());
+  cam->start();
   const core::Intrinsics& k = cam->intrinsics();
   if (a.json) {
     cv::Mat frame(k.height, k.width, cam->imageType());
@@ -108,7 +111,8 @@ int runGrab(const CameraArgs& a) {
     std::fprintf(stderr, "linenav camera grab: --frames %d: must be >= 1\n", a.frames);
     return kExitUsage;
   }
-  auto cam = camera::openCamera(a.device, a.open);
+  auto cam = devices::openCamera(a.device, a.open, devices::allDevices());
+  cam->start();
   if (!a.json) std::printf("%s\n", cam->describe().c_str());
   const core::Intrinsics& k = cam->intrinsics();
   cv::Mat frame(k.height, k.width, cam->imageType());
@@ -180,7 +184,8 @@ int runFakeGige(camera::FakeGigeOptions options, const std::string& source_uri, 
     open.width = options.width;
     open.height = options.height;
     open.fps = options.fps;
-    std::shared_ptr<camera::Camera> cam = camera::openCamera(source_uri, open);
+    std::shared_ptr<camera::Camera> cam = devices::openCamera(source_uri, open, devices::allDevices());
+    cam->start();
     options.width = cam->intrinsics().width;
     options.height = cam->intrinsics().height;
     misses = std::make_shared<std::atomic<std::uint64_t>>(0);
@@ -308,7 +313,8 @@ int runCalibrate(CalibrateArgs a) {
     }
   } else {
     source = a.device;
-    auto cam = camera::openCamera(a.device, a.open);
+    auto cam = devices::openCamera(a.device, a.open, devices::allDevices());
+    cam->start();
     std::printf("%s\nshow the %s board at different places, distances and angles; %d views wanted\n",
                 cam->describe().c_str(), board.text().c_str(), a.views);
     const core::Intrinsics& k = cam->intrinsics();
