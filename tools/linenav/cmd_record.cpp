@@ -49,7 +49,7 @@ void register_record(CLI::App& app) {
   try {
     std::optional<Progress> progress;  // from the first frame on, when the total is known
     options.progress = [&progress](std::size_t done, std::size_t total) {
-      if (!progress) progress.emplace("record import", static_cast<double>(total), "frames", !json);
+      if (!progress) progress.emplace("record import", static_cast<double>(total), "frames");
       progress->update(static_cast<double>(done));
     };
     const auto start = std::chrono::steady_clock::now();
