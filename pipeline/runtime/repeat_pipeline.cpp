@@ -16,29 +16,19 @@ core::ThreadOptions threadOptions(const char* name, const core::StageThreadConfi
   return core::ThreadOptions{name, c.cpu, c.priority};
 }
 
-control::StopReason toStopReason(FaultReason r) noexcept {
-  switch (r) {
-    case FaultReason::operator_request: return control::StopReason::operator_request;
-    case FaultReason::localization_lost: return control::StopReason::localization_lost;
-    case FaultReason::end_of_map: return control::StopReason::end_of_map;
-    case FaultReason::robot_estop:
-    case FaultReason::robot_link_lost: return control::StopReason::robot_fault;
-    default: return control::StopReason::watchdog;
-  }
-}
-
 // Idle stages poll their input ring this often; small against the 167 ms deadline.
 constexpr auto kPoll = 500us;
 
 }  // namespace
 
 RepeatPipeline::RepeatPipeline(const core::DaemonConfig& config, camera::Camera& camera, pioneer::Robot& robot,
-                               Navigator& navigator, std::function<void(FaultReason, const std::string&)> on_fault)
+                               Navigator& navigator, EstopLatch* latch)
     : config_(config),
       camera_(camera),
       robot_(robot),
       navigator_(navigator),
-      on_fault_(std::move(on_fault)),
+      own_latch_(latch == nullptr ? std::make_unique<EstopLatch>(std::string()) : nullptr),
+      latch_(latch == nullptr ? own_latch_.get() : latch),
       pool_(static_cast<std::size_t>(config.pipeline.frame_pool_slots),
             core::ImageFormat{camera.intrinsics().width, camera.intrinsics().height, 1}),
       frames_ring_(static_cast<std::size_t>(config.pipeline.ring_capacity)),
@@ -81,13 +71,17 @@ void RepeatPipeline::stop() {
 }
 
 void RepeatPipeline::release() {
-  estop_requested_.store(false, std::memory_order_release);
+  if (!own_latch_) throw std::logic_error("RepeatPipeline::release: the latch belongs to the daemon");
   localization_lost_.store(false, std::memory_order_release);
   consecutive_misses_.store(0, std::memory_order_release);
-  fault_.store(FaultPublished{});
   navigator_restart_pending_.store(true, std::memory_order_release);
+  // The trip's requester (the watchdog) finishes writing its detail within microseconds.
+  for (;;) {
+    (void)own_latch_->record();
+    if (own_latch_->release()) break;
+    core::sleepUntil(core::now() + std::chrono::microseconds(100));
+  }
   robot_.enableMotors(true);
-  gate_.release();
 }
 
 void RepeatPipeline::acquireLoop(std::stop_token stop) {
@@ -197,6 +191,7 @@ void RepeatPipeline::matchLoop(std::stop_token stop) {
       if (steering || d.state == NavState::end_of_map) in_loss = false;
     }
     localization_lost_.store(in_loss, std::memory_order_release);
+    nav_state_.store(d.state, std::memory_order_release);
     nav_.store(NavPublished{d.I_P, d.I_N, d.I_NN, d.counts.n_a_N, d.counts.n_a_N_NN, d.state, d.bridging,
                             d.bridges, step.command.v, step.command.omega});
     if (trace_) {
@@ -219,6 +214,10 @@ void RepeatPipeline::controlLoop(std::stop_token stop) {
       continue;
     }
     const CommandItem& c = *latest.item;
+    if (latch_->tripped()) {  // the watchdog (or whoever tripped it) has stopped the robot
+      if (trace_) trace_->sent.append(SendRecord{c.capture, core::now(), SendRecord::Verdict::latched, c.command});
+      continue;
+    }
     const core::Deadline deadline{c.capture, core::fromSeconds(config_.pipeline.deadline_s)};
     const control::GateOutput out = gate_.admit(c.command, deadline, core::now());
     if (out.verdict == control::GateVerdict::refused_late) {
@@ -234,10 +233,9 @@ void RepeatPipeline::controlLoop(std::stop_token stop) {
                               std::memory_order_relaxed);
       continue;
     }
-    if (!out.passed()) {  // latched: the watchdog owns the robot now
-      if (trace_) trace_->sent.append(SendRecord{c.capture, core::now(), SendRecord::Verdict::latched, c.command});
-      continue;
-    }
+    if (!out.passed()) continue;  // not finite: refused and counted by the gate
+    // The latch may trip between the check above and this call: whoever trips it has called
+    // Robot::emergencyStop() first, and the driver refuses every command after that.
     run = 0;
     consecutive_misses_.store(0, std::memory_order_release);
     robot_.command(out.command);
@@ -269,31 +267,24 @@ void RepeatPipeline::watchdogLoop(std::stop_token stop) {
     }
     in.last_frame = core::fromNs(last_frame_ns_.load(std::memory_order_acquire));
     in.last_command_capture = core::fromNs(last_command_capture_ns_.load(std::memory_order_acquire));
-    in.moving_mode = nav_.load().state == NavState::navigating;
+    in.moving_mode = nav_state_.load(std::memory_order_acquire) == NavState::navigating;
     in.camera_expected = true;
     in.consecutive_misses = consecutive_misses_.load(std::memory_order_acquire);
     const pioneer::RobotState robot = robot_.state();
     in.robot_link_ok = robot.link == pioneer::LinkState::kConnected;
     in.localization_lost = localization_lost_.load(std::memory_order_acquire);
     in.lost_since = core::fromNs(lost_since_ns_.load(std::memory_order_relaxed));
-    in.estop_requested = estop_requested_.load(std::memory_order_acquire);
     if (in.localization_lost) in.moving_mode = true;  // lost is judged as a moving fault
 
     const WatchdogVerdict v = judge(params, in, now);
     healthy_.store(v.healthy, std::memory_order_release);
-    if (v.latch != FaultReason::none && !gate_.latched()) {
-      // The reason is published before the latch (a few hundred ns): whoever sees latched()
-      // must find its reason (the daemon's supervisor copies it into the persistent latch;
-      // the other order let it record "none").
-      FaultPublished f;
-      f.reason = v.latch;
-      std::strncpy(f.detail.data(), v.detail.c_str(), f.detail.size() - 1);
-      fault_.store(f);
-      gate_.latchStop(toStopReason(v.latch));
+    if (v.latch != FaultReason::none && !latch_->tripped()) {
+      // The robot first: the latch records the stop, the daemon's supervisor persists and
+      // logs it off this thread.
       robot_.emergencyStop();
-      if (on_fault_) on_fault_(v.latch, v.detail);
+      (void)latch_->trip(v.latch, v.detail);
     }
-    if (v.hold && !holding && !gate_.latched()) robot_.command({0.0, 0.0});
+    if (v.hold && !holding && !latch_->tripped()) robot_.command({0.0, 0.0});
     holding = v.hold;
     hold_.store(v.hold, std::memory_order_release);
     if (v.healthy) sd_notify(0, "WATCHDOG=1");
@@ -336,10 +327,10 @@ StatusSnapshot RepeatPipeline::status() const {
   s.skipped = skipped();
   s.localization_losses = losses_.load(std::memory_order_relaxed);
   s.hold = hold_.load(std::memory_order_relaxed);
-  s.estop = gate_.latched();
-  const FaultPublished f = fault_.load();
-  s.estop_reason = s.estop ? toString(f.reason) : "none";
-  s.estop_detail = s.estop ? std::string(f.detail.data()) : std::string();
+  const LatchRecord latch = latch_->current();
+  s.estop = latch.reason != FaultReason::none;
+  s.estop_reason = latch.reason;
+  s.estop_detail = latch.detailText();
   s.healthy = healthy();
   s.robot = robotStatus(robot_.state());
   s.uptime_s = core::toSeconds(core::now() - started_);

@@ -12,11 +12,20 @@
 //   before capture + deadline (control::SafetyGate), else counts a miss.
 // - The watchdog thread (watchdog.hpp) holds the robot at zero velocity when no fresh
 //   command came within the deadline and latches an emergency stop (motors off) on a stall,
-//   persistent misses, camera or robot loss, localization lost for longer than
-//   pipeline.lost_latch_s or an operator request. A shorter loss only holds the robot: the
-//   navigator stops it on the first lost frame and re-runs initial localization, which
-//   regains a sound path within a few frames (the offline loop of #5 relies on that too).
-//   Only release() clears a latched stop.
+//   persistent misses, camera or robot loss or localization lost for longer than
+//   pipeline.lost_latch_s. A shorter loss only holds the robot: the navigator stops it on
+//   the first lost frame and re-runs initial localization, which regains a sound path within
+//   a few frames (the offline loop of #5 relies on that too).
+// - The latch is the daemon's EstopLatch (estop_latch.hpp), shared with every other source
+//   of a stop: the watchdog stops the robot (Robot::emergencyStop) and trips it; the control
+//   stage sends nothing while it is tripped. Without a daemon (linenav profile) the pipeline
+//   owns a latch of its own and release() clears it.
+//
+// Robot::command() is called from two threads here, and from nowhere else in the pipeline:
+// the control stage (the navigator's command, only when the latch is not tripped and the
+// command is inside its deadline: control::SafetyGate) and the watchdog (zero velocity, the
+// hold). Both run only between start() and stop(), which only the daemon's operator
+// commands (repeat, resume) and stops call.
 #pragma once
 
 #include <array>
@@ -37,6 +46,7 @@
 #include "linenav/drivers/pioneer/robot.hpp"
 #include "linenav/pipeline/features/features.hpp"
 #include "linenav/pipeline/map/navigator.hpp"
+#include "linenav/pipeline/runtime/estop_latch.hpp"
 #include "linenav/pipeline/runtime/frame_trace.hpp"
 #include "linenav/pipeline/runtime/status.hpp"
 #include "linenav/pipeline/runtime/watchdog.hpp"
@@ -57,18 +67,12 @@ struct NavPublished {
   double omega = 0.0;
 };
 
-// The latched fault, for status and logs.
-struct FaultPublished {
-  FaultReason reason = FaultReason::none;
-  std::array<char, 120> detail{};
-};
-
 class RepeatPipeline {
  public:
-  // Borrows the camera, robot and navigator; they must outlive the pipeline. on_fault is
-  // called from the watchdog thread once per latch (for logging outside the data path).
+  // Borrows the camera, robot, navigator and latch; they must outlive the pipeline. Without
+  // a latch the pipeline keeps one of its own (in memory), which release() clears.
   RepeatPipeline(const core::DaemonConfig& config, camera::Camera& camera, pioneer::Robot& robot,
-                 Navigator& navigator, std::function<void(FaultReason, const std::string&)> on_fault = {});
+                 Navigator& navigator, EstopLatch* latch = nullptr);
   ~RepeatPipeline();
   RepeatPipeline(const RepeatPipeline&) = delete;
   RepeatPipeline& operator=(const RepeatPipeline&) = delete;
@@ -81,8 +85,9 @@ class RepeatPipeline {
   // Stops every thread and leaves the robot at zero velocity.
   void stop();
 
-  void requestEstop() noexcept { estop_requested_.store(true, std::memory_order_release); }
-  // Clears a latched stop; the robot's motors are enabled again.
+  // Only for a pipeline that owns its latch (no daemon): clears a latched stop, re-runs
+  // initial localization and enables the motors again, so driving resumes. The daemon never
+  // calls it: its release() stops the pipeline, and only `resume` starts a new one.
   void release();
 
   // Fault injection for bench tests: the match stage sleeps this long once.
@@ -90,8 +95,8 @@ class RepeatPipeline {
 
   [[nodiscard]] StatusSnapshot status() const;
   [[nodiscard]] bool healthy() const noexcept { return healthy_.load(std::memory_order_acquire); }
-  [[nodiscard]] bool latched() const noexcept { return gate_.latched(); }
-  [[nodiscard]] FaultReason faultReason() const noexcept { return fault_.load().reason; }
+  [[nodiscard]] bool latched() const noexcept { return latch_->tripped(); }
+  [[nodiscard]] FaultReason faultReason() const noexcept { return latch_->reason(); }
   [[nodiscard]] const core::LatencyHistogram& endToEnd() const noexcept { return end_to_end_; }
   [[nodiscard]] const core::LatencyHistogram& stageLatency(Stage s) const noexcept {
     return stage_latency_[static_cast<std::size_t>(s)];
@@ -133,7 +138,8 @@ class RepeatPipeline {
   camera::Camera& camera_;
   pioneer::Robot& robot_;
   Navigator& navigator_;
-  std::function<void(FaultReason, const std::string&)> on_fault_;
+  std::unique_ptr<EstopLatch> own_latch_;  // when no latch was given
+  EstopLatch* latch_;
 
   core::FramePool pool_;
   core::SpscRing<core::FrameRef> frames_ring_;
@@ -154,7 +160,6 @@ class RepeatPipeline {
   std::atomic<std::uint64_t> misses_{0};
   std::atomic<int> consecutive_misses_{0};
   std::atomic<int> longest_miss_run_{0};
-  std::atomic<bool> estop_requested_{false};
   std::atomic<bool> localization_lost_{false};
   std::atomic<std::int64_t> lost_since_ns_{0};  // capture time of the first frame of the loss
   std::atomic<std::uint64_t> losses_{0};
@@ -162,8 +167,10 @@ class RepeatPipeline {
   std::atomic<bool> hold_{false};
   std::atomic<std::int64_t> stall_ns_{0};
   std::atomic<bool> navigator_restart_pending_{false};  // set by release(), done by match
-  core::Seqlock<NavPublished> nav_;
-  core::Seqlock<FaultPublished> fault_;
+  core::Seqlock<NavPublished> nav_;  // for status (a normal-priority reader)
+  // The navigation state alone for the watchdog: an atomic, because the watchdog runs above
+  // the match stage and must never wait for it in the middle of a seqlock write.
+  std::atomic<NavState> nav_state_{NavState::initializing};
   core::Timestamp started_{};
   std::shared_ptr<FrameTrace> trace_;
 

@@ -46,7 +46,7 @@ std::string num(double v, const char* fmt) {
 nlohmann::json toJson(const StatusSnapshot& s) {
   nlohmann::json stages = nlohmann::json::object();
   for (std::size_t i = 0; i < kStageCount; ++i) stages[toString(static_cast<Stage>(i))] = latencyJson(s.stages[i]);
-  return {
+  nlohmann::json j = {
       {"mode", s.mode},
       {"map", s.map},
       {"recording", s.recording},
@@ -73,8 +73,10 @@ nlohmann::json toJson(const StatusSnapshot& s) {
       {"bridges", s.bridges},
       {"hold", s.hold},
       {"estop", s.estop},
-      {"estop_reason", s.estop_reason},
+      {"estop_reason", toString(s.estop_reason)},
       {"estop_detail", s.estop_detail},
+      {"estop_date", s.estop_date},
+      {"armed", s.armed},
       {"healthy", s.healthy},
       {"robot",
        {{"connected", s.robot.connected},
@@ -91,6 +93,34 @@ nlohmann::json toJson(const StatusSnapshot& s) {
         {"port", s.robot.port}}},
       {"uptime_s", s.uptime_s},
   };
+  if (s.sim.present) {
+    j["sim"] = {{"x", s.sim.x},
+                {"y", s.sim.y},
+                {"theta", s.sim.theta},
+                {"v", s.sim.v},
+                {"omega", s.sim.omega},
+                {"commanded_v", s.sim.commanded_v},
+                {"commanded_omega", s.sim.commanded_omega},
+                {"motors_enabled", s.sim.motors_enabled},
+                {"estops", s.sim.estops},
+                {"commands", s.sim.commands},
+                {"last_estop_s", s.sim.last_estop_s}};
+  }
+  if (s.server.present) {
+    j["server"] = {{"clients", s.server.clients},
+                   {"accepted", s.server.accepted},
+                   {"requests", s.server.requests},
+                   {"evicted", s.server.evicted},
+                   {"idle_closed", s.server.idle_closed},
+                   {"slow_dropped", s.server.slow_dropped},
+                   {"oversized", s.server.oversized},
+                   {"malformed", s.server.malformed},
+                   {"denied", s.server.denied},
+                   {"busy", s.server.busy},
+                   {"errors", s.server.errors},
+                   {"fd_exhausted", s.server.fd_exhausted}};
+  }
+  return j;
 }
 
 StatusSnapshot fromJson(const nlohmann::json& j) {
@@ -135,8 +165,10 @@ StatusSnapshot fromJson(const nlohmann::json& j) {
   s.bridges = j.value("bridges", 0);
   s.hold = j.value("hold", false);
   s.estop = j.value("estop", false);
-  s.estop_reason = j.value("estop_reason", "none");
+  s.estop_reason = faultReasonFromString(j.value("estop_reason", "none")).value_or(FaultReason::unknown);
   s.estop_detail = j.value("estop_detail", "");
+  s.estop_date = j.value("estop_date", "");
+  s.armed = j.value("armed", false);
   s.healthy = j.value("healthy", true);
   if (j.contains("robot")) {
     const nlohmann::json& r = j["robot"];
@@ -152,6 +184,37 @@ StatusSnapshot fromJson(const nlohmann::json& j) {
     s.robot.y = r.value("y", 0.0);
     s.robot.theta = r.value("theta", 0.0);
     s.robot.port = r.value("port", "");
+  }
+  if (j.contains("sim") && j["sim"].is_object()) {
+    const nlohmann::json& m = j["sim"];
+    s.sim.present = true;
+    s.sim.x = m.value("x", 0.0);
+    s.sim.y = m.value("y", 0.0);
+    s.sim.theta = m.value("theta", 0.0);
+    s.sim.v = m.value("v", 0.0);
+    s.sim.omega = m.value("omega", 0.0);
+    s.sim.commanded_v = m.value("commanded_v", 0.0);
+    s.sim.commanded_omega = m.value("commanded_omega", 0.0);
+    s.sim.motors_enabled = m.value("motors_enabled", false);
+    s.sim.estops = m.value("estops", std::uint64_t{0});
+    s.sim.commands = m.value("commands", std::uint64_t{0});
+    s.sim.last_estop_s = m.value("last_estop_s", 0.0);
+  }
+  if (j.contains("server") && j["server"].is_object()) {
+    const nlohmann::json& m = j["server"];
+    s.server.present = true;
+    s.server.clients = m.value("clients", 0);
+    s.server.accepted = m.value("accepted", std::uint64_t{0});
+    s.server.requests = m.value("requests", std::uint64_t{0});
+    s.server.evicted = m.value("evicted", std::uint64_t{0});
+    s.server.idle_closed = m.value("idle_closed", std::uint64_t{0});
+    s.server.slow_dropped = m.value("slow_dropped", std::uint64_t{0});
+    s.server.oversized = m.value("oversized", std::uint64_t{0});
+    s.server.malformed = m.value("malformed", std::uint64_t{0});
+    s.server.denied = m.value("denied", std::uint64_t{0});
+    s.server.busy = m.value("busy", std::uint64_t{0});
+    s.server.errors = m.value("errors", std::uint64_t{0});
+    s.server.fd_exhausted = m.value("fd_exhausted", std::uint64_t{0});
   }
   s.uptime_s = j.value("uptime_s", 0.0);
   return s;
@@ -184,21 +247,36 @@ std::string toText(const StatusSnapshot& s) {
   line("Deadline misses", std::to_string(s.deadline_misses) + " (" + std::to_string(s.consecutive_misses) +
                               " in a row)");
   line("Drops", std::to_string(s.drops) + ", stale skipped " + std::to_string(s.skipped));
-  line("E-stop", s.estop ? "LATCHED: " + s.estop_reason + (s.estop_detail.empty() ? "" : " (" + s.estop_detail + ")")
+  line("E-stop", s.estop ? "LATCHED: " + std::string(toString(s.estop_reason)) +
+                              (s.estop_detail.empty() ? "" : " (" + s.estop_detail + ")") +
+                              (s.estop_date.empty() ? "" : " at " + s.estop_date)
                          : std::string(s.hold ? "released, holding" : "released"));
+  line("Motion", s.armed ? "commanded (teach or repeat)" : "none commanded");
   line("Pipeline", s.healthy ? "healthy" : "UNHEALTHY");
   line("Robot", !s.robot.connected ? std::string("not connected")
                                    : s.robot.port + (s.robot.link_ok ? ", link ok" : ", LINK LOST"));
   line("Robot battery", num(s.robot.battery_v, "%.1f V"));
   line("Robot motors", std::string(s.robot.motors_enabled ? "enabled" : "disabled") +
                            (s.robot.stalled ? ", STALLED" : "") + (s.robot.estop_pressed ? ", e-stop pressed" : ""));
+  if (s.sim.present) {
+    line("Simulated robot", "x " + num(s.sim.x, "%.3f") + " m, y " + num(s.sim.y, "%.3f") + " m, v " +
+                                num(s.sim.v, "%.3f m/s") + ", omega " + num(s.sim.omega, "%.3f rad/s") + " (truth)");
+  }
+  if (s.server.present) {
+    line("Control socket", std::to_string(s.server.clients) + " clients, " + std::to_string(s.server.requests) +
+                               " requests; closed: " + std::to_string(s.server.evicted) + " evicted, " +
+                               std::to_string(s.server.idle_closed) + " idle, " + std::to_string(s.server.slow_dropped) +
+                               " not reading, " + std::to_string(s.server.oversized) + " oversized; " +
+                               std::to_string(s.server.malformed) + " malformed, " + std::to_string(s.server.denied) +
+                               " denied, " + std::to_string(s.server.errors) + " errors");
+  }
   line("Uptime", num(s.uptime_s, "%.1f s"));
   return out.str();
 }
 
 std::string oneLine(const StatusSnapshot& s) {
   std::string text = s.mode;
-  if (s.estop) text += ", E-STOP " + s.estop_reason;
+  if (s.estop) text += ", E-STOP " + std::string(toString(s.estop_reason));
   text += ", key " + std::to_string(s.key_P) + "/" + std::to_string(s.key_N) + ", v " + num(s.v, "%.2f") +
           ", omega " + num(s.omega, "%.2f") + ", misses " + std::to_string(s.deadline_misses);
   return text;

@@ -5,32 +5,6 @@
 
 namespace linenav::pipeline {
 
-const char* toString(Stage s) noexcept {
-  switch (s) {
-    case Stage::acquire: return "acquire";
-    case Stage::extract: return "extract";
-    case Stage::match: return "match";
-    case Stage::control: return "control";
-    case Stage::count: break;
-  }
-  return "?";
-}
-
-const char* toString(FaultReason r) noexcept {
-  switch (r) {
-    case FaultReason::none: return "none";
-    case FaultReason::operator_request: return "operator_request";
-    case FaultReason::robot_estop: return "robot_estop";
-    case FaultReason::robot_link_lost: return "robot_link_lost";
-    case FaultReason::stage_stall: return "stage_stall";
-    case FaultReason::camera_lost: return "camera_lost";
-    case FaultReason::deadline_missed: return "deadline_missed";
-    case FaultReason::localization_lost: return "localization_lost";
-    case FaultReason::end_of_map: return "end_of_map";
-  }
-  return "?";
-}
-
 namespace {
 
 std::string seconds(core::Duration d) {

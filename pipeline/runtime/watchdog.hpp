@@ -26,25 +26,10 @@
 #include <string>
 
 #include "linenav/core/clock.hpp"
+#include "linenav/pipeline/runtime/fault.hpp"
+#include "linenav/pipeline/runtime/stage.hpp"
 
 namespace linenav::pipeline {
-
-enum class Stage : std::uint8_t { acquire, extract, match, control, count };
-inline constexpr std::size_t kStageCount = static_cast<std::size_t>(Stage::count);
-[[nodiscard]] const char* toString(Stage s) noexcept;
-
-enum class FaultReason : std::uint8_t {
-  none,
-  operator_request,
-  robot_estop,
-  robot_link_lost,
-  stage_stall,
-  camera_lost,
-  deadline_missed,
-  localization_lost,
-  end_of_map,
-};
-[[nodiscard]] const char* toString(FaultReason r) noexcept;
 
 struct WatchdogParams {
   core::Duration deadline = core::fromSeconds(1.0 / 6.0);

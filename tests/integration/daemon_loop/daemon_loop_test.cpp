@@ -162,7 +162,7 @@ TEST(DaemonLoop, RepeatsTheTaughtPathFromAnOffsetStartAndStopsAtTheEndOfTheMap) 
       "localization lost %llu times | "
       "status v = 0 in %d of %d moving samples\n",
       kWorld.c_str(), core::toSeconds(core::now() - t0), ended ? "at end of map" : "no", s.last_event.c_str(),
-      s.estop ? s.estop_reason.c_str() : "no", converge_m ? std::to_string(*converge_m).c_str() : "never", mean, rms,
+      s.estop ? pipeline::toString(s.estop_reason) : "no", converge_m ? std::to_string(*converge_m).c_str() : "never", mean, rms,
       max_abs, remaining, driven, static_cast<unsigned long long>(run.frames),
       static_cast<unsigned long long>(run.commands_sent), static_cast<unsigned long long>(run.deadline_misses),
       run.end_to_end.p99_s * 1000.0,
@@ -170,7 +170,7 @@ TEST(DaemonLoop, RepeatsTheTaughtPathFromAnOffsetStartAndStopsAtTheEndOfTheMap) 
   if (trace) writeTrace(trace_prefix, *trace, m.reference, truth_log);
   ::testing::Test::RecordProperty("max_m", std::to_string(max_abs));
   EXPECT_TRUE(ended) << "the daemon did not stop at the end of the map";
-  EXPECT_FALSE(s.estop) << s.estop_reason << ": " << s.estop_detail;
+  EXPECT_FALSE(s.estop) << pipeline::toString(s.estop_reason) << ": " << s.estop_detail;
   EXPECT_FALSE(collision.has_value()) << "touched " << (collision ? collision->what : "");
   EXPECT_LT(remaining, 1.5) << "stopped too early";
   ASSERT_TRUE(converge_m.has_value()) << "never within 5 cm of the taught path";
