@@ -3,6 +3,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -144,7 +145,7 @@ std::string ArcosRobot::handshake(Transport& link, Identity& identity, ModelPara
   if (link.write(encodePacket(command::kOpen).view(), kWriteTimeout).status != IoStatus::kOk) {
     return "cannot write OPEN";
   }
-  if (options_.enable_motors && !estop_latched_.load(std::memory_order_acquire)) {
+  if (options_.enable_motors && !latched()) {
     (void)link.write(encodePacket(command::kEnable, std::int16_t{1}).view(), kWriteTimeout);
   }
   // The first SIP proves the session is really open.
@@ -201,7 +202,9 @@ void ArcosRobot::connect() {
   last_command_sent_ = core::Timestamp{};
   sent_generation_ = motion_generation_.load(std::memory_order_acquire);
   publish();
-  io_ = core::startThread({"arcos-io", std::nullopt, std::nullopt}, [this](std::stop_token stop) { run(stop); });
+  io_ = core::startThread({"arcos-io", options_.io_cpu, options_.io_priority}, [this](std::stop_token stop) { run(stop); },
+                          &io_report_);
+  if (!io_report_.warning.empty()) spdlog::warn("robot {}: I/O thread: {}", address_, io_report_.warning);
 }
 
 void ArcosRobot::disconnect() noexcept {
@@ -212,50 +215,103 @@ void ArcosRobot::disconnect() noexcept {
   link_.reset();
 }
 
-void ArcosRobot::publishMotion(Motion::Kind kind, double a, double b) noexcept {
-  while (motion_writer_.test_and_set(std::memory_order_acquire)) {
-  }
+namespace {
+
+constexpr std::uint64_t kKindShift = 62;
+constexpr std::uint64_t kLatchedBit = std::uint64_t{1} << 61;
+constexpr int kABits = 30;
+constexpr int kBBits = 31;
+constexpr double kLinearUnit = 1e-5;   // m/s per count
+constexpr double kAngularUnit = 1e-6;  // rad/s per count
+static_assert(std::atomic<std::uint64_t>::is_always_lock_free, "the motion word must be a lock-free atomic");
+
+std::uint64_t field(double value, double unit, int bits) noexcept {
+  const double limit = static_cast<double>((std::int64_t{1} << (bits - 1)) - 1);
+  const double q = std::clamp(std::round(value / unit), -limit, limit);
+  return static_cast<std::uint64_t>(static_cast<std::int64_t>(q)) & ((std::uint64_t{1} << bits) - 1);
+}
+
+double unfield(std::uint64_t raw, double unit, int bits) noexcept {
+  const std::uint64_t mask = (std::uint64_t{1} << bits) - 1;
+  std::int64_t v = static_cast<std::int64_t>(raw & mask);
+  if (v & (std::int64_t{1} << (bits - 1))) v -= std::int64_t{1} << bits;  // sign-extend
+  return static_cast<double>(v) * unit;
+}
+
+}  // namespace
+
+std::uint64_t ArcosRobot::pack(const Motion& m) noexcept {
+  const double b_unit = m.kind == Motion::Kind::kVelocity ? kAngularUnit : kLinearUnit;
+  return (static_cast<std::uint64_t>(m.kind) << kKindShift) | (m.latched ? kLatchedBit : 0) |
+         (field(m.a, kLinearUnit, kABits) << kBBits) | field(m.b, b_unit, kBBits);
+}
+
+ArcosRobot::Motion ArcosRobot::unpack(std::uint64_t word) noexcept {
+  Motion m;
+  m.kind = static_cast<Motion::Kind>(word >> kKindShift);
+  m.latched = (word & kLatchedBit) != 0;
+  const double b_unit = m.kind == Motion::Kind::kVelocity ? kAngularUnit : kLinearUnit;
+  m.a = unfield(word >> kBBits, kLinearUnit, kABits);
+  m.b = unfield(word, b_unit, kBBits);
+  return m;
+}
+
+bool ArcosRobot::latched() const noexcept { return (motion_.load(std::memory_order_acquire) & kLatchedBit) != 0; }
+
+bool ArcosRobot::publishMotion(Motion::Kind kind, double a, double b) noexcept {
   Motion m;
   m.kind = kind;
   m.a = a;
   m.b = b;
-  m.generation = motion_generation_.fetch_add(1, std::memory_order_acq_rel) + 1;
-  motion_.store(m);
-  motion_writer_.clear(std::memory_order_release);
+  const std::uint64_t next = pack(m);
+  std::uint64_t word = motion_.load(std::memory_order_acquire);
+  do {
+    // A latched word is only replaced by enableMotors(true): a setpoint computed before the
+    // e-stop that arrives after it fails here instead of overwriting the stop.
+    if (word & kLatchedBit) return false;
+  } while (!motion_.compare_exchange_weak(word, next, std::memory_order_acq_rel, std::memory_order_acquire));
+  motion_generation_.fetch_add(1, std::memory_order_release);
+  return true;
 }
 
 void ArcosRobot::command(core::VelocityCommand cmd) noexcept {
-  if (estop_latched_.load(std::memory_order_acquire)) {
-    refused_.fetch_add(1, std::memory_order_relaxed);
-    return;
-  }
   if (!std::isfinite(cmd.v) || !std::isfinite(cmd.omega)) cmd = {};  // doubt ends in a stop
-  publishMotion(Motion::Kind::kVelocity, cmd.v, cmd.omega);
+  if (!publishMotion(Motion::Kind::kVelocity, cmd.v, cmd.omega)) refused_.fetch_add(1, std::memory_order_relaxed);
 }
 
 void ArcosRobot::commandWheels(double left, double right) noexcept {
-  if (estop_latched_.load(std::memory_order_acquire)) {
-    refused_.fetch_add(1, std::memory_order_relaxed);
-    return;
-  }
   if (!std::isfinite(left) || !std::isfinite(right)) left = right = 0.0;
-  publishMotion(Motion::Kind::kWheels, left, right);
+  if (!publishMotion(Motion::Kind::kWheels, left, right)) refused_.fetch_add(1, std::memory_order_relaxed);
 }
 
-void ArcosRobot::stop() noexcept { publishMotion(Motion::Kind::kVelocity, 0.0, 0.0); }
+// Latched: the setpoint is zero already.
+void ArcosRobot::stop() noexcept { (void)publishMotion(Motion::Kind::kVelocity, 0.0, 0.0); }
 
 void ArcosRobot::emergencyStop() noexcept {
-  estop_latched_.store(true, std::memory_order_release);
-  publishMotion(Motion::Kind::kVelocity, 0.0, 0.0);
+  // The I/O thread's request bit first: E_STOP goes out on its next pass whatever happens
+  // to the rest of this call.
   requests_.fetch_or(kRequestEStop, std::memory_order_acq_rel);
+  Motion zero;
+  zero.kind = Motion::Kind::kVelocity;
+  zero.latched = true;
+  motion_.store(pack(zero), std::memory_order_release);
+  motion_generation_.fetch_add(1, std::memory_order_release);
 }
 
 void ArcosRobot::enableMotors(bool on) noexcept {
   if (on) {
-    estop_latched_.store(false, std::memory_order_release);
+    // Clears the e-stop latch with a zero setpoint: the robot stays still until the next
+    // command, whatever was asked before the stop.
+    Motion zero;
+    zero.kind = Motion::Kind::kVelocity;
+    std::uint64_t word = motion_.load(std::memory_order_acquire);
+    while ((word & kLatchedBit) != 0 &&
+           !motion_.compare_exchange_weak(word, pack(zero), std::memory_order_acq_rel, std::memory_order_acquire)) {
+    }
+    motion_generation_.fetch_add(1, std::memory_order_release);
     requests_.fetch_or(kRequestMotorsOn, std::memory_order_acq_rel);
   } else {
-    publishMotion(Motion::Kind::kVelocity, 0.0, 0.0);
+    stop();
     requests_.fetch_or(kRequestMotorsOff, std::memory_order_acq_rel);
   }
 }
@@ -322,7 +378,7 @@ void ArcosRobot::publish() noexcept {
   const DecoderCounters& c = decoder_.counters();
   st_.bad_packets = c.badPackets();
   st_.garbage_bytes = c.garbage_bytes;
-  st_.estop_latched = estop_latched_.load(std::memory_order_acquire);
+  st_.estop_latched = latched();
   state_.store(st_);
 }
 
@@ -341,15 +397,16 @@ bool ArcosRobot::serviceLink(std::stop_token& stop) {
     (void)send(encodePacket(command::kEnable, std::int16_t{0}));
   }
   if (req & kRequestMotorsOff) (void)send(encodePacket(command::kEnable, std::int16_t{0}));
-  if ((req & kRequestMotorsOn) && !estop_latched_.load(std::memory_order_acquire)) {
+  if ((req & kRequestMotorsOn) && !latched()) {
     (void)send(encodePacket(command::kEnable, std::int16_t{1}));
   }
   const core::Timestamp t = core::now();
   if (motion_generation_.load(std::memory_order_acquire) != sent_generation_ ||
       t - last_command_sent_ >= options_.command_period) {
-    Motion m = motion_.load();
-    if (estop_latched_.load(std::memory_order_acquire)) m.kind = Motion::Kind::kNone;  // PULSE only
-    sent_generation_ = m.generation;
+    // The generation before the word: a change between the two loads is sent again next pass.
+    sent_generation_ = motion_generation_.load(std::memory_order_acquire);
+    Motion m = unpack(motion_.load(std::memory_order_acquire));
+    if (m.latched) m.kind = Motion::Kind::kNone;  // PULSE only
     last_command_sent_ = t;
     (void)sendMotion(m);
   }

@@ -5,6 +5,11 @@ linenav_add_gtest(NAME pioneer_bench_tests LABELS pioneer TIMEOUT 60
   SOURCES bench_test.cpp
   DEPS linenav::pioneer linenav::sim_pioneer)
 
+# The driver's lock-free motion word and e-stop latch under racing threads (TSan in CI).
+linenav_add_gtest(NAME pioneer_motion_tests LABELS concurrency TIMEOUT 60
+  SOURCES motion_word_test.cpp
+  DEPS linenav::pioneer)
+
 # The bring-up commands end to end: `linenav robot info/drive` against `linenav sim robot`.
 add_test(NAME pioneer_cli_robot_info_against_sim
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_robot_test.sh $<TARGET_FILE:linenav>
