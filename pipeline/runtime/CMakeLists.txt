@@ -1,11 +1,21 @@
 # The runtime: stages and their wiring, the watchdog, the status snapshot and the control
 # socket (linenav::pipeline).
+#
+# The control socket's client, the status snapshot and the fault names are a library of
+# their own (linenav::control_client: nlohmann_json and POSIX only, no OpenCV), so that
+# linenavctl and other clients do not load the pipeline.
+set(client_sources control_client.cpp status.cpp fault.cpp)
+linenav_add_library(NAME control_client FOLDER pipeline/runtime
+  SOURCES ${client_sources}
+  PUBLIC_DEPS nlohmann_json::nlohmann_json)
+
 file(GLOB runtime_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(FILTER runtime_sources EXCLUDE REGEX "/profile[^/]*\\.cpp$")
+list(FILTER runtime_sources EXCLUDE REGEX "/(control_client|status|fault)\\.cpp$")
 linenav_add_library(NAME pipeline FOLDER pipeline/runtime
   SOURCES ${runtime_sources}
-  PUBLIC_DEPS linenav::core linenav::control linenav::camera linenav::pioneer linenav::map linenav::features
-              linenav::sim linenav::sim_bench linenav::usb
+  PUBLIC_DEPS linenav::control_client linenav::core linenav::control linenav::camera linenav::pioneer linenav::map
+              linenav::features linenav::sim linenav::sim_bench linenav::usb
               nlohmann_json::nlohmann_json
   PRIVATE_DEPS PkgConfig::SYSTEMD)
 

@@ -1,1 +1,2 @@
-linenav_add_executable(NAME linenavctl INSTALL SOURCES main.cpp DEPS linenav::pipeline CLI11::CLI11)
+# linenavctl needs only the control socket's client (no OpenCV, no pipeline).
+linenav_add_executable(NAME linenavctl INSTALL SOURCES main.cpp DEPS linenav::control_client CLI11::CLI11)

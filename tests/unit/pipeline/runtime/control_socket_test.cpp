@@ -26,7 +26,7 @@ std::string tempSocket(const char* name) {
 TEST(ControlSocket, StatusRequestGetsTheSnapshot) {
   const std::string path = tempSocket("ln-status");
   std::atomic<int> estops{0};
-  ControlServer server(path, [&](const nlohmann::json& req) -> nlohmann::json {
+  ControlServer server(path, [&](const nlohmann::json& req, const Peer&) -> nlohmann::json {
     if (req["cmd"] == "status") {
       StatusSnapshot s;
       s.mode = "repeat";
@@ -54,13 +54,15 @@ TEST(ControlSocket, StatusRequestGetsTheSnapshot) {
   EXPECT_EQ(reply["message"], "emergency stop latched");
   reply = requestOnce(path, {{"cmd", "status"}});
   EXPECT_TRUE(reply["status"]["estop"].get<bool>());
-  EXPECT_EQ(requestOnce(path, {{"cmd", "fly"}})["error"], "unknown command");
+  // The server knows the commands: an unknown one never reaches the handler.
+  EXPECT_EQ(requestOnce(path, {{"cmd", "fly"}})["error"],
+            "unknown command 'fly' (estop, status, watch, idle, release, repeat, resume, teach)");
   EXPECT_EQ(server.requests(), 4u);
 }
 
 TEST(ControlSocket, MalformedLinesGetAnErrorReplyAndTheConnectionSurvives) {
   const std::string path = tempSocket("ln-bad");
-  ControlServer server(path, [](const nlohmann::json&) -> nlohmann::json { return {{"ok", true}}; });
+  ControlServer server(path, [](const nlohmann::json&, const Peer&) -> nlohmann::json { return {{"ok", true}}; });
   const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
   sockaddr_un addr{};
   addr.sun_family = AF_UNIX;
@@ -100,7 +102,7 @@ TEST(ControlSocket, ClientSaysWhenNoDaemonRuns) {
 TEST(ControlSocket, StaleSocketFileIsReplacedAtStart) {
   const std::string path = tempSocket("ln-stale");
   {
-    ControlServer first(path, [](const nlohmann::json&) -> nlohmann::json { return {{"ok", true}}; });
+    ControlServer first(path, [](const nlohmann::json&, const Peer&) -> nlohmann::json { return {{"ok", true}}; });
   }
   // Simulate a crash that left the file behind: bind a socket and close it without unlink.
   const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
@@ -115,7 +117,7 @@ TEST(ControlSocket, StaleSocketFileIsReplacedAtStart) {
   } catch (const SocketError& e) {
     EXPECT_NE(std::string(e.what()).find("stale socket"), std::string::npos) << e.what();
   }
-  ControlServer second(path, [](const nlohmann::json&) -> nlohmann::json { return {{"ok", true}, {"n", 2}}; });
+  ControlServer second(path, [](const nlohmann::json&, const Peer&) -> nlohmann::json { return {{"ok", true}, {"n", 2}}; });
   EXPECT_EQ(requestOnce(path, {{"cmd", "status"}})["n"], 2);
 }
 
@@ -123,7 +125,7 @@ TEST(StatusText, KeyValueLinesInTheMannerOfChronyc) {
   StatusSnapshot s;
   s.mode = "repeat";
   s.estop = true;
-  s.estop_reason = "stage_stall";
+  s.estop_reason = FaultReason::stage_stall;
   s.estop_detail = "match stage silent for 0.52 s";
   s.stages[static_cast<std::size_t>(Stage::extract)] = {0.012, 0.011, 0.019, 0.025, 100};
   const std::string text = toText(s);
