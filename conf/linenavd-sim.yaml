@@ -9,6 +9,7 @@ camera:
   fps: 30
 robot:
   port: "sim:"
+  io_thread: {cpu: 1}
 navigation:
   bridge_rad: 0.8         # as conf/linenavd.yaml: rotate in place through a loss in a turn
   bridge_s: 12.0
@@ -29,6 +30,8 @@ status:
   socket: /tmp/linenavd-sim.sock
 state:
   dir: /tmp/linenavd-sim-state
+access:
+  path_roots: "/tmp"      # teach and repeat anywhere under /tmp (the default is state.dir)
 teach:
   driver: path
 log:

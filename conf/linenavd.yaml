@@ -18,6 +18,9 @@ robot:
   command_period_s: 0.1             # resend the latest velocity at least this often, 0.01..0.5
   link_timeout_s: 0.5               # no SIP for this long = robot link lost, > 0
   reconnect: never                  # never | always
+  io_thread: {cpu: 1, priority: 85} # the driver's thread that writes to the robot: pinned, and
+                                    # SCHED_FIFO above every pipeline stage (and the watchdog's 80)
+                                    # so that no stage can keep the port from being served
 
 gamepad:
   device: ""                        # usb:VID:PID, usb:auto, or empty for no gamepad
@@ -25,7 +28,8 @@ gamepad:
   max_omega: 0.8                    # rad/s at full stick, 0..5.23
 
 navigation:
-  map: ""                           # map directory to load at start (repeat mode); empty = idle
+  map: ""                           # map directory loaded at start; the daemon waits (paused) for
+                                    # `linenavctl resume`; empty = idle
   min_three_view_matches: 30        # key image criterion of Sec. II-C, >= 13. The paper's 20 with
                                     # the smoothed descriptors below tracks lines further and gives
                                     # sparser key images (simulated corridor: 55 over 33.5 m, against
@@ -114,9 +118,25 @@ pipeline:
 
 status:
   socket: /run/linenav/linenavd.sock  # Unix socket for linenavctl (JSON lines)
+  socket_mode: "0666"               # octal: who can open the socket may read the status and stop
+                                    # the robot (estop); moving it needs an operator (access:)
+  max_clients: 32                   # connections at once, 1..1024; a new one closes the one idle
+                                    # longest, so an estop always gets in
+  idle_timeout_s: 10                # a connection silent this long is closed, 0.1..3600
+
+access:                             # status, watch and estop: anyone who can open the socket
+  operator_user: root               # this user (a name or a uid) may also release, idle, teach,
+                                    # repeat and resume; "" = none
+  operator_group: linenav           # and so may the members of this group; "" = none
+  owner_is_operator: true           # and the daemon's own user (who could stop it anyway)
+  path_roots: ""                    # teach DIR and repeat MAP must lie inside one of these
+                                    # directories (colon-separated, symbolic links resolved);
+                                    # "" = state.dir
 
 state:
-  dir: /var/lib/linenav             # a latched e-stop is kept here (estop.json) across restarts;
+  dir: /var/lib/linenav             # a latched e-stop is kept here (estop.json) across restarts,
+                                    # and armed.json exists while the robot is commanded to move
+                                    # (a daemon that finds it starts latched: unclean_restart);
                                     # empty = not kept
 
 teach:

@@ -41,6 +41,7 @@ DaemonConfig readConfig(YamlReader& root) {
     r.get("command_period_s", c.robot.command_period_s, inRange(0.01, 0.5));
     r.get("link_timeout_s", c.robot.link_timeout_s, greaterThan(0.0));
     r.get("reconnect", c.robot.reconnect, oneOf({"never", "always"}));
+    readThread(r, "io_thread", c.robot.io_thread);
     r.finish();
   }
   {
@@ -117,11 +118,36 @@ DaemonConfig readConfig(YamlReader& root) {
     readThread(threads, "control", c.pipeline.control);
     readThread(threads, "watchdog", c.pipeline.watchdog);
     threads.finish();
+    // The robot port's I/O thread must not be preempted by a stage it serves.
+    if (c.robot.io_thread.priority) {
+      for (const StageThreadConfig* t : {&c.pipeline.acquire, &c.pipeline.extract, &c.pipeline.match,
+                                         &c.pipeline.control, &c.pipeline.watchdog}) {
+        if (t->priority && *t->priority >= *c.robot.io_thread.priority) {
+          root.section("robot").section("io_thread").fail(
+              "priority", "must be above every pipeline.threads priority (" + std::to_string(*t->priority) + ")");
+        }
+      }
+    }
     r.finish();
   }
   {
     YamlReader r = root.section("status");
     r.get("socket", c.status.socket, nonEmpty());
+    r.get("socket_mode", c.status.socket_mode, Check<std::string>([](const std::string& m) {
+            const bool octal = !m.empty() && m.size() <= 4 &&
+                               m.find_first_not_of("01234567") == std::string::npos;
+            return octal ? std::string() : std::string("must be octal permission digits such as \"0660\"");
+          }));
+    r.get("max_clients", c.status.max_clients, inRange(1, 1024));
+    r.get("idle_timeout_s", c.status.idle_timeout_s, inRange(0.1, 3600.0));
+    r.finish();
+  }
+  {
+    YamlReader r = root.section("access");
+    r.get("operator_user", c.access.operator_user);
+    r.get("operator_group", c.access.operator_group);
+    r.get("owner_is_operator", c.access.owner_is_operator);
+    r.get("path_roots", c.access.path_roots);
     r.finish();
   }
   {

@@ -32,6 +32,9 @@ struct RobotConfig {
   double command_period_s = 0.1;  // resend the latest command at least this often
   double link_timeout_s = 0.5;    // no SIP for this long = link lost
   std::string reconnect = "never";  // never | always
+  // The driver's I/O thread (the one that writes to the robot): pinned and SCHED_FIFO above
+  // every pipeline stage, so the port is served whatever the stages do.
+  StageThreadConfig io_thread;
 };
 
 struct GamepadConfig {
@@ -100,6 +103,19 @@ struct PipelineConfig {
 
 struct StatusConfig {
   std::string socket = "/run/linenav/linenavd.sock";
+  std::string socket_mode = "0666";  // octal; who can open the socket may view and e-stop
+  int max_clients = 32;          // connections at once; a new one closes the one idle longest
+  double idle_timeout_s = 10.0;  // a connection silent this long is closed
+};
+
+// Who may run the operator commands (release, idle, teach, repeat, resume; anyone who can
+// open the socket may use status, watch and estop) and where teach and repeat may write
+// and read.
+struct AccessConfig {
+  std::string operator_user = "root";       // a user name or uid; empty: no user by itself
+  std::string operator_group = "linenav";   // members are operators; empty: none
+  bool owner_is_operator = true;            // the daemon's own uid is an operator too
+  std::string path_roots;                   // colon-separated directories; empty: state.dir
 };
 
 // Where the daemon keeps state that must survive a restart (the latched emergency stop).
@@ -133,6 +149,7 @@ struct DaemonConfig {
   PipelineConfig pipeline;
   StatusConfig status;
   StateConfig state;
+  AccessConfig access;
   TeachConfig teach;
   LogConfig log;
 };

@@ -3,9 +3,17 @@
 
 #include <spdlog/spdlog.h>
 
+#include <grp.h>
+#include <pwd.h>
+#include <poll.h>
+#include <sys/eventfd.h>
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <filesystem>
+#include <sstream>
 
 #include "linenav/core/clock.hpp"
 #include "linenav/drivers/camera/sim_camera.hpp"
@@ -19,6 +27,28 @@ namespace {
 
 using nlohmann::json;
 using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+constexpr auto kSupervisorPeriod = 10ms;
+
+json okReply(const std::string& message) { return {{"ok", true}, {"message", message}}; }
+json errorReply(const std::string& error) { return {{"ok", false}, {"error", error}}; }
+
+std::vector<std::string> splitRoots(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ':')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+// `inner` lies strictly inside `root` (both resolved).
+bool inside(const fs::path& inner, const fs::path& root) {
+  const fs::path rel = inner.lexically_relative(root);
+  return !rel.empty() && rel != "." && *rel.begin() != "..";
+}
 
 // The scripted teach driver of the simulated world: pure pursuit along the world's path
 // at its speeds (as `linenav sim record` drives it), from the simulated robot's true pose.
@@ -51,6 +81,8 @@ pioneer::ArcosOptions arcosOptions(const core::DaemonConfig& config) {
   o.command_period = core::fromSeconds(config.robot.command_period_s);
   o.link_timeout = core::fromSeconds(config.robot.link_timeout_s);
   o.reconnect = config.robot.reconnect == "always" ? pioneer::ReconnectPolicy::kAlways : pioneer::ReconnectPolicy::kNever;
+  o.io_cpu = config.robot.io_thread.cpu;
+  o.io_priority = config.robot.io_thread.priority;
   return o;
 }
 
@@ -69,6 +101,9 @@ DaemonDevices openDevices(const core::DaemonConfig& config, sim::SimPioneerOptio
   } else if (d.world) {
     sim_options = sim::pioneerAtPathStart(*d.world, sim_options);
   }
+  // The simulated controller is hardware of its own: it runs at the driver's I/O priority,
+  // above the stages, so a stage that reads its ground truth never preempts its writer.
+  if (!sim_options.fifo_priority) sim_options.fifo_priority = config.robot.io_thread.priority;
   d.robot = sim::openRobot(config.robot.port, arcosOptions(config), sim_options);
   d.robot->connect();
   d.simulated = dynamic_cast<sim::SimulatedRobot*>(d.robot.get());
@@ -95,107 +130,300 @@ DaemonDevices openDevices(const core::DaemonConfig& config, sim::SimPioneerOptio
   return d;
 }
 
+
+AccessPolicy AccessPolicy::fromConfig(const core::DaemonConfig& config) {
+  AccessPolicy a;
+  std::vector<std::string> who;
+  if (const std::string& user = config.access.operator_user; !user.empty()) {
+    if (const struct passwd* pw = ::getpwnam(user.c_str())) {
+      a.uid_ = pw->pw_uid;
+      who.push_back("uid " + std::to_string(pw->pw_uid) + " (" + user + ")");
+    } else if (user.find_first_not_of("0123456789") == std::string::npos && user.size() < 11) {
+      a.uid_ = static_cast<uid_t>(std::stoul(user));
+      who.push_back("uid " + user);
+    } else {
+      spdlog::warn("access.operator_user = {}: no such user; it cannot be an operator", user);
+    }
+  }
+  if (config.access.owner_is_operator && (!a.uid_ || *a.uid_ != ::getuid())) {
+    // A second uid: the daemon's own user, who could stop or reconfigure it anyway.
+    who.push_back("uid " + std::to_string(::getuid()) + " (linenavd's own)");
+  }
+  if (!config.access.operator_group.empty()) {
+    if (const struct group* g = ::getgrnam(config.access.operator_group.c_str())) {
+      a.gid_ = g->gr_gid;
+      who.push_back("the group " + config.access.operator_group);
+    } else {
+      spdlog::warn("access.operator_group = {}: no such group; its members cannot be operators",
+                   config.access.operator_group);
+    }
+  }
+  a.operators_ = who.empty() ? std::string("an operator (none is configured)") : std::string();
+  for (std::size_t i = 0; i < who.size(); ++i) {
+    a.operators_ += (i == 0 ? "" : (i + 1 == who.size() ? " or " : ", ")) + who[i];
+  }
+  a.owner_ = config.access.owner_is_operator;
+  std::vector<std::string> roots = splitRoots(config.access.path_roots);
+  if (roots.empty() && !config.state.dir.empty()) roots.push_back(config.state.dir);
+  for (const std::string& r : roots) {
+    std::error_code ec;
+    const fs::path resolved = fs::weakly_canonical(fs::absolute(r), ec);
+    a.roots_.push_back(ec ? fs::path(r).lexically_normal().string() : resolved.string());
+  }
+  return a;
+}
+
+bool AccessPolicy::isOperator(const Peer& peer) const noexcept {
+  if (uid_ && peer.uid == *uid_) return true;
+  if (owner_ && peer.uid == ::getuid()) return true;
+  return gid_ && peer.inGroup(*gid_);
+}
+
+std::string AccessPolicy::confine(const std::string& path, bool must_exist) const {
+  const fs::path p(path);
+  if (path.empty() || !p.is_absolute()) {
+    throw std::runtime_error("'" + path +
+                             "' is not an absolute path (linenavctl resolves relative paths against its "
+                             "working directory)");
+  }
+  std::error_code ec;
+  fs::path resolved;
+  if (must_exist) {
+    resolved = fs::canonical(p, ec);
+    if (ec) throw std::runtime_error(path + ": " + ec.message());
+  } else {
+    if (!fs::is_directory(p.parent_path(), ec)) throw std::runtime_error(p.parent_path().string() + ": no such directory");
+    resolved = fs::weakly_canonical(p, ec);
+    if (ec) throw std::runtime_error(path + ": " + ec.message());
+  }
+  for (const std::string& root : roots_) {
+    if (inside(resolved, root)) return resolved.string();
+  }
+  std::string list;
+  for (const std::string& root : roots_) list += (list.empty() ? "" : ":") + root;
+  throw std::runtime_error(path + (resolved.string() != path ? " (" + resolved.string() + ")" : std::string()) +
+                           " is outside the directories teach and repeat may use (access.path_roots: " +
+                           (list.empty() ? std::string("none") : list) + ")");
+}
+
+ControlServerOptions controlServerOptions(const core::DaemonConfig& config, const AccessPolicy& access) {
+  ControlServerOptions o;
+  o.mode = static_cast<unsigned>(std::stoul(config.status.socket_mode, nullptr, 8));
+  o.max_clients = config.status.max_clients;
+  o.idle_timeout_s = config.status.idle_timeout_s;
+  o.is_operator = [&access](const Peer& p) { return access.isOperator(p); };
+  o.operator_description = access.operators();
+  return o;
+}
+
 Daemon::Daemon(core::DaemonConfig config, DaemonDevices devices)
-    : config_(std::move(config)), devices_(std::move(devices)), latch_store_(config_.state.dir) {
+    : config_(std::move(config)),
+      devices_(std::move(devices)),
+      access_(AccessPolicy::fromConfig(config_)),
+      latch_(config_.state.dir),
+      armed_(config_.state.dir) {
   if (!devices_.robot || !devices_.camera) throw std::invalid_argument("Daemon: a robot and a camera are needed");
   started_ = core::now();
-  if (std::optional<LatchRecord> kept = latch_store_.load()) {
+  supervisor_wake_fd_ = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
+  // Until the supervisor runs, this thread is the latch's only writer.
+  if (latch_.tripped()) {
     devices_.robot->emergencyStop();
-    kept->detail = "latched before the daemon started: " + kept->detail;
-    latch_ = kept;
-    last_event_ = "started latched (" + latch_store_.path() + ")";
-    spdlog::warn("emergency stop still latched from before: {} ({}); linenavctl release clears it", kept->reason,
-                 kept->detail);
+    const LatchRecord r = latch_.current();
+    last_event_ = "started latched (" + latch_.path() + ")";
+    spdlog::warn("emergency stop still latched from before: {} ({}); linenavctl release clears it", toString(r.reason),
+                 r.detailText());
+  }
+  if (const std::optional<std::string> was = armed_.load()) {
+    // The last process ended while the robot was commanded to move, without a clean stop.
+    devices_.robot->emergencyStop();
+    if (latch_.trip(FaultReason::unclean_restart,
+                    "linenavd ended while the robot was commanded to move (" + *was +
+                        "); check the robot, then linenavctl release")) {
+      std::string error;
+      if (const std::optional<LatchRecord> r = latch_.record(&error)) {
+        spdlog::error("emergency stop latched: {} ({})", toString(r->reason), r->detailText());
+      }
+      if (!error.empty()) spdlog::error("emergency stop latched but not persisted: {}", error);
+      last_event_ = "started latched: unclean restart";
+    }
+    try {
+      armed_.disarm();  // the latch file holds the state now
+    } catch (const std::exception& e) {
+      spdlog::error("{}", e.what());
+    }
   }
   if (devices_.gamepad) {
     const usb::TeleopOutput g = devices_.gamepad->output();
     gamepad_estops_ = g.estop_requests;
     gamepad_releases_ = g.release_requests;
   }
+  if (!config_.navigation.map.empty()) {
+    // Preloaded, never started: `linenavctl resume` (an operator) starts the repeat.
+    try {
+      navigator_ =
+          Navigator::load(config_.navigation.map, devices_.camera->intrinsics(), NavigatorOptions::fromConfig(config_));
+      map_ = config_.navigation.map;
+      mode_ = Mode::paused;
+      spdlog::info("navigation.map = {}: {} key images loaded; paused until `linenavctl resume`", map_,
+                   navigator_->map().size());
+      if (last_event_.empty()) last_event_ = "map preloaded; `linenavctl resume` starts the repeat";
+    } catch (const std::exception& e) {
+      spdlog::error("navigation.map = {}: {}; staying idle", config_.navigation.map, e.what());
+      last_event_ = "navigation.map not loaded: " + std::string(e.what());
+    }
+  }
   supervisor_ = std::jthread([this](std::stop_token s) { supervise(s); });
 }
 
 Daemon::~Daemon() {
   supervisor_.request_stop();
+  const std::uint64_t one = 1;
+  if (::write(supervisor_wake_fd_, &one, sizeof one) < 0) {
+    // It also wakes on its period.
+  }
   if (supervisor_.joinable()) supervisor_.join();
-  const std::lock_guard<std::mutex> lock(mutex_);
+  const std::lock_guard<std::mutex> lock(transition_);
   try {
-    idleLocked("");
+    stopModeLocked("", false);
   } catch (const std::exception& e) {
     spdlog::error("stopping: {}", e.what());
   }
+  ::close(supervisor_wake_fd_);
 }
 
 std::string Daemon::mode() const {
-  const std::lock_guard<std::mutex> lock(mutex_);
+  const std::lock_guard<std::mutex> lock(state_);
   switch (mode_) {
     case Mode::teach: return "teach";
     case Mode::repeat: return "repeat";
+    case Mode::paused: return "paused";
     case Mode::idle: break;
   }
   return "idle";
 }
 
-json Daemon::handle(const json& req) {
-  const std::string cmd = req.value("cmd", std::string());
+void Daemon::setEvent(const std::string& event) {
+  const std::lock_guard<std::mutex> lock(state_);
+  last_event_ = event;
+}
+
+void Daemon::setServerStats(std::function<ServerStatus()> stats) {
+  const std::lock_guard<std::mutex> lock(state_);
+  server_stats_ = std::move(stats);
+}
+
+json Daemon::handle(const json& req, const Peer& peer) {
+  const std::string cmd = req.is_object() ? req.value("cmd", std::string()) : std::string();
   try {
-    if (cmd == "status") return {{"ok", true}, {"status", toJson(status())}};
+    if (cmd == "status" || cmd == "watch") return {{"ok", true}, {"status", toJson(status())}};
     if (cmd == "estop") {
-      estop("emergency stop requested over the control socket");
-      return {{"ok", true}, {"message", "emergency stop latched"}};
+      const bool tripped = estop("emergency stop requested over the control socket (uid " + std::to_string(peer.uid) +
+                                 ", pid " + std::to_string(peer.pid) + ")");
+      return okReply(tripped ? "emergency stop latched"
+                             : std::string("emergency stop latched already (") + toString(latch_.reason()) + ")");
     }
     if (cmd == "release") {
-      release();
-      return {{"ok", true}, {"message", "emergency stop released"}};
+      if (!release()) return okReply("no emergency stop is latched");
+      return okReply("emergency stop released; the robot stays stopped until `linenavctl resume` or `repeat`");
     }
     if (cmd == "idle") {
       idle();
-      return {{"ok", true}, {"message", "idle"}};
+      return okReply("idle");
     }
+    if (cmd == "resume") return okReply("repeating " + resume() + " from initial localization");
     if (cmd == "repeat") {
-      if (!req.contains("map") || !req["map"].is_string()) return {{"ok", false}, {"error", "repeat needs \"map\""}};
-      startRepeat(req["map"].get<std::string>());
-      return {{"ok", true}, {"message", "repeating " + req["map"].get<std::string>()}};
+      if (!req.contains("map") || !req["map"].is_string()) return errorReply("repeat needs \"map\"");
+      const std::string map = access_.confine(req["map"].get<std::string>(), true);
+      startRepeat(map);
+      return okReply("repeating " + map);
     }
     if (cmd == "teach") {
-      if (!req.contains("dir") || !req["dir"].is_string()) return {{"ok", false}, {"error", "teach needs \"dir\""}};
-      startTeach(req["dir"].get<std::string>());
-      return {{"ok", true}, {"message", "teaching into " + req["dir"].get<std::string>()}};
+      if (!req.contains("dir") || !req["dir"].is_string()) return errorReply("teach needs \"dir\"");
+      const std::string dir = access_.confine(req["dir"].get<std::string>(), false);
+      startTeach(dir);
+      return okReply("teaching into " + dir);
     }
   } catch (const std::exception& e) {
-    return {{"ok", false}, {"error", e.what()}};
+    return errorReply(e.what());
   }
-  return {{"ok", false}, {"error", "unknown command '" + cmd + "' (status, estop, release, idle, teach, repeat)"}};
+  return errorReply("unknown command '" + cmd + "' (status, watch, estop, release, idle, teach, repeat, resume)");
 }
 
-void Daemon::refuseWhenLatchedLocked(const char* what) const {
-  if (latch_) {
-    throw std::runtime_error(std::string("cannot start ") + what + ": emergency stop latched (" + latch_->reason +
-                             "); `linenavctl release` clears it");
+bool Daemon::estop(const std::string& detail) noexcept {
+  // The robot first: the latch only records the stop.
+  devices_.robot->emergencyStop();
+  return latch_.trip(FaultReason::operator_request, detail);
+}
+
+void Daemon::refuseWhenLatched(const char* what) const {
+  if (latch_.tripped()) {
+    throw std::runtime_error(std::string("cannot start ") + what + ": emergency stop latched (" +
+                             toString(latch_.reason()) + "); `linenavctl release` clears it");
   }
 }
 
 void Daemon::startRepeat(const std::string& map_dir, std::shared_ptr<FrameTrace> trace) {
-  const std::lock_guard<std::mutex> lock(mutex_);
-  refuseWhenLatchedLocked("repeat");
+  const std::lock_guard<std::mutex> lock(transition_);
+  refuseWhenLatched("repeat");
   auto navigator = Navigator::load(map_dir, devices_.camera->intrinsics(), NavigatorOptions::fromConfig(config_));
-  idleLocked("");
-  navigator_ = std::move(navigator);
-  map_ = map_dir;
-  pipeline_ = std::make_unique<RepeatPipeline>(config_, *devices_.camera, *devices_.robot, *navigator_,
-                                               [](FaultReason r, const std::string& detail) {
-                                                 spdlog::error("emergency stop latched: {} ({})", toString(r), detail);
-                                               });
-  pipeline_->setTrace(std::move(trace));
-  devices_.robot->enableMotors(true);
-  pipeline_->start();
-  mode_ = Mode::repeat;
-  end_seen_ = {};
-  last_event_.clear();
-  spdlog::info("repeat mode: map {} with {} key images", map_dir, navigator_->map().size());
+  stopModeLocked("", false);
+  startPipelineLocked(std::move(navigator), map_dir, std::move(trace));
 }
 
-TeachDriver Daemon::teachDriverLocked() {
+std::string Daemon::resume() {
+  const std::lock_guard<std::mutex> lock(transition_);
+  refuseWhenLatched("resume");
+  std::string map;
+  {
+    const std::lock_guard<std::mutex> state(state_);
+    if (mode_ == Mode::repeat) throw std::runtime_error("already repeating " + map_);
+    if (mode_ != Mode::paused || !navigator_) {
+      throw std::runtime_error("nothing to resume: no map is loaded (`linenavctl repeat MAP` loads one)");
+    }
+    map = map_;
+  }
+  startPipelineLocked(nullptr, map, {});
+  return map;
+}
+
+// The one place a repeat starts (startRepeat, resume): an operator's command.
+void Daemon::startPipelineLocked(std::unique_ptr<Navigator> fresh, const std::string& map_dir,
+                                 std::shared_ptr<FrameTrace> trace) {
+  Navigator* navigator = fresh ? fresh.get() : nullptr;
+  if (navigator == nullptr) {
+    const std::lock_guard<std::mutex> state(state_);
+    navigator = navigator_.get();
+  }
+  navigator->restart();  // from initial localization: the robot may have been moved meanwhile
+  auto pipeline = std::make_unique<RepeatPipeline>(config_, *devices_.camera, *devices_.robot, *navigator, &latch_);
+  pipeline->setTrace(std::move(trace));
+  // The marker first: a crash from here on comes back latched.
+  armed_.arm("repeat " + map_dir);
+  armed_now_.store(true, std::memory_order_release);
+  {
+    const std::lock_guard<std::mutex> state(state_);
+    if (fresh) navigator_ = std::move(fresh);
+    map_ = map_dir;
+  }
+  if (latch_.tripped()) {  // tripped since refuseWhenLatched: do not enable anything
+    stopModeLocked("", true);
+    refuseWhenLatched("repeat");
+  }
+  devices_.robot->enableMotors(true);  // clears the driver's own e-stop with a zero setpoint
+  pipeline->start();
+  {
+    const std::lock_guard<std::mutex> state(state_);
+    pipeline_ = std::move(pipeline);
+    mode_ = Mode::repeat;
+    last_event_.clear();
+  }
+  // A trip between the check above and enableMotors() would have been cleared in the driver
+  // by it: stop again. The control stage sends nothing while the latch is tripped.
+  if (latch_.tripped()) devices_.robot->emergencyStop();
+  spdlog::info("repeat mode: map {} with {} key images", map_dir, navigator->map().size());
+}
+
+TeachDriver Daemon::teachDriver() {
   if (config_.teach.driver == "path") {
     if (devices_.simulated == nullptr || !devices_.world) {
       throw std::runtime_error("teach.driver = path drives the simulated world's path: needs robot.port = sim: and "
@@ -206,15 +434,16 @@ TeachDriver Daemon::teachDriverLocked() {
   if (!devices_.gamepad) {
     throw std::runtime_error("teach.driver = gamepad but gamepad.device is empty: no one could drive the robot");
   }
+  // Zero unless the dead-man button is held and the gamepad's reports are fresh (usb::Teleop).
   std::shared_ptr<usb::GamepadSupervisor> pad = devices_.gamepad;
   return [pad](core::Timestamp now) -> std::optional<core::VelocityCommand> { return pad->output(now).command; };
 }
 
 void Daemon::startTeach(const std::string& dir) {
-  const std::lock_guard<std::mutex> lock(mutex_);
-  refuseWhenLatchedLocked("teach");
-  TeachDriver driver = teachDriverLocked();
-  idleLocked("");
+  const std::lock_guard<std::mutex> lock(transition_);
+  refuseWhenLatched("teach");
+  TeachDriver driver = teachDriver();
+  stopModeLocked("", false);
   TeachSessionOptions o;
   o.dir = dir;
   o.record_hz = config_.teach.record_hz;
@@ -230,174 +459,287 @@ void Daemon::startTeach(const std::string& dir) {
   o.acquire = config_.pipeline.acquire;
   o.recorder = config_.pipeline.extract;  // the recorder takes the extract stage's CPU
   o.drive = config_.pipeline.control;
-  teach_ = std::make_unique<TeachSession>(o, *devices_.camera, *devices_.robot, std::move(driver));
+  auto teach = std::make_unique<TeachSession>(o, *devices_.camera, *devices_.robot, std::move(driver));
+  armed_.arm("teach " + dir);
+  armed_now_.store(true, std::memory_order_release);
+  if (latch_.tripped()) {
+    (void)teach->finish();
+    stopModeLocked("", false);
+    refuseWhenLatched("teach");
+  }
   devices_.robot->enableMotors(true);
-  teach_->start();
-  mode_ = Mode::teach;
-  recording_ = dir;
-  last_event_.clear();
+  teach->start();
+  {
+    const std::lock_guard<std::mutex> state(state_);
+    teach_ = std::move(teach);
+    mode_ = Mode::teach;
+    recording_ = dir;
+    last_event_.clear();
+  }
+  if (latch_.tripped()) devices_.robot->emergencyStop();
   spdlog::info("teach mode: recording into {} at {} Hz, driver {}", dir, o.record_hz, config_.teach.driver);
 }
 
-void Daemon::idleLocked(const std::string& event) {
-  if (pipeline_) {
-    pipeline_->stop();
-    pipeline_.reset();
-  }
-  navigator_.reset();
-  if (teach_) {
-    try {
-      const std::int64_t frames = teach_->finish();
-      spdlog::info("teach recording {} finished: {} frames", recording_, frames);
-    } catch (const std::exception& e) {
-      teach_.reset();
-      devices_.robot->stop();
-      mode_ = Mode::idle;
-      last_event_ = "teach recording failed: " + std::string(e.what());
-      throw std::runtime_error(last_event_);
+// Every way out of teach and repeat comes here: the robot ends stopped and the armed marker
+// is removed. keep_map: a repeat becomes paused with its map loaded.
+void Daemon::stopModeLocked(const std::string& event, bool keep_map) {
+  std::unique_ptr<RepeatPipeline> pipeline;
+  std::unique_ptr<TeachSession> teach;
+  std::unique_ptr<Navigator> navigator;
+  std::string recording;
+  {
+    const std::lock_guard<std::mutex> state(state_);
+    pipeline = std::move(pipeline_);
+    teach = std::move(teach_);
+    recording = recording_;
+    if (!keep_map) {
+      navigator = std::move(navigator_);
+      map_.clear();
     }
-    teach_.reset();
+    mode_ = navigator_ ? Mode::paused : Mode::idle;
+    if (!event.empty()) last_event_ = event;
   }
+  std::string failure;
+  if (pipeline) pipeline->stop();  // joins the stages, leaves the robot at zero velocity
+  pipeline.reset();                // before the navigator it borrows
+  if (teach) {
+    try {
+      const std::int64_t frames = teach->finish();
+      spdlog::info("teach recording {} finished: {} frames", recording, frames);
+    } catch (const std::exception& e) {
+      failure = "teach recording failed: " + std::string(e.what());
+    }
+    teach.reset();
+  }
+  navigator.reset();
   devices_.robot->stop();
-  mode_ = Mode::idle;
-  if (!event.empty()) {
-    last_event_ = event;
-    spdlog::info("{}", event);
+  if (armed_now_.exchange(false)) {
+    try {
+      armed_.disarm();
+    } catch (const std::exception& e) {
+      // The marker stays: a restart comes back latched, the safe side.
+      spdlog::error("{}", e.what());
+    }
+  }
+  if (!event.empty()) spdlog::info("{}", event);
+  if (!failure.empty()) {
+    setEvent(failure);
+    throw std::runtime_error(failure);
   }
 }
 
 void Daemon::idle() {
-  const std::lock_guard<std::mutex> lock(mutex_);
-  idleLocked("");
+  const std::lock_guard<std::mutex> lock(transition_);
+  stopModeLocked("", false);
 }
 
-void Daemon::latchLocked(FaultReason reason, const std::string& detail) {
-  if (latch_) return;
-  // The robot first, the record second: the file write must never delay the stop.
-  devices_.robot->emergencyStop();
-  if (pipeline_) pipeline_->requestEstop();
-  LatchRecord r{toString(reason), detail, core::utcIsoNow()};
-  latch_ = r;
+bool Daemon::release() {
+  const std::lock_guard<std::mutex> lock(transition_);
+  return releaseLocked("an operator");
+}
+
+// The one release: the running mode stops first (a repeat becomes paused, a teach idle),
+// then the latch is cleared, and the robot stays stopped with its motors off until an
+// operator starts motion again.
+bool Daemon::releaseLocked(const std::string& who) {
+  if (!latch_.tripped()) return false;
+  stopModeLocked("", true);
+  releaseLatch();
+  devices_.robot->stop();
+  const std::string m = mode();
+  setEvent("emergency stop released (" + who + "); robot stopped, " +
+           (m == "paused" ? std::string("`linenavctl resume` repeats again") : std::string("idle")));
+  spdlog::info("emergency stop released by {}; mode {}", who, m);
+  return true;
+}
+
+void Daemon::releaseLatch() {
+  if (std::this_thread::get_id() == supervisor_id_.load() || !supervisor_.joinable()) {
+    if (const std::string why = releaseOnOwner(); !why.empty()) throw std::runtime_error(why);
+    return;
+  }
+  std::unique_lock<std::mutex> lock(release_mutex_);
+  const std::uint64_t ticket = ++release_requested_;
+  const std::uint64_t one = 1;
+  if (::write(supervisor_wake_fd_, &one, sizeof one) < 0) {
+    // It also looks on its period.
+  }
+  if (!release_cv_.wait_for(lock, 3s, [&] { return release_done_ >= ticket; })) {
+    throw std::runtime_error("release: the supervisor did not answer within 3 s; the stop stays latched");
+  }
+  if (!release_error_.empty()) throw std::runtime_error(release_error_);
+}
+
+void Daemon::recordLatch() {
+  std::string error;
+  if (const std::optional<LatchRecord> r = latch_.record(&error)) {
+    spdlog::error("emergency stop latched: {} ({})", toString(r->reason), r->detailText());
+  }
+  if (!error.empty()) spdlog::error("emergency stop latched but not persisted: {}", error);
+}
+
+std::string Daemon::releaseOnOwner() {
   try {
-    latch_store_.latch(r);
+    // The requester of a trip finishes writing its detail within microseconds.
+    for (int i = 0; i < 200; ++i) {
+      recordLatch();
+      if (latch_.release()) return {};
+      core::sleepUntil(core::now() + 1ms);
+    }
+    return "release: a new stop is being recorded; try again";
   } catch (const std::exception& e) {
-    spdlog::error("emergency stop latched but not persisted: {}", e.what());
+    return std::string("release: ") + e.what() + "; the stop stays latched";
   }
-  spdlog::error("emergency stop latched: {} ({})", r.reason, r.detail);
-  if (teach_) idleLocked("teach ended by the emergency stop");
-}
-
-void Daemon::estop(const std::string& detail) {
-  const std::lock_guard<std::mutex> lock(mutex_);
-  latchLocked(FaultReason::operator_request, detail);
-}
-
-void Daemon::release() {
-  const std::lock_guard<std::mutex> lock(mutex_);
-  latch_store_.clear();
-  latch_.reset();
-  if (pipeline_) {
-    pipeline_->release();
-  } else {
-    devices_.robot->enableMotors(true);
-  }
-  spdlog::info("emergency stop released");
 }
 
 void Daemon::supervise(std::stop_token stop) {
-  core::PeriodicTimer timer(20ms);
+  supervisor_id_.store(std::this_thread::get_id());
   while (!stop.stop_requested()) {
-    const core::Timestamp now = timer.wait();
-    const std::lock_guard<std::mutex> lock(mutex_);
+    pollfd fds[2] = {{latch_.wakeFd(), POLLIN, 0}, {supervisor_wake_fd_, POLLIN, 0}};
+    (void)::poll(fds, 2, static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(kSupervisorPeriod).count()));
+    std::uint64_t drained = 0;
+    for (const pollfd& p : fds) {
+      if (p.revents & POLLIN) (void)!::read(p.fd, &drained, sizeof drained);
+    }
+    const core::Timestamp now = core::now();
     try {
+      recordLatch();
+      {
+        std::unique_lock<std::mutex> lock(release_mutex_);
+        if (release_requested_ > release_done_) {
+          release_error_ = releaseOnOwner();
+          release_done_ = release_requested_;
+          lock.unlock();
+          release_cv_.notify_all();
+        }
+      }
       if (devices_.gamepad) {
         const usb::TeleopOutput g = devices_.gamepad->output(now);
-        if (g.estop_requests > gamepad_estops_) latchLocked(FaultReason::operator_request, "gamepad e-stop button");
+        if (g.estop_requests > gamepad_estops_) (void)estop("gamepad e-stop button");
         gamepad_estops_ = g.estop_requests;
-        if (g.release_requests > gamepad_releases_ && latch_) {
-          latch_store_.clear();
-          latch_.reset();
-          if (pipeline_) {
-            pipeline_->release();
-          } else {
-            devices_.robot->enableMotors(true);
-          }
-          spdlog::info("emergency stop released from the gamepad");
-        }
+        if (g.release_requests > gamepad_releases_ && latch_.tripped()) gamepad_release_pending_ = true;
         gamepad_releases_ = g.release_requests;
       }
-      const pioneer::RobotState robot = devices_.robot->state();
-      if (mode_ == Mode::repeat && pipeline_) {
-        // The watchdog thread latched: keep its verdict across restarts.
-        if (pipeline_->latched() && !latch_) {
-          const StatusSnapshot s = pipeline_->status();
-          latchLocked(pipeline_->faultReason(), s.estop_detail);
-        }
-        const StatusSnapshot s = pipeline_->status();
-        const bool still = std::abs(robot.v) < 1e-3 && std::abs(robot.omega) < 1e-3 && s.v == 0.0;
-        if (s.nav_state == toString(NavState::end_of_map) && still && !pipeline_->latched()) {
-          if (end_seen_ == core::Timestamp{}) end_seen_ = now;
-          if (now - end_seen_ > 300ms) idleLocked("repeat ended: end of map");
-        } else {
-          end_seen_ = {};
-        }
-      } else if (mode_ == Mode::teach && teach_) {
-        if (robot.link != pioneer::LinkState::kConnected) {
-          latchLocked(FaultReason::robot_link_lost, "robot link lost while teaching");
-        } else if (now - teach_->lastFrame() > core::fromSeconds(config_.camera.lost_after_s)) {
-          latchLocked(FaultReason::camera_lost, "no camera frame while teaching");
-        } else if (teach_->failed()) {
-          devices_.robot->stop();
-          idleLocked("teach stopped: " + teach_->error());
-        } else if (teach_->driverDone()) {
-          idleLocked("teach ended: the scripted driver reached the path's end");
+      if (gamepad_release_pending_) {
+        std::unique_lock<std::mutex> lock(transition_, std::try_to_lock);
+        if (lock.owns_lock()) {  // else an operator command runs: next pass
+          gamepad_release_pending_ = false;
+          (void)releaseLocked("the gamepad");
         }
       }
+      superviseModes(now);
     } catch (const std::exception& e) {
       spdlog::error("supervisor: {}", e.what());
     }
   }
 }
 
-StatusSnapshot Daemon::status() const {
-  const std::lock_guard<std::mutex> lock(mutex_);
-  StatusSnapshot s;
-  if (mode_ == Mode::repeat && pipeline_) {
-    s = pipeline_->status();
-    s.map = map_;
-  } else {
-    s.robot = robotStatus(devices_.robot->state());
-    s.mode = "idle";
-    if (mode_ == Mode::teach && teach_) {
-      s.mode = "teach";
-      s.recording = recording_;
-      s.frames = teach_->framesWritten();
-      s.drops = teach_->drops();
-      const core::VelocityCommand c = teach_->lastCommand();
-      s.v = c.v;
-      s.omega = c.omega;
-      s.healthy = !teach_->failed();
+void Daemon::superviseModes(core::Timestamp now) {
+  std::string transition;  // the event of a change to make, if any
+  bool keep_map = false;
+  {
+    const std::lock_guard<std::mutex> state(state_);
+    const pioneer::RobotState robot = devices_.robot->state();
+    if (mode_ == Mode::repeat && pipeline_) {
+      const StatusSnapshot s = pipeline_->status();
+      const bool still = std::abs(robot.v) < 1e-3 && std::abs(robot.omega) < 1e-3 && s.v == 0.0;
+      if (s.nav_state == toString(NavState::end_of_map) && still && !latch_.tripped()) {
+        if (end_seen_ == core::Timestamp{}) end_seen_ = now;
+        if (now - end_seen_ > 300ms) transition = "repeat ended: end of map";
+      } else {
+        end_seen_ = {};
+      }
+    } else if (mode_ == Mode::teach && teach_) {
+      if (latch_.tripped()) {
+        transition = "teach ended by the emergency stop";
+      } else if (robot.link != pioneer::LinkState::kConnected) {
+        devices_.robot->emergencyStop();
+        (void)latch_.trip(FaultReason::robot_link_lost, "robot link lost while teaching");
+      } else if (now - teach_->lastFrame() > core::fromSeconds(config_.camera.lost_after_s)) {
+        devices_.robot->emergencyStop();
+        (void)latch_.trip(FaultReason::camera_lost, "no camera frame while teaching");
+      } else if (teach_->failed()) {
+        devices_.robot->stop();
+        transition = "teach stopped: " + teach_->error();
+      } else if (teach_->driverDone()) {
+        transition = "teach ended: the scripted driver reached the path's end";
+      }
     }
   }
-  s.uptime_s = core::toSeconds(core::now() - started_);
-  s.last_event = last_event_;
-  if (latch_) {
-    s.estop = true;
-    s.estop_reason = latch_->reason;
-    s.estop_detail = latch_->detail;
+  if (transition.empty()) return;
+  std::unique_lock<std::mutex> lock(transition_, std::try_to_lock);
+  if (!lock.owns_lock()) return;  // an operator command is changing the mode: look again next pass
+  try {
+    stopModeLocked(transition, keep_map);
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
   }
+}
+
+StatusSnapshot Daemon::status() const {
+  StatusSnapshot s;
+  std::function<ServerStatus()> server;
+  {
+    const std::lock_guard<std::mutex> lock(state_);
+    if (mode_ == Mode::repeat && pipeline_) {
+      s = pipeline_->status();
+      s.map = map_;
+    } else {
+      s.robot = robotStatus(devices_.robot->state());
+      s.mode = mode_ == Mode::paused ? "paused" : "idle";
+      if (mode_ == Mode::paused) {
+        s.map = map_;
+        if (navigator_) s.key_images = static_cast<int>(navigator_->map().size());
+      }
+      if (mode_ == Mode::teach && teach_) {
+        s.mode = "teach";
+        s.recording = recording_;
+        s.frames = teach_->framesWritten();
+        s.drops = teach_->drops();
+        const core::VelocityCommand c = teach_->lastCommand();
+        s.v = c.v;
+        s.omega = c.omega;
+        s.healthy = !teach_->failed();
+      }
+    }
+    s.last_event = last_event_;
+    server = server_stats_;
+  }
+  s.uptime_s = core::toSeconds(core::now() - started_);
+  const LatchRecord latch = latch_.current();
+  s.estop = latch.reason != FaultReason::none;
+  s.estop_reason = latch.reason;
+  s.estop_detail = latch.detailText();
+  s.estop_date = latch.dateText();
+  s.armed = armed_now_.load(std::memory_order_acquire);
   s.robot.port = config_.robot.port;
+  if (devices_.simulated != nullptr) {
+    const sim::SimTruth t = devices_.simulated->simulator().truth();
+    s.sim.present = true;
+    s.sim.x = t.pose.x;
+    s.sim.y = t.pose.y;
+    s.sim.theta = t.pose.theta;
+    s.sim.v = t.velocity.v;
+    s.sim.omega = t.velocity.omega;
+    s.sim.commanded_v = t.commanded.v;
+    s.sim.commanded_omega = t.commanded.omega;
+    s.sim.motors_enabled = t.motors_enabled;
+    s.sim.estops = t.estops;
+    s.sim.commands = t.commands;
+    if (t.estop_received != core::Timestamp{}) s.sim.last_estop_s = core::toSeconds(t.estop_received.time_since_epoch());
+  }
+  if (server) s.server = server();
   return s;
 }
 
 void Daemon::injectStall(core::Duration d) {
-  const std::lock_guard<std::mutex> lock(mutex_);
+  const std::lock_guard<std::mutex> lock(state_);
   if (!pipeline_) throw std::logic_error("injectStall: no repeat pipeline runs");
   pipeline_->injectStall(d);
 }
 
 bool Daemon::healthy() const {
-  const std::lock_guard<std::mutex> lock(mutex_);
+  const std::lock_guard<std::mutex> lock(state_);
   if (pipeline_) return pipeline_->healthy();
   if (teach_) return !teach_->failed();
   return true;

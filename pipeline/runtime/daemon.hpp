@@ -1,33 +1,55 @@
 // linenavd's wiring as a class, so tests run the whole daemon in-process: the devices, at
-// most one running mode (idle, teach, repeat), the persistent emergency-stop latch, and
-// the requests of the control socket. linenavd's main only loads the config, opens the
+// most one running mode, the emergency-stop latch and the armed marker (estop_latch.hpp),
+// and the requests of the control socket. linenavd's main only loads the config, opens the
 // devices, serves the socket and talks to systemd.
 //
 // Modes:
 //   idle    nothing runs; the robot is stopped.
-//   teach   TeachSession: acquisition + recorder + a driver (the gamepad, or with
-//           teach.driver = path the simulated world's path). Ends when told (idle, repeat)
-//           or when the scripted driver reaches the path's end; the recording is finished.
+//   paused  a map is loaded, nothing runs, the robot is stopped: after a release in repeat,
+//           or at start with navigation.map set. `resume` repeats it from here.
+//   teach   TeachSession: acquisition + recorder + a driver (the gamepad, whose dead-man
+//           button must be held for any motion, or with teach.driver = path the simulated
+//           world's path). Ends when told (idle, repeat), when the scripted driver reaches
+//           the path's end, or on an emergency stop; the recording is finished.
 //   repeat  RepeatPipeline on a loaded map. At the end of the map, once the robot stands
 //           still, the daemon stops the pipeline and goes idle ("repeat ended: end of map").
 //
-// Emergency stop: a latch from any source (linenavctl estop, the gamepad's e-stop button,
-// the repeat watchdog, robot link or camera loss in teach mode) stops the robot (E_STOP,
-// motors off) and is written to state.dir (EstopLatch) before it is reported; a daemon
-// started with a latch on disk starts latched. Teach and repeat are refused while latched;
-// only release clears it.
+// Nothing moves the robot without an operator's command. The robot is only commanded from
+// inside a TeachSession or a RepeatPipeline, and only startTeach(), startRepeat() and
+// resume() start one (the control socket's operator commands teach, repeat, resume; tests
+// call them directly). Each refuses while the latch is tripped, enables the motors only
+// after writing the armed marker, and checks the latch again after starting. Nothing else
+// starts motion: release() clears the latch and leaves the robot stopped (paused or idle,
+// motors off until a motion command), a map in the config is only loaded (paused), and a
+// daemon that finds the armed marker of an earlier process starts latched with reason
+// unclean_restart.
 //
-// Threads: handle() runs on the control socket's thread, a supervisor thread (50 Hz)
-// watches the running mode; both take one mutex, which no pipeline thread ever touches.
+// Emergency stop: whoever stops (the control socket's estop, the gamepad's e-stop button,
+// the repeat watchdog, robot link or camera loss in teach mode) calls
+// Robot::emergencyStop() and trips the latch, lock-free. The supervisor thread is the
+// latch's one writer: it records each trip in state.dir, logs it, and performs release()
+// for whoever asks. Teach, repeat and resume are refused while tripped.
+//
+// Threads: status() and estop() run on the control socket's I/O thread and never wait for
+// anything slow (the state mutex is held only to read or swap pointers). Operator commands
+// run on the socket's worker thread and take the transition mutex, which serializes mode
+// changes (loading a map can take seconds). The supervisor (100 Hz, and woken by every
+// trip) only try-locks the transition mutex for the changes it makes on its own (end of
+// map, end of teach), so it never waits behind an operator command. No pipeline thread
+// takes either mutex.
 #pragma once
 
 #include <nlohmann/json.hpp>
 
+#include <atomic>
+#include <condition_variable>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "linenav/core/config.hpp"
 #include "linenav/drivers/camera/camera.hpp"
@@ -36,6 +58,7 @@
 #include "linenav/drivers/sim/pioneer/open_robot.hpp"
 #include "linenav/drivers/sim/world.hpp"
 #include "linenav/pipeline/map/navigator.hpp"
+#include "linenav/pipeline/runtime/control_socket.hpp"
 #include "linenav/pipeline/runtime/estop_latch.hpp"
 #include "linenav/pipeline/runtime/repeat_pipeline.hpp"
 #include "linenav/pipeline/runtime/status.hpp"
@@ -57,7 +80,8 @@ struct DaemonDevices {
   std::shared_ptr<usb::GamepadSupervisor> gamepad;  // when gamepad.device is set
 };
 
-// The driver options the config asks for (command period, link timeout, reconnect, baud).
+// The driver options the config asks for (command period, link timeout, reconnect, baud,
+// the I/O thread's CPU and priority).
 [[nodiscard]] pioneer::ArcosOptions arcosOptions(const core::DaemonConfig& config);
 // The world a sim:WORLD camera address names (corridor when empty); nullopt for others.
 [[nodiscard]] std::optional<sim::WorldDesc> simulatedWorld(const core::DaemonConfig& config);
@@ -66,6 +90,32 @@ struct DaemonDevices {
 [[nodiscard]] DaemonDevices openDevices(const core::DaemonConfig& config, sim::SimPioneerOptions sim_options = {},
                                         std::optional<core::Pose2> start = std::nullopt);
 
+// Who may run operator commands and where teach and repeat may write and read
+// (access.* in the config).
+class AccessPolicy {
+ public:
+  static AccessPolicy fromConfig(const core::DaemonConfig& config);
+  [[nodiscard]] bool isOperator(const Peer& peer) const noexcept;
+  // "uid 0 or the group linenav", for the "permission denied" reply.
+  [[nodiscard]] const std::string& operators() const noexcept { return operators_; }
+  // The path with symbolic links resolved, when it lies inside one of the roots; else
+  // std::runtime_error saying why. A relative path is refused (the client resolves it
+  // against its own working directory). must_exist: the path itself must exist (a map);
+  // otherwise its parent must (a new recording).
+  [[nodiscard]] std::string confine(const std::string& path, bool must_exist) const;
+  [[nodiscard]] const std::vector<std::string>& roots() const noexcept { return roots_; }
+
+ private:
+  std::optional<uid_t> uid_;
+  std::optional<gid_t> gid_;
+  bool owner_ = true;
+  std::string operators_;
+  std::vector<std::string> roots_;  // resolved
+};
+
+// The control socket's options from the config (client cap, idle timeout, roles).
+[[nodiscard]] ControlServerOptions controlServerOptions(const core::DaemonConfig& config, const AccessPolicy& access);
+
 class Daemon {
  public:
   Daemon(core::DaemonConfig config, DaemonDevices devices);
@@ -73,21 +123,31 @@ class Daemon {
   Daemon(const Daemon&) = delete;
   Daemon& operator=(const Daemon&) = delete;
 
-  // One control-socket request: {"cmd": status|estop|release|idle|teach|repeat, ...}.
-  [[nodiscard]] nlohmann::json handle(const nlohmann::json& request);
+  // One control-socket request from `peer` (roles are enforced by the ControlServer; the
+  // teach and repeat paths are confined here): {"cmd": status|watch|estop|release|idle|
+  // teach|repeat|resume, ...}.
+  [[nodiscard]] nlohmann::json handle(const nlohmann::json& request, const Peer& peer);
 
-  // Each throws std::runtime_error saying why when the mode cannot start. A repeat with a
-  // trace records every frame's way through the stages (diagnostics, tests).
+  // Operator commands. Each throws std::runtime_error saying why when it cannot be done.
+  // A repeat with a trace records every frame's way through the stages (diagnostics).
   void startRepeat(const std::string& map_dir, std::shared_ptr<FrameTrace> trace = {});
+  // Repeats the paused map again (from initial localization); returns it.
+  std::string resume();
   void startTeach(const std::string& dir);
   void idle();
-  void estop(const std::string& detail);
-  void release();
+  // Returns false when nothing was latched.
+  bool release();
+  // Any thread, never blocks: stops the robot and trips the latch. Returns whether this
+  // call tripped it (false: it was tripped already).
+  bool estop(const std::string& detail) noexcept;
 
   [[nodiscard]] StatusSnapshot status() const;
-  // What systemd's WATCHDOG=1 reports in idle and teach (repeat: its watchdog thread).
+  // What systemd's WATCHDOG=1 reports outside repeat (in repeat: its watchdog thread).
   [[nodiscard]] bool healthy() const;
   [[nodiscard]] std::string mode() const;
+  [[nodiscard]] const AccessPolicy& access() const noexcept { return access_; }
+  // The control socket's counters, for status (set once the server runs; empty: none).
+  void setServerStats(std::function<ServerStatus()> stats);
 
   // Fault injection for bench tests: the repeat pipeline's match stage sleeps d once.
   void injectStall(core::Duration d);
@@ -95,18 +155,31 @@ class Daemon {
   [[nodiscard]] pioneer::Robot& robot() noexcept { return *devices_.robot; }
 
  private:
-  enum class Mode : std::uint8_t { idle, teach, repeat };
+  enum class Mode : std::uint8_t { idle, paused, teach, repeat };
 
   void supervise(std::stop_token stop);
-  void latchLocked(FaultReason reason, const std::string& detail);
-  void idleLocked(const std::string& event);
-  void refuseWhenLatchedLocked(const char* what) const;
-  [[nodiscard]] TeachDriver teachDriverLocked();
+  void superviseModes(core::Timestamp now);
+  // With transition_ held:
+  void refuseWhenLatched(const char* what) const;
+  void startPipelineLocked(std::unique_ptr<Navigator> fresh, const std::string& map_dir,
+                           std::shared_ptr<FrameTrace> trace);
+  void stopModeLocked(const std::string& event, bool keep_map);
+  bool releaseLocked(const std::string& who);
+  void releaseLatch();          // on the supervisor itself, or by asking it
+  std::string releaseOnOwner();  // the supervisor: empty on success, else why not
+  void recordLatch();            // the supervisor: records and logs a new trip
+  [[nodiscard]] TeachDriver teachDriver();
+  void setEvent(const std::string& event);
 
   core::DaemonConfig config_;
   DaemonDevices devices_;
-  EstopLatch latch_store_;
-  mutable std::mutex mutex_;
+  AccessPolicy access_;
+  EstopLatch latch_;
+  ArmedMarker armed_;
+  std::atomic<bool> armed_now_{false};
+
+  std::mutex transition_;     // mode changes (operator commands, the supervisor's try_lock)
+  mutable std::mutex state_;  // the fields below; held briefly, never across I/O or joins
   Mode mode_ = Mode::idle;
   std::unique_ptr<Navigator> navigator_;
   std::unique_ptr<RepeatPipeline> pipeline_;
@@ -114,10 +187,22 @@ class Daemon {
   std::string map_;
   std::string recording_;
   std::string last_event_;
-  std::optional<LatchRecord> latch_;
+  std::function<ServerStatus()> server_stats_;
+
+  // release() asks the supervisor (the latch's writer) and waits for its answer.
+  std::mutex release_mutex_;
+  std::condition_variable release_cv_;
+  std::uint64_t release_requested_ = 0;
+  std::uint64_t release_done_ = 0;
+  std::string release_error_;
+  int supervisor_wake_fd_ = -1;
+  std::atomic<std::thread::id> supervisor_id_{};
+
+  // The supervisor's own.
   core::Timestamp end_seen_{};  // when the repeat was first seen stopped at the end of the map
   std::uint64_t gamepad_estops_ = 0;
   std::uint64_t gamepad_releases_ = 0;
+  bool gamepad_release_pending_ = false;
   core::Timestamp started_{};
   std::jthread supervisor_;
 };

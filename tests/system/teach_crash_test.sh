@@ -23,6 +23,7 @@ robot: {port: "sim:"}
 pipeline: {lock_memory: false}
 status: {socket: "$work/ctl.sock"}
 state: {dir: "$work/state"}
+access: {path_roots: "$work"}
 teach: {driver: path, record_hz: 10}
 log: {sink: console, async: false, level: warn}
 CONF

@@ -1,8 +1,10 @@
 // linenavd: the navigation daemon. Loads and validates its configuration (a bad key stops
 // it with a message naming the key), opens the camera and the robot named there, and runs
-// pipeline::Daemon (idle, teach, repeat; the persistent e-stop latch) behind the control
-// socket; repeat starts at once when navigation.map is set. Under systemd it is Type=notify: READY=1 once serving,
-// WATCHDOG=1 from the pipeline watchdog only while it judges the pipeline healthy.
+// pipeline::Daemon (idle, paused, teach, repeat; the persistent e-stop latch) behind the
+// control socket. Nothing moves until an operator asks: with navigation.map set the map is
+// loaded and the daemon waits, paused, for `linenavctl resume`. Under systemd it is
+// Type=notify: READY=1 once serving, WATCHDOG=1 from the pipeline watchdog only while it
+// judges the pipeline healthy.
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 #include <systemd/sd-daemon.h>
@@ -62,18 +64,25 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, onSignal);
 
   try {
-    linenav::pipeline::Daemon daemon(config, linenav::pipeline::openDevices(config));
-    linenav::pipeline::ControlServer server(config.status.socket,
-                                            [&daemon](const nlohmann::json& req) { return daemon.handle(req); });
-    if (!config.navigation.map.empty()) {
-      try {
-        daemon.startRepeat(config.navigation.map);
-      } catch (const std::exception& e) {
-        spdlog::error("navigation.map = {}: {}; staying idle", config.navigation.map, e.what());
-      }
+    const auto& p = config.pipeline;
+    const bool stages_realtime = p.acquire.priority || p.extract.priority || p.match.priority || p.control.priority ||
+                                 p.watchdog.priority;
+    if (stages_realtime && !config.robot.io_thread.priority) {
+      spdlog::warn("robot.io_thread.priority is not set: the thread that writes to the robot runs below the "
+                   "real-time stages");
     }
+    linenav::pipeline::Daemon daemon(config, linenav::pipeline::openDevices(config));
+    linenav::pipeline::ControlServer server(
+        config.status.socket,
+        [&daemon](const nlohmann::json& req, const linenav::pipeline::Peer& peer) { return daemon.handle(req, peer); },
+        linenav::pipeline::controlServerOptions(config, daemon.access()));
+    daemon.setServerStats([&server] { return server.stats(); });
     sd_notify(0, "READY=1");
-    spdlog::info("linenavd ready; status on {}", config.status.socket);
+    std::string roots;
+    for (const std::string& r : daemon.access().roots()) roots += (roots.empty() ? "" : ":") + r;
+    spdlog::info("linenavd ready; control socket {} (mode {}); operators: {}; teach and repeat under {}",
+                 config.status.socket, config.status.socket_mode, daemon.access().operators(),
+                 roots.empty() ? std::string("(none)") : roots);
     while (!g_stop.load()) {
       linenav::core::sleepUntil(linenav::core::now() + std::chrono::milliseconds(500));
       const linenav::pipeline::StatusSnapshot s = daemon.status();
@@ -83,6 +92,7 @@ int main(int argc, char** argv) {
     }
     sd_notify(0, "STOPPING=1");
     spdlog::info("linenavd stopping");
+    daemon.setServerStats({});
   } catch (const std::exception& e) {
     spdlog::critical("{}", e.what());
     std::cerr << "linenavd: " << e.what() << "\n";
