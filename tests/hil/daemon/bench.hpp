@@ -62,9 +62,18 @@ struct TaughtMap {
   sim::Path reference;
   double length_m = 0.0;
 };
+// With LINENAV_HIL_ROOM_MAP defined (the fault tests), the room's map is the one the ctest
+// fixture hil.room_map taught into that directory, loaded rather than taught again.
 inline const TaughtMap& taughtMap(const std::string& world) {
   static const TaughtMap m = [&world] {
     TaughtMap t;
+#ifdef LINENAV_HIL_ROOM_MAP
+    if (world == "room" && fs::exists(fs::path(LINENAV_HIL_ROOM_MAP) / "map.yaml")) {
+      t.dir = LINENAV_HIL_ROOM_MAP;
+      std::printf("[bench] room map from the fixture: %s\n", t.dir.c_str());
+      return t;
+    }
+#endif
     const sim::WorldDesc w = sim::loadWorld(sim::findWorld(world));
     sim_loop::TeachOptions o;
     o.builder.keep_images = false;
@@ -89,6 +98,10 @@ struct BenchOptions {
   // The fault bench's tight robot link and stall timings (see Bench); false keeps the
   // config defaults (SIPs every 100 ms, link timeout 0.5 s, stall 0.5 s).
   bool tight_timing = true;
+  // Instead: the safety timeouts of the shipped conf/linenavd.yaml (robot command period and
+  // link timeout, stall, camera loss, deadline, misses, loss latch, lost_after_frames), with
+  // the simulated Pioneer's SIPs at the real one's 100 ms.
+  bool shipped_timing = false;
   std::string extra_yaml;  // appended to the bench config (sections not set above)
   std::optional<core::Pose2> start;  // of the simulated robot; default the path start
 };
@@ -107,25 +120,42 @@ struct Bench {
 
   explicit Bench(const std::string& name, const BenchOptions& o = {}, std::optional<fs::path> state_dir = {}) {
     dir = tempDir(name);
-    const std::string robot = o.tight_timing ? "robot: {port: \"sim:\", command_period_s: 0.05, link_timeout_s: 0.12}\n"
-                                             : "robot: {port: \"sim:\"}\n";
+    const bool tight = o.tight_timing && !o.shipped_timing;
+    std::string robot_timing = tight ? ", command_period_s: 0.05, link_timeout_s: 0.12" : "";
+    std::string pipeline_timing = tight ? "stall_s: 0.35, " : "";
+    std::string camera_lost = "0.5";
+    int lost_after_frames = o.lost_after_frames;
+    if (o.shipped_timing) {
+      const core::DaemonConfig shipped = core::loadConfig("conf/linenavd.yaml");
+      const auto num = [](double v) { return YAML::Node(v).as<std::string>(); };
+      robot_timing = ", command_period_s: " + num(shipped.robot.command_period_s) +
+                     ", link_timeout_s: " + num(shipped.robot.link_timeout_s);
+      pipeline_timing = "stall_s: " + num(shipped.pipeline.stall_s) + ", deadline_s: " + num(shipped.pipeline.deadline_s) +
+                        ", max_consecutive_misses: " + std::to_string(shipped.pipeline.max_consecutive_misses) +
+                        ", lost_latch_s: " + num(shipped.pipeline.lost_latch_s) +
+                        ", watchdog_hz: " + num(shipped.pipeline.watchdog_hz) + ", ";
+      camera_lost = num(shipped.camera.lost_after_s);
+      lost_after_frames = shipped.navigation.lost_after_frames;
+    }
+    const std::string robot = "robot: {port: \"sim:\"" + robot_timing +
+                              ", io_thread: {cpu: 1, priority: 85}}\n";
     // The stages pinned and SCHED_FIFO as in the shipped conf/linenavd.yaml (where that is
     // refused they run at normal priority with a warning).
     const std::string threads =
         "threads: {acquire: {cpu: 0, priority: 60}, extract: {cpu: 0, priority: 50}, match: {cpu: 1, priority: 50}, "
         "control: {cpu: 1, priority: 70}, watchdog: {cpu: 1, priority: 80}}";
-    const std::string pipeline = "pipeline: {lock_memory: false, " +
-                                 std::string(o.tight_timing ? "stall_s: 0.35, " : "") + threads + "}\n";
-    const std::string yaml = "camera: {uri: \"sim:" + o.world + "\", fps: 30, lost_after_s: 0.5}\n" + robot +
-                             "navigation: {lost_after_frames: " + std::to_string(o.lost_after_frames) + "}\n" +
+    const std::string pipeline = "pipeline: {lock_memory: false, " + pipeline_timing + threads + "}\n";
+    const std::string yaml = "camera: {uri: \"sim:" + o.world + "\", fps: 30, lost_after_s: " + camera_lost + "}\n" +
+                             robot + "navigation: {lost_after_frames: " + std::to_string(lost_after_frames) + "}\n" +
                              "control: {lambda: 1.5}\n" + pipeline +
                              "status: {socket: \"" + (dir / "ctl.sock").string() + "\"}\n" +
                              "state: {dir: \"" + (state_dir ? *state_dir : dir / "state").string() + "\"}\n" +
                              "teach: {driver: path}\n" + "log: {sink: console, async: false, level: warn}\n" +
+                             "access: {path_roots: \"" + fs::temp_directory_path().string() + "\"}\n" +
                              o.extra_yaml;
     config = core::parseConfig(yaml, name + ".yaml");
     sim::SimPioneerOptions so;
-    if (o.tight_timing) so.sip_period = std::chrono::milliseconds(50);
+    if (tight) so.sip_period = std::chrono::milliseconds(50);
     // Above the pipeline's stages: the robot's controller is hardware of its own.
     so.fifo_priority = 85;
     pipeline::DaemonDevices devices = pipeline::openDevices(config, so, o.start);
@@ -135,9 +165,13 @@ struct Bench {
     devices.camera = std::move(faulty);
     daemon = std::make_unique<pipeline::Daemon>(config, std::move(devices));
     server = std::make_unique<pipeline::ControlServer>(
-        config.status.socket, [this](const nlohmann::json& req) { return daemon->handle(req); });
+        config.status.socket,
+        [this](const nlohmann::json& req, const pipeline::Peer& peer) { return daemon->handle(req, peer); },
+        pipeline::controlServerOptions(config, daemon->access()));
+    daemon->setServerStats([this] { return server->stats(); });
   }
   ~Bench() {
+    daemon->setServerStats({});
     server.reset();
     daemon.reset();
     std::error_code ec;

@@ -2,7 +2,11 @@
 // room's taught path; while the robot drives, one fault is injected and the time from the
 // fault to zero velocity or E_STOP is measured on the simulated robot's side (the receive
 // times of the commands it got), then the latched reason is read from the status JSON.
-// Bound: one deadline (pipeline.deadline_s, 167 ms) + 20 ms.
+// Bound: one deadline (pipeline.deadline_s, 167 ms) + 20 ms after the fault is detectable.
+// DaemonFaults runs the bench's short timeouts (a link loss detectable after 120 ms, a stall
+// after 350 ms); DaemonFaultsShipped the timeouts of conf/linenavd.yaml, where a link loss
+// is detectable only after robot.link_timeout_s and a loss of localization after
+// navigation.lost_after_frames poor frames (issue 16, point 6).
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -20,9 +24,9 @@ using namespace std::chrono_literals;
 constexpr double kMarginMs = 20.0;
 
 // A bench with the daemon repeating the room map and the robot driving at speed.
-std::unique_ptr<Bench> drivingBench(const std::string& name) {
+std::unique_ptr<Bench> drivingBench(const std::string& name, const BenchOptions& o = {}) {
   const TaughtMap& m = taughtMap("room");
-  auto b = std::make_unique<Bench>(name);
+  auto b = std::make_unique<Bench>(name, o);
   b->daemon->startRepeat(m.dir);
   const bool moving = waitFor(
       [&] {
@@ -35,9 +39,12 @@ std::unique_ptr<Bench> drivingBench(const std::string& name) {
   return b;
 }
 
-void report(const std::string& fault, const std::optional<WireStop>& stop, const std::string& reason) {
-  std::printf("[hil] %-23s -> %-13s on the wire after %6.1f ms; latched reason: %s\n", fault.c_str(),
-              stop ? stop->what.c_str() : "nothing", stop ? stop->ms : -1.0, reason.c_str());
+void report(const std::string& fault, const std::optional<WireStop>& stop, const std::string& reason,
+            double detectable_ms = 0.0) {
+  std::printf("[hil] %-23s -> %-13s on the wire after %6.1f ms (%6.1f ms after detectable at %5.1f ms); latched "
+              "reason: %s\n",
+              fault.c_str(), stop ? stop->what.c_str() : "nothing", stop ? stop->ms : -1.0,
+              stop ? stop->ms - detectable_ms : -1.0, detectable_ms, reason.c_str());
   ::testing::Test::RecordProperty(fault + "_ms", stop ? std::to_string(stop->ms) : "none");
 }
 
@@ -148,12 +155,74 @@ TEST(DaemonFaults, LinenavctlEstopThroughTheSocketSendsEstopAndLatchesOperatorRe
   EXPECT_LT(b->sim().truth().velocity.v, 1e-9) << "E_STOP halts the wheels at once";
 }
 
+BenchOptions shipped() {
+  BenchOptions o;
+  o.shipped_timing = true;
+  return o;
+}
+
+TEST(DaemonFaultsShipped, StageStallingBeyondStallSStopsTheRobotWithinTheDeadlineAndLatchesStageStall) {
+  auto b = drivingBench("stall-shipped", shipped());
+  const core::Timestamp t0 = core::now();
+  b->daemon->injectStall(core::fromSeconds(b->config.pipeline.stall_s + 0.3));
+  // No fresh command: the watchdog's hold is due one deadline after the last frame's capture.
+  const auto stop = firstStopAfter(b->sim(), t0, 2s);
+  const std::string reason = latchedReason(*b, 3s);
+  report("shipped: stall", stop, reason);
+  ASSERT_TRUE(stop.has_value());
+  EXPECT_LE(stop->ms, b->deadlineMs() + kMarginMs);
+  EXPECT_EQ(reason, "stage_stall");
+}
+
+TEST(DaemonFaultsShipped, CameraThatStopsDeliveringStopsTheRobotAndLatchesCameraLost) {
+  auto b = drivingBench("camera-shipped", shipped());
+  const core::Timestamp t0 = core::now();
+  b->camera->setMode(FaultyCamera::Mode::silent);
+  const auto stop = firstStopAfter(b->sim(), t0, 2s);
+  const std::string reason = latchedReason(*b, 3s);
+  report("shipped: camera silent", stop, reason);
+  ASSERT_TRUE(stop.has_value());
+  EXPECT_LE(stop->ms, b->deadlineMs() + kMarginMs);
+  EXPECT_EQ(reason, "camera_lost");
+}
+
+TEST(DaemonFaultsShipped, RobotLinkDropStopsTheRobotOneDeadlineAfterTheLinkTimeout) {
+  auto b = drivingBench("link-shipped", shipped());
+  const core::Timestamp t0 = core::now();
+  b->sim().setByteDropProbability(1.0);
+  // Detectable once no SIP came for link_timeout_s after the last one the host received
+  // (up to a SIP period, 100 ms, before t0).
+  const core::Timestamp last_sip = b->daemon->robot().state().sip_time;
+  const double detectable_ms = core::toSeconds(last_sip - t0) * 1000.0 + b->config.robot.link_timeout_s * 1000.0;
+  const auto stop = firstStopAfter(b->sim(), t0, 3s);
+  const std::string reason = latchedReason(*b, 3s);
+  report("shipped: robot link drop", stop, reason, detectable_ms);
+  ASSERT_TRUE(stop.has_value());
+  EXPECT_LE(stop->ms, detectable_ms + b->deadlineMs() + kMarginMs);
+  EXPECT_EQ(reason, "robot_link_lost");
+}
+
+TEST(DaemonFaultsShipped, BlankSceneStopsTheRobotOneDeadlineAfterTheLossIsDeclared) {
+  auto b = drivingBench("lost-shipped", shipped());
+  const core::Timestamp t0 = core::now();
+  b->camera->setMode(FaultyCamera::Mode::blank);
+  // Detectable once navigation.lost_after_frames poor frames in a row have been seen.
+  const double detectable_ms = 1000.0 * b->config.navigation.lost_after_frames / b->config.camera.fps;
+  const auto stop = firstStopAfter(b->sim(), t0, 3s);
+  const std::string reason = latchedReason(*b, 4s);
+  report("shipped: localization loss", stop, reason, detectable_ms);
+  ASSERT_TRUE(stop.has_value());
+  EXPECT_LE(stop->ms, detectable_ms + b->deadlineMs() + kMarginMs);
+  EXPECT_EQ(reason, "localization_lost");
+}
+
 TEST(DaemonLatch, EstopSurvivesARestartAndOnlyReleaseClearsIt) {
   const fs::path state = tempDir("latch-state");
   {
     Bench b("latch1", {}, state);
-    b.daemon->estop("test: operator pressed e-stop");
-    EXPECT_TRUE(fs::exists(state / "estop.json"));
+    EXPECT_TRUE(b.daemon->estop("test: operator pressed e-stop"));
+    // The robot is stopped at once; the supervisor records the latch within milliseconds.
+    EXPECT_TRUE(waitFor([&] { return fs::exists(state / "estop.json"); }, 1s));
   }
   Bench b("latch2", {}, state);
   const nlohmann::json s = b.statusJson();
@@ -161,13 +230,17 @@ TEST(DaemonLatch, EstopSurvivesARestartAndOnlyReleaseClearsIt) {
   EXPECT_EQ(s.at("estop_reason"), "operator_request");
   EXPECT_NE(s.at("estop_detail").get<std::string>().find("before the daemon started"), std::string::npos);
   // A latched daemon starts no mode, and the robot's motors stay off.
-  const nlohmann::json refused = b.daemon->handle({{"cmd", "teach"}, {"dir", (b.dir / "rec").string()}});
+  const nlohmann::json refused = b.daemon->handle({{"cmd", "teach"}, {"dir", (b.dir / "rec").string()}}, pipeline::Peer{});
   EXPECT_FALSE(refused.at("ok").get<bool>());
   EXPECT_NE(refused.at("error").get<std::string>().find("emergency stop latched"), std::string::npos);
   EXPECT_TRUE(waitFor([&] { return !b.sim().truth().motors_enabled; }, 1s));
-  b.daemon->release();
+  EXPECT_TRUE(b.daemon->release());
   EXPECT_FALSE(fs::exists(state / "estop.json"));
   EXPECT_FALSE(b.statusJson().at("estop").get<bool>());
+  // Released, the robot stays stopped with its motors off until a motion command.
+  std::this_thread::sleep_for(300ms);
+  EXPECT_FALSE(b.sim().truth().motors_enabled);
+  EXPECT_EQ(b.sim().truth().velocity.v, 0.0);
   fs::remove_all(state);
 }
 
