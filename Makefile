@@ -50,14 +50,17 @@ sanitize: deps
 	@cmake --build $(BUILD)-tsan -j $(JOBS)
 	@ctest --test-dir $(BUILD)-tsan --output-on-failure -j $(JOBS) -L concurrency
 
-# What CI runs: the same, for core/ only (only core's test binaries are built there, so
-# only their tests are discovered), to keep CI short.
+# What CI runs: ASan+UBSan over core/, TSan over core/ and the multi-threaded runtime (the
+# e-stop latch, the control server, the daemon's estop/release/restart paths, the robot
+# driver's motion word). Only those test binaries are built there, so only their tests are
+# discovered, to keep CI short.
+SANITIZE_TSAN_TARGETS ?= core_tests core_concurrency_tests pipeline_runtime_concurrency_tests pioneer_motion_tests
 sanitize-core: deps
 	@cmake -S . -B $(BUILD)-asan -G $(GENERATOR) -DCMAKE_BUILD_TYPE=Debug -DLINENAV_SANITIZE=address,undefined -DLINENAV_BUILD_BENCH=OFF >/dev/null
 	@cmake --build $(BUILD)-asan -j $(JOBS) --target core_tests core_concurrency_tests
 	@ctest --test-dir $(BUILD)-asan --output-on-failure -j $(JOBS) -L 'core|concurrency' -LE no-sanitize
 	@cmake -S . -B $(BUILD)-tsan -G $(GENERATOR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DLINENAV_SANITIZE=thread -DLINENAV_BUILD_BENCH=OFF >/dev/null
-	@cmake --build $(BUILD)-tsan -j $(JOBS) --target core_tests core_concurrency_tests
+	@cmake --build $(BUILD)-tsan -j $(JOBS) --target $(SANITIZE_TSAN_TARGETS)
 	@ctest --test-dir $(BUILD)-tsan --output-on-failure -j $(JOBS) -L concurrency
 
 # libFuzzer on the ARCOS decoder for a bounded time, in its own clang build tree. New
