@@ -238,6 +238,10 @@ void RepeatPipeline::controlLoop(std::stop_token stop) {
     // Robot::emergencyStop() first, and the driver refuses every command after that.
     run = 0;
     consecutive_misses_.store(0, std::memory_order_release);
+    // Robot::command entry point (repeat). Safe: this stage runs only between start() and
+    // stop(), which only the daemon's startRepeat()/resume() (an operator's `repeat` or
+    // `resume`) and its stops call; the command passed the latch check above and the
+    // deadline gate; a trip after the check is caught by the driver's own latch.
     robot_.command(out.command);
     const core::Timestamp sent = core::now();
     sent_.fetch_add(1, std::memory_order_relaxed);
@@ -284,6 +288,7 @@ void RepeatPipeline::watchdogLoop(std::stop_token stop) {
       robot_.emergencyStop();
       (void)latch_->trip(v.latch, v.detail);
     }
+    // Robot::command entry point (the hold). Safe: zero velocity only.
     if (v.hold && !holding && !latch_->tripped()) robot_.command({0.0, 0.0});
     holding = v.hold;
     hold_.store(v.hold, std::memory_order_release);

@@ -213,6 +213,11 @@ void TeachSession::driveLoop(std::stop_token stop) {
       driver_done_.store(true, std::memory_order_release);
       return;
     }
+    // Robot::command entry point (teach). Safe: this thread runs only between start() and
+    // finish(), which only the daemon's startTeach() (an operator's `teach`) and its stops
+    // call; the gamepad driver returns zero unless the dead-man button is held and its
+    // reports are fresh (usb::Teleop); after an e-stop the driver refuses every command
+    // until an operator starts motion again.
     robot_.command(*cmd);
     command_.store(*cmd);
   }
