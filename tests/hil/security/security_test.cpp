@@ -4,6 +4,7 @@
 // /proc, and what the simulated robot's wheels did (its ground truth, the simulator's side
 // of the serial line). Each TEST is its own ctest entry; they run in parallel.
 #include <gtest/gtest.h>
+#include <grp.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/un.h>
@@ -528,13 +529,20 @@ TEST(Security, AViewerIsRefusedReleaseButMayStopTheRobot) {
   EXPECT_NE(log.find("refused: permission denied"), std::string::npos) << log;
   if (::geteuid() == 0) {
     // A real other user (nobody) against a daemon whose operators are root and its group.
+    // linenavctl runs from a copy in the daemon's directory: the build tree may not be
+    // reachable for nobody.
     DaemonProcess d2("viewer-root", {});
-    const ProcessRun other = d2.ctl({"release"}, [] {
-      if (::setgid(65534) != 0 || ::setuid(65534) != 0) ::_exit(99);
-    });
-    const ProcessRun other_estop = d2.ctl({"estop"}, [] {
-      if (::setgid(65534) != 0 || ::setuid(65534) != 0) ::_exit(99);
-    });
+    const fs::path ctl = d2.dir / "linenavctl";
+    fs::copy_file(LINENAVCTL, ctl);
+    fs::permissions(ctl, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
+                             fs::perms::others_read | fs::perms::others_exec);
+    fs::permissions(d2.dir, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
+                                fs::perms::others_read | fs::perms::others_exec);
+    const auto as_nobody = [] {
+      if (::setgroups(0, nullptr) != 0 || ::setgid(65534) != 0 || ::setuid(65534) != 0) ::_exit(99);
+    };
+    const ProcessRun other = runProgram({ctl.string(), "--socket", d2.socket, "release"}, 20.0, as_nobody);
+    const ProcessRun other_estop = runProgram({ctl.string(), "--socket", d2.socket, "estop"}, 20.0, as_nobody);
     std::printf("[security] uid 65534: release %d (%s), estop %d\n", other.code, other.err.c_str(), other_estop.code);
     EXPECT_EQ(other.code, 1);
     EXPECT_NE(other.err.find("permission denied"), std::string::npos) << other.err;

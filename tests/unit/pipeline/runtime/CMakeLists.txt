@@ -4,7 +4,13 @@ linenav_add_gtest(NAME pipeline_runtime_tests LABELS pipeline
 
 # The multi-threaded parts of the runtime: the one e-stop latch, the control server against
 # hostile clients, the daemon's estop/release/restart paths. Label concurrency: TSan runs
-# them (make sanitize-core, in CI).
-linenav_add_gtest(NAME pipeline_runtime_concurrency_tests LABELS concurrency
-  SOURCES estop_latch_test.cpp control_server_test.cpp daemon_test.cpp
-  DEPS linenav::pipeline)
+# them (make sanitize-core, in CI). One ctest entry for the binary: its tests take 8 s
+# together, and starting the binary (the whole pipeline and OpenCV) once per test cost more.
+add_executable(pipeline_runtime_concurrency_tests estop_latch_test.cpp control_server_test.cpp daemon_test.cpp)
+target_link_libraries(pipeline_runtime_concurrency_tests PRIVATE linenav::pipeline GTest::gtest GTest::gtest_main)
+linenav_target_warnings(pipeline_runtime_concurrency_tests)
+linenav_apply_sanitizers(pipeline_runtime_concurrency_tests)
+add_test(NAME pipeline.runtime.concurrency COMMAND pipeline_runtime_concurrency_tests)
+set_tests_properties(pipeline.runtime.concurrency PROPERTIES LABELS concurrency TIMEOUT 300
+                     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_property(GLOBAL APPEND PROPERTY LINENAV_TEST_TARGETS pipeline_runtime_concurrency_tests)
