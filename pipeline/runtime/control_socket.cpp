@@ -37,8 +37,8 @@ constexpr std::size_t kReadPerPass = 64 * 1024;
 constexpr int kLinesPerPass = 4;
 constexpr int kAcceptsPerPass = 64;
 constexpr core::Duration kListenRest = 100ms;
-// A client this young that has not sent its first line yet is closed to make room only when
-// no other can be: it has had no chance to be useful.
+// A client this young that has not been answered yet is closed to make room only when no
+// other can be: it has had no chance to be useful.
 constexpr core::Duration kFresh = 500ms;
 
 std::string errnoText(int err) { return std::strerror(err); }
@@ -414,16 +414,32 @@ void ControlServer::run(std::stop_token stop) {
       c.close_after_flush = true;
     }
   };
+  // Answers up to kLinesPerPass of the client's lines and sends what it can.
+  auto serve = [&](Client& c, core::Timestamp now) {
+    try {
+      for (int n = 0; n < kLinesPerPass && !c.in_flight && !c.close_after_flush && !c.dead; ++n) {
+        const std::size_t newline = c.in.find('\n');
+        if (newline == std::string::npos) break;
+        const std::string line = c.in.substr(0, newline);
+        c.in.erase(0, newline + 1);
+        onLine(c, line);
+      }
+    } catch (const std::exception& e) {
+      logError(std::string("client of uid ") + std::to_string(c.peer.uid) + ": " + e.what());
+      c.dead = true;
+    }
+    flush(c, now);
+  };
   // Closes a client to make room, in this order: one that leaves replies unread (slow or
   // hostile); the one idle longest; and only then one that connected less than kFresh ago
-  // and has not sent its first line yet. So a client that has just connected (an estop)
-  // goes last, even while busy clients are more recently active than it. Clients with a
+  // and has not been answered yet (its first line still on the way). So a client that has
+  // just connected (an estop) goes last, even while busy clients are more recently active than it. Clients with a
   // request in flight are never closed (at most max_queued + 1). False when none can be.
   auto evictOldest = [&](const char* why) {
     const core::Timestamp now = core::now();
     const auto rank = [&](const Client& c) {
       if (!c.out.empty()) return 0;
-      return c.served == 0 && c.in.empty() && now - c.accepted_at < kFresh ? 2 : 1;
+      return c.served == 0 && now - c.accepted_at < kFresh ? 2 : 1;
     };
     const auto& since = [](const Client& c) -> const core::Timestamp& { return c.last_activity; };
     auto oldest = clients.end();
@@ -489,7 +505,11 @@ void ControlServer::run(std::stop_token stop) {
       c.accepted_at = now;
       accepted_.fetch_add(1, std::memory_order_relaxed);
       Client& added = clients.emplace(c.id, std::move(c)).first->second;
-      readFrom(added, now);  // a client that sent at once is served in this pass
+      // A client that sent at once (linenavctl's estop, a status probe) is answered before the
+      // next accept: later accepts in this pass may have to close clients to make room, and a
+      // one-shot client must not be closed between its request and its reply.
+      readFrom(added, now);
+      serve(added, now);
     }
   };
 
@@ -560,19 +580,7 @@ void ControlServer::run(std::stop_token stop) {
       }
       for (auto it = clients.begin(); it != clients.end();) {
         Client& c = it->second;
-        try {
-          for (int n = 0; n < kLinesPerPass && !c.in_flight && !c.close_after_flush && !c.dead; ++n) {
-            const std::size_t newline = c.in.find('\n');
-            if (newline == std::string::npos) break;
-            const std::string line = c.in.substr(0, newline);
-            c.in.erase(0, newline + 1);
-            onLine(c, line);
-          }
-        } catch (const std::exception& e) {
-          logError(std::string("client of uid ") + std::to_string(c.peer.uid) + ": " + e.what());
-          c.dead = true;
-        }
-        flush(c, now);
+        serve(c, now);
         const bool idle = !c.in_flight && now - c.last_activity > idle_timeout;
         const bool finished = (c.read_closed || c.close_after_flush) && !c.in_flight && c.out.empty() &&
                               (c.close_after_flush || c.in.find('\n') == std::string::npos);
