@@ -21,6 +21,7 @@ robot:
   io_thread: {cpu: 1, priority: 85} # the driver's thread that writes to the robot: pinned, and
                                     # SCHED_FIFO above every pipeline stage (and the watchdog's 80)
                                     # so that no stage can keep the port from being served
+                                    # (priority left out: one above the highest stage's)
 
 gamepad:
   device: ""                        # usb:VID:PID, usb:auto, or empty for no gamepad

@@ -1,6 +1,7 @@
 // Reading and validating DaemonConfig; see config.hpp. Keep conf/linenavd.yaml in step.
 #include "linenav/core/config.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace linenav::core {
@@ -118,15 +119,23 @@ DaemonConfig readConfig(YamlReader& root) {
     readThread(threads, "control", c.pipeline.control);
     readThread(threads, "watchdog", c.pipeline.watchdog);
     threads.finish();
-    // The robot port's I/O thread must not be preempted by a stage it serves.
-    if (c.robot.io_thread.priority) {
-      for (const StageThreadConfig* t : {&c.pipeline.acquire, &c.pipeline.extract, &c.pipeline.match,
-                                         &c.pipeline.control, &c.pipeline.watchdog}) {
-        if (t->priority && *t->priority >= *c.robot.io_thread.priority) {
-          root.section("robot").section("io_thread").fail(
-              "priority", "must be above every pipeline.threads priority (" + std::to_string(*t->priority) + ")");
-        }
+    // The robot port's I/O thread must not be preempted by a stage it serves. Left out, it
+    // takes one above the highest stage priority: stages in SCHED_FIFO never run above it.
+    int highest_stage = 0;
+    for (const StageThreadConfig* t : {&c.pipeline.acquire, &c.pipeline.extract, &c.pipeline.match,
+                                       &c.pipeline.control, &c.pipeline.watchdog}) {
+      if (t->priority) highest_stage = std::max(highest_stage, *t->priority);
+    }
+    if (c.robot.io_thread.priority && *c.robot.io_thread.priority <= highest_stage) {
+      root.section("robot").section("io_thread").fail(
+          "priority", "must be above every pipeline.threads priority (" + std::to_string(highest_stage) + ")");
+    }
+    if (!c.robot.io_thread.priority && highest_stage > 0) {
+      if (highest_stage >= 99) {
+        root.section("robot").section("io_thread").fail(
+            "priority", "cannot be above a pipeline.threads priority of 99: lower the stages' priorities");
       }
+      c.robot.io_thread.priority = highest_stage + 1;
     }
     r.finish();
   }

@@ -33,7 +33,9 @@ struct RobotConfig {
   double link_timeout_s = 0.5;    // no SIP for this long = link lost
   std::string reconnect = "never";  // never | always
   // The driver's I/O thread (the one that writes to the robot): pinned and SCHED_FIFO above
-  // every pipeline stage, so the port is served whatever the stages do.
+  // every pipeline stage, so the port is served whatever the stages do. Without a priority
+  // it takes one above the highest pipeline.threads priority (normal scheduling when no
+  // stage has one).
   StageThreadConfig io_thread;
 };
 

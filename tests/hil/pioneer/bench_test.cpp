@@ -3,8 +3,12 @@
 // Tolerances are stated at each check; the measured figures are printed.
 #include <gtest/gtest.h>
 
+#include <sched.h>
+
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -393,6 +397,41 @@ TEST_F(PioneerBench, CleanDisconnectStopsTurnsMotorsOffAndCloses) {
   EXPECT_EQ(t.commanded.v, 0.0);
   EXPECT_EQ(t.velocity.v, 0.0);  // ENABLE 0 stops the wheels at once
   EXPECT_EQ(robot->state().link, LinkState::kDisconnected);
+}
+
+// The thread that writes to the robot is pinned and runs SCHED_FIFO at the priority asked
+// for (conf/linenavd.yaml: 85, above every stage), as the kernel reports it. Skipped, saying
+// why, where this process may not take SCHED_FIFO; tests/system/verify_unit_rt.sh checks the
+// same under the systemd unit's restrictions.
+TEST_F(PioneerBench, IoThreadIsPinnedAndRunsAtItsRealTimePriority) {
+  const int cpu = static_cast<int>(std::thread::hardware_concurrency()) - 1;
+  ArcosOptions o = benchOptions();
+  o.io_cpu = cpu;
+  o.io_priority = 85;
+  auto robot = connectRobot(o);
+  const core::ThreadReport& report = robot->ioThread();
+  EXPECT_TRUE(report.pinned) << report.warning;
+  if (!report.realtime) GTEST_SKIP() << "SCHED_FIFO not available here: " << report.warning;
+  pid_t tid = 0;
+  for (const auto& task : std::filesystem::directory_iterator("/proc/self/task")) {
+    std::ifstream comm(task.path() / "comm");
+    std::string name;
+    std::getline(comm, name);
+    if (name == "arcos-io") tid = static_cast<pid_t>(std::stol(task.path().filename().string()));
+  }
+  ASSERT_NE(tid, 0) << "no thread named arcos-io";
+  EXPECT_EQ(::sched_getscheduler(tid), SCHED_FIFO);
+  sched_param param{};
+  ASSERT_EQ(::sched_getparam(tid, &param), 0);
+  EXPECT_EQ(param.sched_priority, 85);
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  ASSERT_EQ(::sched_getaffinity(tid, sizeof set, &set), 0);
+  EXPECT_EQ(CPU_COUNT(&set), 1);
+  EXPECT_TRUE(CPU_ISSET(cpu, &set));
+  std::printf("[bench] arcos-io thread %d: SCHED_FIFO %d on cpu %d\n", tid, param.sched_priority, cpu);
+  robot->command({0.1, 0.0});  // and it still serves the port
+  EXPECT_TRUE(waitUntil([&] { return sim_->truth().velocity.v > 0.05; }, 2s));
 }
 
 TEST_F(PioneerBench, HandshakeFailsClearlyWhenNothingAnswers) {

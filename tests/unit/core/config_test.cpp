@@ -43,6 +43,9 @@ TEST(Config, ValuesAreRead) {
   EXPECT_DOUBLE_EQ(c.control.lambda, 0.8);
   EXPECT_EQ(c.pipeline.match.cpu, 1);
   EXPECT_EQ(c.pipeline.match.priority, 40);
+  // The robot port's I/O thread runs above every stage when its priority is left out.
+  EXPECT_EQ(c.robot.io_thread.priority, 41);
+  EXPECT_FALSE(parseConfig("", "t.yaml").robot.io_thread.priority.has_value());
 }
 
 TEST(Config, UnknownKeyNamesFileLineAndKeyPath) {
@@ -73,6 +76,11 @@ TEST(Config, OutOfRangeValueSaysWhatIsAllowed) {
 TEST(Config, CrossFieldRulesAreChecked) {
   EXPECT_EQ(errorOf("control:\n  h1: 0.7\n  h2: 0.7\n"),
             "test.yaml:3: control.h2: h1 + h2 must be 1 (eq. 14), got 1.400000");
+  EXPECT_EQ(errorOf("robot:\n  io_thread: {priority: 60}\npipeline:\n  threads:\n    watchdog: {priority: 80}\n"),
+            "test.yaml:2: robot.io_thread.priority: must be above every pipeline.threads priority (80)");
+  EXPECT_EQ(errorOf("pipeline:\n  threads:\n    watchdog: {priority: 99}\n"),
+            "test.yaml: robot.io_thread.priority: cannot be above a pipeline.threads priority of 99: lower the "
+            "stages' priorities");
 }
 
 TEST(Config, MissingFileAndSyntaxErrorsAreClear) {
