@@ -551,8 +551,8 @@ TEST(Security, AViewerIsRefusedReleaseButMayStopTheRobot) {
   }
 }
 
-// Paths: relative ones are resolved by linenavctl; the daemon refuses anything outside its
-// roots, also through a symbolic link.
+// Paths: the daemon refuses anything outside its roots, also through a symbolic link, and a
+// relative path it is sent; linenavctl resolves relative ones against its working directory.
 TEST(Security, TeachAndRepeatPathsAreConfinedToTheConfiguredRoots) {
   DaemonProcess d("paths");
   fs::create_symlink("/etc", d.dir / "escape");
@@ -573,6 +573,31 @@ TEST(Security, TeachAndRepeatPathsAreConfinedToTheConfiguredRoots) {
   EXPECT_NE(raw.err.find("not an absolute path"), std::string::npos) << raw.err;
   EXPECT_EQ(d.status().at("mode"), "idle");
   EXPECT_FALSE(fs::exists("/etc/linenav-rec"));
+  // A relative path from linenavctl's working directory, inside the roots: the daemon gets
+  // it absolute. Teaching moves the robot, so the armed marker is in state.dir while it
+  // runs, and a clean stop (idle) removes it.
+  const std::string dir = d.dir.string();
+  const ProcessRun relative = d.ctl({"teach", "rec"}, [&dir] {
+    if (::chdir(dir.c_str()) != 0) ::_exit(98);
+  });
+  const json teaching = d.status();
+  const bool armed_while_teaching = fs::exists(d.dir / "state" / "armed.json");
+  const ProcessRun idle = d.ctl({"idle"});
+  const json after = d.status();
+  std::printf("[security] relative path: teach rec from %s -> %s (mode %s); armed.json while teaching %s, after idle %s\n",
+              dir.c_str(), teaching.at("recording").get<std::string>().c_str(),
+              teaching.at("mode").get<std::string>().c_str(), armed_while_teaching ? "present" : "absent",
+              fs::exists(d.dir / "state" / "armed.json") ? "present" : "absent");
+  EXPECT_EQ(relative.code, 0) << relative.err;
+  EXPECT_EQ(teaching.at("mode"), "teach");
+  EXPECT_EQ(teaching.at("recording"), (fs::canonical(d.dir) / "rec").string());
+  EXPECT_TRUE(teaching.at("armed").get<bool>());
+  EXPECT_TRUE(armed_while_teaching);
+  EXPECT_EQ(idle.code, 0) << idle.err;
+  EXPECT_EQ(after.at("mode"), "idle");
+  EXPECT_FALSE(after.at("armed").get<bool>());
+  EXPECT_FALSE(fs::exists(d.dir / "state" / "armed.json"));
+  EXPECT_TRUE(fs::exists(d.dir / "rec"));
 }
 
 }  // namespace
