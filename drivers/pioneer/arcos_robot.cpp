@@ -392,11 +392,17 @@ void ArcosRobot::markLost(const std::string& reason) noexcept {
 // One pass of the connected loop; false once the link is lost.
 bool ArcosRobot::serviceLink(std::stop_token& stop) {
   const std::uint32_t req = requests_.exchange(0, std::memory_order_acq_rel);
+  // A stop that could not be written (write timeout, partial write) is asked again on the
+  // next pass rather than lost with its request bit.
   if (req & kRequestEStop) {
-    (void)send(encodePacket(command::kEStop));
-    (void)send(encodePacket(command::kEnable, std::int16_t{0}));
+    const bool estop_sent = send(encodePacket(command::kEStop));
+    if (!send(encodePacket(command::kEnable, std::int16_t{0})) || !estop_sent) {
+      requests_.fetch_or(kRequestEStop, std::memory_order_acq_rel);
+    }
   }
-  if (req & kRequestMotorsOff) (void)send(encodePacket(command::kEnable, std::int16_t{0}));
+  if ((req & kRequestMotorsOff) && !send(encodePacket(command::kEnable, std::int16_t{0}))) {
+    requests_.fetch_or(kRequestMotorsOff, std::memory_order_acq_rel);
+  }
   if ((req & kRequestMotorsOn) && !latched()) {
     (void)send(encodePacket(command::kEnable, std::int16_t{1}));
   }
