@@ -386,6 +386,9 @@ TEST(Security, FiftyClientsThatNeverReadDoNotDelayEstop) {
             std::this_thread::sleep_for(2ms);
           }
           ++reconnects;
+          // Back within 20 ms: fifty clients always there, without a connect loop that
+          // takes the whole (shared) machine, the simulated robots of parallel tests included.
+          std::this_thread::sleep_for(20ms);
         } catch (const std::exception&) {
           std::this_thread::sleep_for(5ms);
         }
