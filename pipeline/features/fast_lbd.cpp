@@ -113,7 +113,9 @@ void FastLbd::compute(const cv::Mat& gray, std::span<const Segment> segments, cv
 // AVX2 does not bring FMA, so no multiply-add is contracted and every lane performs the same
 // float operations in the same order as the baseline build: the descriptors are bit-identical
 // (checked on the benchmark images and the ViSP sequence, 4816 descriptors).
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+// Not under ThreadSanitizer: the clones' ifunc resolver runs before TSan's runtime is up
+// and the test binaries crash before main.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_THREAD__)
 __attribute__((target_clones("avx2", "default")))
 #endif
 void FastLbd::describe(const Segment& s, std::uint8_t* out) {
