@@ -197,13 +197,9 @@ int runDemo(const DemoArgs& a) {
       recording->write(gray, row);
     };
   }
-  Progress teach_progress("demo teach", 0, "frames", !quiet);
   if (!quiet) {
     std::printf("linenav demo: %s (%s)\n", world.name.c_str(), world.description.c_str());
     std::fflush(stdout);
-    teach.on_progress = [&teach_progress](int frame, double t) {
-      teach_progress.update(frame, std::to_string(static_cast<int>(t)) + " s simulated");
-    };
   }
   std::ofstream teach_trace;
   if (!a.trace.empty()) {
@@ -214,6 +210,18 @@ int runDemo(const DemoArgs& a) {
       teach_trace << s.time_s << ',' << s.pose.x << ',' << s.pose.y << ',' << s.pose.theta << ',' << st.checked << ','
                   << st.tracked << ',' << st.three_view << ',' << st.inliers << ',' << st.inlier_ratio << ','
                   << st.motion_px << ',' << (key ? *key : -1) << '\n';
+    };
+  }
+  // Teach progress: metres along the world's path, and the key images so far.
+  const sim::Path teach_path = sim::buildScene(world).path;
+  Progress teach_progress("demo teach", teach_path.length(), "m", !quiet);
+  if (!quiet) {
+    teach.on_mapped = [&teach_progress, &teach_path, traced = teach.on_mapped, keys = 0](
+                          const sim::PoseSample& s, const map::TrackStats& st, std::optional<int> key) mutable {
+      if (traced) traced(s, st, key);
+      if (key) ++keys;
+      teach_progress.update(std::max(0.0, teach_path.project({s.pose.x, s.pose.y}).along),
+                            std::to_string(keys) + " key images");
     };
   }
   const sim_loop::TeachResult taught = sim_loop::teach(world, K, mount, teach);
