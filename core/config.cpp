@@ -2,6 +2,8 @@
 #include "linenav/core/config.hpp"
 
 #include <cmath>
+#include <fstream>
+#include <sstream>
 
 namespace linenav::core {
 
@@ -127,6 +129,8 @@ DaemonConfig readConfig(YamlReader& root) {
   {
     YamlReader r = root.section("state");
     r.get("dir", c.state.dir);
+    r.get("runs_kept", c.state.runs_kept, inRange(0, 10000));
+    r.get("run_max_frames", c.state.run_max_frames, inRange(100, 10000000));
     r.finish();
   }
   {
@@ -152,12 +156,21 @@ DaemonConfig readConfig(YamlReader& root) {
 
 DaemonConfig loadConfig(const std::string& path) {
   YamlReader root = YamlReader::fromFile(path);
-  return readConfig(root);
+  DaemonConfig c = readConfig(root);
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream text;
+  text << in.rdbuf();
+  c.source_name = path;
+  c.source_text = text.str();
+  return c;
 }
 
 DaemonConfig parseConfig(const std::string& yaml_text, const std::string& name) {
   YamlReader root = YamlReader::fromString(yaml_text, name);
-  return readConfig(root);
+  DaemonConfig c = readConfig(root);
+  c.source_name = name;
+  c.source_text = yaml_text;
+  return c;
 }
 
 }  // namespace linenav::core

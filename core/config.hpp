@@ -105,6 +105,10 @@ struct StatusConfig {
 // Where the daemon keeps state that must survive a restart (the latched emergency stop).
 struct StateConfig {
   std::string dir = "/var/lib/linenav";  // empty = nothing persists
+  // Every repeat leaves dir/runs/<date-time>/ (pipeline/runtime/run_log.hpp): the newest
+  // runs_kept are kept (0 = no run directories), each with at most run_max_frames frames.
+  int runs_kept = 20;
+  int run_max_frames = 54000;  // 30 min at 30 fps; 360 bytes a frame, 19 MB reserved while repeating
 };
 
 // Teach mode: who drives and how often a frame is recorded.
@@ -135,6 +139,10 @@ struct DaemonConfig {
   StateConfig state;
   TeachConfig teach;
   LogConfig log;
+  // Where the config came from and its text (loadConfig, parseConfig): what a run directory
+  // records as the config used.
+  std::string source_name;
+  std::string source_text;
 };
 
 // Throws ConfigError.
