@@ -17,7 +17,7 @@ configure_file(linenav/commands.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/linenav_comma
 
 get_property(all_libs GLOBAL PROPERTY LINENAV_LIBRARIES)
 linenav_add_executable(NAME linenav INSTALL
-  SOURCES linenav/main.cpp ${command_sources} ${CMAKE_CURRENT_BINARY_DIR}/linenav_commands.cpp
+  SOURCES linenav/main.cpp linenav/plot.cpp ${command_sources} ${CMAKE_CURRENT_BINARY_DIR}/linenav_commands.cpp
   DEPS ${all_libs} linenav_cli CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_include_directories(linenav PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/linenav)
 
