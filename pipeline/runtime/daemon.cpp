@@ -186,7 +186,9 @@ void Daemon::startRepeat(const std::string& map_dir, std::shared_ptr<FrameTrace>
                                                [](FaultReason r, const std::string& detail) {
                                                  spdlog::error("emergency stop latched: {} ({})", toString(r), detail);
                                                });
-  pipeline_->setTrace(std::move(trace));
+  // Run log (run_log.hpp): the pipeline fills its trace, its own thread writes the files.
+  run_log_ = startRunLog(config_, map_dir, navigator_->map(), *devices_.robot, trace);
+  pipeline_->setTrace(run_log_ ? run_log_->trace() : std::move(trace));
   devices_.robot->enableMotors(true);
   pipeline_->start();
   mode_ = Mode::repeat;
@@ -260,6 +262,10 @@ void Daemon::idleLocked(const std::string& event) {
   }
   devices_.robot->stop();
   mode_ = Mode::idle;
+  if (run_log_) {  // run log, after the stop: the pipeline has stopped, the trace is complete
+    run_log_->finish(event.empty() ? "stopped (idle, another mode or the daemon's exit)" : event);
+    run_log_.reset();
+  }
   if (!event.empty()) {
     last_event_ = event;
     spdlog::info("{}", event);
@@ -278,6 +284,7 @@ void Daemon::latchLocked(FaultReason reason, const std::string& detail) {
   if (pipeline_) pipeline_->requestEstop();
   LatchRecord r{toString(reason), detail, core::utcIsoNow()};
   latch_ = r;
+  if (run_log_) run_log_->recordLatch(r.reason, r.detail);  // run log
   try {
     latch_store_.latch(r);
   } catch (const std::exception& e) {

@@ -38,6 +38,7 @@
 #include "linenav/pipeline/map/navigator.hpp"
 #include "linenav/pipeline/runtime/estop_latch.hpp"
 #include "linenav/pipeline/runtime/repeat_pipeline.hpp"
+#include "linenav/pipeline/runtime/run_log.hpp"
 #include "linenav/pipeline/runtime/status.hpp"
 #include "linenav/pipeline/runtime/teach_session.hpp"
 
@@ -111,6 +112,7 @@ class Daemon {
   std::unique_ptr<Navigator> navigator_;
   std::unique_ptr<RepeatPipeline> pipeline_;
   std::unique_ptr<TeachSession> teach_;
+  std::unique_ptr<RunLog> run_log_;  // the repeat's run directory (run_log.hpp)
   std::string map_;
   std::string recording_;
   std::string last_event_;

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "../../hil/daemon/bench.hpp"
+#include "linenav/pipeline/runtime/run_log.hpp"
 
 namespace linenav::bench {
 namespace {
@@ -76,6 +77,42 @@ void writeTrace(const std::string& prefix, const pipeline::FrameTrace& trace, co
         << '\n';
   }
   std::printf("[daemon-loop %s] trace: %s (%zu frames)\n", kWorld.c_str(), path.c_str(), n_nav);
+}
+
+// The run directory the repeat left in state.dir/runs (pipeline/runtime/run_log.hpp) holds
+// every frame the navigator saw and the robot's odometry, and `linenav run show` draws it
+// with the path of the ground truth, as long as the robot drove. LINENAV_RUN_PLOT=FILE
+// keeps the plot (the bench's directory is removed with it).
+void checkRunDirectory(Bench& b, double driven_m) {
+  b.daemon->idle();  // finishes the run when the repeat did not reach the end
+  const std::vector<fs::path> runs = pipeline::listRuns(b.dir / "state" / "runs");
+  ASSERT_EQ(runs.size(), 1u) << "one repeat, one run directory";
+  const pipeline::RunData run = pipeline::readRun(runs[0]);
+  EXPECT_TRUE(run.meta.at("complete").get<bool>());
+  const std::size_t navigated = run.meta.at("frames").at("navigated").get<std::size_t>();
+  EXPECT_EQ(run.trace.rows.size(), navigated);
+  EXPECT_GT(navigated, 100u);
+  EXPECT_EQ(run.meta.at("frames").at("trace_overflow").at("navigated"), 0);
+  const double duration_s = run.meta.at("duration_s").get<double>();
+  EXPECT_GE(static_cast<double>(run.odometry.rows.size()), 0.8 * 10.0 * duration_s) << "odometry at 10 Hz";
+  const char* keep = std::getenv("LINENAV_RUN_PLOT");
+  const std::string png = keep != nullptr ? std::string(keep) : (b.dir / "run.png").string();
+  const std::string cmd = std::string(LINENAV_TOOL) + " run show " + runs[0].string() + " --out " + png + " --json";
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string out;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
+  ASSERT_EQ(::pclose(pipe), 0) << cmd << "\n" << out;
+  const nlohmann::json shown = nlohmann::json::parse(out);
+  std::printf("[daemon-loop %s] run %s: %s\n", kWorld.c_str(), runs[0].c_str(), out.c_str());
+  EXPECT_EQ(shown.at("frames").get<std::size_t>(), navigated);
+  EXPECT_EQ(shown.at("key_switches"), run.meta.at("key_switches"));
+  EXPECT_GT(shown.at("key_switches").get<int>(), 5) << "the repeat drove through the map";
+  ASSERT_TRUE(shown.at("path").is_object());
+  EXPECT_EQ(shown.at("path").at("source"), "ground_truth");
+  EXPECT_NEAR(shown.at("path").at("length_m").get<double>(), driven_m, 0.1 * driven_m);
+  EXPECT_GT(fs::file_size(png), 20000u);
 }
 
 TEST(DaemonLoop, RepeatsTheTaughtPathFromAnOffsetStartAndStopsAtTheEndOfTheMap) {
@@ -168,6 +205,7 @@ TEST(DaemonLoop, RepeatsTheTaughtPathFromAnOffsetStartAndStopsAtTheEndOfTheMap) 
       run.end_to_end.p99_s * 1000.0,
       static_cast<unsigned long long>(run.localization_losses), zero_v_while_moving, moving_samples);
   if (trace) writeTrace(trace_prefix, *trace, m.reference, truth_log);
+  checkRunDirectory(b, driven);
   ::testing::Test::RecordProperty("max_m", std::to_string(max_abs));
   EXPECT_TRUE(ended) << "the daemon did not stop at the end of the map";
   EXPECT_FALSE(s.estop) << s.estop_reason << ": " << s.estop_detail;
