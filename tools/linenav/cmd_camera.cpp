@@ -1,10 +1,14 @@
 // `linenav camera ...`: bring-up of a camera by the same address the daemon's config uses.
 //   linenav camera info DEVICE                 what the device is and what it negotiated
-//   linenav camera grab DEVICE --out f.png     grab frames, save the last, print frames/s
+//   linenav camera grab DEVICE --out f.png     grab frames, save the last, print frames/s;
+//                  [--lines]                   with the line segments the daemon would
+//                                              extract drawn on it (undistorted first)
 //   linenav camera fake-gige [--source URI]    serve a test pattern, or another camera's
 //                                              frames (sim:WORLD), as a GigE Vision camera
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <csignal>
+#include <optional>
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -14,6 +18,8 @@
 #include "linenav/core/clock.hpp"
 #include "linenav/drivers/camera/camera.hpp"
 #include "linenav/drivers/camera/fake_gige.hpp"
+#include "linenav/pipeline/features/features.hpp"
+#include "linenav/pipeline/features/undistort.hpp"
 
 namespace linenav::tools {
 
@@ -25,8 +31,42 @@ struct CameraArgs {
   std::string out;
   int frames = 1;
   double timeout_s = 2.0;
+  bool lines = false;
   bool json = false;
 };
+
+// The last frame as the extract stage sees it (grey, undistorted when the intrinsics carry
+// distortion) with its segments drawn, coloured by orientation as `map show` draws them.
+struct LinesDrawn {
+  cv::Mat image;
+  std::size_t segments = 0;
+  double extract_ms = 0.0;
+};
+LinesDrawn drawLines(const cv::Mat& frame, const core::Intrinsics& K) {
+  cv::Mat gray;
+  if (frame.channels() == 1) {
+    gray = frame;
+  } else {
+    cv::cvtColor(frame, gray, frame.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+  }
+  features::Extractor extractor(K);
+  const core::Timestamp t0 = core::now();
+  const features::Features f = extractor.extract(gray);
+  LinesDrawn out;
+  out.extract_ms = core::toSeconds(core::now() - t0) * 1e3;
+  out.segments = f.size();
+  cv::Mat shown = K.hasDistortion() ? features::LensUndistortion(K).apply(gray) : gray;
+  cv::cvtColor(shown, out.image, cv::COLOR_GRAY2BGR);
+  for (const features::Segment& s : f.segments) {
+    const double c = std::abs(std::cos(s.theta));
+    const cv::Scalar colour = c > 0.8 ? cv::Scalar(0, 0, 255) : (c < 0.3 ? cv::Scalar(0, 200, 0) : cv::Scalar(255, 80, 0));
+    cv::line(out.image, s.a, s.b, colour, 2, cv::LINE_AA);
+  }
+  char label[64];
+  std::snprintf(label, sizeof label, "%zu segments (%.1f ms)", out.segments, out.extract_ms);
+  cv::putText(out.image, label, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 255, 255), 1, cv::LINE_AA);
+  return out;
+}
 
 nlohmann::json countersJson(const camera::Camera& cam) {
   const camera::CameraCounters c = cam.counters();
@@ -122,10 +162,13 @@ int runGrab(const CameraArgs& a) {
     rc = r.status == camera::GrabResult::Status::End && received > 0 ? 0 : kExitDevice;
     break;
   }
+  std::optional<LinesDrawn> lines;
+  if (a.lines && received > 0) lines = drawLines(frame, k);
+  const cv::Mat& saved = lines ? lines->image : frame;
   if (a.json) {
     bool written = false;
     if (received > 0 && !a.out.empty()) {
-      written = cv::imwrite(a.out, frame);
+      written = cv::imwrite(a.out, saved);
       if (!written) {
         std::fprintf(stderr, "linenav camera grab: cannot write %s\n", a.out.c_str());
         rc = rc == 0 ? kExitFailure : rc;
@@ -138,6 +181,8 @@ int runGrab(const CameraArgs& a) {
                {"seconds", received > 1 ? seconds : 0.0},
                {"frames_per_s", received > 1 && seconds > 0.0 ? (received - 1) / seconds : 0.0},
                {"counters", countersJson(*cam)},
+               {"segments", lines ? nlohmann::json(lines->segments) : nlohmann::json(nullptr)},
+               {"extract_ms", lines ? nlohmann::json(lines->extract_ms) : nlohmann::json(nullptr)},
                {"out", written ? nlohmann::json(a.out) : nlohmann::json(nullptr)}});
     return rc;
   }
@@ -149,8 +194,9 @@ int runGrab(const CameraArgs& a) {
     std::printf("received %d frame%s\n", received, received == 1 ? "" : "s");
   }
   printCounters(*cam);
+  if (lines) std::printf("%zu line segments in the last frame (%.1f ms)\n", lines->segments, lines->extract_ms);
   if (received > 0 && !a.out.empty()) {
-    if (!cv::imwrite(a.out, frame)) {
+    if (!cv::imwrite(a.out, saved)) {
       std::fprintf(stderr, "linenav camera grab: cannot write %s\n", a.out.c_str());
       return 1;
     }
@@ -251,6 +297,7 @@ void register_camera(CLI::App& app) {
   grab->add_option("--out", grab_args.out, "write the last frame here (PNG, lossless)");
   grab->add_option("--frames", grab_args.frames, "frames to grab")->capture_default_str();
   grab->add_option("--timeout", grab_args.timeout_s, "seconds to wait for each frame")->capture_default_str();
+  grab->add_flag("--lines", grab_args.lines, "draw the line segments of the last frame on it (undistorted)");
   addJsonFlag(grab, grab_args.json);
   grab->callback([] {
     const int rc = deviceGuarded("grab", runGrab, grab_args);
