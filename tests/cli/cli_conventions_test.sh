@@ -78,6 +78,9 @@ run 0 "$linenav" camera info "sim:corridor" --json
 json "device;description;width;intrinsics.fx;first_frame;counters.completed" "first_frame=ok"
 run 0 "$linenav" camera grab "sim:corridor" --frames 3 --out "$work/grab.png" --json
 json "device;received;frames_per_s;counters;out" "received=3"
+run 0 "$linenav" camera grab "sim:corridor" --lines --out "$work/grab_lines.png" --json
+json "segments;extract_ms;out" "received=1"
+grep -Eq '"segments":[1-9][0-9]' "$work/out" || fail "camera grab --lines found fewer than 10 segments: $(cat "$work/out")"
 run 0 "$linenav" robot info sim: --json
 json "port;name;class;subclass;battery_v;pose.theta;motors_enabled;sonar_m" "motors_enabled=OFF"
 
@@ -87,7 +90,8 @@ json "recording;map;frames;key_images;edges;keys" "frames=40"
 grep -q '^map build: 100% (40/40 frames)' "$work/err" || fail "map build: no final progress line: $(cat "$work/err")"
 if grep -q $'\r' "$work/err"; then fail "map build wrote '\\r' into non-terminal output"; fi
 run 0 "$linenav" map show "$work/map" --out "$work/sheet.png" --json
-json "map;key_images;edges;sheet;intrinsics.fx;params.source;keys;graph"
+json "map;key_images;edges;sheet;intrinsics.fx;params.source;keys;graph;path.length_m" \
+  "path.source=ground_truth;path.poses=40"
 cat > "$work/calib.yaml" <<'YAML'
 %YAML:1.0
 ---
@@ -107,6 +111,14 @@ YAML
 run 0 "$linenav" record import --images "$work/rec/frames" --intrinsics "$work/calib.yaml" --out "$work/imported" --json
 json "images;recording;frames;intrinsics.fx;distortion_kept;poses;rate_hz" "frames=40;distortion_kept=OFF"
 grep -q '^record import: 100% (40/40 frames)' "$work/err" || fail "record import: no final progress line: $(cat "$work/err")"
+# The taught path of a recording without poses comes from its odometry.
+run 0 "$linenav" map show "$work/map" --recording "$work/imported" --out "$work/sheet2.png" --json
+json "path.length_m" "path.source=odometry;path.poses=40"
+# Runs: none yet, and a directory that is not a run named.
+run 0 "$linenav" run list "$work/state" --json
+json "state_dir;runs"
+run 1 "$linenav" run show "$work/map" --out "$work/run.png"
+err_has "run.json: missing"
 # Forced onto a bar (what a terminal gets): redrawn in place with '\r'.
 run 0 env LINENAV_PROGRESS=bar "$linenav" map build "$work/rec" "$work/map2"
 grep -q $'\r  map build \[' "$work/err" || fail "LINENAV_PROGRESS=bar drew no bar: $(cat -A "$work/err" | head -3)"

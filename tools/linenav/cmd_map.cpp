@@ -1,11 +1,14 @@
 // `linenav map build RECORDING MAP`: key image selection (Sec. II-C) over a teach recording,
 // saved as a map directory. `linenav map show MAP --out sheet.png`: a contact sheet of the
-// key images with their lines drawn, and the map's graph.
+// key images with their lines drawn, the map's graph, and the taught path seen from above:
+// the teach recording's ground truth (simulated or imported poses) or else its odometry,
+// with the key images placed on it; the key images' own poses when no recording is found.
 #include <CLI/CLI.hpp>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -14,6 +17,7 @@
 #include <string>
 
 #include "command.hpp"
+#include "plot.hpp"
 #include "linenav/core/config.hpp"
 #include "linenav/drivers/camera/recording.hpp"
 #include "linenav/pipeline/features/undistort.hpp"
@@ -94,15 +98,57 @@ int buildMap(const std::string& recording, const std::string& out, const std::st
   return 0;
 }
 
-int showMap(const std::string& dir, const std::string& out, int columns, bool json) {
+// The taught path of a map: from its recording (the one given, else the map's source when
+// it is still there), ground truth when every row has it, else odometry; without a
+// recording, the key images' poses in order.
+struct TaughtPath {
+  std::vector<cv::Point2d> xy;
+  std::string source;  // ground_truth | odometry | key_images | "" (nothing to draw)
+  std::string recording;
+};
+
+TaughtPath taughtPath(const map::Map& m, const std::string& recording) {
+  TaughtPath p;
+  const std::string rec = recording.empty() ? m.params().source : recording;
+  std::error_code ec;
+  if (!rec.empty() && (!recording.empty() || fs::exists(fs::path(rec) / "recording.yaml", ec))) {
+    try {
+      const camera::RecordingReader r(rec);
+      const bool truth = !r.rows().empty() && std::all_of(r.rows().begin(), r.rows().end(), [](const auto& row) {
+        return row.ground_truth.has_value();
+      });
+      for (const camera::RecordingRow& row : r.rows()) {
+        const core::Pose2 q = truth ? *row.ground_truth : row.odometry;
+        p.xy.emplace_back(q.x, q.y);
+      }
+      p.source = truth ? "ground_truth" : "odometry";
+      p.recording = rec;
+      return p;
+    } catch (const std::exception& e) {
+      if (!recording.empty()) throw;  // asked for: say why it cannot be read
+      std::fprintf(stderr, "linenav map show: the map's recording %s cannot be read (%s); drawing the key images' poses\n",
+                   rec.c_str(), e.what());
+    }
+  }
+  for (const map::KeyImage& k : m.keyImages()) {
+    if (k.pose) p.xy.emplace_back(k.pose->x, k.pose->y);
+  }
+  if (!p.xy.empty()) p.source = "key_images";
+  return p;
+}
+
+int showMap(const std::string& dir, const std::string& out, int columns, const std::string& recording, bool json) {
   const map::Map m = map::loadMap(dir);
+  const TaughtPath path = taughtPath(m, recording);
   const int tw = 320;
   const int th = 240;
   const int cols = std::max(1, std::min(columns, static_cast<int>(m.size())));
   const int rows = static_cast<int>((m.size() + cols - 1) / cols);
   const int label_h = 22;
   const int graph_h = 40 + 50 * ((static_cast<int>(m.size()) + 19) / 20);
-  cv::Mat sheet(rows * (th + label_h) + graph_h, cols * tw, CV_8UC3, cv::Scalar(255, 255, 255));
+  const int path_h = path.source.empty() ? 0 : 560;
+  cv::Mat sheet(rows * (th + label_h) + graph_h + path_h, std::max(cols * tw, path_h > 0 ? 640 : 0), CV_8UC3,
+                cv::Scalar(255, 255, 255));
   const double sx = static_cast<double>(tw) / m.intrinsics().width;
   const double sy = static_cast<double>(th) / m.intrinsics().height;
   // Key images are stored as the camera saw them; with a distorted lens the lines are in
@@ -139,12 +185,27 @@ int showMap(const std::string& dir, const std::string& out, int columns, bool js
   cv::putText(sheet, "graph (" + std::to_string(m.size()) + " key images, " + std::to_string(m.edges().size()) + " edges)",
               {10, gy - 14}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   for (const map::Edge& e : m.edges()) {
-    cv::arrowedLine(sheet, node(e.from), node(e.to), cv::Scalar(120, 120, 120), 1, cv::LINE_AA, 0, 0.15);
+    // The head's length is a fraction of the arrow's: keep it near 8 px, or an edge that
+    // wraps to the next row gets a head of 150 px.
+    const double length = cv::norm(node(e.to) - node(e.from));
+    cv::arrowedLine(sheet, node(e.from), node(e.to), cv::Scalar(120, 120, 120), 1, cv::LINE_AA, 0,
+                    length > 0.0 ? std::min(0.3, 8.0 / length) : 0.15);
   }
   for (const map::KeyImage& k : m.keyImages()) {
     cv::circle(sheet, node(k.id), 7, cv::Scalar(0, 0, 200), cv::FILLED, cv::LINE_AA);
     cv::putText(sheet, std::to_string(k.id), node(k.id) + cv::Point(-6, 22), cv::FONT_HERSHEY_SIMPLEX, 0.35,
                 cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  }
+  if (path_h > 0) {
+    std::vector<plot::Point> keys;
+    for (const map::KeyImage& k : m.keyImages()) {
+      if (k.pose) keys.push_back({{k.pose->x, k.pose->y}, "#" + std::to_string(k.id), cv::Scalar(0, 0, 200)});
+    }
+    const std::string label = path.source == "ground_truth" ? "taught path, ground truth of " + path.recording
+                              : path.source == "odometry"    ? "taught path, odometry of " + path.recording
+                                                             : "key image poses";
+    plot::drawTopView(sheet, cv::Rect(0, sheet.rows - path_h, sheet.cols, path_h), "taught path (top view)",
+                      {{path.xy, cv::Scalar(200, 90, 20), label, 2}}, keys);
   }
   if (!cv::imwrite(out, sheet)) {
     std::fprintf(stderr, "linenav map show: %s: cannot write\n", out.c_str());
@@ -166,10 +227,21 @@ int showMap(const std::string& dir, const std::string& out, int columns, bool js
                  {"describe_smoothing_px", p.describe_smoothing_px},
                  {"source", p.source}}},
                {"keys", keyImagesJson(m)},
-               {"graph", edges}});
+               {"graph", edges},
+               {"path", path.source.empty() ? nlohmann::json(nullptr)
+                                            : nlohmann::json{{"source", path.source},
+                                                             {"recording", path.recording},
+                                                             {"poses", path.xy.size()},
+                                                             {"length_m", plot::pathLength(path.xy)}}}});
     return 0;
   }
   std::printf("%zu key images, %zu edges; contact sheet written to %s\n", m.size(), m.edges().size(), out.c_str());
+  if (!path.source.empty()) {
+    const std::string from = path.source == "key_images" ? "key images' poses"
+                             : path.source == "odometry"  ? "odometry of " + path.recording
+                                                          : "ground truth of " + path.recording;
+    std::printf("taught path: %.1f m from the %s\n", plot::pathLength(path.xy), from.c_str());
+  }
   return 0;
 }
 
@@ -198,13 +270,16 @@ void register_map(CLI::App& app) {
   static std::string dir;
   static std::string sheet = "sheet.png";
   static int columns = 6;
+  static std::string show_recording;
   static bool show_json = false;
   show->add_option("MAP", dir, "map directory")->required();
+  show->add_option("--recording", show_recording,
+                   "teach recording whose ground truth or odometry draws the taught path (default: the map's source)");
   show->add_option("--out", sheet, "PNG to write")->capture_default_str();
   show->add_option("--columns", columns, "key images per row")->capture_default_str()->check(CLI::Range(1, 64));
   addJsonFlag(show, show_json);
   show->callback([] {
-    const int rc = showMap(dir, sheet, columns, show_json);
+    const int rc = showMap(dir, sheet, columns, show_recording, show_json);
     if (rc != 0) exitWith(rc);
   });
 }
