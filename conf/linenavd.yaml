@@ -121,8 +121,9 @@ state:
   runs_kept: 20                     # every repeat leaves dir/runs/<date-time>/ (frame trace,
                                     # odometry, latches, config, map id; `linenav run show`);
                                     # the newest this many are kept, 0 = none
-  run_max_frames: 54000             # frames traced per run (30 min at 30 fps, 19 MB reserved
-                                    # while repeating); further frames are counted only
+  run_max_frames: 54000             # frames traced per run (30 min at 30 fps: 19 MB reserved
+                                    # while repeating, about 13 MB on disk); further frames
+                                    # are counted only
 
 teach:
   driver: gamepad                   # gamepad | path (scripted: follows the simulated world's path)

@@ -76,12 +76,10 @@ int showRun(const fs::path& dir, const std::string& out, bool json) {
     odo_v = r.odometry.numbers("v");
   }
   std::vector<cv::Point2d> truth;
-  if (tr.has("truth_x")) {
-    const std::vector<double> x = tr.numbers("truth_x");
-    const std::vector<double> y = tr.numbers("truth_y");
-    for (std::size_t i = 0; i < x.size(); ++i) {
-      if (!std::isnan(x[i])) truth.emplace_back(x[i], y[i]);
-    }
+  const std::vector<double> truth_x = tr.has("truth_x") ? tr.numbers("truth_x") : std::vector<double>(t.size(), NAN);
+  const std::vector<double> truth_y = tr.has("truth_y") ? tr.numbers("truth_y") : std::vector<double>(t.size(), NAN);
+  for (std::size_t i = 0; i < truth_x.size(); ++i) {
+    if (!std::isnan(truth_x[i])) truth.emplace_back(truth_x[i], truth_y[i]);
   }
   std::vector<cv::Point2d> odometry;
   for (std::size_t i = 0; i < odo_t.size(); ++i) odometry.emplace_back(odo_x[i], odo_y[i]);
@@ -117,8 +115,7 @@ int showRun(const fs::path& dir, const std::string& out, bool json) {
     if (switched[i] > 0.5) {
       ++switches;
       switch_marks.push_back({t[i], cv::Scalar(120, 200, 255)});
-      cv::Point2d at{NAN, NAN};
-      if (tr.has("truth_x")) at = {tr.numbers("truth_x")[i], tr.numbers("truth_y")[i]};
+      cv::Point2d at{truth_x[i], truth_y[i]};
       if (std::isnan(at.x)) at = odometryAt(odo_t, odo_x, odo_y, t[i]);
       if (!std::isnan(at.x)) switch_points.push_back({at, "#" + std::to_string(static_cast<int>(I_N[i])), kOrange});
     }
