@@ -143,6 +143,12 @@ state:
                                     # and armed.json exists while the robot is commanded to move
                                     # (a daemon that finds it starts latched: unclean_restart);
                                     # empty = not kept
+  runs_kept: 20                     # every repeat leaves dir/runs/<date-time>/ (frame trace,
+                                    # odometry, latches, config, map id; `linenav run show`);
+                                    # the newest this many are kept, 0 = none
+  run_max_frames: 54000             # frames traced per run (30 min at 30 fps: 19 MB reserved
+                                    # while repeating, about 13 MB on disk); further frames
+                                    # are counted only
 
 teach:
   driver: gamepad                   # gamepad | path (scripted: follows the simulated world's path)

@@ -396,7 +396,9 @@ void Daemon::startPipelineLocked(std::unique_ptr<Navigator> fresh, const std::st
   }
   navigator->restart();  // from initial localization: the robot may have been moved meanwhile
   auto pipeline = std::make_unique<RepeatPipeline>(config_, *devices_.camera, *devices_.robot, *navigator, &latch_);
-  pipeline->setTrace(std::move(trace));
+  // Run log (run_log.hpp): the pipeline fills its trace, the log's own thread writes the files.
+  std::shared_ptr<RunLog> run_log = startRunLog(config_, map_dir, navigator->map(), *devices_.robot, trace);
+  pipeline->setTrace(run_log ? run_log->trace() : std::move(trace));
   // The marker first: a crash from here on comes back latched.
   armed_.arm("repeat " + map_dir);
   armed_now_.store(true, std::memory_order_release);
@@ -404,6 +406,7 @@ void Daemon::startPipelineLocked(std::unique_ptr<Navigator> fresh, const std::st
     const std::lock_guard<std::mutex> state(state_);
     if (fresh) navigator_ = std::move(fresh);
     map_ = map_dir;
+    run_log_ = std::move(run_log);
   }
   if (latch_.tripped()) {  // tripped since refuseWhenLatched: do not enable anything
     stopModeLocked("", true);
@@ -486,12 +489,14 @@ void Daemon::stopModeLocked(const std::string& event, bool keep_map) {
   std::unique_ptr<RepeatPipeline> pipeline;
   std::unique_ptr<TeachSession> teach;
   std::unique_ptr<Navigator> navigator;
+  std::shared_ptr<RunLog> run_log;
   std::string recording;
   {
     const std::lock_guard<std::mutex> state(state_);
     pipeline = std::move(pipeline_);
     teach = std::move(teach_);
     recording = recording_;
+    run_log = std::move(run_log_);
     if (!keep_map) {
       navigator = std::move(navigator_);
       map_.clear();
@@ -502,6 +507,9 @@ void Daemon::stopModeLocked(const std::string& event, bool keep_map) {
   std::string failure;
   if (pipeline) pipeline->stop();  // joins the stages, leaves the robot at zero velocity
   pipeline.reset();                // before the navigator it borrows
+  // Run log, after the stop: the pipeline has stopped, its trace is complete.
+  if (run_log) run_log->finish(event.empty() ? "stopped (idle, another mode or the daemon's exit)" : event);
+  run_log.reset();
   if (teach) {
     try {
       const std::int64_t frames = teach->finish();
@@ -574,6 +582,12 @@ void Daemon::recordLatch() {
   std::string error;
   if (const std::optional<LatchRecord> r = latch_.record(&error)) {
     spdlog::error("emergency stop latched: {} ({})", toString(r->reason), r->detailText());
+    std::shared_ptr<RunLog> run_log;
+    {
+      const std::lock_guard<std::mutex> state(state_);
+      run_log = run_log_;
+    }
+    if (run_log) run_log->recordLatch(toString(r->reason), r->detailText());  // run log
   }
   if (!error.empty()) spdlog::error("emergency stop latched but not persisted: {}", error);
 }
