@@ -82,6 +82,18 @@ void checkIntrinsics(const core::Intrinsics& map, const core::Intrinsics& camera
   }
 }
 
+std::vector<double> arcFromKeyPoses(const Map& map) {
+  std::vector<double> arc;
+  arc.reserve(map.size());
+  for (const KeyImage& k : map.keyImages()) {
+    if (!k.pose) return {};
+    const double step = arc.empty() ? 0.0 : std::hypot(k.pose->x - map.key(k.id - 1).pose->x,
+                                                       k.pose->y - map.key(k.id - 1).pose->y);
+    arc.push_back((arc.empty() ? 0.0 : arc.back()) + step);
+  }
+  return arc;
+}
+
 const char* toString(features::DescriptorKind kind) noexcept {
   switch (kind) {
     case features::DescriptorKind::OpenCvLbd: return "opencv_lbd";

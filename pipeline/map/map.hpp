@@ -47,6 +47,11 @@ struct KeyImage {
   int frame = 0;                     // index of the frame in the teach sequence
   double time_s = 0.0;               // capture time relative to the first frame
   std::optional<core::Pose2> pose;   // odometry or ground truth at capture, when known
+  // Distance driven from the first teach frame to this one (m): the recording's odometry (or
+  // ground truth) integrated over every frame, not only the key images. Absent when the
+  // recording has no poses; maps written before the field load it from their key images'
+  // poses (the polyline through them, a lower bound in turns) in loadMap.
+  std::optional<double> arc_m;
   features::Features features;
   cv::Mat image;                     // 8-bit gray; may be empty (not stored)
 };
@@ -98,5 +103,9 @@ class Map {
 void checkIntrinsics(const core::Intrinsics& map, const core::Intrinsics& camera, const std::string& where);
 
 [[nodiscard]] const char* toString(features::DescriptorKind kind) noexcept;
+
+// The polyline length through the key images' poses up to each key image: what arc_m is
+// filled with for a map written before it existed. Empty when a key image has no pose.
+[[nodiscard]] std::vector<double> arcFromKeyPoses(const Map& map);
 
 }  // namespace linenav::map

@@ -1,6 +1,8 @@
 // Online map building; see map_builder.hpp.
 #include "linenav/pipeline/map/map_builder.hpp"
 
+#include <cmath>
+
 namespace linenav::map {
 
 MapBuilderOptions MapBuilderOptions::fromConfig(const core::DaemonConfig& c) {
@@ -34,6 +36,12 @@ MapBuilder::MapBuilder(const core::Intrinsics& K, MapBuilderOptions options)
       map_(K, paramsOf(options_)) {}
 
 std::optional<int> MapBuilder::addFrame(const cv::Mat& gray, double time_s, std::optional<core::Pose2> pose) {
+  if (!pose) arc_known_ = false;
+  if (arc_known_) {
+    const double step = last_pose_ ? std::hypot(pose->x - last_pose_->x, pose->y - last_pose_->y) : 0.0;
+    arc_.push_back((arc_.empty() ? 0.0 : arc_.back()) + step);
+    last_pose_ = pose;
+  }
   MapFrame f;
   f.index = frames_++;
   f.time_s = time_s;
@@ -52,6 +60,9 @@ void MapBuilder::store(SelectedKey key) {
   k.frame = key.frame.index;
   k.time_s = key.frame.time_s;
   k.pose = key.frame.pose;
+  if (arc_known_ && key.frame.index >= 0 && static_cast<std::size_t>(key.frame.index) < arc_.size()) {
+    k.arc_m = arc_[static_cast<std::size_t>(key.frame.index)];
+  }
   k.features = std::move(key.frame.features);
   k.image = std::move(key.frame.image);
   map_.appendKeyImage(std::move(k));
@@ -59,6 +70,10 @@ void MapBuilder::store(SelectedKey key) {
 
 Map MapBuilder::finish() {
   if (std::optional<SelectedKey> last = selector_.finish()) store(std::move(*last));
+  if (!arc_known_) {
+    // A frame came without a pose: no key image's distance is known (all or none).
+    for (std::size_t i = 0; i < map_.size(); ++i) map_.key(static_cast<int>(i)).arc_m.reset();
+  }
   Map out = std::move(map_);
   map_ = Map(out.intrinsics(), out.params());
   return out;

@@ -7,6 +7,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "linenav/core/config.hpp"
 #include "linenav/pipeline/features/features.hpp"
@@ -52,6 +53,11 @@ class MapBuilder {
   KeyImageSelector selector_;
   Map map_;
   int frames_ = 0;
+  // Distance driven up to each frame (KeyImage::arc_m), from the poses given with the frames;
+  // empty once a frame came without one.
+  std::vector<double> arc_;
+  std::optional<core::Pose2> last_pose_;
+  bool arc_known_ = true;
 };
 
 }  // namespace linenav::map

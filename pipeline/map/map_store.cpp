@@ -230,6 +230,7 @@ std::string renderYaml(const Map& map, const std::vector<std::pair<std::size_t, 
     y << YAML::Key << "frame" << YAML::Value << k.frame;
     y << YAML::Key << "time_s" << YAML::Value << k.time_s;
     if (k.pose) emitPose(y, *k.pose);
+    if (k.arc_m) y << YAML::Key << "arc_m" << YAML::Value << *k.arc_m;
     y << YAML::Key << "segments" << YAML::Value << k.features.size();
     y << YAML::Key << "lines" << YAML::Value << YAML::Flow << YAML::BeginMap;
     y << YAML::Key << "file" << YAML::Value << ("keys/" + keyName(k.id) + ".lines");
@@ -398,6 +399,7 @@ Map loadMap(const fs::path& dir, const LoadOptions& options) {
 
   Map map(K, p);
   std::vector<core::YamlReader> keys = root.sequence("key_images");
+  std::size_t with_arc = 0;
   for (std::size_t i = 0; i < keys.size(); ++i) {
     core::YamlReader& r = keys[i];
     KeyImage k;
@@ -414,6 +416,18 @@ Map loadMap(const fs::path& dir, const LoadOptions& options) {
       pr.require("theta", pose.theta);
       pr.finish();
       k.pose = pose;
+    }
+    // Taught distance; absent from maps written before the field (filled in below).
+    if (r.has("arc_m")) {
+      double arc = 0.0;
+      r.require("arc_m", arc, core::atLeast(0.0));
+      if (i > 0 && (!map.key(static_cast<int>(i) - 1).arc_m || arc < *map.key(static_cast<int>(i) - 1).arc_m)) {
+        r.fail("arc_m", "must be given for every key image and never decrease along the route");
+      }
+      k.arc_m = arc;
+      ++with_arc;
+    } else if (with_arc > 0) {
+      r.fail("arc_m", "missing, but the key images before it have one");
     }
     int segments = 0;
     r.require("segments", segments, core::atLeast(0));
@@ -453,6 +467,10 @@ Map loadMap(const fs::path& dir, const LoadOptions& options) {
     }
   }
   root.finish();
+  if (with_arc == 0) {
+    const std::vector<double> arc = arcFromKeyPoses(map);
+    for (std::size_t i = 0; i < arc.size(); ++i) map.key(static_cast<int>(i)).arc_m = arc[i];
+  }
   return map;
 }
 
