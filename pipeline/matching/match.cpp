@@ -298,6 +298,69 @@ std::vector<TripletMatch> match3(const features::Features& a, const features::Fe
   return out;
 }
 
+namespace {
+
+constexpr double kSamePlacePx = 3.0;  // a rival this close to the chosen line is the same line
+
+// match2's geometric tests for sb (second view) as the match of sa (first view).
+bool plausiblePair(const features::Segment& sa, const features::Segment& sb, double dominant,
+                   const Match2Options& o) {
+  if (std::abs(wrap(wrap(angleOf(sb) - angleOf(sa)) - dominant)) > o.rotation_tolerance) return false;
+  if (std::min(sa.length, sb.length) < o.min_length_ratio * std::max(sa.length, sb.length)) return false;
+  const cv::Point2f da = sa.direction;
+  const cv::Point2f na(da.y, -da.x);
+  const double t0 = (sb.a - sa.a).dot(da);
+  const double t1 = (sb.b - sa.a).dot(da);
+  const double overlap = std::min<double>(sa.length, std::max(t0, t1)) - std::max(0.0, std::min(t0, t1));
+  if (-overlap > o.max_gap_px) return false;
+  const cv::Point2f mid = (sb.a + sb.b) * 0.5F;
+  return std::abs((mid - sa.a).dot(na)) <= o.max_offset_px;
+}
+
+// s lies on t's line (midpoint within kSamePlacePx) and runs along it.
+bool samePlace(const features::Segment& s, const features::Segment& t, double angle_tolerance) {
+  if (std::abs(wrap(angleOf(s) - angleOf(t))) > angle_tolerance) return false;
+  const cv::Point2f n(t.direction.y, -t.direction.x);
+  const cv::Point2f mid = (s.a + s.b) * 0.5F;
+  return std::abs((mid - t.a).dot(n)) <= kSamePlacePx;
+}
+
+}  // namespace
+
+int dropAmbiguous(const features::Features& a, const features::Features& b, std::vector<Match>& matches,
+                  double dominant_rotation, const Match2Options& options, double ratio) {
+  if (!(ratio > 0.0) || matches.empty()) return 0;
+  if (a.kind != b.kind || a.descriptors.cols != b.descriptors.cols) {
+    throw std::invalid_argument("matching::dropAmbiguous: the two views carry different descriptor kinds");
+  }
+  const int bytes = a.descriptors.cols;
+  const double same_angle = 0.5 * options.rotation_tolerance;
+  std::size_t kept = 0;
+  for (const Match& m : matches) {
+    const features::Segment& sa = a.segments.at(static_cast<std::size_t>(m.a));
+    const features::Segment& sb = b.segments.at(static_cast<std::size_t>(m.b));
+    const std::uint8_t* xa = a.descriptors.ptr<std::uint8_t>(m.a);
+    const std::uint8_t* xb = b.descriptors.ptr<std::uint8_t>(m.b);
+    // A rival's distance d' must satisfy d >= ratio * d', i.e. d' <= d / ratio.
+    const double cap = static_cast<double>(m.distance) / ratio;
+    bool ambiguous = false;
+    for (int k = 0; k < static_cast<int>(b.size()) && !ambiguous; ++k) {
+      if (k == m.b || hamming(xa, b.descriptors.ptr<std::uint8_t>(k), bytes) > cap) continue;
+      const features::Segment& sk = b.segments[static_cast<std::size_t>(k)];
+      ambiguous = plausiblePair(sa, sk, dominant_rotation, options) && !samePlace(sk, sb, same_angle);
+    }
+    for (int k = 0; k < static_cast<int>(a.size()) && !ambiguous; ++k) {
+      if (k == m.a || hamming(a.descriptors.ptr<std::uint8_t>(k), xb, bytes) > cap) continue;
+      const features::Segment& sk = a.segments[static_cast<std::size_t>(k)];
+      ambiguous = plausiblePair(sk, sb, dominant_rotation, options) && !samePlace(sk, sa, same_angle);
+    }
+    if (!ambiguous) matches[kept++] = m;
+  }
+  const int dropped = static_cast<int>(matches.size() - kept);
+  matches.resize(kept);
+  return dropped;
+}
+
 std::vector<LineTriplet> lineTriplets(const features::Features& v1, const features::Features& v2,
                                       const features::Features& v3, std::span<const TripletMatch> triplets) {
   std::vector<LineTriplet> out;

@@ -107,6 +107,27 @@ class Matcher {
 [[nodiscard]] std::vector<TripletMatch> match3(const features::Features& a, const features::Features& b,
                                                const features::Features& c, const Match2Options& options = {});
 
+// Ambiguity among look-alike lines (repeated textures: rows of lockers, identical doors,
+// radiator fins, ceiling tiles), beyond the paper. The ratio test of match2 compares a line's
+// best descriptor distance with its second-best over the whole other view, so one look-alike
+// a little further in descriptor space passes it, and which of two identical lockers' edges is
+// "best" is then noise. Here a match (a_i, b_j) of descriptor distance d is ambiguous when a
+// rival exists: a segment b_k (k != j) of the second view that is
+//   - about as close in descriptor: d >= ratio * d(a_i, b_k), and
+//   - as plausible in position: it passes the same geometric tests for a_i as b_j did (its
+//     direction change within rotation_tolerance of the dominant rotation, length ratio, gap
+//     along and offset across a_i's line), and
+//   - at another place: its midpoint is more than kSamePlacePx (3 px) from b_j's line or its
+//     direction differs by more than rotation_tolerance / 2, so choosing it would move the
+//     line in the image (a double edge of the same line is not a rival);
+// or, the same way round, a segment a_k (k != i) of the first view is such a rival of a_i for
+// b_j. Ambiguous matches are removed from `matches` (their count returned): such a line votes
+// neither in the switching counts nor in the control law. `dominant_rotation` is the one
+// match2 found for these two views (Matcher::stats()), `options` the geometry it used.
+// Allocates nothing beyond `matches`; ratio <= 0 removes nothing.
+int dropAmbiguous(const features::Features& a, const features::Features& b, std::vector<Match>& matches,
+                  double dominant_rotation, const Match2Options& options, double ratio);
+
 // Line triplets for the trifocal tensor with view 1 = `v1` (its endpoints feed the transfer
 // residual), in normalized coordinates.
 [[nodiscard]] std::vector<LineTriplet> lineTriplets(const features::Features& v1, const features::Features& v2,
