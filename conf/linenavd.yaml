@@ -41,7 +41,22 @@ navigation:
                                     # paper). The simulated corridor's bare first corner with blur
                                     # loses every match for a second (pipeline/map/navigator.hpp)
   bridge_s: 12.0                    # s, 0..60: time bound of that rotation
-  bridge_keys: 12                   # key images from I_P on searched while rotating, >= 1
+  bridge_keys: 12                   # key images from I_P on searched while rotating, >= 1;
+                                    # the rotation goes the way the map turns over them
+                                    # (teach odometry) and stops the robot if the commands
+                                    # turned the other way
+  end_approach: true                # drive on to the last key image's view and stop there
+                                    # (false: stop once I_N is the last key image, the paper,
+                                    # which leaves the robot up to a key image spacing short)
+  end_slow_m: 1.0                   # m, 0..10: over this much taught distance before the end
+                                    # the speed falls linearly to end_speed (0 = the paper's end)
+  end_speed: 0.05                   # m/s, 0.005..1.2: speed of the last centimetres
+  ambiguity_ratio: 0.8              # 0..1: a line whose best match has a look-alike elsewhere in
+                                    # the image (as plausible in position, descriptor distance
+                                    # within 1/ratio of the best) does not vote: rows of lockers,
+                                    # identical doors. 0 = every match (the paper)
+  switch_trial_frames: 6            # >= 0: images a key image switch stays provisional; one whose
+                                    # new I_N's matches collapse is taken back. 0 = the paper
 
 features:
   describe_smoothing_px: 3.0        # Gaussian sigma (px), 0..10, of the image the line band descriptors

@@ -60,6 +60,11 @@ DaemonConfig readConfig(YamlReader& root) {
     r.get("bridge_rad", c.navigation.bridge_rad, inRange(0.0, 3.2));
     r.get("bridge_s", c.navigation.bridge_s, inRange(0.0, 60.0));
     r.get("bridge_keys", c.navigation.bridge_keys, inRange(1, 1000));
+    r.get("end_approach", c.navigation.end_approach);
+    r.get("end_slow_m", c.navigation.end_slow_m, inRange(0.0, 10.0));
+    r.get("end_speed", c.navigation.end_speed, inRange(0.005, 1.2));
+    r.get("ambiguity_ratio", c.navigation.ambiguity_ratio, inRange(0.0, 1.0));
+    r.get("switch_trial_frames", c.navigation.switch_trial_frames, inRange(0, 100));
     r.finish();
   }
   {

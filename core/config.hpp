@@ -52,6 +52,17 @@ struct NavigationConfig {
   double bridge_rad = 0.8;
   double bridge_s = 12.0;
   int bridge_keys = 12;
+  // The end of the route (pipeline/map/navigator.hpp): drive on to the last key image's view
+  // and stop there, slowing down over the last end_slow_m of taught distance to end_speed.
+  // end_approach = false, end_slow_m = 0: stop once I_N is the last key image (the paper).
+  bool end_approach = true;
+  double end_slow_m = 1.0;   // m, 0..10
+  double end_speed = 0.05;   // m/s, > 0
+  // Repeated textures (pipeline/matching/match.hpp dropAmbiguous, map/switching.hpp): a line
+  // with a look-alike as plausible in position does not vote (0 = every match, the paper),
+  // and a switch stays provisional this many images (0 = trusted at once, the paper).
+  double ambiguity_ratio = 0.8;  // 0..1
+  int switch_trial_frames = 6;   // >= 0
 };
 
 // Line features (pipeline/features): what the map is built with and the repeat matches.

@@ -27,7 +27,7 @@ InitialResult Localizer::initialWithin(const features::Features& I_a, int first,
   const int n = static_cast<int>(map_.size());
   initial_counts_.assign(static_cast<std::size_t>(n), 0);
   for (int k = std::max(first, 0); k <= std::min(last, n - 1); ++k) {
-    matcher_.match2(I_a, map_.key(k).features, scratch_);
+    match2(I_a, k, scratch_);
     initial_counts_[static_cast<std::size_t>(k)] = static_cast<int>(scratch_.size());
     // Ties go to the earlier key image: the robot is assumed not to have passed it.
     if (r.best < 0 || initial_counts_[static_cast<std::size_t>(k)] > r.best_matches) {
@@ -51,7 +51,7 @@ InitialResult Localizer::initialWithin(const features::Features& I_a, int first,
   const int next = map_.next(r.best);
   if (params_.segment_check && prev >= 0 && next >= 0 && prev >= first && next <= last) {
     // Which side of I_k: the segment whose two key images share more lines of I_a.
-    matcher_.match2(I_a, map_.key(r.best).features, m_aN_);
+    match2(I_a, r.best, m_aN_);
     in_P_.assign(I_a.size(), -1);  // here: I_a segment -> matched I_k segment
     for (const matching::Match& m : m_aN_) in_P_[static_cast<std::size_t>(m.a)] = m.b;
     const int before = linesAlsoIn(I_a, prev);
@@ -69,8 +69,17 @@ InitialResult Localizer::initialWithin(const features::Features& I_a, int first,
   return r;
 }
 
+void Localizer::match2(const features::Features& I_a, int k, std::vector<matching::Match>& out) {
+  const features::Features& key = map_.key(k).features;
+  matcher_.match2(I_a, key, out);
+  if (params_.ambiguity_ratio > 0.0) {
+    ambiguous_ += matching::dropAmbiguous(I_a, key, out, matcher_.stats().dominant_rotation, matcher_.options(),
+                                          params_.ambiguity_ratio);
+  }
+}
+
 int Localizer::linesAlsoIn(const features::Features& I_a, int k) {
-  matcher_.match2(I_a, map_.key(k).features, m_aP_);
+  match2(I_a, k, m_aP_);
   int n = 0;
   for (const matching::Match& m : m_aP_) n += in_P_[static_cast<std::size_t>(m.a)] >= 0 ? 1 : 0;
   return n;
@@ -78,6 +87,7 @@ int Localizer::linesAlsoIn(const features::Features& I_a, int k) {
 
 void Localizer::place(const Placement& p) {
   placement_ = p;
+  previous_ = {};
   switcher_.reset();
 }
 
@@ -87,10 +97,11 @@ SuccessiveResult Localizer::successive(const features::Features& I_a) {
   const Placement& p = placement_;
   if (!p.valid()) throw std::logic_error("localizer: successive() before the robot was placed");
 
-  matcher_.match2(I_a, map_.key(p.I_P).features, m_aP_);
-  matcher_.match2(I_a, map_.key(p.I_N).features, m_aN_);
+  ambiguous_ = 0;
+  match2(I_a, p.I_P, m_aP_);
+  match2(I_a, p.I_N, m_aN_);
   if (p.I_NN >= 0) {
-    matcher_.match2(I_a, map_.key(p.I_NN).features, m_aNN_);
+    match2(I_a, p.I_NN, m_aNN_);
   } else {
     m_aNN_.clear();
   }
@@ -113,8 +124,25 @@ SuccessiveResult Localizer::successive(const features::Features& I_a) {
   r.counts.n_a_N_NN = static_cast<int>(triplets_.size());
   r.counts.n_P_a_N = n_P_a_N;
   r.counts.has_NN = p.I_NN >= 0;
+  r.ambiguous = ambiguous_;
   r.decision = switcher_.update(r.counts);
+  if (r.decision == SwitchDecision::revert) {
+    if (!previous_.valid()) {
+      // Nothing to take back (placed since): the switcher's second look at this image.
+      (void)switcher_.update(r.counts);
+      r.decision = SwitchDecision::stay;
+      return r;
+    }
+    // The switch is taken back; this image is compared again with the key images before it.
+    placement_ = previous_;
+    previous_ = {};
+    SuccessiveResult again = successive(I_a);
+    again.decision = SwitchDecision::revert;
+    again.reverted = true;
+    return again;
+  }
   if (r.decision == SwitchDecision::switch_next) {
+    previous_ = p;
     // I_N becomes I_P, I_NN becomes I_N, the key image after I_NN becomes I_NN.
     placement_.I_P = p.I_N;
     placement_.I_N = p.I_NN;

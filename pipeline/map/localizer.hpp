@@ -12,6 +12,13 @@
 // whether to switch, whether the map has ended and whether localization is lost. The
 // matches of the frame stay available (triplets for the control law) until the next call.
 //
+// Repeated textures (beyond the paper): with ambiguity_ratio > 0 every two-view match list
+// of the localizer (initial and successive) is passed through matching::dropAmbiguous, so a
+// line with a look-alike as plausible in position (a locker's edge and its neighbour's) counts
+// and steers for nothing. A switch the KeySwitcher takes back (SwitchDecision::revert,
+// SwitchingParams::trial_frames) restores the placement before it, and the image is compared
+// again with those key images, so its matches and triplets are the reverted placement's.
+//
 // Buffers (match lists, per-key counts) are reused across frames.
 #pragma once
 
@@ -34,6 +41,8 @@ struct LocalizerParams {
   // of the successive criteria) rather than the neighbour with the second-most two-view
   // matches. false = the paper's rule.
   bool segment_check = true;
+  // matching::dropAmbiguous's ratio for every match list; 0 = keep them all (the paper).
+  double ambiguity_ratio = 0.0;
 };
 
 struct Placement {
@@ -55,6 +64,8 @@ struct SuccessiveResult {
   MatchCounts counts;
   SwitchDecision decision = SwitchDecision::stay;
   Placement used;  // the key images this frame was compared with
+  bool reverted = false;  // the last switch was taken back; `used` is the placement before it
+  int ambiguous = 0;      // matches left out as ambiguous (ambiguity_ratio)
 };
 
 // A line of I_a matched in I_N and, when available, in I_NN (segment indices).
@@ -96,9 +107,13 @@ class Localizer {
   matching::Matcher matcher_;
   // Lines of I_a matched in key image k and marked in in_P_ (matched in I_k).
   [[nodiscard]] int linesAlsoIn(const features::Features& I_a, int k);
+  // Two-view matching of I_a with key image k, ambiguous matches left out (ambiguity_ratio).
+  void match2(const features::Features& I_a, int k, std::vector<matching::Match>& out);
 
   KeySwitcher switcher_;
   Placement placement_;
+  Placement previous_;  // before the last switch, while it may be taken back
+  int ambiguous_ = 0;   // left out since the last successive() began
   std::vector<int> initial_counts_;
   std::vector<matching::Match> scratch_;
   std::vector<matching::Match> m_aP_;

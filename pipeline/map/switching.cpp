@@ -26,6 +26,8 @@ const char* toString(SwitchDecision d) noexcept {
       return "end_of_map";
     case SwitchDecision::lost:
       return "lost";
+    case SwitchDecision::revert:
+      return "revert";
   }
   return "unknown";
 }
@@ -34,6 +36,8 @@ SwitchingParams SwitchingParams::fromConfig(const core::NavigationConfig& c) noe
   SwitchingParams p;
   p.min_matches = c.min_matches;
   p.lost_after_frames = c.lost_after_frames;
+  p.end_at_last_key = !c.end_approach || c.end_slow_m <= 0.0;
+  p.trial_frames = c.switch_trial_frames;
   return p;
 }
 
@@ -58,6 +62,14 @@ KeySwitcher::KeySwitcher(SwitchingParams params) : params_(params) {
     throw std::invalid_argument("SwitchingParams: lost_after_frames = " + std::to_string(params_.lost_after_frames) +
                                 ": must be >= 1");
   }
+  if (params_.trial_frames < 0) {
+    throw std::invalid_argument("SwitchingParams: trial_frames = " + std::to_string(params_.trial_frames) +
+                                ": must be >= 0");
+  }
+  if (!(params_.collapse_ratio > 0.0 && params_.collapse_ratio <= 1.0)) {
+    throw std::invalid_argument("SwitchingParams: collapse_ratio = " + std::to_string(params_.collapse_ratio) +
+                                ": must be in (0, 1]");
+  }
 }
 
 SwitchDecision KeySwitcher::update(const MatchCounts& n) {
@@ -67,7 +79,12 @@ SwitchDecision KeySwitcher::update(const MatchCounts& n) {
   requireCount(n.n_a_N, "n_a_N");
   requireCount(n.n_P_a, "n_P_a");
 
-  if (!n.has_NN) {
+  if (recompare_) {
+    // The image that reverted a switch, compared again with the old key images.
+    recompare_ = false;
+    return lost_ ? SwitchDecision::lost : SwitchDecision::stay;
+  }
+  if (!n.has_NN && params_.end_at_last_key) {
     hits_ = 0;
     return SwitchDecision::end_of_map;
   }
@@ -77,12 +94,32 @@ SwitchDecision KeySwitcher::update(const MatchCounts& n) {
   if (poor_ >= params_.lost_after_frames) lost_ = true;
   if (lost_) {
     hits_ = 0;
+    trial_left_ = 0;
     return SwitchDecision::lost;
   }
 
+  if (trial_left_ > 0) {
+    --trial_left_;
+    if (n.n_a_N < params_.collapse_ratio * switch_n_NN_ && n.n_P_a > n.n_a_N) {
+      trial_left_ = 0;
+      hits_ = 0;
+      recompare_ = true;
+      ++reverts_;
+      return SwitchDecision::revert;
+    }
+    if (n.n_a_N >= n.n_P_a) trial_left_ = 0;  // the new I_N matches as well as the old: trusted
+  }
+
+  if (!n.has_NN) {
+    // The last key image is I_N: nothing to switch to; the caller ends the route.
+    hits_ = 0;
+    return SwitchDecision::stay;
+  }
   hits_ = (criterion1(n) || criterion2(n)) ? hits_ + 1 : 0;
   if (hits_ >= params_.consecutive) {
     hits_ = 0;
+    trial_left_ = params_.trial_frames;
+    switch_n_NN_ = n.n_a_NN;
     return SwitchDecision::switch_next;
   }
   return SwitchDecision::stay;
@@ -92,6 +129,9 @@ void KeySwitcher::reset() noexcept {
   hits_ = 0;
   poor_ = 0;
   lost_ = false;
+  trial_left_ = 0;
+  switch_n_NN_ = 0;
+  recompare_ = false;
 }
 
 }  // namespace linenav::map

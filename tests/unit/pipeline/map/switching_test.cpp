@@ -129,10 +129,92 @@ TEST(Switching, TakesItsThresholdsFromTheConfig) {
   core::NavigationConfig c;
   c.min_matches = 12;
   c.lost_after_frames = 4;
+  c.switch_trial_frames = 5;
+  c.end_approach = true;
   const SwitchingParams p = SwitchingParams::fromConfig(c);
   EXPECT_EQ(p.min_matches, 12);
   EXPECT_EQ(p.lost_after_frames, 4);
   EXPECT_EQ(p.consecutive, 2);
+  EXPECT_EQ(p.trial_frames, 5);
+  EXPECT_FALSE(p.end_at_last_key);
+  c.end_approach = false;
+  EXPECT_TRUE(SwitchingParams::fromConfig(c).end_at_last_key);
+}
+
+// With the end left to the caller (navigation.end_approach) the last key image as I_N only
+// stops the switching; losses are still reported.
+TEST(Switching, WithoutEndAtLastKeyTheLastSegmentStaysAndCanStillBeLost) {
+  SwitchingParams p;
+  p.end_at_last_key = false;
+  p.lost_after_frames = 3;
+  KeySwitcher s(p);
+  MatchCounts last = kC1;
+  last.has_NN = false;
+  EXPECT_EQ(feed(s, {last, last, last}), (std::vector<D>{D::stay, D::stay, D::stay}));
+  MatchCounts poor{.n_a_N_NN = 0, .n_P_a_N = 0, .n_a_NN = 0, .n_a_N = 2, .n_P_a = 1};
+  poor.has_NN = false;
+  EXPECT_EQ(feed(s, {poor, poor, poor}), (std::vector<D>{D::stay, D::stay, D::lost}));
+}
+
+// Provisional switches (trial_frames): the switching image had n(I_a, I_NN) = 30 with the
+// key image that becomes I_N. A later image where that key image's matches fell below half
+// of it, while the old I_N (now I_P) still matches more, takes the switch back; the image is
+// then compared again and its second update reports stay.
+constexpr MatchCounts kSwitching{.n_a_N_NN = 30, .n_P_a_N = 20, .n_a_NN = 30, .n_a_N = 45, .n_P_a = 25};
+// After the switch: I_P is the old I_N (45 before), I_N the old I_NN (30 before).
+constexpr MatchCounts kCollapsed{.n_a_N_NN = 2, .n_P_a_N = 5, .n_a_NN = 3, .n_a_N = 12, .n_P_a = 44};
+constexpr MatchCounts kHolding{.n_a_N_NN = 10, .n_P_a_N = 25, .n_a_NN = 15, .n_a_N = 28, .n_P_a = 40};
+constexpr MatchCounts kTrusted{.n_a_N_NN = 10, .n_P_a_N = 25, .n_a_NN = 15, .n_a_N = 41, .n_P_a = 40};
+
+SwitchingParams onTrial(int frames) {
+  SwitchingParams p;
+  p.trial_frames = frames;
+  return p;
+}
+
+TEST(SwitchingTrial, ASwitchWhoseNewINCollapsesIsTakenBack) {
+  KeySwitcher s(onTrial(4));
+  EXPECT_EQ(feed(s, {kSwitching, kSwitching}), (std::vector<D>{D::stay, D::switch_next}));
+  EXPECT_TRUE(s.onTrial());
+  EXPECT_EQ(feed(s, {kHolding, kCollapsed}), (std::vector<D>{D::stay, D::revert}));
+  EXPECT_FALSE(s.onTrial());
+  EXPECT_EQ(s.reverts(), 1);
+  // The same image compared again with the old key images: nothing counted twice.
+  EXPECT_EQ(s.update(kCollapsed), D::stay);
+  EXPECT_EQ(s.consecutiveHits(), 0);
+}
+
+TEST(SwitchingTrial, ACollapseAfterTheTrialOrOfBothKeyImagesIsNotTakenBack) {
+  {
+    KeySwitcher s(onTrial(2));
+    (void)feed(s, {kSwitching, kSwitching});
+    EXPECT_EQ(feed(s, {kHolding, kHolding, kCollapsed}), (std::vector<D>{D::stay, D::stay, D::stay}));
+  }
+  {
+    // Everything fell (a person in front of the camera): the old I_N is no better.
+    KeySwitcher s(onTrial(4));
+    (void)feed(s, {kSwitching, kSwitching});
+    const MatchCounts both{.n_a_N_NN = 1, .n_P_a_N = 1, .n_a_NN = 3, .n_a_N = 9, .n_P_a = 8};
+    EXPECT_EQ(s.update(both), D::stay);
+  }
+}
+
+TEST(SwitchingTrial, ANewINThatMatchesAsWellAsTheOldIsTrusted) {
+  KeySwitcher s(onTrial(6));
+  (void)feed(s, {kSwitching, kSwitching});
+  EXPECT_EQ(s.update(kTrusted), D::stay);
+  EXPECT_FALSE(s.onTrial());
+  EXPECT_EQ(s.update(kCollapsed), D::stay);
+}
+
+TEST(SwitchingTrial, WithoutATrialASwitchIsTrustedAtOnceAsThePaper) {
+  KeySwitcher s;
+  (void)feed(s, {kSwitching, kSwitching});
+  EXPECT_FALSE(s.onTrial());
+  EXPECT_EQ(s.update(kCollapsed), D::stay);
+  SwitchingParams p;
+  p.trial_frames = -1;
+  EXPECT_THROW(KeySwitcher{p}, std::invalid_argument);
 }
 
 }  // namespace
