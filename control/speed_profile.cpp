@@ -57,7 +57,8 @@ core::VelocityCommand SpeedProfile::update(double omega, double dt) noexcept {
     turning_ = false;
   }
 
-  const double target = stop_requested_ ? 0.0 : (turning_ ? params_.v_turn : params_.v_straight);
+  const double target =
+      stop_requested_ ? 0.0 : std::min(turning_ ? params_.v_turn : params_.v_straight, limit_);
   const double dv_max = params_.accel * step;
   v_ = std::clamp(target, v_ - dv_max, v_ + dv_max);
   v_ = std::clamp(v_, -params_.max_v, params_.max_v);
@@ -71,6 +72,10 @@ core::VelocityCommand SpeedProfile::update(double omega, double dt) noexcept {
 void SpeedProfile::requestStop(StopMode mode) noexcept {
   stop_requested_ = true;
   if (mode == StopMode::immediate) v_ = 0.0;
+}
+
+void SpeedProfile::limitSpeed(double v_max) noexcept {
+  limit_ = std::isnan(v_max) ? 0.0 : std::max(v_max, 0.0);
 }
 
 void SpeedProfile::resume() noexcept {

@@ -14,11 +14,15 @@
 // - a stop request either ramps v down to 0 (end of the map) or zeroes v and omega at once
 //   (safety stops); while a stop is pending omega is 0, and once v reaches 0 the output stays
 //   exactly zero until resume();
+// - a speed limit set by the caller (limitSpeed, e.g. the Navigator slowing down before the
+//   end of the route) caps the target the same way, so v ramps down to it at accel;
 // - the output is clamped to |v| <= max_v and |omega| <= max_omega (each on its own: the
 //   robot's yaw-rate limit is far above what the law commands, so the path curvature is
 //   not worth preserving at the price of speed);
 // - a non-finite omega is treated as a safety stop.
 #pragma once
+
+#include <limits>
 
 #include "linenav/core/config.hpp"
 #include "linenav/core/types.hpp"
@@ -52,6 +56,9 @@ class SpeedProfile {
   [[nodiscard]] core::VelocityCommand update(double omega, double dt) noexcept;
 
   void requestStop(StopMode mode) noexcept;
+  // Caps the target speed until changed (>= 0; +infinity = no limit, the default).
+  void limitSpeed(double v_max) noexcept;
+  [[nodiscard]] double speedLimit() const noexcept { return limit_; }
   // Clears a stop; v ramps up again from where it is.
   void resume() noexcept;
 
@@ -68,6 +75,7 @@ class SpeedProfile {
   bool turning_ = false;
   double since_turn_s_ = 0.0;  // since |omega| last exceeded turn_omega
   bool stop_requested_ = false;
+  double limit_ = std::numeric_limits<double>::infinity();
 };
 
 }  // namespace linenav::control

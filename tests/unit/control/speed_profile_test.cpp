@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace linenav::control {
@@ -171,6 +172,32 @@ TEST(SpeedProfile, RejectsInconsistentParametersNamingThem) {
   p = {};
   p.accel = 0.0;
   EXPECT_THROW(SpeedProfile{p}, std::invalid_argument);
+}
+
+// The end of the route's limit (Navigator, navigation.end_slow_m): v ramps down to it at
+// accel and stays there, above it again only once it is lifted; 0 stops, NaN counts as 0.
+TEST(SpeedProfile, ASpeedLimitCapsTheTargetAndIsReachedByARamp) {
+  SpeedProfileParams p;
+  p.v_straight = 0.15;
+  p.accel = 0.3;
+  SpeedProfile s(p);
+  EXPECT_TRUE(std::isinf(s.speedLimit()));
+  for (int i = 0; i < 40; ++i) (void)s.update(0.0, 0.05);
+  ASSERT_DOUBLE_EQ(s.v(), 0.15);
+  s.limitSpeed(0.05);
+  const core::VelocityCommand first = s.update(0.0, 0.05);
+  EXPECT_NEAR(first.v, 0.15 - 0.3 * 0.05, 1e-12);  // a ramp, not a step
+  for (int i = 0; i < 40; ++i) (void)s.update(0.0, 0.05);
+  EXPECT_NEAR(s.v(), 0.05, 1e-12);
+  s.limitSpeed(std::numeric_limits<double>::infinity());
+  for (int i = 0; i < 40; ++i) (void)s.update(0.0, 0.05);
+  EXPECT_NEAR(s.v(), 0.15, 1e-12);
+  s.limitSpeed(std::numeric_limits<double>::quiet_NaN());
+  EXPECT_EQ(s.speedLimit(), 0.0);
+  s.limitSpeed(-1.0);
+  EXPECT_EQ(s.speedLimit(), 0.0);
+  for (int i = 0; i < 40; ++i) (void)s.update(0.0, 0.05);
+  EXPECT_EQ(s.v(), 0.0);
 }
 
 TEST(SpeedProfile, TakesItsParametersFromTheConfig) {
