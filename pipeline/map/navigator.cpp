@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -21,6 +22,41 @@ const char* toString(NavState s) noexcept {
   return "unknown";
 }
 
+const char* toString(NavPhase p) noexcept {
+  switch (p) {
+    case NavPhase::initializing: return "initializing";
+    case NavPhase::following: return "following";
+    case NavPhase::holding: return "holding";
+    case NavPhase::bridging: return "bridging";
+    case NavPhase::lost: return "lost";
+    case NavPhase::end_of_map: return "end_of_map";
+  }
+  return "unknown";
+}
+
+NavState stateOf(NavPhase p) noexcept {
+  switch (p) {
+    case NavPhase::initializing: return NavState::initializing;
+    case NavPhase::following:
+    case NavPhase::holding:
+    case NavPhase::bridging: return NavState::navigating;
+    case NavPhase::lost: return NavState::lost;
+    case NavPhase::end_of_map: return NavState::end_of_map;
+  }
+  return NavState::lost;
+}
+
+const char* toString(EndReason r) noexcept {
+  switch (r) {
+    case EndReason::none: return "none";
+    case EndReason::last_key: return "last_key";
+    case EndReason::arrived: return "arrived";
+    case EndReason::distance: return "distance";
+    case EndReason::passed: return "passed";
+  }
+  return "unknown";
+}
+
 NavigatorOptions NavigatorOptions::fromConfig(const core::DaemonConfig& c) {
   NavigatorOptions o;
   o.navigation = c.navigation;
@@ -33,6 +69,12 @@ NavigatorOptions NavigatorOptions::fromConfig(const core::DaemonConfig& c) {
 namespace {
 
 constexpr double kOmegaAverage_s = 1.0;  // time constant of the omega a bridge turns on
+// The least taught turn over a bridge's window that counts as a turn: above the heading drift
+// of wheel odometry over a few metres of straight corridor (a few hundredths of a radian),
+// far below any corner. A loss while turning where the map shows less is not bridged.
+constexpr double kMinBridgeTurn = 0.2;
+// Frames in a row the view must have reached the last key image's (viewScale <= 1).
+constexpr int kArrivalFrames = 2;
 
 // The lines of two-view matches (I_a, key image k) for the law, with the normalized y of
 // the midpoint of k's segment (the lateral term's).
@@ -56,6 +98,7 @@ map::LocalizerParams localizerParams(const NavigatorOptions& o) {
   p.match = o.match;
   p.switching = map::SwitchingParams::fromConfig(o.navigation);
   p.min_matches = o.navigation.min_matches;
+  p.ambiguity_ratio = o.navigation.ambiguity_ratio;
   return p;
 }
 
@@ -72,8 +115,10 @@ features::ExtractorOptions extractorFor(const map::Map& m, features::ExtractorOp
 Navigator::Navigator(map::Map map, NavigatorOptions options)
     : map_(std::make_unique<map::Map>(std::move(map))),
       options_(options),
+      route_(*map_, options.match),
       extractor_(map_->intrinsics(), extractorFor(*map_, options.extractor)),
       localizer_(*map_, localizerParams(options)),
+      end_matcher_(options.match),
       law_(control::IbvsParams::fromConfig(options.control)),
       speed_(control::SpeedProfileParams::fromConfig(options.control)) {
   for (const auto& [name, seconds] : {std::pair{"degenerate_hold_s", options_.degenerate_hold_s},
@@ -90,6 +135,16 @@ Navigator::Navigator(map::Map map, NavigatorOptions options)
                                 ", bridge_s = " + std::to_string(nc.bridge_s) + ", bridge_keys = " +
                                 std::to_string(nc.bridge_keys) + ": must be in [0, 3.2] rad, [0, 60] s, >= 1");
   }
+  if (!(nc.end_slow_m >= 0.0 && nc.end_slow_m <= 10.0) || !(nc.end_speed > 0.0 && nc.end_speed <= 1.2)) {
+    throw std::invalid_argument("NavigatorOptions: navigation.end_slow_m = " + std::to_string(nc.end_slow_m) +
+                                ", end_speed = " + std::to_string(nc.end_speed) +
+                                ": must be in [0, 10] m and (0, 1.2] m/s");
+  }
+  if (!(nc.ambiguity_ratio >= 0.0 && nc.ambiguity_ratio <= 1.0) || nc.switch_trial_frames < 0) {
+    throw std::invalid_argument("NavigatorOptions: navigation.ambiguity_ratio = " + std::to_string(nc.ambiguity_ratio) +
+                                ", switch_trial_frames = " + std::to_string(nc.switch_trial_frames) +
+                                ": must be in [0, 1] and >= 0");
+  }
   if (options_.initial_agreement < 1) {
     throw std::invalid_argument("NavigatorOptions: initial_agreement = " + std::to_string(options_.initial_agreement) +
                                 ": must be >= 1");
@@ -102,7 +157,9 @@ Navigator::Navigator(map::Map map, NavigatorOptions options)
   l_a2_.reserve(reserve);
   l_NN2_.reserve(reserve);
   y_mid_NN_.reserve(reserve);
-  speed_.requestStop(control::StopMode::immediate);
+  end_matches_.reserve(reserve);
+  NavDiagnostics unused;
+  enter(NavPhase::initializing, unused);
 }
 
 Navigator::~Navigator() = default;
@@ -116,15 +173,57 @@ std::unique_ptr<Navigator> Navigator::load(const std::filesystem::path& dir, con
 }
 
 void Navigator::restart() {
-  state_ = NavState::initializing;
-  agreement_ = 0;
-  pending_ = {};
-  degenerate_s_ = 0.0;
-  omega_avg_ = 0.0;
-  bridging_ = false;
+  NavDiagnostics unused;
+  enter(NavPhase::initializing, unused);
   bridges_ = 0;
   bridges_regained_ = 0;
-  speed_.requestStop(control::StopMode::immediate);
+}
+
+void Navigator::enter(NavPhase next, NavDiagnostics& d) {
+  const bool was_driving = phase_ == NavPhase::following || phase_ == NavPhase::holding;
+  switch (next) {
+    case NavPhase::initializing:
+    case NavPhase::lost:
+      speed_.requestStop(control::StopMode::immediate);
+      agreement_ = 0;
+      pending_ = {};
+      unusable_ = 0;
+      last_usable_omega_ = 0.0;
+      degenerate_s_ = 0.0;
+      omega_avg_ = 0.0;
+      in_end_zone_ = false;
+      arrived_frames_ = 0;
+      end_scale_ = 0.0;
+      end_reason_ = EndReason::none;
+      break;
+    case NavPhase::following:
+      if (!was_driving) {
+        // From a stopped phase or a bridge: v ramps up again from where it is.
+        speed_.resume();
+        unusable_ = 0;
+        degenerate_s_ = 0.0;
+        in_end_zone_ = false;
+        arrived_frames_ = 0;
+        end_scale_ = 0.0;
+      }
+      break;
+    case NavPhase::holding:
+      degenerate_s_ = 0.0;
+      break;
+    case NavPhase::bridging:
+      speed_.requestStop(control::StopMode::immediate);
+      agreement_ = 0;
+      pending_ = {};
+      bridge_s_ = 0.0;
+      bridge_rad_ = 0.0;
+      ++bridges_;
+      break;
+    case NavPhase::end_of_map:
+      speed_.requestStop(control::StopMode::ramp);
+      break;
+  }
+  phase_ = next;
+  d.phase = next;
 }
 
 const NavStep& Navigator::feed(const cv::Mat& gray, core::Timestamp capture_time) {
@@ -148,60 +247,119 @@ bool Navigator::agreeOnPlacement(const map::InitialResult& r, NavDiagnostics& d)
   if (agreement_ < options_.initial_agreement) return false;
   localizer_.place(r.placement);
   agreement_ = 0;
-  speed_.resume();
   return true;
 }
 
-void Navigator::localizeInitially(const features::Features& I_a, NavDiagnostics& d) {
-  if (agreeOnPlacement(localizer_.initial(I_a), d)) state_ = NavState::navigating;
+bool Navigator::endPassed(NavDiagnostics& d) {
+  if (!(in_end_zone_ && end_scale_ > 0.0 && end_scale_ <= 1.0)) return false;
+  // Lost after the view had reached the last key image's: the robot passed it.
+  end_reason_ = EndReason::passed;
+  enter(NavPhase::end_of_map, d);
+  return true;
 }
 
-void Navigator::becomeLost() {
-  state_ = NavState::lost;
-  unusable_ = 0;
-  last_usable_omega_ = 0.0;
-  degenerate_s_ = 0.0;
-  omega_avg_ = 0.0;
-  bridging_ = false;
-  agreement_ = 0;
-  speed_.requestStop(control::StopMode::immediate);
-}
-
-bool Navigator::startBridge() {
+void Navigator::onLoss(NavDiagnostics& d) {
   const core::NavigationConfig& c = options_.navigation;
-  if (c.bridge_rad <= 0.0 || c.bridge_s <= 0.0 || !speed_.turning() ||
-      !(std::abs(omega_avg_) >= 0.5 * options_.control.turn_omega)) {
-    return false;
+  if (endPassed(d)) return;
+  const bool turning = speed_.turning() && std::abs(omega_avg_) >= 0.5 * options_.control.turn_omega;
+  if (c.bridge_rad <= 0.0 || c.bridge_s <= 0.0 || !turning) {
+    enter(NavPhase::lost, d);
+    return;
   }
-  bridging_ = true;
-  bridge_from_ = localizer_.placement();
-  bridge_omega_ = omega_avg_;
-  bridge_s_ = 0.0;
-  bridge_rad_ = 0.0;
-  agreement_ = 0;
-  pending_ = {};
-  ++bridges_;
-  speed_.requestStop(control::StopMode::immediate);
-  return true;
+  // The taught turn from I_P over the bridge's window (see the file comment).
+  const map::Placement& at = localizer_.placement();
+  const int ahead = std::min(at.I_P + c.bridge_keys, route_.last());
+  const double taught = route_.turn(at.I_P, ahead);
+  d.bridge_taught_rad = taught;
+  if (std::abs(taught) < kMinBridgeTurn || taught * omega_avg_ <= 0.0) {
+    d.bridge_refused = true;
+    enter(NavPhase::lost, d);
+    return;
+  }
+  bridge_from_ = at;
+  bridge_omega_ = std::copysign(std::abs(omega_avg_), taught);
+  bridge_limit_rad_ = std::min(c.bridge_rad, std::abs(taught));
+  bridge_taught_rad_ = taught;
+  enter(NavPhase::bridging, d);
 }
 
 void Navigator::bridge(const features::Features& I_a, double dt, NavDiagnostics& d) {
   const core::NavigationConfig& c = options_.navigation;
   bridge_s_ += dt;
   bridge_rad_ += std::abs(bridge_omega_) * dt;
-  if (bridge_s_ > c.bridge_s || bridge_rad_ > c.bridge_rad) {
-    becomeLost();
+  if (bridge_s_ > c.bridge_s || bridge_rad_ > bridge_limit_rad_) {
+    enter(NavPhase::lost, d);
     return;
   }
   if (agreeOnPlacement(localizer_.initialWithin(I_a, bridge_from_.I_P - 1, bridge_from_.I_P + c.bridge_keys), d)) {
-    bridging_ = false;
     ++bridges_regained_;
+    enter(NavPhase::following, d);
   }
 }
 
 double Navigator::heldOmega() const {
   const double tau = options_.degenerate_decay_s;
   return tau > 0.0 ? last_usable_omega_ * std::exp(-degenerate_s_ / tau) : last_usable_omega_;
+}
+
+bool Navigator::endOfRoute(const features::Features& I_a, const map::Placement& used, double dt,
+                           NavDiagnostics& d) {
+  const core::NavigationConfig& c = options_.navigation;
+  const bool metres = route_.known() && route_.unit() == map::Route::Unit::metres;
+  // Without distances or times in the map, only "I_N is the last key image" is known.
+  const double remaining = route_.known()                ? route_.remaining(used.I_N)
+                           : used.I_N == route_.last() ? 0.0
+                                                         : std::numeric_limits<double>::infinity();
+  d.end_remaining = route_.known() ? remaining : -1.0;
+  d.end_metres = metres;
+  d.end_scale = end_scale_;
+  if (!c.end_approach || c.end_slow_m <= 0.0) {
+    // The paper's end: the switcher's end_of_map once I_N is the last key image.
+    speed_.limitSpeed(std::numeric_limits<double>::infinity());
+    d.speed_limit = speed_.speedLimit();
+    return false;
+  }
+  // The slow zone in the route's unit: metres, or the seconds the straight speed needs.
+  const double v_max = options_.control.v_straight;
+  const double zone = metres ? c.end_slow_m : c.end_slow_m / std::max(v_max, 1e-3);
+  if (remaining > zone) {
+    speed_.limitSpeed(std::numeric_limits<double>::infinity());
+    d.speed_limit = speed_.speedLimit();
+    in_end_zone_ = false;
+    arrived_frames_ = 0;
+    end_scale_ = 0.0;
+    return false;
+  }
+  const double v_end = std::min(c.end_speed, v_max);
+  speed_.limitSpeed(v_end + (v_max - v_end) * std::clamp(remaining / zone, 0.0, 1.0));
+  d.speed_limit = speed_.speedLimit();
+  if (!in_end_zone_) {
+    in_end_zone_ = true;
+    end_driven_m_ = 0.0;
+    end_bound_m_ = metres ? route_.remaining(used.I_P) : 0.0;
+  }
+  end_driven_m_ += std::abs(speed_.v()) * dt;
+  // The view against the last key image's.
+  const features::Features& last = map_->key(route_.last()).features;
+  end_matcher_.match2(I_a, last, end_matches_);
+  if (options_.navigation.ambiguity_ratio > 0.0) {
+    (void)matching::dropAmbiguous(I_a, last, end_matches_, end_matcher_.stats().dominant_rotation,
+                                  end_matcher_.options(), options_.navigation.ambiguity_ratio);
+  }
+  if (const std::optional<double> s = map::viewScale(I_a, last, end_matches_)) {
+    end_scale_ = *s;
+    arrived_frames_ = *s <= 1.0 ? arrived_frames_ + 1 : 0;
+  }
+  d.end_scale = end_scale_;
+  if (arrived_frames_ >= kArrivalFrames) {
+    end_reason_ = EndReason::arrived;
+  } else if (metres && end_driven_m_ > end_bound_m_) {
+    end_reason_ = EndReason::distance;
+  } else {
+    return false;
+  }
+  enter(NavPhase::end_of_map, d);
+  return true;
 }
 
 void Navigator::control(const features::Features& I_a, const map::Placement& used, NavDiagnostics& d) {
@@ -260,6 +418,65 @@ void Navigator::control(const features::Features& I_a, const map::Placement& use
   d.omega_law = r.omega;
 }
 
+double Navigator::follow(const features::Features& I_a, double dt, NavDiagnostics& d) {
+  const map::SuccessiveResult r = localizer_.successive(I_a);
+  d.counts = r.counts;
+  d.decision = r.decision;
+  d.reverted = r.reverted;
+  d.ambiguous = r.ambiguous;
+  d.I_P = r.used.I_P;
+  d.I_N = r.used.I_N;
+  d.I_NN = r.used.I_NN;
+  if (endOfRoute(I_a, r.used, dt, d)) return 0.0;
+  switch (r.decision) {
+    case map::SwitchDecision::end_of_map:
+      end_reason_ = EndReason::last_key;
+      enter(NavPhase::end_of_map, d);
+      return 0.0;
+    case map::SwitchDecision::lost:
+      onLoss(d);
+      return 0.0;
+    case map::SwitchDecision::switch_next:
+      d.switched = true;
+      break;
+    case map::SwitchDecision::stay:
+    case map::SwitchDecision::revert:
+      break;
+  }
+  control(I_a, r.used, d);
+  double omega = 0.0;
+  if (d.ibvs == control::IbvsStatus::ok || d.ibvs == control::IbvsStatus::guarded) {
+    if (phase_ == NavPhase::holding) enter(NavPhase::following, d);
+    omega = d.omega_law;
+    last_usable_omega_ = omega;
+    if (dt > 0.0) omega_avg_ += (omega - omega_avg_) * std::min(1.0, dt / kOmegaAverage_s);
+    unusable_ = 0;
+    if (speed_.stopRequested()) speed_.resume();
+    return omega;
+  }
+  if (d.ibvs == control::IbvsStatus::degenerate) {
+    if (phase_ == NavPhase::following) enter(NavPhase::holding, d);
+    if ((degenerate_s_ += dt) <= options_.degenerate_hold_s) {
+      // Localized, but this view cannot steer: drive on with the last usable omega for a
+      // bounded time (see NavigatorOptions::degenerate_hold_s).
+      return heldOmega();
+    }
+  }
+  if (++unusable_ >= options_.navigation.lost_after_frames) {
+    // No usable law for this long: as lost as too few matches (never bridged).
+    if (!endPassed(d)) enter(NavPhase::lost, d);
+    return 0.0;
+  }
+  if (d.ibvs == control::IbvsStatus::degenerate) {
+    // Slow down on the last usable omega: bounded by lost_after_frames above.
+    speed_.requestStop(control::StopMode::ramp);
+    return heldOmega();
+  }
+  speed_.requestStop(d.ibvs == control::IbvsStatus::too_few_lines ? control::StopMode::ramp
+                                                                   : control::StopMode::immediate);
+  return 0.0;
+}
+
 const NavStep& Navigator::feed(const features::Features& I_a, core::Timestamp capture_time) {
   const core::Timestamp start = core::now();
   double dt = 0.0;
@@ -269,76 +486,37 @@ const NavStep& Navigator::feed(const features::Features& I_a, core::Timestamp ca
   NavDiagnostics d;
   d.frame = frames_++;
   d.lines = static_cast<int>(I_a.size());
+  d.phase = phase_;
   double omega = 0.0;
 
-  if (state_ == NavState::initializing || state_ == NavState::lost) {
-    localizeInitially(I_a, d);
+  if (phase_ == NavPhase::initializing || phase_ == NavPhase::lost) {
+    if (agreeOnPlacement(localizer_.initial(I_a), d)) enter(NavPhase::following, d);
+  } else if (phase_ == NavPhase::bridging) {
+    bridge(I_a, dt, d);
   }
-  if (state_ == NavState::navigating && !bridging_) {
-    const map::SuccessiveResult r = localizer_.successive(I_a);
-    d.counts = r.counts;
-    d.decision = r.decision;
-    d.I_P = r.used.I_P;
-    d.I_N = r.used.I_N;
-    d.I_NN = r.used.I_NN;
-    switch (r.decision) {
-      case map::SwitchDecision::end_of_map:
-        state_ = NavState::end_of_map;
-        speed_.requestStop(control::StopMode::ramp);
-        break;
-      case map::SwitchDecision::lost:
-        if (startBridge()) {
-          d.bridging = true;
-        } else {
-          becomeLost();
-        }
-        break;
-      case map::SwitchDecision::switch_next:
-        d.switched = true;
-        [[fallthrough]];
-      case map::SwitchDecision::stay:
-        control(I_a, r.used, d);
-        if (d.ibvs == control::IbvsStatus::ok || d.ibvs == control::IbvsStatus::guarded) {
-          omega = d.omega_law;
-          last_usable_omega_ = omega;
-          if (dt > 0.0) omega_avg_ += (omega - omega_avg_) * std::min(1.0, dt / kOmegaAverage_s);
-          unusable_ = 0;
-          degenerate_s_ = 0.0;
-          if (speed_.stopRequested()) speed_.resume();
-        } else if (d.ibvs == control::IbvsStatus::degenerate && (degenerate_s_ += dt) <= options_.degenerate_hold_s) {
-          // Localized, but this view cannot steer: drive on with the last usable omega for
-          // a bounded time (see NavigatorOptions::degenerate_hold_s).
-          omega = heldOmega();
-        } else if (++unusable_ >= options_.navigation.lost_after_frames) {
-          // No usable law for this long: as lost as too few matches.
-          becomeLost();
-        } else if (d.ibvs == control::IbvsStatus::degenerate) {
-          // Slow down on the last usable omega: bounded by lost_after_frames above.
-          omega = heldOmega();
-          speed_.requestStop(control::StopMode::ramp);
-        } else {
-          speed_.requestStop(d.ibvs == control::IbvsStatus::too_few_lines ? control::StopMode::ramp
-                                                                           : control::StopMode::immediate);
-        }
-        break;
-    }
+  if (phase_ == NavPhase::following || phase_ == NavPhase::holding) {
+    omega = follow(I_a, dt, d);
   } else {
-    if (state_ == NavState::navigating) {
-      bridge(I_a, dt, d);
-      d.bridging = bridging_;
-      d.bridge_s = bridge_s_;
-      d.bridge_rad = bridge_rad_;
-    }
     const map::Placement& p = localizer_.placement();
     d.I_P = p.I_P;
     d.I_N = p.I_N;
     d.I_NN = p.I_NN;
   }
-  d.state = state_;
+  const bool bridging = phase_ == NavPhase::bridging;
+  if (bridging) {
+    d.bridging = true;
+    d.bridge_s = bridge_s_;
+    d.bridge_rad = bridge_rad_;
+    d.bridge_taught_rad = bridge_taught_rad_;
+  }
+  d.phase = phase_;
+  d.state = stateOf(phase_);
   d.bridges = bridges_;
   d.bridges_regained = bridges_regained_;
-  step_.command = speed_.update(bridging_ ? bridge_omega_ : omega, dt);
-  if (bridging_) {
+  d.end_reason = end_reason_;
+  if (d.speed_limit == 0.0) d.speed_limit = speed_.speedLimit();  // frames that did not follow
+  step_.command = speed_.update(bridging ? bridge_omega_ : omega, dt);
+  if (bridging) {
     // Rotation in place (see the file comment); the stop request keeps v at 0.
     const double limit = speed_.params().max_omega;
     step_.command.v = 0.0;

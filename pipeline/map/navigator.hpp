@@ -13,40 +13,98 @@
 //      look-ahead of eq. 14, which the robot needs in turns: without it, with furniture
 //      moved in the simulated room, it lagged a key image, drove straight through the
 //      second turn and lost the view); v from control::SpeedProfile (turn detection from
-//      |omega|, ramps).
-// Stops, each ending in (0, 0):
-//   - end of the map (I_N is the last key image): v ramps down, the state stays end_of_map;
-//   - lost localization (too few matches for lost_after_frames frames): immediate stop,
-//     then initial localization runs again on every frame; once it succeeds the robot
-//     resumes (v ramps up from 0);
-//   - a loss while turning (the speed profile in its turn state, the averaged omega of the
-//     last second at least half of turn_omega) is first bridged, when navigation.bridge_rad
-//     > 0: v = 0 at once and the robot rotates in place on that averaged omega, the state
-//     stays navigating, and every frame re-localizes over the key images I_P - 1 ..
-//     I_P + bridge_keys (initial localization within that window, with the same agreement
-//     rule); once that succeeds the robot is placed there and resumes (v ramps up from 0);
-//     after bridge_rad turned or bridge_s elapsed without it, the loss stands: state lost,
-//     (0, 0), initial localization over the whole map. Why it is safe: the robot does not
-//     translate during a bridge (v = 0), so it cannot drive into anything; the rotation is
-//     bounded in angle and time and continues the turn the law was commanding; and the
-//     diagnostic record counts it (bridging, bridge_s, bridge_rad, bridges). Why: in a bare
-//     corridor corner the robot turns nearly in place past a blank wall, and the few lines
-//     it sees may drop below min_matches for a second (measured in the simulated corridor
-//     with motion blur and noise: matches reached 0 at the first corner, the robot stopped
-//     facing the wall and stayed lost), while a few tenths of a radian further the view of
-//     the next corridor leg matches again. A bridge that re-localized ends there; a later
-//     loss may start another, each with its own bounds, since each regained placement was
-//     confirmed by min_matches matches on initial_agreement frames in a row;
-//   - no usable control law, on I_N and I_NN and on I_N alone: with a degenerate J_a
-//     (enough lines, all of them nearly useless for steering, e.g. a view of horizontal
-//     edges) the robot first drives on with the last usable omega, decaying with
-//     degenerate_decay_s, and its speed for up to degenerate_hold_s, because localization
-//     itself is sound and stopping would freeze the robot in front of the very view that
-//     cannot steer it (measured in the simulated room: a robot stopped there, re-localized,
-//     found the same view and stopped again, for good); after that, or with too few lines,
-//     v ramps down (omega = 0 with too few lines, the decaying held omega when degenerate)
-//     and lost_after_frames such frames in a row (a third of a second at 30 fps) count as
-//     lost localization and stop the robot immediately.
+//      |omega|, ramps), limited before the end of the route.
+//
+// The phases (NavPhase), one transition function (Navigator::enter) and what each entry
+// resets; NavState, the public summary, is initializing / navigating (following, holding,
+// bridging) / lost / end_of_map:
+//
+//   phase         robot                      leaves for                      on
+//   initializing  stopped; initial           following                       placed (initial_agreement frames agree)
+//                 localization, whole map
+//   following     v from the speed profile,  holding                         a degenerate J_a
+//                 omega from the law         bridging                        a loss while turning, the map agreeing
+//                                            lost                            a loss otherwise; lost_after_frames without a law
+//                                            end_of_map                      the end (below)
+//   holding       the last usable omega,     following                       a usable law
+//                 decaying, for up to        lost, end_of_map, bridging      as following
+//                 degenerate_hold_s, then
+//                 slowing down
+//   bridging      v = 0, rotating in place   following                       placed within the bridge's window
+//                 in the taught turn's       lost                            its angle or time bound
+//                 direction
+//   lost          stopped; initial           following                       placed
+//                 localization, whole map
+//   end_of_map    ramped to a stop; stays    initializing                    restart()
+//   any           -                          initializing                    restart()
+//
+// Entering initializing or lost stops the robot at once and clears everything learned while
+// driving (placement agreement, the unusable and degenerate counters, the averaged omega, the
+// end approach); entering following from a stopped phase resumes the speed profile and clears
+// the driving counters; entering holding starts the hold's clock; entering bridging starts
+// its bounds; entering end_of_map requests a ramped stop. restart() also clears the bridge
+// counts of the diagnostic record.
+//
+// The end of the route (navigation.end_approach; the paper stops once I_N is the last key
+// image, which leaves the robot up to a key image spacing short of the taught end, and a map
+// whose teach slowed down at the end carries many near-identical key images there that the
+// robot may still be switching through at full speed when it reaches the end):
+//   - the speed is limited by the taught distance from I_N to the last key image
+//     (map::Route: the teach odometry's arc length, or the capture times when the map has no
+//     poses): end_speed + (v_straight - end_speed) * remaining / end_slow_m below end_slow_m;
+//   - within end_slow_m of the end (remaining from I_N) every frame is also matched with the
+//     last key image, and map::viewScale measures how much larger that key image shows the
+//     scene than I_a: > 1 while the robot is short of the place it was taken at, 1 there.
+//     Two frames in a row at <= 1 are the arrival: end_of_map. That holds however many key
+//     images lie before the last one, and the lines it uses (near horizontal, away from the
+//     horizon, compared by elevation) do not care which of a row of identical lockers they
+//     were matched to, since look-alikes side by side share their height;
+//   - when the map has taught distances, the distance commanded since entering that zone is
+//     bounded by the taught distance from the I_P of that moment to the end: beyond it the
+//     robot stops as at the end (end_reason distance) even if the view never said so;
+//   - a loss of localization (or of the law) within that zone once the scale reached 1 (the
+//     robot passed the last key image's view, e.g. facing the end wall too closely to match)
+//     is the end too (end_reason passed);
+//   - a map without distances or times (all capture times 0) only knows its key image order:
+//     the zone is then the last segment (I_N the last key image), without the slow-down.
+//
+// Losses (too few matches for lost_after_frames frames): immediate stop, then initial
+// localization runs again on every frame; once it succeeds the robot resumes (v ramps up
+// from 0). A loss while turning (the speed profile in its turn state, the averaged omega of
+// the last second at least half of turn_omega) is first bridged, when navigation.bridge_rad
+// > 0 and the map agrees: the taught turn from I_P over the bridge's window (bridge_keys key
+// images, map::Route::turn: the teach odometry, or the lines' rotation between key images)
+// must be a turn (at least kMinBridgeTurn) in the direction of that averaged omega; if the map
+// shows no turn or the other direction, the robot stops as lost instead (the averaged omega
+// is what the law commanded, and in front of a row of identical lockers it commanded the
+// wrong way: a bridge on it faced the robot into the corner). The bridge: v = 0 at once, the
+// robot rotates in place at the averaged omega's rate in the taught direction, for at most
+// min(bridge_rad, |taught turn|) and bridge_s, and every frame re-localizes over the key
+// images I_P - 1 .. I_P + bridge_keys (initial localization within that window, with the
+// same agreement rule); once that succeeds the robot is placed there and resumes. Why it is
+// safe: the robot does not translate during a bridge, the rotation is bounded in angle and
+// time and follows the taught turn, and the diagnostic record counts it (bridging, bridge_s,
+// bridge_rad, bridges). Why: in a bare corridor corner the robot turns nearly in place past a
+// blank wall, and the few lines it sees may drop below min_matches for a second (measured
+// in the simulated corridor with motion blur and noise: matches reached 0 at the first
+// corner, the robot stopped facing the wall and stayed lost), while a few tenths of a radian
+// further the view of the next corridor leg matches again.
+//
+// No usable control law, on I_N and I_NN and on I_N alone: with a degenerate J_a (enough
+// lines, all of them nearly useless for steering, e.g. a view of horizontal edges) the robot
+// first drives on (holding) with the last usable omega, decaying with degenerate_decay_s,
+// and its speed for up to degenerate_hold_s, because localization itself is sound and
+// stopping would freeze the robot in front of the very view that cannot steer it (measured
+// in the simulated room: a robot stopped there, re-localized, found the same view and
+// stopped again, for good); after that, or with too few lines, v ramps down (omega = 0 with
+// too few lines, the decaying held omega when degenerate) and lost_after_frames such frames
+// in a row (a third of a second at 30 fps) count as lost localization and stop the robot.
+//
+// Repeated textures: the localizer leaves out ambiguous matches (navigation.ambiguity_ratio,
+// matching::dropAmbiguous) and takes back a switch whose new I_N's matches collapse
+// (navigation.switch_trial_frames, map::KeySwitcher); the frame of such a revert steers on
+// the key images before the switch.
+//
 // Before initial localization succeeds the command is (0, 0).
 //
 // Threads: one thread calls feed(). After the first frames the per-frame path reuses its
@@ -69,6 +127,7 @@
 #include "linenav/pipeline/features/features.hpp"
 #include "linenav/pipeline/map/localizer.hpp"
 #include "linenav/pipeline/map/map.hpp"
+#include "linenav/pipeline/map/route.hpp"
 
 namespace linenav {
 
@@ -100,9 +159,32 @@ enum class NavState : std::uint8_t {
 };
 [[nodiscard]] const char* toString(NavState s) noexcept;
 
+// The Navigator's explicit state (see the table in the file comment).
+enum class NavPhase : std::uint8_t {
+  initializing,
+  following,
+  holding,   // a degenerate J_a: the last usable omega, bounded
+  bridging,  // a loss in a turn: rotating in place in the taught direction
+  lost,
+  end_of_map,
+};
+[[nodiscard]] const char* toString(NavPhase p) noexcept;
+[[nodiscard]] NavState stateOf(NavPhase p) noexcept;
+
+// Why the route ended (NavDiagnostics::end_reason).
+enum class EndReason : std::uint8_t {
+  none,
+  last_key,   // I_N is the last key image (the paper; navigation.end_approach = false)
+  arrived,    // the view reached the last key image's (map::viewScale <= 1)
+  distance,   // the commanded distance reached the taught distance left
+  passed,     // localization lost after the view had reached the last key image's
+};
+[[nodiscard]] const char* toString(EndReason r) noexcept;
+
 struct NavDiagnostics {
   std::uint64_t frame = 0;
   NavState state = NavState::initializing;
+  NavPhase phase = NavPhase::initializing;
   int lines = 0;  // segments detected in I_a
   int I_P = -1;
   int I_N = -1;
@@ -112,6 +194,8 @@ struct NavDiagnostics {
   int initial_matches = 0;
   map::SwitchDecision decision = map::SwitchDecision::stay;
   bool switched = false;
+  bool reverted = false;      // the last switch was taken back (navigation.switch_trial_frames)
+  int ambiguous = 0;          // matches left out as ambiguous (navigation.ambiguity_ratio)
   control::IbvsStatus ibvs = control::IbvsStatus::too_few_lines;
   int control_lines = 0;     // lines the law was computed from
   int rejected_lines = 0;    // left out as inconsistent with the majority (control.outlier_k)
@@ -131,6 +215,13 @@ struct NavDiagnostics {
   double bridge_rad = 0.0;    // angle turned in it
   int bridges = 0;            // bridges started since construction (or restart())
   int bridges_regained = 0;   // of those, ended by re-localization
+  double bridge_taught_rad = 0.0;  // the map's turn over the bridge's window (at its start)
+  bool bridge_refused = false;     // a loss in a turn stopped the robot: the map disagreed
+  double end_remaining = 0.0;  // taught distance (m) or time (s) from I_N to the last key image; -1: unknown
+  bool end_metres = false;     // end_remaining in metres (the map has taught distances)
+  double speed_limit = 0.0;    // the end's speed limit (m/s), +inf when none
+  double end_scale = 0.0;      // map::viewScale of the last key image against I_a (0: unmeasured)
+  EndReason end_reason = EndReason::none;
   core::VelocityCommand command;
   double processing_s = 0.0;  // time spent in feed()
 };
@@ -161,20 +252,29 @@ class Navigator {
   void restart();
 
   [[nodiscard]] const map::Map& map() const noexcept { return *map_; }
-  [[nodiscard]] NavState state() const noexcept { return state_; }
+  [[nodiscard]] NavState state() const noexcept { return stateOf(phase_); }
+  [[nodiscard]] NavPhase phase() const noexcept { return phase_; }
+  [[nodiscard]] const map::Route& route() const noexcept { return route_; }
   [[nodiscard]] const NavStep& last() const noexcept { return step_; }
   [[nodiscard]] const NavigatorOptions& options() const noexcept { return options_; }
 
  private:
+  // The one transition function: entry actions of `next` (see the file comment).
+  void enter(NavPhase next, NavDiagnostics& d);
   // One frame of initial localization (over the whole map or a bridge's window): the robot is
   // placed, and true returned, once initial_agreement frames in a row agree on (I_P, I_N).
   bool agreeOnPlacement(const map::InitialResult& r, NavDiagnostics& d);
-  void localizeInitially(const features::Features& I_a, NavDiagnostics& d);
-  // A loss reported by the switcher: true when it starts a bridge (see the file comment).
-  bool startBridge();
+  // Successive localization, the end of the route, the law: following and holding.
+  // Returns the law's omega to drive on.
+  double follow(const features::Features& I_a, double dt, NavDiagnostics& d);
+  // The end approach of one frame (see the file comment); true when the route ended.
+  bool endOfRoute(const features::Features& I_a, const map::Placement& used, double dt, NavDiagnostics& d);
+  // A loss reported by the switcher: the bridge, the end, or lost.
+  void onLoss(NavDiagnostics& d);
+  // A loss once the view had reached the last key image's is the end: true when it was.
+  bool endPassed(NavDiagnostics& d);
   // One frame of a bridge: re-localization near the lost placement, the bounds.
   void bridge(const features::Features& I_a, double dt, NavDiagnostics& d);
-  void becomeLost();
   // The law on the lines this frame matched with the key images it was compared with.
   void control(const features::Features& I_a, const map::Placement& used, NavDiagnostics& d);
   // The omega driven on through a degenerate J_a (degenerate_hold_s, degenerate_decay_s).
@@ -182,28 +282,41 @@ class Navigator {
 
   std::unique_ptr<map::Map> map_;  // stable address: the localizer refers to it
   NavigatorOptions options_;
+  map::Route route_;
   features::Extractor extractor_;
   features::Features features_;
   map::Localizer localizer_;
+  matching::Matcher end_matcher_;  // I_a against the last key image in the end zone
+  std::vector<matching::Match> end_matches_;
   control::IbvsLaw law_;
   control::SpeedProfile speed_;
-  NavState state_ = NavState::initializing;
+  NavPhase phase_ = NavPhase::initializing;
   NavStep step_;
   std::uint64_t frames_ = 0;
   std::optional<core::Timestamp> last_capture_;
+  // initializing, lost, bridging: placement agreement
   map::Placement pending_;  // initial localization candidate awaiting agreement
   int agreement_ = 0;
-  int unusable_ = 0;  // frames in a row without a usable control law
+  // following, holding
+  int unusable_ = 0;                // frames in a row without a usable control law
   double last_usable_omega_ = 0.0;  // held through a degenerate J_a
-  double degenerate_s_ = 0.0;       // time in a row with a degenerate J_a
+  double degenerate_s_ = 0.0;       // holding: time with a degenerate J_a since the last usable law
   double omega_avg_ = 0.0;          // usable omega averaged over about a second (the bridge's)
-  bool bridging_ = false;
+  bool in_end_zone_ = false;        // within end_slow_m of the end
+  int arrived_frames_ = 0;          // frames in a row with viewScale <= 1
+  double end_scale_ = 0.0;          // the last measured viewScale (0: none yet)
+  double end_driven_m_ = 0.0;       // commanded distance since entering the end zone
+  double end_bound_m_ = 0.0;        // the taught distance from that moment's I_P to the end
+  // bridging
   map::Placement bridge_from_;      // the placement localization was lost at
   double bridge_omega_ = 0.0;
+  double bridge_limit_rad_ = 0.0;   // min(bridge_rad, |taught turn|)
+  double bridge_taught_rad_ = 0.0;
   double bridge_s_ = 0.0;
   double bridge_rad_ = 0.0;
   int bridges_ = 0;
   int bridges_regained_ = 0;
+  EndReason end_reason_ = EndReason::none;
   std::vector<control::ImageLine> l_a_;
   std::vector<control::ImageLine> l_N_;
   std::vector<control::ImageLine> l_NN_;

@@ -69,12 +69,15 @@ struct Scene {
     return f;
   }
 
-  map::Map makeMap() const {
+  // Three key images of all 24 segments; with `headings`, one per key image, they carry
+  // poses with those headings (rad): the taught turn of map::Route.
+  map::Map makeMap(std::vector<double> headings = {}) const {
     map::Map m(K, map::MapParams{});
     for (int k = 0; k < 3; ++k) {
       map::KeyImage key;
       key.frame = k;
       key.features = view(0, 24);
+      if (!headings.empty()) key.pose = core::Pose2{0.0, 0.0, headings.at(static_cast<std::size_t>(k))};
       m.appendKeyImage(std::move(key));
     }
     return m;

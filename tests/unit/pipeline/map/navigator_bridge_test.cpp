@@ -3,7 +3,10 @@
 // the law turn; frames of 5 lines leave every key image below min_matches, and
 // lost_after_frames of them in a row are a loss. While turning, the loss first rotates the
 // robot in place (v = 0) on the averaged omega, bounded in angle and time, then stops it as
-// lost; a view that matches again within the bound places it again and it drives on.
+// lost; a view that matches again within the bound places it again and it drives on. The
+// bridge takes its direction from the map (issue 19 point 4): the crafted turn is a right
+// turn (omega < 0), and the map's key images turn right too (kRightTurn) unless a test says
+// otherwise; a map turning the other way, or not at all, stops the robot instead.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -20,6 +23,8 @@ using test::at;
 using test::Scene;
 
 constexpr double kDt = 0.05;
+// Headings of the three key images: the taught path turns right by 0.9 rad over them.
+const std::vector<double> kRightTurn{0.0, -0.45, -0.9};
 
 // The crafted turn commands about 0.11 rad/s; a turn starts above turn_omega.
 NavigatorOptions turningOptions() {
@@ -55,7 +60,7 @@ TEST(NavigatorBridge, RotatesInPlaceForTheBoundThenStopsAsLost) {
   NavigatorOptions o = turningOptions();
   o.navigation.bridge_rad = 0.3;
   o.navigation.bridge_s = 10.0;
-  Navigator nav(s.makeMap(), o);
+  Navigator nav(s.makeMap(kRightTurn), o);
   double t = 0.0;
   const double omega_turn = driveIntoTheTurn(nav, s, t);
   ASSERT_GT(std::abs(omega_turn), o.control.turn_omega) << "the crafted view must make the law turn";
@@ -107,7 +112,7 @@ TEST(NavigatorBridge, TheTimeBoundEndsASlowRotation) {
   NavigatorOptions o = turningOptions();
   o.navigation.bridge_rad = 3.0;
   o.navigation.bridge_s = 0.5;
-  Navigator nav(s.makeMap(), o);
+  Navigator nav(s.makeMap(kRightTurn), o);
   double t = 0.0;
   (void)driveIntoTheTurn(nav, s, t);
   const NavStep first = loseTheMatches(nav, s, t);
@@ -125,7 +130,7 @@ TEST(NavigatorBridge, TheTimeBoundEndsASlowRotation) {
 
 TEST(NavigatorBridge, AViewThatMatchesAgainPlacesTheRobotAndItDrivesOn) {
   const Scene s;
-  Navigator nav(s.makeMap(), turningOptions());
+  Navigator nav(s.makeMap(kRightTurn), turningOptions());
   double t = 0.0;
   (void)driveIntoTheTurn(nav, s, t);
   ASSERT_TRUE(loseTheMatches(nav, s, t).diag.bridging);
@@ -151,11 +156,60 @@ TEST(NavigatorBridge, AViewThatMatchesAgainPlacesTheRobotAndItDrivesOn) {
   EXPECT_GT(v, 0.0);
 }
 
+TEST(NavigatorBridge, AMapTurningTheOtherWayStopsTheRobotInsteadOfBridging) {
+  const Scene s;
+  Navigator nav(s.makeMap({0.0, 0.45, 0.9}), turningOptions());
+  double t = 0.0;
+  const double omega_turn = driveIntoTheTurn(nav, s, t);
+  ASSERT_LT(omega_turn, 0.0);
+  const NavStep st = loseTheMatches(nav, s, t);
+  EXPECT_FALSE(st.diag.bridging);
+  EXPECT_TRUE(st.diag.bridge_refused);
+  EXPECT_GT(st.diag.bridge_taught_rad, 0.0);
+  EXPECT_EQ(st.diag.state, NavState::lost);
+  EXPECT_EQ(st.command.v, 0.0);
+  EXPECT_EQ(st.command.omega, 0.0);
+  EXPECT_EQ(st.diag.bridges, 0);
+}
+
+TEST(NavigatorBridge, AMapWithoutATurnThereIsNotBridged) {
+  const Scene s;
+  Navigator nav(s.makeMap({0.0, 0.02, 0.01}), turningOptions());
+  double t = 0.0;
+  (void)driveIntoTheTurn(nav, s, t);
+  const NavStep st = loseTheMatches(nav, s, t);
+  EXPECT_FALSE(st.diag.bridging);
+  EXPECT_TRUE(st.diag.bridge_refused);
+  EXPECT_EQ(st.diag.state, NavState::lost);
+}
+
+// The rotation never goes beyond the taught turn ahead, even when bridge_rad allows more.
+TEST(NavigatorBridge, TheRotationIsBoundedByTheTaughtTurn) {
+  const Scene s;
+  NavigatorOptions o = turningOptions();
+  o.navigation.bridge_rad = 3.0;
+  o.navigation.bridge_s = 60.0;
+  Navigator nav(s.makeMap({0.0, -0.1, -0.25}), o);
+  double t = 0.0;
+  (void)driveIntoTheTurn(nav, s, t);
+  const NavStep first = loseTheMatches(nav, s, t);
+  ASSERT_TRUE(first.diag.bridging);
+  EXPECT_NEAR(first.diag.bridge_taught_rad, -0.25, 1e-9);
+  const features::Features poor = s.view(0, 5);
+  double turned = std::abs(first.command.omega) * kDt;
+  for (int i = 0; i < 400 && nav.feed(poor, at(t)).diag.bridging; ++i, t += kDt) {
+    turned += std::abs(nav.last().command.omega) * kDt;
+  }
+  EXPECT_EQ(nav.state(), NavState::lost);
+  EXPECT_LE(turned, 0.25 + std::abs(first.command.omega) * kDt + 1e-9);
+  EXPECT_GE(turned, 0.25 - 1e-9);
+}
+
 TEST(NavigatorBridge, ZeroBridgeStopsAtOnceAsThePaper) {
   const Scene s;
   NavigatorOptions o = turningOptions();
   o.navigation.bridge_rad = 0.0;
-  Navigator nav(s.makeMap(), o);
+  Navigator nav(s.makeMap(kRightTurn), o);
   double t = 0.0;
   (void)driveIntoTheTurn(nav, s, t);
   const NavStep st = loseTheMatches(nav, s, t);
@@ -167,7 +221,7 @@ TEST(NavigatorBridge, ZeroBridgeStopsAtOnceAsThePaper) {
 
 TEST(NavigatorBridge, ALossOnAStraightStopsAtOnce) {
   const Scene s;
-  Navigator nav(s.makeMap(), turningOptions());
+  Navigator nav(s.makeMap(kRightTurn), turningOptions());
   double t = 0.0;
   const features::Features straight = s.view(0, 24);
   for (int i = 0; i < 60; ++i, t += kDt) (void)nav.feed(straight, at(t));
@@ -240,10 +294,10 @@ TEST(NavigatorBridge, BoundsOutsideTheirRangeAreRefused) {
   const Scene s;
   NavigatorOptions o;
   o.navigation.bridge_rad = -0.1;
-  EXPECT_THROW(Navigator(s.makeMap(), o), std::invalid_argument);
+  EXPECT_THROW(Navigator(s.makeMap(kRightTurn), o), std::invalid_argument);
   o.navigation.bridge_rad = 0.5;
   o.navigation.bridge_keys = 0;
-  EXPECT_THROW(Navigator(s.makeMap(), o), std::invalid_argument);
+  EXPECT_THROW(Navigator(s.makeMap(kRightTurn), o), std::invalid_argument);
 }
 
 }  // namespace
