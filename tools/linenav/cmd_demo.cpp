@@ -53,6 +53,11 @@ struct DemoArgs {
   int min_three_view_lines = sim_loop::repeatNavigatorOptions().control.min_three_view_lines;
   double two_view_h2 = sim_loop::repeatNavigatorOptions().control.two_view_h2;
   double bridge_rad = sim_loop::repeatNavigatorOptions().navigation.bridge_rad;
+  bool end_approach = sim_loop::repeatNavigatorOptions().navigation.end_approach;
+  double end_slow_m = sim_loop::repeatNavigatorOptions().navigation.end_slow_m;
+  double end_speed = sim_loop::repeatNavigatorOptions().navigation.end_speed;
+  double ambiguity_ratio = sim_loop::repeatNavigatorOptions().navigation.ambiguity_ratio;
+  int switch_trial_frames = sim_loop::repeatNavigatorOptions().navigation.switch_trial_frames;
 };
 
 NavigatorOptions navigatorOptions(const DemoArgs& a) {
@@ -68,8 +73,49 @@ NavigatorOptions navigatorOptions(const DemoArgs& a) {
   o.control.min_three_view_lines = a.min_three_view_lines;
   o.control.two_view_h2 = a.two_view_h2;
   o.navigation.bridge_rad = a.bridge_rad;
+  o.navigation.end_approach = a.end_approach;
+  o.navigation.end_slow_m = a.end_slow_m;
+  o.navigation.end_speed = a.end_speed;
+  o.navigation.ambiguity_ratio = a.ambiguity_ratio;
+  o.navigation.switch_trial_frames = a.switch_trial_frames;
   return o;
 }
+
+// Where the taught path turns, per teach frame: its along-path position and its curvature
+// d theta / d s over +-0.1 m of arc (> 0 turning left).
+struct TaughtTurns {
+  std::vector<double> along;
+  std::vector<double> curvature;
+
+  TaughtTurns(const std::vector<core::Pose2>& taught, const sim::Path& reference) {
+    std::vector<double> s(taught.size(), 0.0);
+    for (std::size_t i = 1; i < taught.size(); ++i) {
+      s[i] = s[i - 1] + std::hypot(taught[i].x - taught[i - 1].x, taught[i].y - taught[i - 1].y);
+    }
+    for (std::size_t i = 0; i < taught.size(); ++i) {
+      along.push_back(reference.project({taught[i].x, taught[i].y}).along);
+      std::size_t a = i;
+      std::size_t b = i;
+      while (a > 0 && s[i] - s[a] < 0.1) --a;
+      while (b + 1 < taught.size() && s[b] - s[i] < 0.1) ++b;
+      const double ds = s[b] - s[a];
+      curvature.push_back(ds > 0.05 ? core::wrapAngle(taught[b].theta - taught[a].theta) / ds : 0.0);
+    }
+  }
+  // Of the teach frame nearest `at` along the reference.
+  [[nodiscard]] double at(double s) const {
+    std::size_t best = 0;
+    for (std::size_t i = 1; i < along.size(); ++i) {
+      if (std::abs(along[i] - s) < std::abs(along[best] - s)) best = i;
+    }
+    return along.empty() ? 0.0 : curvature[best];
+  }
+};
+
+// Turning against the taught turn: where the taught path turns by more than 0.2 rad/m, a
+// command of more than 0.02 rad/s the other way (beyond noise).
+constexpr double kTurningRadPerM = 0.2;
+constexpr double kWrongOmega = 0.02;
 
 // The open-loop probe (sim_loop::probeTaught): the law along the taught path, and shifted by
 // probe_lateral and turned by probe_heading_deg, one CSV row per teach frame and a summary
@@ -255,11 +301,26 @@ int runDemo(const DemoArgs& a) {
     repeat_trace.open(a.trace + "_repeat.csv");
     if (!repeat_trace) throw std::runtime_error(a.trace + "_repeat.csv: cannot write the repeat trace");
     repeat_trace << "t,x,y,theta,lateral,along,state,I_P,I_N,I_NN,lines,n_P_a,n_a_N,n_a_NN,n_a_N_NN,n_P_a_N,decision,"
-                    "ibvs,control_lines,three_view,X_a,X_N,X_NN,J_a,error,e_lat,lateral_lines,omega_law,v,omega,rejected,two_view_NN,omega_NN,bridging,bridge_rad,initial_best,initial_matches\n";
+                    "ibvs,control_lines,three_view,X_a,X_N,X_NN,J_a,error,e_lat,lateral_lines,omega_law,v,omega,rejected,two_view_NN,omega_NN,bridging,bridge_rad,initial_best,initial_matches,phase,reverted,ambiguous,"
+                    "end_remaining,end_scale,speed_limit\n";
   }
   const bool tracing = !a.trace.empty();
-  if (!quiet || tracing) {
+  const TaughtTurns turns(taught.trajectory, reference);
+  double wrong_run_s = 0.0;
+  double wrong_turn_s = 0.0;  // the longest run of frames turning against the taught turn
+  int reverts = 0;
+  int bridges_wrong_way = 0;
+  EndReason end_reason = EndReason::none;
+  {
     rep.on_step = [&, quiet, tracing](const NavStep& s, const core::Pose2& p, double t) {
+      const double k = turns.at(reference.project({p.x, p.y}).along);
+      const bool wrong =
+          std::abs(k) > kTurningRadPerM && s.command.omega * k < 0.0 && std::abs(s.command.omega) > kWrongOmega;
+      wrong_run_s = wrong ? wrong_run_s + 1.0 / a.fps : 0.0;
+      wrong_turn_s = std::max(wrong_turn_s, wrong_run_s);
+      if (s.diag.reverted) ++reverts;
+      if (s.diag.bridging && s.diag.bridge_s == 0.0 && s.command.omega * k < 0.0) ++bridges_wrong_way;
+      end_reason = s.diag.end_reason;
       if (tracing) {
         const sim::Path::Projection pr = reference.project({p.x, p.y});
         const NavDiagnostics& d = s.diag;
@@ -271,7 +332,8 @@ int runDemo(const DemoArgs& a) {
                      << ',' << d.J_a << ',' << d.error << ',' << d.e_lat << ',' << d.lateral_lines << ',' << d.omega_law
                      << ',' << s.command.v << ',' << s.command.omega << ',' << d.rejected_lines << ',' << d.two_view_NN << ','
                      << d.omega_NN << ',' << d.bridging << ',' << d.bridge_rad << ',' << d.initial_best << ','
-                     << d.initial_matches << '\n';
+                     << d.initial_matches << ',' << toString(d.phase) << ',' << d.reverted << ',' << d.ambiguous
+                     << ',' << d.end_remaining << ',' << d.end_scale << ',' << d.speed_limit << '\n';
       }
       if (!quiet && s.diag.frame % 20 == 0) {
         std::fprintf(stderr, "\r  repeat: t %6.1f s, %-12s I_N %3d, v %.3f, omega %+.3f", t, toString(s.diag.state),
@@ -281,6 +343,12 @@ int runDemo(const DemoArgs& a) {
     };
   }
   const sim_loop::RepeatResult r = sim_loop::repeat(world, K, mount, taught.map, reference, rep);
+  // Where the robot stopped against the taught end, on ground truth.
+  const core::Pose2& taught_end = taught.trajectory.back();
+  const core::Pose2& stop = r.trajectory.back();
+  const double end_error_m = std::hypot(stop.x - taught_end.x, stop.y - taught_end.y);
+  const double end_along_m =
+      (stop.x - taught_end.x) * std::cos(taught_end.theta) + (stop.y - taught_end.y) * std::sin(taught_end.theta);
   const sim::Scene repeat_scene = sim::buildScene(sim::applyWorldEdits(world, perturb));
   const std::string plot = a.plot.empty() ? "demo_" + a.world + ".png" : a.plot;
   sim_loop::plotTopView(repeat_scene, taught.map, taught.trajectory, r.trajectory, plot);
@@ -298,6 +366,14 @@ int runDemo(const DemoArgs& a) {
     j["lateral_dev_rms_m"] = r.lateral_rms_m;
     j["lateral_dev_max_m"] = r.lateral_max_m;
     j["remaining_m"] = r.remaining_m;
+    j["end_error_m"] = end_error_m;
+    j["end_along_m"] = end_along_m;
+    j["end_state"] = r.end_state;
+    j["end_reason"] = toString(end_reason);
+    j["wrong_turn_s"] = wrong_turn_s;
+    j["reverts"] = reverts;
+    j["lost"] = r.lost_events;
+    j["bridges_wrong_way"] = bridges_wrong_way;
     j["rate_hz"] = r.rate_hz;
     j["perturb"] = a.perturb;
     j["plot"] = plot;
@@ -318,6 +394,10 @@ int runDemo(const DemoArgs& a) {
                 r.lateral_rms_m, r.lateral_max_m);
     std::printf("  completed: %s (stopped %.2f m before the end of the taught path, drove %.1f m)\n",
                 r.completed ? "yes" : "no", r.remaining_m, r.distance_m);
+    std::printf("  end: %s (%s), %.3f m from the taught end (%+.3f m along its heading)\n", r.end_state.c_str(),
+                toString(end_reason), end_error_m, end_along_m);
+    std::printf("  longest run turning against the taught turn: %.2f s; switches taken back %d\n", wrong_turn_s,
+                reverts);
     std::printf("  collision: %s\n", r.collision ? r.collision->what.c_str() : "none");
     std::printf("  processing rate: %.1f frames/s (Navigator incl. line extraction; rendering %.1f ms/frame)\n",
                 r.rate_hz, r.frames > 0 ? 1e3 * r.render_seconds / r.frames : 0.0);
@@ -373,6 +453,23 @@ void register_demo(CLI::App& app) {
                   "a loss while turning first rotates in place up to this angle, re-localizing; 0 = stop at once")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 3.2));
+  cmd->add_flag("--end-approach,!--no-end-approach", a.end_approach,
+                "drive on to the last key image's view and stop there; --no-end-approach = the paper "
+                "(stop once I_N is the last key image)");
+  cmd->add_option("--end-slow", a.end_slow_m, "slow down over this much taught distance before the end, m; 0 = the paper")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 10.0));
+  cmd->add_option("--end-speed", a.end_speed, "speed of the last centimetres, m/s")
+      ->capture_default_str()
+      ->check(CLI::Range(0.005, 1.2));
+  cmd->add_option("--ambiguity", a.ambiguity_ratio,
+                  "a match with a look-alike within 1/RATIO of its descriptor distance does not vote; 0 = the paper")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--switch-trial", a.switch_trial_frames,
+                  "frames a key image switch stays provisional (taken back if I_N's matches collapse); 0 = the paper")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 100));
   cmd->add_option("--h1", a.h1, "weight of X_a - X_N in eq. (14); h2 = 1 - h1")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
