@@ -325,6 +325,32 @@ bool samePlace(const features::Segment& s, const features::Segment& t, double an
   return std::abs((mid - t.a).dot(n)) <= kSamePlacePx;
 }
 
+// The pair (sa, sb) agrees with match2's pairwise (topological) test against the other
+// matches `context` (all but `skip`): the angle between two lines and the side of one with
+// respect to the other are kept for at least min_consistency of them.
+bool consistentWith(const features::Features& a, const features::Features& b, const features::Segment& sa,
+                    const features::Segment& sb, std::span<const Match> context, std::size_t skip,
+                    const Match2Options& o) {
+  if (!o.topological) return true;
+  int bad = 0;
+  int pairs = 0;
+  const double angle_a = angleOf(sa);
+  const double angle_b = angleOf(sb);
+  for (std::size_t i = 0; i < context.size(); ++i) {
+    if (i == skip) continue;
+    const features::Segment& ao = a.segments[static_cast<std::size_t>(context[i].a)];
+    const features::Segment& bo = b.segments[static_cast<std::size_t>(context[i].b)];
+    ++pairs;
+    bool conflict = std::abs(wrap((angle_a - angleOf(ao)) - (angle_b - angleOf(bo)))) > o.pair_angle_tolerance;
+    if (!conflict) {
+      conflict = sideOf(ao, sa, o.side_margin_px) * sideOf(bo, sb, o.side_margin_px) < 0 ||
+                 sideOf(sa, ao, o.side_margin_px) * sideOf(sb, bo, o.side_margin_px) < 0;
+    }
+    bad += conflict ? 1 : 0;
+  }
+  return pairs == 0 || 1.0 - static_cast<double>(bad) / pairs >= o.min_consistency;
+}
+
 }  // namespace
 
 int dropAmbiguous(const features::Features& a, const features::Features& b, std::vector<Match>& matches,
@@ -335,26 +361,35 @@ int dropAmbiguous(const features::Features& a, const features::Features& b, std:
   }
   const int bytes = a.descriptors.cols;
   const double same_angle = 0.5 * options.rotation_tolerance;
-  std::size_t kept = 0;
-  for (const Match& m : matches) {
+  // Decided on the whole list before any is removed: the others are each one's context.
+  thread_local std::vector<std::uint8_t> ambiguous;
+  ambiguous.assign(matches.size(), 0);
+  for (std::size_t i = 0; i < matches.size(); ++i) {
+    const Match& m = matches[i];
     const features::Segment& sa = a.segments.at(static_cast<std::size_t>(m.a));
     const features::Segment& sb = b.segments.at(static_cast<std::size_t>(m.b));
     const std::uint8_t* xa = a.descriptors.ptr<std::uint8_t>(m.a);
     const std::uint8_t* xb = b.descriptors.ptr<std::uint8_t>(m.b);
     // A rival's distance d' must satisfy d >= ratio * d', i.e. d' <= d / ratio.
     const double cap = static_cast<double>(m.distance) / ratio;
-    bool ambiguous = false;
-    for (int k = 0; k < static_cast<int>(b.size()) && !ambiguous; ++k) {
+    bool rival = false;
+    for (int k = 0; k < static_cast<int>(b.size()) && !rival; ++k) {
       if (k == m.b || hamming(xa, b.descriptors.ptr<std::uint8_t>(k), bytes) > cap) continue;
       const features::Segment& sk = b.segments[static_cast<std::size_t>(k)];
-      ambiguous = plausiblePair(sa, sk, dominant_rotation, options) && !samePlace(sk, sb, same_angle);
+      rival = plausiblePair(sa, sk, dominant_rotation, options) && !samePlace(sk, sb, same_angle) &&
+              consistentWith(a, b, sa, sk, matches, i, options);
     }
-    for (int k = 0; k < static_cast<int>(a.size()) && !ambiguous; ++k) {
+    for (int k = 0; k < static_cast<int>(a.size()) && !rival; ++k) {
       if (k == m.a || hamming(a.descriptors.ptr<std::uint8_t>(k), xb, bytes) > cap) continue;
       const features::Segment& sk = a.segments[static_cast<std::size_t>(k)];
-      ambiguous = plausiblePair(sk, sb, dominant_rotation, options) && !samePlace(sk, sa, same_angle);
+      rival = plausiblePair(sk, sb, dominant_rotation, options) && !samePlace(sk, sa, same_angle) &&
+              consistentWith(a, b, sk, sb, matches, i, options);
     }
-    if (!ambiguous) matches[kept++] = m;
+    ambiguous[i] = rival ? 1 : 0;
+  }
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < matches.size(); ++i) {
+    if (!ambiguous[i]) matches[kept++] = matches[i];
   }
   const int dropped = static_cast<int>(matches.size() - kept);
   matches.resize(kept);

@@ -116,7 +116,9 @@ class Matcher {
 //   - about as close in descriptor: d >= ratio * d(a_i, b_k), and
 //   - as plausible in position: it passes the same geometric tests for a_i as b_j did (its
 //     direction change within rotation_tolerance of the dominant rotation, length ratio, gap
-//     along and offset across a_i's line), and
+//     along and offset across a_i's line) and the same pairwise test against the other
+//     matches (angles between lines and sides kept for min_consistency of them: a look-alike
+//     on the wrong side of a line matched in between is no rival), and
 //   - at another place: its midpoint is more than kSamePlacePx (3 px) from b_j's line or its
 //     direction differs by more than rotation_tolerance / 2, so choosing it would move the
 //     line in the image (a double edge of the same line is not a rival);
@@ -124,7 +126,7 @@ class Matcher {
 // b_j. Ambiguous matches are removed from `matches` (their count returned): such a line votes
 // neither in the switching counts nor in the control law. `dominant_rotation` is the one
 // match2 found for these two views (Matcher::stats()), `options` the geometry it used.
-// Allocates nothing beyond `matches`; ratio <= 0 removes nothing.
+// Reuses a per-thread buffer; ratio <= 0 removes nothing.
 int dropAmbiguous(const features::Features& a, const features::Features& b, std::vector<Match>& matches,
                   double dominant_rotation, const Match2Options& options, double ratio);
 

@@ -172,5 +172,43 @@ TEST(Ambiguity, ALookAlikeInAnImplausiblePositionIsNoRival) {
   EXPECT_EQ(matches.size(), 1U);
 }
 
+// Two look-alike edges 110 px apart with four unique lines matched between them: taking the
+// other edge would put those lines on its wrong side, so it is no rival and both stay.
+TEST(Ambiguity, ALookAlikeAcrossLinesMatchedInBetweenIsNoRival) {
+  const core::Intrinsics K = intrinsics();
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> byte(0, 255);
+  const int bytes = 32;
+  const float xs[6] = {100.0F, 120.0F, 140.0F, 160.0F, 180.0F, 210.0F};
+  features::Features a;
+  a.kind = features::DescriptorKind::FastLbd;
+  a.width = K.width;
+  a.height = K.height;
+  a.descriptors.create(6, bytes, CV_8U);
+  for (int i = 0; i < 6; ++i) {
+    a.segments.push_back(features::makeSegment({xs[i], 100.0F}, {xs[i], 300.0F}, K));
+    for (int c = 0; c < bytes; ++c) a.descriptors.at<std::uint8_t>(i, c) = static_cast<std::uint8_t>(byte(rng));
+  }
+  // The two edges (0 and 5) one bit apart.
+  a.descriptors.row(0).copyTo(a.descriptors.row(5));
+  a.descriptors.at<std::uint8_t>(5, 0) ^= 1U;
+  features::Features b = a;
+  for (int i = 0; i < 6; ++i) {
+    const cv::Point2f d(6.0F, 0.0F);
+    b.segments[static_cast<std::size_t>(i)] =
+        features::makeSegment(a.segments[static_cast<std::size_t>(i)].a + d, a.segments[static_cast<std::size_t>(i)].b + d, K);
+    cv::Mat row = b.descriptors.row(i);
+    flip(row, 0, 100, 8);
+  }
+  std::vector<Match> matches;
+  for (int i = 0; i < 6; ++i) matches.push_back({i, i, 8});
+  Matcher m;
+  EXPECT_EQ(dropAmbiguous(a, b, matches, 0.0, m.options(), 0.8), 0);
+  EXPECT_EQ(matches.size(), 6U);
+  // Without the lines in between the two edges rival each other.
+  std::vector<Match> alone{{0, 0, 8}, {5, 5, 8}};
+  EXPECT_EQ(dropAmbiguous(a, b, alone, 0.0, m.options(), 0.8), 2);
+}
+
 }  // namespace
 }  // namespace linenav::matching
