@@ -102,20 +102,23 @@ struct TaughtTurns {
       curvature.push_back(ds > 0.05 ? core::wrapAngle(taught[b].theta - taught[a].theta) / ds : 0.0);
     }
   }
-  // Of the teach frame nearest `at` along the reference.
-  [[nodiscard]] double at(double s) const {
+  // The teach frame nearest `s` along the reference.
+  [[nodiscard]] std::size_t nearest(double s) const {
     std::size_t best = 0;
     for (std::size_t i = 1; i < along.size(); ++i) {
       if (std::abs(along[i] - s) < std::abs(along[best] - s)) best = i;
     }
-    return along.empty() ? 0.0 : curvature[best];
+    return best;
   }
 };
 
 // Turning against the taught turn: where the taught path turns by more than 0.2 rad/m, a
-// command of more than 0.02 rad/s the other way (beyond noise).
+// command of more than 0.02 rad/s the other way (beyond noise), while the robot has not
+// turned more than 0.05 rad further than the taught heading there (then turning back is the
+// right command; "opposite" counts those frames too).
 constexpr double kTurningRadPerM = 0.2;
 constexpr double kWrongOmega = 0.02;
+constexpr double kAheadRad = 0.05;
 
 // The open-loop probe (sim_loop::probeTaught): the law along the taught path, and shifted by
 // probe_lateral and turned by probe_heading_deg, one CSV row per teach frame and a summary
@@ -308,15 +311,21 @@ int runDemo(const DemoArgs& a) {
   const TaughtTurns turns(taught.trajectory, reference);
   double wrong_run_s = 0.0;
   double wrong_turn_s = 0.0;  // the longest run of frames turning against the taught turn
+  double opposite_run_s = 0.0;
+  double opposite_turn_s = 0.0;  // the same, corrections of an over-rotation included
   int reverts = 0;
   int bridges_wrong_way = 0;
   EndReason end_reason = EndReason::none;
   {
     rep.on_step = [&, quiet, tracing](const NavStep& s, const core::Pose2& p, double t) {
-      const double k = turns.at(reference.project({p.x, p.y}).along);
-      const bool wrong =
+      const std::size_t i = turns.nearest(reference.project({p.x, p.y}).along);
+      const double k = turns.curvature[i];
+      const bool opposite =
           std::abs(k) > kTurningRadPerM && s.command.omega * k < 0.0 && std::abs(s.command.omega) > kWrongOmega;
-      wrong_run_s = wrong ? wrong_run_s + 1.0 / a.fps : 0.0;
+      const bool ahead = core::wrapAngle(p.theta - taught.trajectory[i].theta) * k > kAheadRad * std::abs(k);
+      opposite_run_s = opposite ? opposite_run_s + 1.0 / a.fps : 0.0;
+      wrong_run_s = opposite && !ahead ? wrong_run_s + 1.0 / a.fps : 0.0;
+      opposite_turn_s = std::max(opposite_turn_s, opposite_run_s);
       wrong_turn_s = std::max(wrong_turn_s, wrong_run_s);
       if (s.diag.reverted) ++reverts;
       if (s.diag.bridging && s.diag.bridge_s == 0.0 && s.command.omega * k < 0.0) ++bridges_wrong_way;
@@ -371,6 +380,7 @@ int runDemo(const DemoArgs& a) {
     j["end_state"] = r.end_state;
     j["end_reason"] = toString(end_reason);
     j["wrong_turn_s"] = wrong_turn_s;
+    j["opposite_turn_s"] = opposite_turn_s;
     j["reverts"] = reverts;
     j["lost"] = r.lost_events;
     j["bridges_wrong_way"] = bridges_wrong_way;
@@ -396,8 +406,9 @@ int runDemo(const DemoArgs& a) {
                 r.completed ? "yes" : "no", r.remaining_m, r.distance_m);
     std::printf("  end: %s (%s), %.3f m from the taught end (%+.3f m along its heading)\n", r.end_state.c_str(),
                 toString(end_reason), end_error_m, end_along_m);
-    std::printf("  longest run turning against the taught turn: %.2f s; switches taken back %d\n", wrong_turn_s,
-                reverts);
+    std::printf("  longest run turning against the taught turn: %.2f s (%.2f s with corrections of an over-rotation); "
+                "switches taken back %d\n",
+                wrong_turn_s, opposite_turn_s, reverts);
     std::printf("  collision: %s\n", r.collision ? r.collision->what.c_str() : "none");
     std::printf("  processing rate: %.1f frames/s (Navigator incl. line extraction; rendering %.1f ms/frame)\n",
                 r.rate_hz, r.frames > 0 ? 1e3 * r.render_seconds / r.frames : 0.0);
