@@ -1,6 +1,6 @@
 linenav_add_gtest(NAME map_tests LABELS map
   SOURCES switching_test.cpp navigator_degenerate_test.cpp navigator_bridge_test.cpp navigator_end_test.cpp
-    map_arc_test.cpp
+    map_arc_test.cpp localizer_trial_test.cpp
   DEPS linenav::map)
 # Map store, key image selection, localization and the Navigator (issue #5).
 linenav_add_gtest(NAME navigation_tests LABELS map
