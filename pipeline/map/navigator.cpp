@@ -339,13 +339,12 @@ bool Navigator::endOfRoute(const features::Features& I_a, const map::Placement& 
     end_bound_m_ = metres ? route_.remaining(used.I_P) : 0.0;
   }
   end_driven_m_ += std::abs(speed_.v()) * dt;
-  // The view against the last key image's.
+  // The view against the last key image's. The ambiguous matches are kept here: viewScale
+  // compares heights, which a row of identical objects side by side shares, and an end wall
+  // of identical lockers leaves little else (measured: with them dropped, viewScale had too
+  // few lines on most frames of the lockers world's last 0.3 m).
   const features::Features& last = map_->key(route_.last()).features;
   end_matcher_.match2(I_a, last, end_matches_);
-  if (options_.navigation.ambiguity_ratio > 0.0) {
-    (void)matching::dropAmbiguous(I_a, last, end_matches_, end_matcher_.stats().dominant_rotation,
-                                  end_matcher_.options(), options_.navigation.ambiguity_ratio);
-  }
   if (const std::optional<double> s = map::viewScale(I_a, last, end_matches_)) {
     end_scale_ = *s;
     arrived_frames_ = *s <= 1.0 ? arrived_frames_ + 1 : 0;

@@ -55,10 +55,12 @@
 //   - within end_slow_m of the end (remaining from I_N) every frame is also matched with the
 //     last key image, and map::viewScale measures how much larger that key image shows the
 //     scene than I_a: > 1 while the robot is short of the place it was taken at, 1 there.
-//     Two frames in a row at <= 1 are the arrival: end_of_map. That holds however many key
-//     images lie before the last one, and the lines it uses (near horizontal, away from the
-//     horizon, compared by elevation) do not care which of a row of identical lockers they
-//     were matched to, since look-alikes side by side share their height;
+//     Two measured frames at <= 1 (frames without enough lines to measure leave the count)
+//     are the arrival: end_of_map. That holds however many key images lie before the last
+//     one, and the lines it uses (near horizontal, away from the horizon, compared by
+//     elevation) do not care which of a row of identical lockers they were matched to, since
+//     look-alikes side by side share their height: this comparison keeps the ambiguous
+//     matches;
 //   - when the map has taught distances, the distance commanded since entering that zone is
 //     bounded by the taught distance from the I_P of that moment to the end: beyond it the
 //     robot stops as at the end (end_reason distance) even if the view never said so;
