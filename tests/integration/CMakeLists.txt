@@ -43,3 +43,16 @@ foreach(world corridor room)
                        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_property(GLOBAL APPEND PROPERTY LINENAV_TEST_TARGETS ${target})
 endforeach()
+
+# Issue 19 points 2-4 in closed loop in a small world made for them
+# (tests/integration/worlds/lockers.yaml: a right turn facing five identical lockers, the
+# route ending at a row of lockers, a teach that slows down and stands at the end): one teach,
+# two maps, two repeats at 10 fps.
+add_executable(lockers_test lockers_test.cpp)
+target_link_libraries(lockers_test PRIVATE linenav::sim_loop GTest::gtest GTest::gtest_main)
+linenav_target_warnings(lockers_test)
+linenav_apply_sanitizers(lockers_test)
+add_test(NAME integration.lockers COMMAND lockers_test)
+set_tests_properties(integration.lockers PROPERTIES LABELS integration TIMEOUT 900
+                     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_property(GLOBAL APPEND PROPERTY LINENAV_TEST_TARGETS lockers_test)
