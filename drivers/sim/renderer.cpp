@@ -32,6 +32,7 @@ struct Xf {
   float w, h;
   float dens_x, dens_y, tex_s, tex_t;
   float gain;
+  float gain_s, gain_t;  // change of gain per metre along u and v (lighting zones)
   int texture;
   int visible;
 };
@@ -69,7 +70,8 @@ inline float interiorValue(const Xf& xf, const Texture& tex, float x, float y) n
   t = std::clamp(t, 0.0f, xf.h);
   const float fp =
       std::max((std::abs(dsdx) + std::abs(dsdy)) * xf.dens_x, (std::abs(dtdx) + std::abs(dtdy)) * xf.dens_y) * 0.8f;
-  return tex.sample((s + xf.tex_s) * xf.dens_x, (t + xf.tex_t) * xf.dens_y, mipLevel(fp)) * xf.gain * atten;
+  const float gain = xf.gain + xf.gain_s * s + xf.gain_t * t;
+  return tex.sample((s + xf.tex_s) * xf.dens_x, (t + xf.tex_t) * xf.dens_y, mipLevel(fp)) * gain * atten;
 }
 
 struct Sample {
@@ -260,6 +262,8 @@ void Renderer::rasterise(const core::Pose2& robot) {
     xf.tex_t = static_cast<float>(p.tex_t);
     const float gain = i < patch_gain_.size() ? patch_gain_[i] : 1.0f;
     xf.gain = p.shade * gain;
+    xf.gain_s = p.shade_du * gain;
+    xf.gain_t = p.shade_dv * gain;
     xf.texture = p.texture;
 
     // Outline in the camera frame, clipped to z >= near (Sutherland-Hodgman, one plane).
@@ -356,7 +360,7 @@ void Renderer::shade() {
     const int level = mipLevel(fp);
     const Texture& tex = textures_[static_cast<std::size_t>(xf.texture)];
     float v = tex.sample((s + xf.tex_s) * xf.dens_x, (t + xf.tex_t) * xf.dens_y, level);
-    v *= xf.gain / (1.0f + inv * inv * kAtten);
+    v *= (xf.gain + xf.gain_s * s + xf.gain_t * t) / (1.0f + inv * inv * kAtten);
     if (dims) {
       const Patch& p = *all_[static_cast<std::size_t>(id)];
       const Eigen::Vector3d w = p.point(s, t);

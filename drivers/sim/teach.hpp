@@ -4,9 +4,15 @@
 // `turn_speed` within `turn_zone` of a corner - through the accelerated unicycle, integrates
 // wheel odometry with configurable slip and noise, and checks every step for collisions.
 //
+// With `person` set the driver drives like a person at the gamepad instead of at constant
+// speed: the cruise speed wanders, it slows to a crawl (0.02 m/s) now and then, stops for a
+// few seconds, creeps over the last 0.15 m, pauses in every turn and jiggles the robot back
+// and forth (and its heading left and right) there and at the end. Everything is planned
+// from person.seed, so the same seed gives the same recording.
+//
 // Guarantees: the same scene and options (seed included) give the same run; a run whose
-// robot disc touches a wall or a box stops there and reports what it touched; the frame
-// callback is called at simulated times k / rate_hz, k = 0, 1, ...
+// robot disc (or footprint, when set) touches a wall or a box stops there and reports what
+// it touched; the frame callback is called at simulated times k / rate_hz, k = 0, 1, ...
 #pragma once
 
 #include <cstdint>
@@ -44,6 +50,24 @@ class WheelOdometry {
   std::normal_distribution<double> gauss_{0.0, 1.0};
 };
 
+// How a person drives a teach run (see the file comment). Defaults are what the issue
+// describes of a real teach; every field can be switched off (0) on its own.
+struct PersonTeach {
+  std::uint64_t seed = 1;
+  double speed_wander = 0.15;      // cruise speed varies smoothly by up to this fraction
+  double crawl_v = 0.02;           // m/s, the speed of slow-downs and of the final approach
+  double slowdowns_per_10m = 1.0;  // slow-downs to crawl_v along the route, each 0.1-0.4 m long
+  double stops_per_10m = 0.5;      // stops along the route
+  double stop_min_s = 2.0;         // each stop lasts between these
+  double stop_max_s = 8.0;
+  double turn_pause_s = 2.0;       // pause in every turn (up to this, drawn per turn)
+  double end_crawl_m = 0.15;       // the last metres at crawl_v
+  int jitter_moves = 3;            // back-and-forth moves in each turn and at the end
+  double jitter_m = 0.05;          // their amplitude, m
+  double jitter_heading = 0.08;    // rad, heading jiggle in turns (left, right, back)
+  double accel = 0.15;             // m/s^2, how fast the person changes speed
+};
+
 struct TeachOptions {
   double rate_hz = 10.0;    // frame callback rate
   double dt = 0.01;         // simulation step, s
@@ -53,6 +77,8 @@ struct TeachOptions {
   int max_frames = 0;       // stop after this many frames (0 = drive to the end of the path)
   double max_time_s = 0.0;  // safety stop (0 = 3 x the time the path needs at turn speed)
   core::Pose2 start_offset;  // added to the path start (x forward, y left, theta), for tests
+  std::optional<PersonTeach> person;  // drive like a person (nullopt: the scripted constant speeds)
+  std::optional<Footprint> footprint;  // collision check with this outline instead of the disc
 };
 
 struct TeachFrame {
@@ -68,6 +94,9 @@ struct TeachResult {
   double time_s = 0.0;
   double distance = 0.0;
   double max_lateral = 0.0;  // largest |distance| from the centre line, m
+  double min_clearance = 0.0;  // smallest distance of the robot (footprint or disc) to a solid, m
+  int reversals = 0;           // back-and-forth moves driven (person)
+  double stopped_s = 0.0;      // time standing still after the start (person), s
   core::Pose2 final_pose;
   core::Pose2 final_odometry;
 };

@@ -230,6 +230,85 @@ cv::Mat1f radiator(int w, int h) {
   return img;
 }
 
+// Smooth paint: the brightness of the paint from the seed (white to mid grey-beige), only a
+// faint roller mottle: the low-texture wall.
+cv::Mat1f paint(cv::RNG& rng) {
+  const int n = 512;
+  cv::Mat1f img(n, n, static_cast<float>(rng.uniform(150.0, 215.0)));
+  img += smoothNoise(n, n, 32.0, 2.5, rng);
+  img += smoothNoise(n, n, 4.0, 0.8, rng);
+  return img;
+}
+
+// Painted concrete blocks, 390 x 190 mm faces with 10 mm joints, each course offset by half a
+// block; the paint over the joints leaves them only a little darker. Two blocks by four
+// courses tile (0.8 x 0.8 m), so the image is 256 px for 0.8 m both ways.
+cv::Mat1f blockwork(cv::RNG& rng) {
+  const int n = 256;
+  const double px = n / 0.8;  // texels per metre
+  const float paint = static_cast<float>(rng.uniform(165.0, 210.0));
+  cv::Mat1f img(n, n, paint);
+  img += smoothNoise(n, n, 6.0, 3.0, rng);
+  img += fineNoise(n, n, 1.2, rng);
+  const double joint = 0.010 * px;
+  for (int course = 0; course < 4; ++course) {
+    const double y = course * 0.2 * px;
+    fillRect(img, 0, y, n, y + joint, paint - 14.0f);
+    const double offset = (course % 2) * 0.2 * px;
+    for (int b = 0; b < 3; ++b) {
+      const double x = offset + b * 0.4 * px;
+      fillRect(img, x, y, x + joint, y + 0.2 * px, paint - 14.0f);
+    }
+  }
+  return img;
+}
+
+// Ceramic wall tiles, 4 x 4 tiles per texture, near-white with grey grout: many strong,
+// exactly repeating lines.
+cv::Mat1f wallTiles(cv::RNG& rng, int tile_px) {
+  const int n = tile_px * 4;
+  const float glaze = static_cast<float>(rng.uniform(205.0, 232.0));
+  cv::Mat1f img(n, n, glaze);
+  img += fineNoise(n, n, 1.0, rng);
+  const float grout = static_cast<float>(rng.uniform(120.0, 160.0));
+  const int g = std::max(2, tile_px / 32);
+  for (int k = 0; k < 4; ++k) {
+    fillRect(img, k * tile_px, 0, k * tile_px + g, n, grout);
+    fillRect(img, 0, k * tile_px, n, k * tile_px + g, grout);
+  }
+  return img;
+}
+
+// Sheet vinyl: a mottled floor without joints.
+cv::Mat1f vinyl(cv::RNG& rng) {
+  const int n = 256;
+  cv::Mat1f img(n, n, static_cast<float>(rng.uniform(115.0, 150.0)));
+  img += smoothNoise(n, n, 10.0, 4.0, rng);
+  img += smoothNoise(n, n, 1.5, 2.0, rng);
+  return img;
+}
+
+// The door of a steel locker: painted sheet with a pressed frame, two groups of ventilation
+// slots, a handle with its lock and a number plate. The seed sets the paint; every locker
+// of a row uses the same seed, so the row repeats exactly.
+cv::Mat1f locker(cv::RNG& rng, int w, int h) {
+  const float body = static_cast<float>(rng.uniform(110.0, 175.0));
+  cv::Mat1f img(h, w, body);
+  img += fineNoise(w, h, 1.0, rng);
+  const double m = std::max(2.0, w * 0.05);
+  frameRect(img, m, m, w - m, h - m, std::max(1.5, w * 0.012), body - 45.0f);  // door edge gap
+  for (double top : {0.07, 0.82}) {  // ventilation slots near the top and the bottom
+    for (int k = 0; k < 5; ++k) {
+      const double y = h * (top + k * 0.018);
+      fillRect(img, w * 0.3, y, w * 0.7, y + std::max(1.5, h * 0.007), body - 70.0f);
+    }
+  }
+  fillRect(img, w * 0.78, h * 0.45, w * 0.86, h * 0.56, body - 60.0f);  // handle recess
+  fillRect(img, w * 0.8, h * 0.48, w * 0.84, h * 0.5, 220.0f);         // lock
+  fillRect(img, w * 0.35, h * 0.2, w * 0.65, h * 0.24, 230.0f);        // number plate
+  return img;
+}
+
 std::vector<cv::Mat1f> mipmap(cv::Mat1f base, bool wrap) {
   std::vector<cv::Mat1f> levels{std::move(base)};
   while (levels.back().cols > 1 && levels.back().rows > 1 && levels.size() < 12) {
@@ -297,6 +376,24 @@ Texture makeTexture(const TextureSpec& spec) {
       tex.texels_per_m_x = tex.texels_per_m_y = 64.0;
       img = cv::Mat1f(64, 64, 28.0f) + fineNoise(64, 64, 1.0, rng);
       break;
+    case TextureKind::Paint:
+      tex.texels_per_m_x = tex.texels_per_m_y = 128.0;
+      img = paint(rng);
+      break;
+    case TextureKind::Blockwork:
+      tex.texels_per_m_x = tex.texels_per_m_y = 256.0 / 0.8;
+      img = blockwork(rng);
+      break;
+    case TextureKind::WallTiles: {
+      const double tile = spec.scale > 0 ? spec.scale : 0.15;
+      tex.texels_per_m_x = tex.texels_per_m_y = 64.0 / tile;
+      img = wallTiles(rng, 64);
+      break;
+    }
+    case TextureKind::Vinyl:
+      tex.texels_per_m_x = tex.texels_per_m_y = 128.0;
+      img = vinyl(rng);
+      break;
     default:
       break;
   }
@@ -321,6 +418,7 @@ Texture makeTexture(const TextureSpec& spec) {
       case TextureKind::Tabletop: img = tabletop(rng, size.width, size.height); break;
       case TextureKind::Person: img = person(rng, size.width, size.height); break;
       case TextureKind::Radiator: img = radiator(size.width, size.height); break;
+      case TextureKind::Locker: img = locker(rng, size.width, size.height); break;
       default: img = cv::Mat1f(size, 128.0f); break;
     }
     if (!sized) {

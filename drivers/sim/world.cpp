@@ -4,13 +4,18 @@
 #include <Eigen/Geometry>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <numbers>
+#include <set>
+#include <sstream>
 #include <stdexcept>
 
 #include "linenav/core/yaml_reader.hpp"
+#include "linenav/drivers/sim/world_gen.hpp"
 
 namespace linenav::sim {
 
@@ -22,7 +27,8 @@ using core::YamlReader;
 const std::vector<std::string> kTextureNames = {"plaster", "floor_tiles", "ceiling_tiles", "wood",
                                                 "door_frame", "opening", "skirting", "poster",
                                                 "light", "cardboard", "cabinet", "concrete",
-                                                "tabletop", "person", "radiator"};
+                                                "tabletop", "person", "radiator", "paint", "blockwork",
+                                                "wall_tiles", "locker", "vinyl"};
 
 Eigen::Vector2d readPoint(YamlReader& parent, const std::string& key) {
   if (!parent.has(key)) parent.fail(key, "missing required key (expected {x: .., y: ..})");
@@ -79,6 +85,20 @@ RectDesc readRect(YamlReader& r, double default_height, const std::string& defau
   return rect;
 }
 
+std::vector<Eigen::Vector2d> readWaypoints(YamlReader& parent) {
+  std::vector<Eigen::Vector2d> out;
+  for (YamlReader& r : parent.sequence("waypoints")) {
+    Eigen::Vector2d p;
+    r.require("x", p.x());
+    r.require("y", p.y());
+    r.finish();
+    if (!out.empty() && (p - out.back()).norm() < 0.05) r.fail("x", "waypoint closer than 5 cm to the previous one");
+    out.push_back(p);
+  }
+  if (out.size() < 2) parent.fail("waypoints", "need at least 2 waypoints");
+  return out;
+}
+
 WorldDesc parseWorld(YamlReader root) {
   WorldDesc w;
   w.file = root.file();
@@ -99,6 +119,7 @@ WorldDesc parseWorld(YamlReader root) {
     wall.height = wall_height;
     wr.get("height", wall.height, core::inRange(0.1, 20.0));
     readTexture(wr, wall.texture);
+    wr.getOptional("texture_seed", wall.texture_seed);
     wr.get("skirting", wall.skirting, core::inRange(0.0, 0.5));
     wall.rail = default_rail;
     wr.get("rail", wall.rail, core::inRange(0.0, wall.height - 0.05));
@@ -134,23 +155,34 @@ WorldDesc parseWorld(YamlReader root) {
     }
     w.boxes.push_back(std::move(b));
   }
+  for (YamlReader& r : root.sequence("lighting", false)) {
+    LightingZone z;
+    z.min = readPoint(r, "min");
+    z.max = readPoint(r, "max");
+    if (z.max.x() <= z.min.x() || z.max.y() <= z.min.y()) r.fail("max", "must be > min in x and y");
+    r.require("gain", z.gain, core::inRange(0.05, 5.0));
+    r.get("ramp", z.ramp, core::inRange(0.0, 20.0));
+    r.finish();
+    w.lighting.push_back(z);
+  }
   YamlReader pr = root.section("path");
   if (!root.has("path")) root.fail("path", "missing required key (the centre line for the teach run)");
-  for (YamlReader& r : pr.sequence("waypoints")) {
-    Eigen::Vector2d p;
-    r.require("x", p.x());
-    r.require("y", p.y());
-    r.finish();
-    if (!w.path.waypoints.empty() && (p - w.path.waypoints.back()).norm() < 0.05) {
-      r.fail("x", "waypoint closer than 5 cm to the previous one");
-    }
-    w.path.waypoints.push_back(p);
-  }
-  if (w.path.waypoints.size() < 2) pr.fail("waypoints", "need at least 2 waypoints");
+  w.path.waypoints = readWaypoints(pr);
   pr.get("speed", w.path.speed, core::inRange(0.01, 1.2));
   pr.get("turn_speed", w.path.turn_speed, core::inRange(0.01, 1.2));
   pr.get("turn_zone", w.path.turn_zone, core::inRange(0.0, 10.0));
   pr.finish();
+  for (YamlReader& r : root.sequence("routes", false)) {
+    RouteDesc route;
+    r.require("name", route.name, core::nonEmpty());
+    for (const RouteDesc& other : w.routes) {
+      if (other.name == route.name) r.fail("name", "duplicate route name '" + route.name + "'");
+    }
+    route.waypoints = readWaypoints(r);
+    r.finish();
+    w.routes.push_back(std::move(route));
+  }
+  root.get("features", w.features);
   root.finish();
   return w;
 }
@@ -292,6 +324,147 @@ double segmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const
   return (a + t * ab - p).norm();
 }
 
+// Distance between segments ab and cd: 0 when they cross or touch.
+double segmentsDistance(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
+                        const Eigen::Vector2d& d) {
+  auto cross = [](const Eigen::Vector2d& u, const Eigen::Vector2d& v) { return u.x() * v.y() - u.y() * v.x(); };
+  const double d1 = cross(b - a, c - a);
+  const double d2 = cross(b - a, d - a);
+  const double d3 = cross(d - c, a - c);
+  const double d4 = cross(d - c, b - c);
+  if (((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0))) return 0.0;
+  return std::min({segmentDistance(a, c, d), segmentDistance(b, c, d), segmentDistance(c, a, b),
+                   segmentDistance(d, a, b)});
+}
+
+// Distance from a convex counter-clockwise polygon (its outline and inside) to segment ab.
+double polygonSegmentDistance(const std::array<Eigen::Vector2d, 4>& poly, const Eigen::Vector2d& a,
+                              const Eigen::Vector2d& b) {
+  auto inside = [&](const Eigen::Vector2d& p) {
+    for (std::size_t i = 0; i < poly.size(); ++i) {
+      const Eigen::Vector2d e = poly[(i + 1) % poly.size()] - poly[i];
+      const Eigen::Vector2d q = p - poly[i];
+      if (e.x() * q.y() - e.y() * q.x() < 0) return false;
+    }
+    return true;
+  };
+  if (inside(a) || inside(b)) return 0.0;
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    best = std::min(best, segmentsDistance(poly[i], poly[(i + 1) % poly.size()], a, b));
+  }
+  return best;
+}
+
+// Brightness factor of the lighting zones at a point (1 outside every zone's reach).
+double lightingAt(const std::vector<LightingZone>& zones, const Eigen::Vector2d& p) {
+  double f = 1.0;
+  for (const LightingZone& z : zones) {
+    auto weight = [&](double v, double lo, double hi) {
+      const double out = std::max({lo - v, v - hi, 0.0});
+      if (z.ramp <= 0.0) return out > 0.0 ? 0.0 : 1.0;
+      return std::clamp(1.0 - out / z.ramp, 0.0, 1.0);
+    };
+    f *= 1.0 + (z.gain - 1.0) * weight(p.x(), z.min.x(), z.max.x()) * weight(p.y(), z.min.y(), z.max.y());
+  }
+  return f;
+}
+
+// Where the lighting field may bend along one horizontal axis (0 = x, 1 = y).
+std::vector<double> lightingBreaks(const std::vector<LightingZone>& zones, int axis) {
+  std::vector<double> out;
+  for (const LightingZone& z : zones) {
+    const double lo = axis == 0 ? z.min.x() : z.min.y();
+    const double hi = axis == 0 ? z.max.x() : z.max.y();
+    for (double v : {lo - z.ramp, lo, hi, hi + z.ramp}) out.push_back(v);
+  }
+  return out;
+}
+
+// Lighting zones applied to the patches. Repeating surfaces (walls, floors, ceilings,
+// skirting, rails) are cut where the field bends along an axis-aligned direction and get a
+// brightness that changes linearly across each piece, so a zone fades in without a visible
+// step (a step would be a false edge); the cut pieces continue the texture exactly. Items
+// (doors, posters, furniture, light panels) take the factor at their centre.
+void applyLighting(Scene& scene, const std::vector<LightingZone>& zones) {
+  const std::vector<double> breaks[2] = {lightingBreaks(zones, 0), lightingBreaks(zones, 1)};
+  auto reaches = [&](const Patch& p) {
+    Eigen::Vector2d lo(1e18, 1e18), hi(-1e18, -1e18);
+    for (const Eigen::Vector3d& c : {p.origin, p.point(p.width, 0), p.point(0, p.height), p.point(p.width, p.height)}) {
+      lo = lo.cwiseMin(c.head<2>());
+      hi = hi.cwiseMax(c.head<2>());
+    }
+    for (const LightingZone& z : zones) {
+      if (lo.x() <= z.max.x() + z.ramp && hi.x() >= z.min.x() - z.ramp && lo.y() <= z.max.y() + z.ramp &&
+          hi.y() >= z.min.y() - z.ramp) {
+        return true;
+      }
+    }
+    return false;
+  };
+  // Cut positions along a direction of the patch (u when along_u) where it crosses a break.
+  auto cuts = [&](const Patch& p, bool along_u) {
+    const Eigen::Vector3d dir = along_u ? p.u : p.v;
+    const double len = along_u ? p.width : p.height;
+    std::vector<double> out;
+    for (int axis = 0; axis < 2; ++axis) {
+      const double step = dir[axis];
+      if (std::abs(step) < 1e-9) continue;
+      for (double b : breaks[axis]) {
+        const double s = (b - p.origin[axis]) / step;
+        if (s > 1e-3 && s < len - 1e-3) out.push_back(s);
+      }
+    }
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end(), [](double a, double b) { return b - a < 1e-3; }), out.end());
+    return out;
+  };
+  const std::size_t n = scene.patches.size();
+  std::vector<Patch> extra;
+  for (std::size_t i = 0; i < n; ++i) {
+    Patch& p = scene.patches[i];
+    if (!reaches(p)) continue;
+    const TextureSpec& tex = scene.textures[static_cast<std::size_t>(p.texture)];
+    const bool repeating = tex.width == 0.0 && tex.height == 0.0;
+    if (!repeating) {
+      const Eigen::Vector3d c = p.point(p.width / 2, p.height / 2);
+      p.shade = static_cast<float>(p.shade * lightingAt(zones, c.head<2>()));
+      continue;
+    }
+    std::vector<double> su = cuts(p, true);
+    std::vector<double> sv = cuts(p, false);
+    su.insert(su.begin(), 0.0);
+    su.push_back(p.width);
+    sv.insert(sv.begin(), 0.0);
+    sv.push_back(p.height);
+    const Patch whole = p;
+    bool first = true;
+    for (std::size_t a = 0; a + 1 < su.size(); ++a) {
+      for (std::size_t b = 0; b + 1 < sv.size(); ++b) {
+        Patch q = whole;
+        q.origin = whole.point(su[a], sv[b]);
+        q.width = su[a + 1] - su[a];
+        q.height = sv[b + 1] - sv[b];
+        q.tex_s = whole.tex_s + su[a];
+        q.tex_t = whole.tex_t + sv[b];
+        const double f00 = lightingAt(zones, q.origin.head<2>());
+        const double f10 = lightingAt(zones, q.point(q.width, 0).head<2>());
+        const double f01 = lightingAt(zones, q.point(0, q.height).head<2>());
+        q.shade = static_cast<float>(whole.shade * f00);
+        q.shade_du = static_cast<float>(whole.shade * (f10 - f00) / q.width);
+        q.shade_dv = static_cast<float>(whole.shade * (f01 - f00) / q.height);
+        if (first) {
+          p = q;  // the first piece keeps the index (light panels are referred to by index)
+          first = false;
+        } else {
+          extra.push_back(q);
+        }
+      }
+    }
+  }
+  for (Patch& q : extra) scene.patches.push_back(std::move(q));
+}
+
 }  // namespace
 
 const std::vector<std::string>& textureNames() { return kTextureNames; }
@@ -305,13 +478,17 @@ TextureKind textureFromName(const std::string& name) {
 
 std::string textureName(TextureKind kind) { return kTextureNames.at(static_cast<std::size_t>(kind)); }
 
-WorldDesc loadWorld(const std::string& path) { return parseWorld(YamlReader::fromFile(path)); }
+WorldDesc loadWorld(const std::string& path) {
+  if (const std::optional<GenOptions> gen = parseGenAddress(path)) return generateWorld(*gen);
+  return parseWorld(YamlReader::fromFile(path));
+}
 
 WorldDesc loadWorldFromString(const std::string& text, const std::string& name) {
   return parseWorld(YamlReader::fromString(text, name));
 }
 
 std::string findWorld(const std::string& name_or_path) {
+  if (parseGenAddress(name_or_path)) return name_or_path;  // throws for a malformed gen: address
   if (fs::is_regular_file(name_or_path)) return name_or_path;
   std::vector<fs::path> dirs;
   if (const char* env = std::getenv("LINENAV_WORLDS")) dirs.emplace_back(env);
@@ -329,6 +506,127 @@ std::string findWorld(const std::string& name_or_path) {
     looked += (looked.empty() ? "" : ", ") + candidate.string();
   }
   throw core::ConfigError("world '" + name_or_path + "': no such file (looked for " + looked + ")");
+}
+
+WorldDesc withRoute(WorldDesc world, const std::string& route) {
+  for (const RouteDesc& r : world.routes) {
+    if (r.name == route) {
+      world.path.waypoints = r.waypoints;
+      return world;
+    }
+  }
+  std::string known;
+  for (const RouteDesc& r : world.routes) known += (known.empty() ? "" : ", ") + r.name;
+  throw core::ConfigError("world '" + world.name + "': no route '" + route + "' (routes: " +
+                          (known.empty() ? "none" : known) + ")");
+}
+
+namespace {
+
+// Shortest decimal that reads back as the same double.
+std::string num(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+std::string point(const Eigen::Vector2d& p) { return "{x: " + num(p.x()) + ", y: " + num(p.y()) + "}"; }
+
+// A YAML double-quoted scalar.
+std::string quoted(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+void writeWaypoints(std::ostringstream& out, const std::vector<Eigen::Vector2d>& points, const std::string& indent) {
+  out << indent << "waypoints:\n";
+  for (const Eigen::Vector2d& p : points) out << indent << "  - " << point(p) << "\n";
+}
+
+void writeRect(std::ostringstream& out, const RectDesc& r, bool height) {
+  out << "  - {min: " << point(r.min) << ", max: " << point(r.max);
+  if (height) out << ", height: " << num(r.height);
+  out << ", texture: " << r.texture << ", tile: " << num(r.tile) << "}\n";
+}
+
+}  // namespace
+
+std::string worldToYaml(const WorldDesc& w) {
+  std::ostringstream out;
+  out << "name: " << quoted(w.name) << "\n";
+  out << "description: " << quoted(w.description) << "\n";
+  if (!w.features.empty()) out << "features: " << quoted(w.features) << "\n";
+  double wall_height = 0.5;  // the largest wall, so every height below is in range
+  for (const WallDesc& wall : w.walls) wall_height = std::max(wall_height, wall.height);
+  out << "wall_height: " << num(wall_height) << "\n";
+  out << "robot_radius: " << num(w.robot_radius) << "\n";
+  out << "walls:\n";
+  for (const WallDesc& wall : w.walls) {
+    out << "  - from: " << point(wall.from) << "\n";
+    out << "    to: " << point(wall.to) << "\n";
+    out << "    height: " << num(wall.height) << "\n";
+    out << "    texture: " << wall.texture << "\n";
+    if (wall.texture_seed) out << "    texture_seed: " << *wall.texture_seed << "\n";
+    out << "    skirting: " << num(wall.skirting) << "\n";
+    out << "    rail: " << num(wall.rail) << "\n";
+    if (wall.items.empty()) continue;
+    out << "    items:\n";
+    for (const WallItem& item : wall.items) {
+      const bool door = item.kind == WallItem::Kind::Door;
+      out << "      - {kind: " << (door ? "door" : "poster") << ", at: " << num(item.at) << ", width: " << num(item.width)
+          << ", height: " << num(item.height);
+      if (door) {
+        out << ", open: " << (item.open ? "true" : "false");
+      } else {
+        out << ", bottom: " << num(item.bottom);
+      }
+      out << ", seed: " << item.seed << "}\n";
+    }
+  }
+  out << "floors:\n";
+  for (const RectDesc& r : w.floors) writeRect(out, r, false);
+  if (!w.ceilings.empty()) {
+    out << "ceilings:\n";
+    for (const RectDesc& r : w.ceilings) writeRect(out, r, true);
+  }
+  if (!w.lights.empty()) {
+    out << "lights:\n";
+    for (const RectDesc& r : w.lights) writeRect(out, r, true);
+  }
+  if (!w.boxes.empty()) {
+    out << "boxes:\n";
+    for (const BoxDesc& b : w.boxes) {
+      // Degrees as written by a person: a yaw of exactly 90 deg reads back bit for bit.
+      const double deg = std::round(b.yaw * 180.0 / std::numbers::pi * 1e9) / 1e9;
+      out << "  - {id: " << quoted(b.id) << ", kind: " << b.kind << ", center: " << point(b.center)
+          << ", size: {x: " << num(b.size.x()) << ", y: " << num(b.size.y()) << ", z: " << num(b.size.z())
+          << "}, yaw_deg: " << num(deg) << ", texture: " << b.texture << ", seed: " << b.seed << "}\n";
+    }
+  }
+  if (!w.lighting.empty()) {
+    out << "lighting:\n";
+    for (const LightingZone& z : w.lighting) {
+      out << "  - {min: " << point(z.min) << ", max: " << point(z.max) << ", gain: " << num(z.gain)
+          << ", ramp: " << num(z.ramp) << "}\n";
+    }
+  }
+  out << "path:\n";
+  out << "  speed: " << num(w.path.speed) << "\n";
+  out << "  turn_speed: " << num(w.path.turn_speed) << "\n";
+  out << "  turn_zone: " << num(w.path.turn_zone) << "\n";
+  writeWaypoints(out, w.path.waypoints, "  ");
+  if (!w.routes.empty()) {
+    out << "routes:\n";
+    for (const RouteDesc& r : w.routes) {
+      out << "  - name: " << quoted(r.name) << "\n";
+      writeWaypoints(out, r.waypoints, "    ");
+    }
+  }
+  return out.str();
 }
 
 int Scene::addTexture(const TextureSpec& spec) {
@@ -350,8 +648,9 @@ Scene buildScene(const WorldDesc& world) {
     const WallDesc& wall = world.walls[wi];
     const Eigen::Vector2d d = (wall.to - wall.from).normalized();
     const Eigen::Vector2d n(-d.y(), d.x());  // towards the visible side
+    const std::uint32_t wall_seed = wall.texture_seed.value_or(static_cast<std::uint32_t>(wi));
     Patch p = verticalPatch(wall.from, wall.to, 0.0, wall.height,
-                            scene.addTexture({textureFromName(wall.texture), static_cast<std::uint32_t>(wi), 0, 0, 0}));
+                            scene.addTexture({textureFromName(wall.texture), wall_seed, 0, 0, 0}));
     // Texture coordinates continue along a building so plaster does not repeat at corners.
     p.tex_s = static_cast<double>(wi) * 1.37;
     p.tag = "wall";
@@ -421,6 +720,7 @@ Scene buildScene(const WorldDesc& world) {
     scene.patches.push_back(p);
   }
   for (const BoxDesc& box : world.boxes) addBox(scene, box);
+  if (!world.lighting.empty()) applyLighting(scene, world.lighting);
   for (Patch& p : scene.patches) {
     const TextureSpec& t = scene.textures[static_cast<std::size_t>(p.texture)];
     p.tint = tintFor(t.kind, t.seed);
@@ -489,6 +789,53 @@ core::Pose2 Path::start() const {
   if (points_.size() < 2) return {};
   const Eigen::Vector2d d = points_[1] - points_[0];
   return {points_[0].x(), points_[0].y(), std::atan2(d.y(), d.x())};
+}
+
+std::array<Eigen::Vector2d, 4> Footprint::corners(const core::Pose2& pose) const {
+  const double c = std::cos(pose.theta);
+  const double s = std::sin(pose.theta);
+  auto at = [&](double x, double y) { return Eigen::Vector2d(pose.x + c * x - s * y, pose.y + s * x + c * y); };
+  return {at(-rear, -half_width), at(front, -half_width), at(front, half_width), at(-rear, half_width)};
+}
+
+std::vector<Segment2> boxSegments(const BoxDesc& box) {
+  const double c = std::cos(box.yaw);
+  const double s = std::sin(box.yaw);
+  auto corner = [&](double dx, double dy) {
+    return Eigen::Vector2d(box.center.x() + c * dx - s * dy, box.center.y() + s * dx + c * dy);
+  };
+  const double hx = box.size.x() / 2;
+  const double hy = box.size.y() / 2;
+  const Eigen::Vector2d q[4] = {corner(-hx, -hy), corner(hx, -hy), corner(hx, hy), corner(-hx, hy)};
+  std::vector<Segment2> out;
+  for (int i = 0; i < 4; ++i) out.push_back({q[i], q[(i + 1) % 4], box.kind + " " + box.id});
+  return out;
+}
+
+std::optional<Collision> checkCollision(const Scene& scene, const core::Pose2& pose, const Footprint& footprint,
+                                        const std::vector<Segment2>& extra) {
+  const std::array<Eigen::Vector2d, 4> poly = footprint.corners(pose);
+  // A solid farther from the rotation centre than the farthest corner cannot touch.
+  const double reach = std::max(std::hypot(footprint.front, footprint.half_width),
+                                std::hypot(footprint.rear, footprint.half_width));
+  const Eigen::Vector2d centre(pose.x, pose.y);
+  for (const std::vector<Segment2>* list : {&scene.obstacles, &extra}) {
+    for (const Segment2& s : *list) {
+      if (segmentDistance(centre, s.a, s.b) > reach) continue;
+      if (polygonSegmentDistance(poly, s.a, s.b) <= 0.0) return Collision{s.what, 0.0};
+    }
+  }
+  return std::nullopt;
+}
+
+double clearance(const Scene& scene, const core::Pose2& pose, const Footprint& footprint,
+                 const std::vector<Segment2>& extra) {
+  const std::array<Eigen::Vector2d, 4> poly = footprint.corners(pose);
+  double best = std::numeric_limits<double>::infinity();
+  for (const std::vector<Segment2>* list : {&scene.obstacles, &extra}) {
+    for (const Segment2& s : *list) best = std::min(best, polygonSegmentDistance(poly, s.a, s.b));
+  }
+  return best;
 }
 
 double clearance(const Scene& scene, const Eigen::Vector2d& p) {

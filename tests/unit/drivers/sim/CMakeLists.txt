@@ -1,6 +1,6 @@
 linenav_add_gtest(NAME sim_tests LABELS sim
   SOURCES world_test.cpp kinematics_test.cpp renderer_test.cpp edge_drawing_test.cpp teach_test.cpp
-          perturb_test.cpp
+          perturb_test.cpp world_gen_test.cpp
   DEPS linenav::sim opencv_ximgproc)
 # The simulated and replay cameras and recordings live in drivers/camera; their tests sit in
 # tests/unit/drivers/camera (sim_*, replay_*, recording_*) and are built here so the

@@ -105,5 +105,91 @@ TEST(TeachDriver, StartTouchingAWallIsReportedAsFailure) {
   EXPECT_NEAR(r.collision->distance, 0.2, 1e-9);
 }
 
+// The person-like teach (PersonTeach defaults) on the corridor: it crawls at 0.02 m/s,
+// stops for seconds, pauses and jiggles back and forth in both turns and at the end, creeps
+// over the last 0.15 m, and still drives the whole path without touching anything.
+TEST(TeachDriver, PersonCrawlsStopsAndJigglesInTurnsAndAtTheEnd) {
+  const Scene scene = buildScene(loadWorld(findWorld("corridor")));
+  TeachOptions o;
+  o.rate_hz = 10.0;
+  o.person = PersonTeach{};
+  o.person->seed = 3;
+  o.footprint = Footprint{};
+  const double length = scene.path.length();
+  const std::vector<double>& corners = scene.path.corners();
+  ASSERT_EQ(corners.size(), 2u);
+  int crawling = 0;
+  double longest_stop = 0.0, stop = 0.0;
+  std::vector<int> reversing_near_corner(corners.size(), 0);
+  int reversing_at_end = 0;
+  double max_v_last = 0.0;  // on the final approach, before the jiggle at the end
+  const TeachResult r = runTeach(scene, o, [&](const TeachFrame& f) {
+    const double v = f.sample.velocity.v;
+    const double along = scene.path.project({f.sample.pose.x, f.sample.pose.y}).along;
+    if (v > 0.015 && v < 0.025) ++crawling;
+    if (std::abs(v) < 1e-3 && std::abs(f.sample.velocity.omega) < 1e-3 && f.sample.time_s > 1.0) {
+      stop += 0.1;
+      longest_stop = std::max(longest_stop, stop);
+    } else {
+      stop = 0.0;
+    }
+    if (v < -0.01) {
+      for (std::size_t k = 0; k < corners.size(); ++k) reversing_near_corner[k] += std::abs(along - corners[k]) < 1.0;
+      reversing_at_end += length - along < 0.3;
+    }
+    if (reversing_at_end == 0 && length - along < 0.1 && v > 0) max_v_last = std::max(max_v_last, v);
+    return true;
+  });
+  EXPECT_TRUE(r.completed);
+  EXPECT_FALSE(r.collision.has_value());
+  EXPECT_GE(crawling, 30) << "slow-downs to 0.02 m/s";
+  EXPECT_GE(longest_stop, 2.0) << "stops of several seconds";
+  for (std::size_t k = 0; k < corners.size(); ++k) EXPECT_GT(reversing_near_corner[k], 0) << "back and forth in turn " << k;
+  EXPECT_GT(reversing_at_end, 0) << "back and forth at the end";
+  EXPECT_LE(max_v_last, 0.021) << "creeps over the last metres";
+  EXPECT_GE(r.reversals, 3 * 3) << "three moves in each of two turns and at the end";
+  EXPECT_GT(r.stopped_s, 10.0);
+  const Eigen::Vector2d end = scene.path.waypoints().back();
+  EXPECT_LT((Eigen::Vector2d(r.final_pose.x, r.final_pose.y) - end).norm(), 0.1);
+  EXPECT_GT(r.min_clearance, 0.15);
+  // Slower than the scripted driver, by the stops and crawls.
+  const TeachResult constant = runTeach(scene, {}, [](const TeachFrame&) { return true; });
+  EXPECT_GT(r.time_s, constant.time_s + 30.0);
+}
+
+TEST(TeachDriver, PersonTeachIsSeeded) {
+  const Scene scene = buildScene(loadWorld(findWorld("room")));
+  auto run = [&](std::uint64_t seed) {
+    TeachOptions o;
+    o.person = PersonTeach{};
+    o.person->seed = seed;
+    return runTeach(scene, o, [](const TeachFrame&) { return true; });
+  };
+  const TeachResult a = run(5), b = run(5), c = run(6);
+  EXPECT_TRUE(a.completed);
+  EXPECT_DOUBLE_EQ(a.time_s, b.time_s);
+  EXPECT_DOUBLE_EQ(a.final_pose.x, b.final_pose.x);
+  EXPECT_NE(a.time_s, c.time_s);
+}
+
+TEST(TeachDriver, PersonWithEverythingOffDrivesLikeTheScript) {
+  const Scene scene = buildScene(loadWorld(findWorld("room")));
+  TeachOptions o;
+  o.person = PersonTeach{};
+  o.person->speed_wander = 0.0;
+  o.person->slowdowns_per_10m = 0.0;
+  o.person->stops_per_10m = 0.0;
+  o.person->turn_pause_s = 0.0;
+  o.person->end_crawl_m = 0.0;
+  o.person->jitter_moves = 0;
+  o.person->jitter_heading = 0.0;
+  o.person->accel = 10.0;
+  const TeachResult p = runTeach(scene, o, [](const TeachFrame&) { return true; });
+  const TeachResult s = runTeach(scene, {}, [](const TeachFrame&) { return true; });
+  EXPECT_TRUE(p.completed);
+  EXPECT_EQ(p.reversals, 0);
+  EXPECT_NEAR(p.time_s, s.time_s, 5.0);  // the holds before and after the end
+}
+
 }  // namespace
 }  // namespace linenav::sim

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "linenav/core/yaml_reader.hpp"
+#include "linenav/drivers/sim/renderer.hpp"
 #include "linenav/drivers/sim/world.hpp"
 
 namespace linenav::sim {
@@ -98,6 +99,108 @@ TEST(World, CollisionNamesTheWallTouched) {
   EXPECT_EQ(hit->what, "wall 0");
   EXPECT_NEAR(hit->distance, 0.2, 1e-12);
   EXPECT_FALSE(checkCollision(scene, {2.0, 0.3, 0.0}).has_value());
+}
+
+// The footprint (Pioneer 3DX with bumpers, the axle 0.21 m behind the front) reaches
+// further back and less far to the sides than the 0.26 m disc.
+TEST(World, FootprintTouchesBehindWhereTheDiscDoesNotAndNotBesideWhereItDoes) {
+  const Scene scene = buildScene(loadWorldFromString(kMinimal, "tiny.yaml"));  // wall 0 along y = 0
+  const Footprint p3dx;
+  // Facing +y with the wall 0.28 m behind: the rear bumper (0.301 m) is in the wall.
+  const core::Pose2 backing{2.0, 0.28, M_PI / 2};
+  EXPECT_FALSE(checkCollision(scene, backing).has_value());
+  const auto hit = checkCollision(scene, backing, p3dx);
+  ASSERT_TRUE(hit.has_value());
+  EXPECT_EQ(hit->what, "wall 0");
+  // Driving along the wall 0.24 m from it: the disc touches, the 0.2125 m half width does not.
+  const core::Pose2 along{2.0, 0.24, 0.0};
+  EXPECT_TRUE(checkCollision(scene, along).has_value());
+  EXPECT_FALSE(checkCollision(scene, along, p3dx).has_value());
+  EXPECT_NEAR(clearance(scene, along, p3dx), 0.24 - 0.2125, 1e-9);
+  // Turned 90 deg in place there, the rear corner swings into the wall.
+  EXPECT_TRUE(checkCollision(scene, {2.0, 0.24, M_PI / 2}, p3dx).has_value());
+}
+
+TEST(World, FootprintCollidesWithExtraSolidsSuchAsPeople) {
+  const Scene scene = buildScene(loadWorldFromString(kMinimal, "tiny.yaml"));
+  BoxDesc person;
+  person.id = "p0";
+  person.kind = "person";
+  person.center = {2.5, 0.6};
+  person.size = {0.3, 0.48, 1.7};
+  const std::vector<Segment2> people = boxSegments(person);
+  const core::Pose2 pose{2.0, 0.6, 0.0};  // front bumper at 2.21, the person's back at 2.35
+  EXPECT_FALSE(checkCollision(scene, pose, Footprint{}, people).has_value());
+  EXPECT_NEAR(clearance(scene, pose, Footprint{}, people), 0.14, 1e-9);
+  const auto hit = checkCollision(scene, {2.2, 0.6, 0.0}, Footprint{}, people);
+  ASSERT_TRUE(hit.has_value());
+  EXPECT_EQ(hit->what, "person p0");
+  // A solid entirely under the robot counts too.
+  BoxDesc small = person;
+  small.center = {2.0, 0.6};
+  small.size = {0.05, 0.05, 0.3};
+  EXPECT_TRUE(checkCollision(scene, pose, Footprint{}, boxSegments(small)).has_value());
+}
+
+// A lighting zone dims the walls inside it by its gain and fades over its ramp without a step
+// (a step would be a false line); without zones the scene is what it was.
+TEST(World, LightingZoneDimsByItsGainAndFadesWithoutAStep) {
+  const std::string plain = R"(name: lit
+walls:
+  - {from: {x: 0, y: 1}, to: {x: -12, y: 1}, texture: paint, texture_seed: 4, skirting: 0}
+floors:
+  - {min: {x: -12, y: -1}, max: {x: 0, y: 1}}
+path:
+  waypoints:
+    - {x: -11, y: -0.5}
+    - {x: -1, y: -0.5}
+)";
+  const std::string lit = plain + "lighting:\n  - {min: {x: -8, y: -2}, max: {x: -5, y: 2}, gain: 0.5, ramp: 2}\n";
+  const Scene a = buildScene(loadWorldFromString(plain, "plain.yaml"));
+  const Scene b = buildScene(loadWorldFromString(lit, "lit.yaml"));
+  EXPECT_GT(b.patches.size(), a.patches.size()) << "the wall and floor are cut where the light changes";
+  // Looking straight at the wall (+y) from 1.5 m, at x = -6.5 (inside) and -1.5 (outside).
+  const core::Intrinsics K = defaultIntrinsics();
+  Renderer ra(a, K);
+  Renderer rb(b, K);
+  auto mean = [&](Renderer& r, double x) {
+    cv::Mat img;
+    r.render({x, -0.5, M_PI / 2}, img);
+    return cv::mean(img(cv::Rect(300, 100, 40, 40)))[0];
+  };
+  EXPECT_NEAR(mean(rb, -6.5) / mean(ra, -6.5), 0.5, 0.02);
+  EXPECT_NEAR(mean(rb, -1.5) / mean(ra, -1.5), 1.0, 0.01);
+  // Across the zone's edge at x = -5 and into its ramp (-5 to -3) the brightness along an
+  // image row changes smoothly: no column differs from its neighbour by much more than on the
+  // plain wall (the view spans x = -5.6 .. -3.8).
+  // Radiance before 8-bit rounding, which alone makes one-level steps along any gradient.
+  const cv::Mat1f img_a = ra.renderRadiance({-4.7, -0.5, M_PI / 2}).clone();
+  const cv::Mat1f img_b = rb.renderRadiance({-4.7, -0.5, M_PI / 2}).clone();
+  auto maxStep = [](const cv::Mat1f& img) {
+    double worst = 0.0;
+    cv::Mat1f row;
+    cv::reduce(img(cv::Rect(0, 90, img.cols, 60)), row, 0, cv::REDUCE_AVG, CV_32F);
+    for (int x = 1; x < row.cols; ++x) worst = std::max(worst, static_cast<double>(std::abs(row(0, x) - row(0, x - 1))));
+    return worst;
+  };
+  // The ramp itself adds ~0.13 gray levels per column here; a cut without the linear fade
+  // would be a step of tens of levels.
+  EXPECT_LT(maxStep(img_b), maxStep(img_a) + 0.4);
+}
+
+TEST(WorldErrors, LightingZoneAndRouteFieldsAreChecked) {
+  std::string text = kMinimal;
+  text += "lighting:\n  - {min: {x: 2, y: -1}, max: {x: 1, y: 1}, gain: 0.5}\n";
+  std::string e = errorOf(text);
+  EXPECT_NE(e.find("lighting[0].max"), std::string::npos) << e;
+  text = kMinimal;
+  text += "lighting:\n  - {min: {x: 0, y: -1}, max: {x: 1, y: 1}, gain: 0}\n";
+  e = errorOf(text);
+  EXPECT_NE(e.find("lighting[0].gain = 0"), std::string::npos) << e;
+  text = kMinimal;
+  text += "routes:\n  - {name: a, waypoints: [{x: 0.5, y: 0}]}\n";
+  e = errorOf(text);
+  EXPECT_NE(e.find("routes[0].waypoints: need at least 2 waypoints"), std::string::npos) << e;
 }
 
 TEST(World, PathProjectionGivesSignedLateralDeviation) {
