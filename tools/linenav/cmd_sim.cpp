@@ -1,7 +1,11 @@
-// `linenav sim view|plot|record`: look at the simulated world and record teach runs in it.
+// `linenav sim view|plot|record|generate`: look at the simulated world, record teach runs in
+// it, and write generated worlds.
 //   linenav sim view --world corridor --pose X,Y,THETA --out view.png
 //   linenav sim plot --world corridor --out top.png [--recording DIR]
 //   linenav sim record --world corridor --out DIR [--seed N] [--frames N] [--rate HZ] [--perturb LIST]
+//                      [--person [--person-seed N]]
+//   linenav sim generate --seed N [--short] --out world.yaml [--plot top.png]
+// Every --world also takes a generated world's address, gen:SEED or gen:SEED:short.
 #include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -9,6 +13,7 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <numbers>
 #include <sstream>
@@ -23,6 +28,7 @@
 #include "linenav/drivers/sim/renderer.hpp"
 #include "linenav/drivers/sim/teach.hpp"
 #include "linenav/drivers/sim/world.hpp"
+#include "linenav/drivers/sim/world_gen.hpp"
 
 namespace linenav::tools {
 
@@ -79,7 +85,16 @@ struct RecordArgs {
   double slip_omega = 0.0;
   double sigma_v = 0.0;
   double sigma_omega = 0.0;
+  bool person = false;
+  std::uint64_t person_seed = 1;
   CameraArgs camera;
+};
+
+struct GenerateArgs {
+  std::uint64_t seed = 1;
+  bool short_world = false;
+  std::string out;
+  std::string plot;
 };
 
 core::Pose2 parsePose(const std::string& text) {
@@ -160,6 +175,11 @@ int runRecord(const RecordArgs& args) {
   spec.teach.seed = args.seed;
   spec.teach.max_frames = args.frames;
   spec.teach.odometry = {args.slip_v, args.slip_omega, args.sigma_v, args.sigma_omega};
+  if (args.person) {
+    sim::PersonTeach person;
+    person.seed = args.person_seed;
+    spec.teach.person = person;
+  }
   spec.progress = [](std::int64_t frames, double t) {
     if (frames % 100 == 0) {
       std::printf("  %lld frames, %.1f s simulated\n", static_cast<long long>(frames), t);
@@ -190,6 +210,40 @@ int runRecord(const RecordArgs& args) {
   return 0;
 }
 
+int runGenerate(const GenerateArgs& args) {
+  if (args.out.empty()) throw std::invalid_argument("--out FILE is required");
+  sim::GenOptions g;
+  g.seed = args.seed;
+  g.short_world = args.short_world;
+  const sim::WorldDesc world = sim::generateWorld(g);
+  const std::string yaml = "# " + world.description + "; " + world.features + "\n# Written by `linenav sim generate --seed " +
+                           std::to_string(args.seed) + (args.short_world ? " --short" : "") + "`; the same world is " +
+                           sim::genAddress(g) + ".\n" + sim::worldToYaml(world);
+  // Whole or not at all: a temporary file renamed into place.
+  const std::string tmp = args.out + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    f << yaml;
+    f.flush();
+    if (!f) throw std::runtime_error(tmp + ": cannot write the world file");
+  }
+  std::filesystem::rename(tmp, args.out);
+  const sim::Scene scene = sim::buildScene(world);
+  std::printf("wrote %s: %s (%s)\n  features: %s\n  centre line %.1f m, %zu walls, %zu boxes, %zu lights, %zu lighting zones\n",
+              args.out.c_str(), sim::genAddress(g).c_str(), world.description.c_str(), world.features.c_str(),
+              scene.path.length(), world.walls.size(), world.boxes.size(), world.lights.size(), world.lighting.size());
+  for (const sim::RouteDesc& r : world.routes) {
+    std::printf("  route %s: %zu waypoints, %.1f m\n", r.name.c_str(), r.waypoints.size(), sim::Path(r.waypoints).length());
+  }
+  if (!args.plot.empty()) {
+    sim::TopView top(scene, 40.0);
+    top.label(sim::genAddress(g) + ": " + world.features, 1, cv::Scalar(0, 0, 0));
+    if (!cv::imwrite(args.plot, top.image())) throw std::runtime_error(args.plot + ": cannot write the PNG");
+    std::printf("  top view: %s\n", args.plot.c_str());
+  }
+  return 0;
+}
+
 template <typename Args>
 void guarded(int (*fn)(const Args&), const Args& args) {
   int rc = 1;
@@ -209,7 +263,7 @@ void register_sim(CLI::App& app) {
 
   static ViewArgs view;
   CLI::App* v = group.add_subcommand("view", "Render the camera view at one robot pose to a PNG");
-  v->add_option("--world", view.world, "world name (conf/worlds/NAME.yaml) or file")->capture_default_str();
+  v->add_option("--world", view.world, "world name (conf/worlds/NAME.yaml), file or gen:SEED[:short]")->capture_default_str();
   v->add_option("--pose", view.pose, "robot pose X,Y,THETA (m, m, rad)")->capture_default_str();
   v->add_option("--out", view.out, "output PNG")->capture_default_str();
   v->add_option("--perturb", view.perturb, "perturbations, e.g. noise=3,dead_light=2,people=2 (see perturb.hpp)");
@@ -239,8 +293,20 @@ void register_sim(CLI::App& app) {
   r->add_option("--slip-omega", rec.slip_omega, "odometry: fractional error of measured yaw rate")->capture_default_str();
   r->add_option("--noise-v", rec.sigma_v, "odometry: white noise on speed, m/s")->capture_default_str();
   r->add_option("--noise-omega", rec.sigma_omega, "odometry: white noise on yaw rate, rad/s")->capture_default_str();
+  r->add_flag("--person", rec.person,
+              "drive like a person: slow-downs to 0.02 m/s, stops, pauses and back-and-forth in turns and at the end");
+  r->add_option("--person-seed", rec.person_seed, "seed of the person's slow-downs, stops and jiggles")
+      ->capture_default_str();
   addCameraOptions(r, rec.camera);
   r->callback([] { guarded(runRecord, rec); });
+
+  static GenerateArgs gen;
+  CLI::App* g = group.add_subcommand("generate", "Write a generated world (the world gen:SEED) as a world file");
+  g->add_option("--seed", gen.seed, "seed of the world")->capture_default_str();
+  g->add_flag("--short", gen.short_world, "a short world (9-16 m of path; gen:SEED:short)");
+  g->add_option("--out", gen.out, "world file to write (YAML)")->required();
+  g->add_option("--plot", gen.plot, "also draw its top view to this PNG");
+  g->callback([] { guarded(runGenerate, gen); });
 }
 
 }  // namespace linenav::tools

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "linenav/core/clock.hpp"
@@ -36,6 +37,8 @@ TeachResult teach(const sim::WorldDesc& world, const core::Intrinsics& K, const 
   sim::TeachOptions driver;
   driver.rate_hz = options.fps;
   driver.lookahead = options.lookahead;
+  driver.person = options.person;
+  driver.footprint = options.footprint;
   cv::Mat gray;
   const sim::TeachResult run = sim::runTeach(scene, driver, [&](const sim::TeachFrame& f) {
     renderer.render(f.sample.pose, gray);
@@ -50,6 +53,7 @@ TeachResult teach(const sim::WorldDesc& world, const core::Intrinsics& K, const 
   out.collision = run.collision;
   out.frames = static_cast<int>(out.trajectory.size());
   out.length_m = run.distance;
+  out.drive = run;
   out.map = builder.finish();
   out.seconds = core::toSeconds(core::now() - wall_start);
   return out;
@@ -61,6 +65,25 @@ sim::Path referencePath(const std::vector<core::Pose2>& trajectory) {
     if (pts.empty() || (xy(p) - pts.back()).norm() >= 0.05) pts.push_back(xy(p));
   }
   if (!trajectory.empty() && (xy(trajectory.back()) - pts.back()).norm() > 1e-3) pts.push_back(xy(trajectory.back()));
+  return sim::Path(std::move(pts));
+}
+
+sim::Path progressPath(const std::vector<core::Pose2>& trajectory) {
+  std::vector<Eigen::Vector2d> pts;
+  Eigen::Vector2d dir(1, 0);
+  for (const core::Pose2& p : trajectory) {
+    if (pts.empty()) {
+      pts.push_back(xy(p));
+      dir = {std::cos(p.theta), std::sin(p.theta)};
+      continue;
+    }
+    const Eigen::Vector2d step = xy(p) - pts.back();
+    if (step.dot(dir) >= 0.05) {
+      dir = step.normalized();
+      pts.push_back(xy(p));
+    }
+  }
+  if (pts.size() < 2 && !trajectory.empty()) pts.push_back(xy(trajectory.back()) + Eigen::Vector2d(1e-3, 0));
   return sim::Path(std::move(pts));
 }
 
@@ -81,6 +104,7 @@ RepeatResult repeat(const sim::WorldDesc& world, const core::Intrinsics& K, cons
 
   sim::Unicycle robot(options.start);
   RepeatResult out;
+  out.min_clearance_m = std::numeric_limits<double>::infinity();
   const double dt = 1.0 / options.fps;
   double sum_abs = 0.0;
   double sum_sq = 0.0;
@@ -102,9 +126,24 @@ RepeatResult repeat(const sim::WorldDesc& world, const core::Intrinsics& K, cons
       out.lateral_max_m = std::max(out.lateral_max_m, std::abs(pr.lateral));
       ++counted;
     }
-    if (auto c = sim::checkCollision(scene, truth)) {
-      out.collision = c;
-      break;
+    if (options.footprint) {
+      std::vector<sim::Segment2> people;
+      if (options.perturb.people > 0) {
+        for (const sim::BoxDesc& b : view.people(t)) {
+          for (sim::Segment2& s : sim::boxSegments(b)) people.push_back(std::move(s));
+        }
+      }
+      out.min_clearance_m = std::min(out.min_clearance_m, sim::clearance(scene, truth, *options.footprint, people));
+      if (auto c = sim::checkCollision(scene, truth, *options.footprint, people)) {
+        out.collision = c;
+        break;
+      }
+    } else {
+      out.min_clearance_m = std::min(out.min_clearance_m, sim::clearance(scene, xy(truth)) - scene.robot_radius);
+      if (auto c = sim::checkCollision(scene, truth)) {
+        out.collision = c;
+        break;
+      }
     }
 
     const core::Timestamp r0 = core::now();

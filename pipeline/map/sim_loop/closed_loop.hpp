@@ -23,6 +23,7 @@
 #include "linenav/drivers/sim/kinematics.hpp"
 #include "linenav/drivers/sim/perturb.hpp"
 #include "linenav/drivers/sim/renderer.hpp"
+#include "linenav/drivers/sim/teach.hpp"
 #include "linenav/drivers/sim/world.hpp"
 #include "linenav/pipeline/map/map.hpp"
 #include "linenav/pipeline/map/map_builder.hpp"
@@ -40,6 +41,11 @@ struct TeachOptions {
   // Called after each teach frame was mapped: its tracking figures and the key image it
   // caused (possibly the previous frame), for diagnostics; may be empty.
   std::function<void(const sim::PoseSample& truth, const map::TrackStats& stats, std::optional<int> key)> on_mapped;
+  // Drive like a person (slow-downs, stops, jiggles; sim::PersonTeach) instead of at the
+  // world's constant speeds.
+  std::optional<sim::PersonTeach> person;
+  // Check collisions with the robot's footprint instead of the disc.
+  std::optional<sim::Footprint> footprint;
 };
 
 struct TeachResult {
@@ -50,6 +56,7 @@ struct TeachResult {
   double seconds = 0.0;   // wall-clock time of the teach + mapping
   bool completed = false;
   std::optional<sim::Collision> collision;
+  sim::TeachResult drive;  // the driver's own figures (final pose, stops, reversals, clearance)
 };
 
 // Teach run along the world's path.
@@ -74,6 +81,9 @@ struct RepeatOptions {
   sim::Perturbations perturb;
   NavigatorOptions navigator = repeatNavigatorOptions();
   std::function<void(const NavStep&, const core::Pose2& truth, double t)> on_step;
+  // Collision = this footprint touching a wall, a box or a walking person (the perturbation's
+  // people) on ground truth; nullopt: the world's disc against walls and boxes, as before.
+  std::optional<sim::Footprint> footprint;
 };
 
 struct RepeatResult {
@@ -95,10 +105,17 @@ struct RepeatResult {
   int lost_events = 0;
   int switches = 0;
   std::string end_state;
+  // Smallest distance between the robot (footprint when set, else disc) and a solid over the
+  // run's frames, m.
+  double min_clearance_m = 0.0;
 };
 
 // Taught trajectory -> reference path (ground truth positions, at least 5 cm apart).
 [[nodiscard]] sim::Path referencePath(const std::vector<core::Pose2>& trajectory);
+// The same for a teach that went back and forth (sim::PersonTeach): a position is kept only
+// when it is >= 5 cm ahead of the last kept one along the direction travelled there, so the
+// reference runs forward once through the jiggles and ends where the teach got farthest.
+[[nodiscard]] sim::Path progressPath(const std::vector<core::Pose2>& trajectory);
 
 // A pose `along` metres along `reference`, shifted `lateral` metres to the left and turned
 // by `heading` rad.
