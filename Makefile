@@ -29,8 +29,14 @@ demo: build
 	@$(BUILD)/tools/linenav demo --world corridor
 
 # Tests of goals not met yet: they print the measured figures and fail where a bound is missed.
+# The generated-worlds table (tests/integration/generated_worlds_test.cpp) is printed last,
+# whether its targets were met or not.
+GENERATED_TABLE = $(BUILD)/targets/generated_worlds/table.txt
 targets: build
-	@ctest --test-dir $(BUILD) --output-on-failure -L targets $(CTEST_ARGS)
+	@rm -f $(GENERATED_TABLE)
+	@ctest --test-dir $(BUILD) --output-on-failure -L targets $(CTEST_ARGS); rc=$$?; \
+	  if [ -f $(GENERATED_TABLE) ]; then echo "== generated worlds (gen:1 .. gen:20)"; cat $(GENERATED_TABLE); fi; \
+	  exit $$rc
 
 # Google Benchmark binaries, each writing build/bench/<name>.json. Random interleaving
 # runs the repetitions of competing benchmarks alternately, so a noisy neighbour hurts both.

@@ -43,3 +43,39 @@ foreach(world corridor room)
                        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_property(GLOBAL APPEND PROPERTY LINENAV_TEST_TARGETS ${target})
 endforeach()
+
+# Generated worlds (issue 19 point 5; generated_worlds_test.cpp): teach like a person, map,
+# repeat from an offset start in gen:1 .. gen:20, one ctest entry per world so `ctest -j`
+# spreads them, then the table and the targets over all twenty (it runs after them and reads
+# their figures from ${CMAKE_BINARY_DIR}/targets/generated_worlds; `make targets` prints it).
+# Three short worlds chosen by their features (the first of gen:N:short, N = 1, 2, ... with
+# a U-turn; with a T-junction passed through and lockers at a turn; with a bare stretch and a
+# lighting change) check the same bounds each.
+set(LINENAV_QUICK_SEED_U 3)
+set(LINENAV_QUICK_SEED_T 2)
+set(LINENAV_QUICK_SEED_BARE 8)
+add_executable(generated_worlds_test generated_worlds_test.cpp)
+target_link_libraries(generated_worlds_test PRIVATE linenav::sim_loop GTest::gtest GTest::gtest_main)
+target_compile_definitions(generated_worlds_test PRIVATE
+  LINENAV_RESULTS_DIR="${CMAKE_BINARY_DIR}/targets/generated_worlds"
+  QUICK_SEED_U=${LINENAV_QUICK_SEED_U} QUICK_SEED_T=${LINENAV_QUICK_SEED_T} QUICK_SEED_BARE=${LINENAV_QUICK_SEED_BARE})
+linenav_target_warnings(generated_worlds_test)
+linenav_apply_sanitizers(generated_worlds_test)
+set(seed_tests)
+foreach(seed RANGE 1 20)
+  add_test(NAME targets.generated.gen_${seed} COMMAND generated_worlds_test
+           --gtest_filter=Seeds/GeneratedWorld.RunsAndRecords/gen_${seed})
+  set_tests_properties(targets.generated.gen_${seed} PROPERTIES LABELS targets TIMEOUT 3600
+                       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  list(APPEND seed_tests targets.generated.gen_${seed})
+endforeach()
+add_test(NAME targets.generated.table COMMAND generated_worlds_test --gtest_filter=Table.*)
+set_tests_properties(targets.generated.table PROPERTIES LABELS targets DEPENDS "${seed_tests}" TIMEOUT 60
+                     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+foreach(seed ${LINENAV_QUICK_SEED_U} ${LINENAV_QUICK_SEED_T} ${LINENAV_QUICK_SEED_BARE})
+  add_test(NAME targets.generated.gen_${seed}_short COMMAND generated_worlds_test
+           --gtest_filter=Quick/QuickWorld.MeetsTheBounds/gen_${seed}_short)
+  set_tests_properties(targets.generated.gen_${seed}_short PROPERTIES LABELS targets TIMEOUT 900
+                       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+endforeach()
+set_property(GLOBAL APPEND PROPERTY LINENAV_TEST_TARGETS generated_worlds_test)
