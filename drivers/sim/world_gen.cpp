@@ -212,6 +212,9 @@ std::optional<Plan> drawPlan(Rng& rng, bool short_world) {
   }
   p.dead_end = rng.chance(0.5);
   if (p.dead_end && rng.chance(0.35)) p.end_repeat = rng.chance(0.5) ? 1 : 2;
+  // Two identical doors side by side need 2.3 m of end wall (0.9 m leaves, frames, a pier);
+  // a narrower end gets the lockers.
+  if (p.end_repeat == 2 && width.back() < 2300) p.end_repeat = 1;
   const Mm start_back = mm(rng.uniform(1.0, 1.6), 50);
   Mm end_front = p.dead_end ? mm(rng.uniform(0.8, 1.5), 50) : mm(rng.uniform(3.0, 6.0), 100);
   if (p.end_repeat == 1) end_front += 500;  // room for the lockers in front of the end wall
@@ -452,6 +455,13 @@ class Builder {
   void addLighting();
   void addFloors();
   void addPathAndRoutes();
+  // Where the repeats start (the first 3.5 m of the first leg): nothing stands out from the
+  // walls there, so an offset start is never placed in a cabinet.
+  [[nodiscard]] bool inStartZone(const Eigen::Vector2d& p) const {
+    const Leg& leg = plan_.legs.front();
+    const Eigen::Vector2d r = p - vec(leg.a);
+    return std::abs(r.dot(unit((leg.dir + 1) % 4))) <= metres(leg.width) / 2 + 0.01 && r.dot(unit(leg.dir)) <= 3.5;
+  }
   [[nodiscard]] double clearWidthOf(int wall) const {
     return styles_[static_cast<std::size_t>(walls_[static_cast<std::size_t>(wall)].rect)].width;
   }
@@ -569,6 +579,7 @@ int Builder::lockerRow(const Eigen::Vector2d& start, const Eigen::Vector2d& dir,
     const double lo = std::min(a, b);
     const double hi = std::max(a, b);
     if (!w.free(lo, hi, 0.02)) break;  // (the row's own lockers are taken only after the loop)
+    if (inStartZone(w.desc.from + w.dir() * (0.5 * (lo + hi)))) break;
     BoxDesc box;
     box.id = id + "_" + std::to_string(k);
     box.kind = "box";
@@ -679,13 +690,9 @@ void Builder::endWalls() {
         features_.push_back("end:lockers");
       }
     } else if (wi >= 0 && plan_.end_repeat == 2) {
-      // Two identical doors side by side need 2.3 m of wall (0.9 m leaves, frames, a pier).
       const Eigen::Vector2d side = unit((last.dir + 1) % 4);
-      if (w >= 2.3 && doorRow(end_wall - side * (w / 2) + side * 0.001, side, -d, 2, snapM(w - 1.14)) == 2) {
+      if (doorRow(end_wall - side * (w / 2) + side * 0.001, side, -d, 2, snapM(w - 1.14)) == 2) {
         features_.push_back("end:doors");
-      } else if (lockerRow(end_wall - side * (w / 2) + side * 0.001, side, -d, static_cast<int>((w - 0.1) / 0.45),
-                           "end_lockers") >= 3) {
-        features_.push_back("end:lockers");
       }
     }
   }
@@ -765,7 +772,8 @@ void Builder::fillWalls() {
         const bool cabinet = kind == 3;
         const double depth = cabinet ? snapM(rng_.uniform(0.4, 0.45), 0.01) : 0.09;
         const double bw = cabinet ? snapM(rng_.uniform(0.5, 1.0), 0.05) : snapM(rng_.uniform(0.6, 1.4), 0.05);
-        if (clearWidthOf(static_cast<int>(wi)) - depth >= 1.3 && w.free(s, s + bw, 0.1)) {
+        const bool start = inStartZone(w.desc.from + w.dir() * (s + bw / 2));
+        if (clearWidthOf(static_cast<int>(wi)) - depth >= 1.3 && w.free(s, s + bw, 0.1) && !(cabinet && start)) {
           BoxDesc box;
           box.id = (cabinet ? "cabinet" : "radiator") + std::to_string(world_.boxes.size());
           box.texture = cabinet ? "cabinet" : "radiator";

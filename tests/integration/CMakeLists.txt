@@ -78,4 +78,8 @@ foreach(seed ${LINENAV_QUICK_SEED_U} ${LINENAV_QUICK_SEED_T} ${LINENAV_QUICK_SEE
   set_tests_properties(targets.generated.gen_${seed}_short PROPERTIES LABELS targets TIMEOUT 900
                        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endforeach()
+# The forward-only reference of a person-like teach: kinematics only, well under a second.
+add_test(NAME integration.generated.progress_path COMMAND generated_worlds_test --gtest_filter=ProgressPath.*)
+set_tests_properties(integration.generated.progress_path PROPERTIES LABELS integration TIMEOUT 120
+                     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_property(GLOBAL APPEND PROPERTY LINENAV_TEST_TARGETS generated_worlds_test)

@@ -27,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "linenav/drivers/sim/teach.hpp"
 #include "linenav/drivers/sim/world_gen.hpp"
 #include "linenav/pipeline/map/sim_loop/closed_loop.hpp"
 
@@ -63,7 +64,9 @@ struct Figures {
   double start_heading_deg = 0.0;
   double teach_wall_s = 0.0;
   double repeat_wall_s = 0.0;
-  double cpu_s = 0.0;
+  double cpu_s = 0.0;         // CPU time of the whole world (generate, teach, map, repeat)
+  double teach_cpu_s = -1.0;  // of the teach and mapping (-1: not recorded)
+  double repeat_cpu_s = -1.0;
 
   [[nodiscard]] bool meetsBounds() const {
     return completed && collision.empty() && std::abs(end_error_m) <= kEndTolerance && converged && rms_m <= kMaxRms;
@@ -104,7 +107,9 @@ Figures runWorld(const sim::GenOptions& g) {
   t.person = sim::PersonTeach{};
   t.person->seed = g.seed;
   t.footprint = sim::Footprint{};
+  const std::clock_t teach_cpu0 = std::clock();
   const TeachResult taught = teach(world, K, mount, t);
+  f.teach_cpu_s = static_cast<double>(std::clock() - teach_cpu0) / CLOCKS_PER_SEC;
   f.teach_wall_s = taught.seconds;
   f.teach_frames = taught.frames;
   f.key_images = static_cast<int>(taught.map.size());
@@ -125,8 +130,14 @@ Figures runWorld(const sim::GenOptions& g) {
       offsetStart(reference, draw(state, 1.5, 2.5), f.start_lateral_m, f.start_heading_deg * std::numbers::pi / 180.0);
   r.fps = kFps;
   r.footprint = sim::Footprint{};
+  if (const auto hit = sim::checkCollision(sim::buildScene(world), r.start, *r.footprint)) {
+    ADD_FAILURE() << f.world << ": the offset start is inside " << hit->what;
+    return f;
+  }
   const auto rep0 = std::chrono::steady_clock::now();
+  const std::clock_t repeat_cpu0 = std::clock();
   const RepeatResult rr = repeat(world, K, mount, taught.map, reference, r);
+  f.repeat_cpu_s = static_cast<double>(std::clock() - repeat_cpu0) / CLOCKS_PER_SEC;
   f.repeat_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - rep0).count();
   f.completed = rr.completed;
   f.collision = rr.collision ? rr.collision->what : "";
@@ -166,7 +177,7 @@ std::string header() {
       buf, sizeof buf,
       "%-13s %6s %5s %4s %8s %-9s %6s %6s %6s %6s %6s  %s\n%-13s %6s %5s %4s %8s %-9s %6s %6s %6s %6s %6s  %s\n",
       "world", "path", "keys", "done", "end err", "collision", "RMS", "max", "teach", "repeat", "cpu", "features", "",
-      "m", "", "", "m", "", "cm", "cm", "s", "s", "s", "(offset start: lateral m / heading deg)");
+      "m", "", "", "m", "", "cm", "cm", "wall s", "wall s", "s", "(offset start: lateral m / heading deg)");
   return buf;
 }
 
@@ -206,7 +217,7 @@ void save(const Figures& f) {
         << f.completed << '\t' << f.end_error_m << '\t' << (f.collision.empty() ? "-" : f.collision) << '\t'
         << f.converged << '\t' << f.rms_m << '\t' << f.max_m << '\t' << f.converge_m << '\t' << f.lost << '\t'
         << f.end_state << '\t' << f.start_lateral_m << '\t' << f.start_heading_deg << '\t' << f.teach_wall_s << '\t'
-        << f.repeat_wall_s << '\t' << f.cpu_s << '\n';
+        << f.repeat_wall_s << '\t' << f.cpu_s << '\t' << f.teach_cpu_s << '\t' << f.repeat_cpu_s << '\n';
   }
   fs::rename(tmp, path);
 }
@@ -219,7 +230,7 @@ std::optional<Figures> load(const std::string& world) {
   std::stringstream ss(line);
   std::string item;
   while (std::getline(ss, item, '\t')) v.push_back(item);
-  if (v.size() != 19) return std::nullopt;
+  if (v.size() != 19 && v.size() != 21) return std::nullopt;  // (19: written before the CPU split)
   Figures f;
   f.world = v[0];
   f.features = v[1];
@@ -240,6 +251,10 @@ std::optional<Figures> load(const std::string& world) {
   f.teach_wall_s = std::stod(v[16]);
   f.repeat_wall_s = std::stod(v[17]);
   f.cpu_s = std::stod(v[18]);
+  if (v.size() == 21) {
+    f.teach_cpu_s = std::stod(v[19]);
+    f.repeat_cpu_s = std::stod(v[20]);
+  }
   return f;
 }
 
@@ -247,10 +262,39 @@ Figures runAndRecord(const sim::GenOptions& g) {
   std::error_code ignored;
   fs::remove(resultFile(sim::genAddress(g)), ignored);  // no stale figures if this run dies
   const Figures f = runWorld(g);
-  std::printf("%s%s", header().c_str(), row(f).c_str());
+  std::printf("%s%s  CPU: teach+map %.1f s, repeat %.1f s\n", header().c_str(), row(f).c_str(), f.teach_cpu_s,
+              f.repeat_cpu_s);
   std::fflush(stdout);
   save(f);
   return f;
+}
+
+// The reference of a person-like teach runs forward once through its back-and-forth
+// (progressPath), so deviations and the end are measured against where the teach went, not
+// against its jiggles. Kinematics only, no rendering: cheap enough for make test.
+TEST(ProgressPath, RunsForwardOnceThroughAPersonLikeTeach) {
+  const sim::Scene scene = sim::buildScene(sim::generateWorld({4, false}));
+  sim::TeachOptions o;
+  o.person = sim::PersonTeach{};
+  o.person->seed = 4;
+  std::vector<core::Pose2> poses;
+  const sim::TeachResult r = sim::runTeach(scene, o, [&](const sim::TeachFrame& f) {
+    poses.push_back(f.sample.pose);
+    return true;
+  });
+  ASSERT_TRUE(r.completed);
+  ASSERT_GE(r.reversals, 6) << "the teach went back and forth";
+  const sim::Path forward = progressPath(poses);
+  const std::vector<Eigen::Vector2d>& w = forward.waypoints();
+  int reversals = 0;
+  for (std::size_t i = 2; i < w.size(); ++i) reversals += (w[i] - w[i - 1]).dot(w[i - 1] - w[i - 2]) < 0.0 ? 1 : 0;
+  EXPECT_EQ(reversals, 0);
+  // Pure pursuit cuts the corners a little; the centre line is the upper bound.
+  EXPECT_LE(forward.length(), scene.path.length() + 0.05);
+  EXPECT_GE(forward.length(), scene.path.length() - 0.6);
+  double farthest = 0.0;
+  for (const core::Pose2& p : poses) farthest = std::max(farthest, scene.path.project({p.x, p.y}).along);
+  EXPECT_NEAR(scene.path.project(w.back()).along, farthest, 0.06) << "ends where the teach got farthest";
 }
 
 class GeneratedWorld : public ::testing::TestWithParam<int> {};
@@ -276,7 +320,8 @@ TEST(Table, TwentySeedsMeetTheTargets) {
     all.push_back(*f);
   }
   int completed = 0, within = 0, collided = 0, rms_ok = 0;
-  double teach = 0.0, rep = 0.0, cpu = 0.0;
+  double teach = 0.0, rep = 0.0, cpu = 0.0, teach_cpu = 0.0, repeat_cpu = 0.0;
+  bool split = true;
   for (const Figures& f : all) {
     completed += f.completed ? 1 : 0;
     within += f.completed && std::abs(f.end_error_m) <= kEndTolerance ? 1 : 0;
@@ -285,6 +330,9 @@ TEST(Table, TwentySeedsMeetTheTargets) {
     teach += f.teach_wall_s;
     rep += f.repeat_wall_s;
     cpu += f.cpu_s;
+    split = split && f.teach_cpu_s >= 0.0;
+    teach_cpu += f.teach_cpu_s;
+    repeat_cpu += f.repeat_cpu_s;
   }
   char summary[512];
   std::snprintf(
@@ -294,6 +342,10 @@ TEST(Table, TwentySeedsMeetTheTargets) {
       "CPU %.0f s\n",
       completed, all.size(), kMinCompleted, kEndTolerance, within, 100 * kMaxRms, rms_ok, collided, teach, rep, cpu);
   table += summary;
+  if (split) {
+    std::snprintf(summary, sizeof summary, "CPU: teach+map %.0f s, repeat %.0f s\n", teach_cpu, repeat_cpu);
+    table += summary;
+  }
   std::printf("%s", table.c_str());
   fs::create_directories(kResults);
   std::ofstream(kResults / "table.txt") << table;

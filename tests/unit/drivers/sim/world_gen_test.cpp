@@ -16,11 +16,12 @@
 namespace linenav::sim {
 namespace {
 
-WorldDesc gen(std::uint64_t seed, bool short_world = false) {
-  GenOptions o;
-  o.seed = seed;
-  o.short_world = short_world;
-  return generateWorld(o);
+// Each world is generated once for all the tests here (generation runs the teach checks).
+const WorldDesc& gen(std::uint64_t seed, bool short_world = false) {
+  static std::map<std::pair<std::uint64_t, bool>, WorldDesc> cache;
+  const auto key = std::make_pair(seed, short_world);
+  if (auto it = cache.find(key); it != cache.end()) return it->second;
+  return cache.emplace(key, generateWorld({seed, short_world})).first->second;
 }
 
 // Distance from p along direction d to the nearest wall segment (walls only), m.
@@ -40,7 +41,7 @@ double rayToWall(const Scene& scene, const Eigen::Vector2d& p, const Eigen::Vect
 }
 
 TEST(WorldGen, SameSeedSameWorldOtherSeedOtherWorld) {
-  EXPECT_EQ(worldToYaml(gen(7)), worldToYaml(gen(7)));
+  EXPECT_EQ(worldToYaml(generateWorld({7, false})), worldToYaml(gen(7)));
   EXPECT_NE(worldToYaml(gen(7)), worldToYaml(gen(8)));
   EXPECT_NE(worldToYaml(gen(7)), worldToYaml(gen(7, true))) << "a short world is not the long one";
 }
