@@ -12,13 +12,17 @@
 //   (also written to LINENAV_RESULTS_DIR/table.txt, which `make targets` shows) and checks
 //   the targets: >= 19 of 20 complete; each completed run stops within 0.10 m of the taught
 //   end, with lateral RMS <= 3 cm after convergence; no run collides.
-// - Quick/GeneratedWorld.MeetsTheBounds/gen_N_short: three short worlds with those bounds
-//   each, chosen by their features (see kQuickSeeds).
+// - Quick/QuickWorld.MeetsTheBounds/gen_N_short (label "integration", in make test): three
+//   short worlds with those bounds each, chosen by their features (see kQuickSeeds).
+// With LINENAV_GEN_TEACH=constant in the environment the teach drives the world's constant
+// speeds instead of a person's (figures in LINENAV_RESULTS_DIR/constant/), to tell what the
+// teacher's driving costs from what the world costs.
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -73,6 +77,11 @@ struct Figures {
   }
 };
 
+bool constantTeach() {
+  const char* mode = std::getenv("LINENAV_GEN_TEACH");
+  return mode != nullptr && std::string(mode) == "constant";
+}
+
 // splitmix64 for the offset start: seeded, the same everywhere.
 double draw(std::uint64_t& state, double lo, double hi) {
   std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
@@ -104,8 +113,10 @@ Figures runWorld(const sim::GenOptions& g) {
   t.fps = kFps;
   t.builder.keep_images = false;
   t.builder.source = f.world;
-  t.person = sim::PersonTeach{};
-  t.person->seed = g.seed;
+  if (!constantTeach()) {
+    t.person = sim::PersonTeach{};
+    t.person->seed = g.seed;
+  }
   t.footprint = sim::Footprint{};
   const std::clock_t teach_cpu0 = std::clock();
   const TeachResult taught = teach(world, K, mount, t);
@@ -199,7 +210,7 @@ std::string row(const Figures& f) {
   return buf;
 }
 
-const fs::path kResults = LINENAV_RESULTS_DIR;
+const fs::path kResults = constantTeach() ? fs::path(LINENAV_RESULTS_DIR) / "constant" : fs::path(LINENAV_RESULTS_DIR);
 
 fs::path resultFile(const std::string& world) {
   std::string name = world;
@@ -307,7 +318,9 @@ INSTANTIATE_TEST_SUITE_P(Seeds, GeneratedWorld, ::testing::Range(1, kSeeds + 1),
 
 TEST(Table, TwentySeedsMeetTheTargets) {
   std::vector<Figures> all;
-  std::string table = header();
+  std::string table = std::string(constantTeach() ? "teach: the world's constant speeds (LINENAV_GEN_TEACH=constant)"
+                                                  : "teach: person-like (sim::PersonTeach, seeded by the world's seed)") +
+                      "; teach and repeat at 10 fps; offset start 0.15-0.3 m, 4-10 deg, 1.5-2.5 m along\n" + header();
   for (int seed = 1; seed <= kSeeds; ++seed) {
     const std::string world = "gen:" + std::to_string(seed);
     const std::optional<Figures> f = load(world);
