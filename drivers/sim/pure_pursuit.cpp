@@ -5,9 +5,17 @@
 
 namespace linenav::sim {
 
+double pathSpeed(const Path& path, const PathDesc& speeds, const Path::Projection& projection) {
+  return path.distanceToCorner(projection.along) < speeds.turn_zone ? speeds.turn_speed : speeds.speed;
+}
+
 core::VelocityCommand pursue(const Path& path, const PathDesc& speeds, const core::Pose2& pose,
                              const Path::Projection& projection, double lookahead) {
-  const double v = path.distanceToCorner(projection.along) < speeds.turn_zone ? speeds.turn_speed : speeds.speed;
+  return pursueAt(path, pose, projection, lookahead, pathSpeed(path, speeds, projection));
+}
+
+core::VelocityCommand pursueAt(const Path& path, const core::Pose2& pose, const Path::Projection& projection,
+                               double lookahead, double v) {
   const double target_along = projection.along + lookahead;
   Eigen::Vector2d goal = path.pointAt(target_along);
   if (target_along > path.length()) {

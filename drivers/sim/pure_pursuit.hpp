@@ -22,6 +22,13 @@ inline constexpr double kPathEndTolerance = 0.03;  // m
 [[nodiscard]] core::VelocityCommand pursue(const Path& path, const PathDesc& speeds, const core::Pose2& pose,
                                            const Path::Projection& projection, double lookahead);
 
+// The world file's speed at `projection`: turn_speed within turn_zone of a corner, else speed.
+[[nodiscard]] double pathSpeed(const Path& path, const PathDesc& speeds, const Path::Projection& projection);
+
+// The steering of pursue() at forward speed `v` (a person-like teacher sets its own).
+[[nodiscard]] core::VelocityCommand pursueAt(const Path& path, const core::Pose2& pose,
+                                             const Path::Projection& projection, double lookahead, double v);
+
 // The same from the pose alone; nothing once the path is driven to its end.
 [[nodiscard]] std::optional<core::VelocityCommand> pursue(const Path& path, const PathDesc& speeds,
                                                           const core::Pose2& pose, double lookahead);

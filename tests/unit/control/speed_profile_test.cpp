@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <tuple>
 
@@ -210,6 +211,51 @@ TEST(SpeedProfile, DefaultsAreTheShippedConfigs) {
   for (const core::DaemonConfig& c : test::shippedAndEmptyConfigs()) {
     EXPECT_EQ(speeds(SpeedProfileParams{}), speeds(SpeedProfileParams::fromConfig(c.control)));
   }
+}
+
+// The end of the route's limit (Navigator, navigation.end_slow_m): v ramps down to it at
+// accel and stays there, above it again only once it is lifted; 0 stops, NaN counts as 0.
+TEST(SpeedProfile, ASpeedLimitCapsTheTargetAndIsReachedByARamp) {
+  SpeedProfileParams p;
+  p.v_straight = 0.15;
+  p.accel = 0.3;
+  SpeedProfile s(p);
+  EXPECT_TRUE(std::isinf(s.speedLimit()));
+  for (int i = 0; i < 40; ++i) (void)s.update(0.0, 0.05);
+  ASSERT_DOUBLE_EQ(s.v(), 0.15);
+  s.limitSpeed(0.05);
+  const core::VelocityCommand first = s.update(0.0, 0.05);
+  EXPECT_NEAR(first.v, 0.15 - 0.3 * 0.05, 1e-12);  // a ramp, not a step
+  for (int i = 0; i < 40; ++i) (void)s.update(0.0, 0.05);
+  EXPECT_NEAR(s.v(), 0.05, 1e-12);
+  s.limitSpeed(std::numeric_limits<double>::infinity());
+  for (int i = 0; i < 40; ++i) (void)s.update(0.0, 0.05);
+  EXPECT_NEAR(s.v(), 0.15, 1e-12);
+  s.limitSpeed(std::numeric_limits<double>::quiet_NaN());
+  EXPECT_EQ(s.speedLimit(), 0.0);
+  s.limitSpeed(-1.0);
+  EXPECT_EQ(s.speedLimit(), 0.0);
+  for (int i = 0; i < 40; ++i) (void)s.update(0.0, 0.05);
+  EXPECT_EQ(s.v(), 0.0);
+}
+
+TEST(SpeedProfile, TakesItsParametersFromTheConfig) {
+  core::ControlConfig c;
+  c.v_straight = 0.2;
+  c.v_turn = 0.1;
+  c.turn_omega = 0.2;
+  c.accel = 0.5;
+  c.max_v = 0.8;
+  c.max_omega = 2.0;
+  const SpeedProfileParams p = SpeedProfileParams::fromConfig(c);
+  EXPECT_EQ(p.v_straight, 0.2);
+  EXPECT_EQ(p.v_turn, 0.1);
+  EXPECT_EQ(p.turn_omega, 0.2);
+  EXPECT_EQ(p.turn_omega_exit, 0.1);
+  EXPECT_EQ(p.accel, 0.5);
+  EXPECT_EQ(p.max_v, 0.8);
+  EXPECT_EQ(p.max_omega, 2.0);
+  EXPECT_NO_THROW(SpeedProfile{p});
 }
 
 }  // namespace

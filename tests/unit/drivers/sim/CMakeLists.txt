@@ -1,6 +1,6 @@
 linenav_add_gtest(NAME sim_tests LABELS sim
   SOURCES world_test.cpp kinematics_test.cpp renderer_test.cpp edge_drawing_test.cpp teach_test.cpp
-          perturb_test.cpp
+          perturb_test.cpp world_gen_test.cpp
   DEPS linenav::sim opencv_ximgproc)
 # The replay camera and recordings live in drivers/camera, the simulated camera in
 # drivers/sim/camera; their tests sit in
