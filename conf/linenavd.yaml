@@ -59,10 +59,13 @@ navigation:
   end_slow_m: 1.0                   # m, 0..10: over this much taught distance before the end
                                     # the speed falls linearly to end_speed (0 = the paper's end)
   end_speed: 0.05                   # m/s, 0.005..1.2: speed of the last centimetres
-  ambiguity_ratio: 0.8              # 0..1: a line whose best match has a look-alike elsewhere in
+  ambiguity_ratio: 0.0              # 0..1: a line whose best match has a look-alike elsewhere in
                                     # the image (as plausible in position, descriptor distance
                                     # within 1/ratio of the best) does not vote: rows of lockers,
-                                    # identical doors. 0 = every match (the paper)
+                                    # identical doors. 0 = every match (the paper). Off by default:
+                                    # 0.8 cost the room's offset repeat 1.1 cm of max deviation
+                                    # (0.054 against 0.043 m); integration.lockers repeats once
+                                    # with 0.8 and once without
   switch_trial_frames: 6            # >= 0: images a key image switch stays provisional; one whose
                                     # new I_N's matches collapse is taken back. 0 = the paper
 

@@ -66,7 +66,7 @@ struct NavigationConfig {
   // Repeated textures (pipeline/matching/match.hpp dropAmbiguous, map/switching.hpp): a line
   // with a look-alike as plausible in position does not vote (0 = every match, the paper),
   // and a switch stays provisional this many images (0 = trusted at once, the paper).
-  double ambiguity_ratio = 0.8;  // 0..1
+  double ambiguity_ratio = 0.0;  // 0..1; 0 = every match votes (the paper)
   int switch_trial_frames = 6;   // >= 0
 };
 

@@ -260,8 +260,12 @@ TEST(Lockers, RepeatStopsAtTheTaughtEndAndNeverTurnsTheWrongWay) {
   expectTheRouteEndsWell(repeatOn("selected map", taught().selected, repeatNavigatorOptions()));
 }
 
+// With the repeated-texture filter on (navigation.ambiguity_ratio 0.8; the shipped default
+// is 0, every match votes, which the selected map's repeat above runs with).
 TEST(Lockers, RepeatStopsAtTheTaughtEndOnAMapWithManyKeyImagesThere) {
-  expectTheRouteEndsWell(repeatOn("dense-end map", taught().dense_end, repeatNavigatorOptions()));
+  NavigatorOptions nav = repeatNavigatorOptions();
+  nav.navigation.ambiguity_ratio = 0.8;
+  expectTheRouteEndsWell(repeatOn("dense-end map, ambiguity_ratio 0.8", taught().dense_end, nav));
 }
 
 }  // namespace
