@@ -309,11 +309,15 @@ void ArcosRobot::handlePacket(const Packet& packet, core::Timestamp t) {
   st_.right_stall = sip->rightStall();
   st_.front_bumpers = sip->frontBumpers();
   st_.rear_bumpers = sip->rearBumpers();
+  st_.malformed_sonar += sip->sonar_dropped;
   for (std::size_t i = 0; i < sip->sonar_count; ++i) {
     const SonarReading& r = sip->sonar[i];
-    if (r.index < kStateSonar) {
+    if (r.index < kStateSonar && r.index < static_cast<std::size_t>(model_.sonar_count)) {
       st_.sonar_m[r.index] = r.range * model_.range_conv_mm / 1000.0;
       st_.sonar_seen |= 1u << r.index;
+      st_.sonar_time[r.index] = t;
+    } else {
+      ++st_.malformed_sonar;
     }
   }
 }

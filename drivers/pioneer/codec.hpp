@@ -49,9 +49,10 @@ inline constexpr std::uint8_t kVel = 11;
 inline constexpr std::uint8_t kConfig = 18;
 inline constexpr std::uint8_t kRVel = 21;
 inline constexpr std::uint8_t kSetRA = 23;
-inline constexpr std::uint8_t kSonar = 28;
+inline constexpr std::uint8_t kSonar = 28;  // 0: all sonar off, otherwise on
 inline constexpr std::uint8_t kStop = 29;
 inline constexpr std::uint8_t kVel2 = 32;
+inline constexpr std::uint8_t kSonarCycle = 48;  // ms between firings within a sonar array
 inline constexpr std::uint8_t kEStop = 55;
 }  // namespace command
 

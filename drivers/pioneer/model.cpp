@@ -23,6 +23,19 @@ constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 }  // namespace
 
+std::vector<SonarTransducer> p3dxSonarRing() {
+  constexpr double d = std::numbers::pi / 180.0;
+  // {x mm, y mm, heading deg}; the rear array mirrors the front one behind the axle.
+  constexpr double ring[16][3] = {{69, 136, 90},     {114, 119, 50},     {148, 78, 30},     {166, 27, 10},
+                                  {166, -27, -10},   {148, -78, -30},    {114, -119, -50},  {69, -136, -90},
+                                  {-157, -136, -90}, {-203, -119, -130}, {-237, -78, -150}, {-255, -27, -170},
+                                  {-255, 27, 170},   {-237, 78, 150},    {-203, 119, 130},  {-157, 136, 90}};
+  std::vector<SonarTransducer> out;
+  out.reserve(16);
+  for (const auto& u : ring) out.push_back({u[0] / 1000.0, u[1] / 1000.0, u[2] * d});
+  return out;
+}
+
 ModelParams modelFor(std::string_view robot_class, std::string_view subclass) {
   ModelParams m;  // P3-DX with the SH controller
   const std::string sub = lower(subclass);

@@ -11,8 +11,22 @@
 #include <numbers>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace linenav::pioneer {
+
+// One sonar transducer in the robot frame (x forward, y left, origin at the rotation
+// centre): its position (m) and the direction of its beam axis (rad, 0 = straight ahead).
+struct SonarTransducer {
+  double x = 0.0;
+  double y = 0.0;
+  double heading = 0.0;
+};
+
+// The Pioneer 3-DX's two rings of eight (ARIA's p3dx-sh parameters, SonarUnit): 0..7 the
+// front array from left (+90 deg) to right (-90 deg), 8..15 the rear array from right to
+// left. ARCOS numbers the readings in the SIP the same way.
+[[nodiscard]] std::vector<SonarTransducer> p3dxSonarRing();
 
 struct ModelParams {
   std::string subclass = "p3dx-sh";
@@ -26,6 +40,16 @@ struct ModelParams {
   double max_v = 2.2;                 // m/s, ARCOS absolute limit
   double max_omega = 500.0 * std::numbers::pi / 180.0;  // rad/s
   int sonar_count = 16;
+  std::vector<SonarTransducer> sonar = p3dxSonarRing();     // per sonar index; size() == sonar_count
+  double sonar_cone_rad = 30.0 * std::numbers::pi / 180.0;  // full beam width
+  double sonar_max_range_m = 5.0;                           // a reading at or beyond this is "no echo"
+  int sonar_front_count = 8;                                // indices [0, sonar_front_count) are the front array
+
+  // Body, from the rotation centre (ARIA's RobotLengthFront/Rear, RobotWidth, RobotRadius).
+  double length_front_m = 0.210;
+  double length_rear_m = 0.301;
+  double width_m = 0.425;
+  double radius_m = 0.250;
 
   // Distance between the wheels implied by diff_conv (rotation = (r - l) / track), m.
   [[nodiscard]] double trackWidth() const noexcept { return 2.0 / diff_conv / 1000.0; }

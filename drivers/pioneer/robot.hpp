@@ -45,6 +45,7 @@ struct RobotState {
   std::uint8_t rear_bumpers = 0;
   std::array<double, kStateSonar> sonar_m{};  // latest range per sonar index, m
   std::uint32_t sonar_seen = 0;               // bit i: sonar i has reported
+  std::array<core::Timestamp, kStateSonar> sonar_time{};  // receive time of sonar i's latest reading
 
   core::Timestamp sip_time{};  // receive time of the latest SIP
   core::Timestamp command_time{};  // send time of the latest motion command or PULSE
@@ -52,6 +53,9 @@ struct RobotState {
   std::uint64_t bad_packets = 0;     // bad length or checksum, dropped
   std::uint64_t garbage_bytes = 0;   // skipped while resynchronising
   std::uint64_t malformed_sips = 0;  // SIPs with a good checksum that did not parse
+  // Sonar readings dropped: malformed sonar sections (their announced count), readings
+  // beyond what a SIP holds, and readings for a sonar index the robot model does not have.
+  std::uint64_t malformed_sonar = 0;
   std::uint64_t commands_sent = 0;
   std::uint64_t write_failures = 0;
   std::uint64_t reconnects = 0;

@@ -87,11 +87,19 @@ std::optional<Sip> parseSip(const Packet& packet) noexcept {
   s.flags = r.u16();
   s.compass = r.u8();
   const std::size_t count = r.u8();
-  if (r.left() < 3 * count) return std::nullopt;
+  if (r.left() < 3 * count) {
+    s.sonar_malformed = true;
+    s.sonar_dropped = static_cast<std::uint8_t>(count);
+    return s;
+  }
   for (std::size_t i = 0; i < count; ++i) {
     const std::uint8_t index = r.u8();
     const std::uint16_t range = r.u16();
-    if (s.sonar_count < kMaxSonar) s.sonar[s.sonar_count++] = {index, range};
+    if (s.sonar_count < kMaxSonar) {
+      s.sonar[s.sonar_count++] = {index, range};
+    } else {
+      ++s.sonar_dropped;
+    }
   }
   if (r.left() >= 5) {
     s.analog_port = r.u16();

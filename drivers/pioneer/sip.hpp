@@ -45,6 +45,10 @@ struct Sip {
   std::uint8_t compass = 0;
   std::uint8_t sonar_count = 0;
   std::array<SonarReading, kMaxSonar> sonar{};
+  // A sonar section whose count runs past the packet's data is malformed: its readings and
+  // the tail after it (whose place is then unknown) are dropped, the fixed part is kept.
+  bool sonar_malformed = false;
+  std::uint8_t sonar_dropped = 0;  // readings the packet announced but `sonar` does not hold
   // Optional tail; `tail_fields` says how many of the groups below were present
   // (0 none, 1 I/O, 2 + battery, 3 + charge state, 4 + rotational velocity, 5 + faults).
   int tail_fields = 0;
@@ -65,7 +69,9 @@ struct Sip {
 };
 
 // Parses a standard SIP; nullopt when the type is not 0x32/0x33 or the data end inside
-// the fixed part or the sonar list (a truncated tail group is ignored).
+// the fixed part. A sonar list that runs past the data is dropped (sonar_malformed) and
+// the rest of the SIP kept; readings beyond kMaxSonar are dropped and counted in
+// sonar_dropped; a truncated tail group is ignored.
 [[nodiscard]] std::optional<Sip> parseSip(const Packet& packet) noexcept;
 // Encodes a SIP with as much of the tail as `tail_fields` says (the simulated Pioneer).
 [[nodiscard]] Frame encodeSip(const Sip& sip) noexcept;

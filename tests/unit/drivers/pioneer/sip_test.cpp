@@ -1,10 +1,12 @@
 // SIP layout, odometry unwrapping, SYNC2 identity and model selection.
+#include "linenav/drivers/pioneer/sip.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
-
-#include "linenav/drivers/pioneer/sip.hpp"
+#include <span>
+#include <vector>
 
 namespace linenav::pioneer {
 namespace {
@@ -81,13 +83,93 @@ TEST(Sip, TailRoundTripsAndTruncatedSipsAreRejected) {
   EXPECT_EQ(back->sonar_count, 16);
 
   Packet cut = p;
-  cut.size = 19 + 3 * 16 - 1;  // ends inside the sonar list
-  EXPECT_FALSE(parseSip(cut).has_value());
   cut.size = 10;  // ends inside the fixed part
   EXPECT_FALSE(parseSip(cut).has_value());
   Packet other = p;
   other.type = 0x20;
   EXPECT_FALSE(parseSip(other).has_value());
+}
+
+TEST(Sip, SonarReadingsRoundTripInFiringOrder) {
+  Sip s;
+  s.x = 1200;
+  s.heading = 300;
+  // The readings of one SIP period: two per array, in the order they fired.
+  const SonarReading fired[] = {{2, 1834}, {10, 5000}, {3, 0}, {11, 65535}, {7, 412}, {15, 1}};
+  for (const SonarReading& r : fired) s.sonar[s.sonar_count++] = r;
+  const auto back = parseSip(packetOf(encodeSip(s)));
+  ASSERT_TRUE(back.has_value());
+  EXPECT_FALSE(back->sonar_malformed);
+  EXPECT_EQ(back->sonar_dropped, 0);
+  ASSERT_EQ(back->sonar_count, 6);
+  for (std::size_t i = 0; i < 6; ++i) {
+    EXPECT_EQ(back->sonar[i].index, fired[i].index) << i;
+    EXPECT_EQ(back->sonar[i].range, fired[i].range) << i;
+  }
+  EXPECT_EQ(back->x, 1200);
+  EXPECT_EQ(back->heading, 300);
+  // No readings (SONAR 0): a count of zero and nothing else.
+  Sip quiet;
+  const auto none = parseSip(packetOf(encodeSip(quiet)));
+  ASSERT_TRUE(none.has_value());
+  EXPECT_EQ(none->sonar_count, 0);
+  EXPECT_FALSE(none->sonar_malformed);
+}
+
+// A SIP's data after the type byte: the 18-byte fixed part, then what `tail` holds.
+Packet sipWithSonarSection(const std::vector<std::uint8_t>& tail) {
+  std::vector<std::uint8_t> data(18, 0);
+  data[0] = 0x10;  // x = 16
+  data.insert(data.end(), tail.begin(), tail.end());
+  const auto f = encodePacket(packet_type::kSipMoving, std::span<const std::uint8_t>(data.data(), data.size()));
+  EXPECT_TRUE(f.has_value());
+  return packetOf(*f);
+}
+
+TEST(Sip, MalformedSonarSectionIsDroppedAndCountedTheRestKept) {
+  // Count 5 but only one reading and a byte follow: the section runs past the data.
+  const auto p = parseSip(sipWithSonarSection({5, 3, 0xE8, 0x03, 0x00}));
+  ASSERT_TRUE(p.has_value()) << "the fixed part is still good";
+  EXPECT_EQ(p->x, 16);
+  EXPECT_TRUE(p->sonar_malformed);
+  EXPECT_EQ(p->sonar_count, 0);
+  EXPECT_EQ(p->sonar_dropped, 5);
+  EXPECT_EQ(p->tail_fields, 0) << "where the tail starts is unknown";
+  // A count with no readings at all.
+  const auto q = parseSip(sipWithSonarSection({200}));
+  ASSERT_TRUE(q.has_value());
+  EXPECT_TRUE(q->sonar_malformed);
+  EXPECT_EQ(q->sonar_dropped, 200);
+  // More readings than a SIP holds: the first kMaxSonar are kept, the rest counted.
+  std::vector<std::uint8_t> many = {40};
+  for (int i = 0; i < 40; ++i) many.insert(many.end(), {static_cast<std::uint8_t>(i), 0x10, 0x00});
+  const auto r = parseSip(sipWithSonarSection(many));
+  ASSERT_TRUE(r.has_value());
+  EXPECT_FALSE(r->sonar_malformed);
+  EXPECT_EQ(r->sonar_count, kMaxSonar);
+  EXPECT_EQ(r->sonar_dropped, 40 - kMaxSonar);
+  EXPECT_EQ(r->sonar[31].index, 31);
+}
+
+TEST(Model, Pioneer3DxSonarRingIsSymmetricAndNumberedLikeArcos) {
+  const ModelParams m;
+  ASSERT_EQ(m.sonar.size(), 16u);
+  EXPECT_EQ(m.sonar_count, 16);
+  EXPECT_EQ(m.sonar_front_count, 8);
+  constexpr double kDeg = std::numbers::pi / 180.0;
+  EXPECT_NEAR(m.sonar[0].heading, 90 * kDeg, 1e-12);   // front array from left ...
+  EXPECT_NEAR(m.sonar[7].heading, -90 * kDeg, 1e-12);  // ... to right
+  EXPECT_NEAR(m.sonar[11].heading, -170 * kDeg, 1e-12);
+  for (std::size_t i = 0; i < 8; ++i) {
+    const SonarTransducer& a = m.sonar[i];
+    const SonarTransducer& b = m.sonar[7 - i];  // mirror image across the x axis
+    EXPECT_NEAR(a.x, b.x, 1e-12);
+    EXPECT_NEAR(a.y, -b.y, 1e-12);
+    EXPECT_NEAR(a.heading, -b.heading, 1e-12);
+    EXPECT_GT(a.x, 0.0) << "front array ahead of the axle";
+    EXPECT_LT(m.sonar[8 + i].x, 0.0) << "rear array behind it";
+    EXPECT_LT(std::hypot(a.x, a.y), m.radius_m) << "inside the body";
+  }
 }
 
 TEST(Odometry, UnwrapsFifteenBitPositionsAcrossTheBoundary) {
