@@ -83,6 +83,14 @@ int runInfo(const RobotArgs& a) {
   }
   pioneer::Robot& robot = *robot_ptr;
   const pioneer::RobotIdentity id = robot.identity();
+  // ARCOS fires one transducer per array every 40 ms (by default) and a SIP carries only
+  // the new readings: give the whole ring half a second to report.
+  const int count = std::clamp(pioneer::modelFor(id.robot_class, id.subclass).sonar_count, 0, 32);
+  const std::uint32_t ring = count == 32 ? ~0u : (1u << count) - 1u;
+  const core::Timestamp sonar_wait = core::now() + std::chrono::milliseconds(500);
+  while ((robot.state().sonar_seen & ring) != ring && core::now() < sonar_wait) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
   const pioneer::RobotState s = robot.state();
   if (a.json) {
     nlohmann::json sonar = nlohmann::json::array();

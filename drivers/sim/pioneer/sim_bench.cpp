@@ -8,6 +8,7 @@ namespace linenav::sim {
 
 SimPioneerOptions pioneerAtPathStart(const WorldDesc& world, SimPioneerOptions options) {
   options.start = Path(world.path.waypoints).start();
+  if (options.obstacles.empty()) options.obstacles = buildScene(world).obstacles;
   return options;
 }
 

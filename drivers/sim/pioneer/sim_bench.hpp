@@ -24,7 +24,9 @@
 
 namespace linenav::sim {
 
-// Simulated Pioneer options for a robot standing where the world's taught path starts.
+// Simulated Pioneer options for a robot standing where the world's taught path starts,
+// its sonar hearing the world's walls, furniture and people (unless options.obstacles
+// already holds some).
 [[nodiscard]] SimPioneerOptions pioneerAtPathStart(const WorldDesc& world, SimPioneerOptions options = {});
 
 // A simulated camera that renders `world` from `robot`'s ground truth (the robot must

@@ -52,7 +52,17 @@ struct SimulatedPioneer::Impl {
   Unicycle robot;
   SimTruth truth;
   core::Pose2 odom_origin;  // SETO moves the reported odometry origin here
-  bool sonar_on = true;
+  SonarModel sonar;
+  core::Duration fire_period;
+  core::Timestamp next_fire{};
+  // Readings fired since the last SIP, in firing order (one per index).
+  std::array<pio::SonarReading, pio::kMaxSonar> fired{};
+  std::size_t fired_count = 0;
+  std::vector<Segment2> heard;  // options.obstacles + the dynamic ones
+  std::size_t static_obstacles = 0;
+  std::mutex dynamic_mutex;  // guards dynamic and dynamic_changed; held only to swap
+  std::vector<Segment2> dynamic;
+  bool dynamic_changed = false;
   core::VelocityCommand target;  // what VEL/RVEL/VEL2 asked for (kept while motors are off)
   std::mt19937 rng;
 
@@ -68,7 +78,13 @@ struct SimulatedPioneer::Impl {
   std::size_t pending_count = 0;
 
   explicit Impl(const SimPioneerOptions& o)
-      : model(pio::modelFor(o.robot_class, o.subclass)), robot(o.start, o.limits), rng(o.seed) {
+      : model(pio::modelFor(o.robot_class, o.subclass)),
+        robot(o.start, o.limits),
+        sonar(model, o.sonar),
+        fire_period(o.sonar.fire_period),
+        heard(o.obstacles),
+        static_obstacles(o.obstacles.size()),
+        rng(o.seed) {
     truth.pose = o.start;
   }
 
@@ -164,6 +180,12 @@ std::unique_ptr<SimulatedPioneer> SimulatedPioneer::onTcp(const std::string& hos
   return sim;
 }
 
+void SimulatedPioneer::setDynamicObstacles(std::vector<Segment2> obstacles) {
+  const std::lock_guard<std::mutex> lock(impl_->dynamic_mutex);
+  impl_->dynamic = std::move(obstacles);
+  impl_->dynamic_changed = true;
+}
+
 void SimulatedPioneer::setByteDropProbability(double p) noexcept {
   drop_ppm_.store(static_cast<std::uint32_t>(std::clamp(p, 0.0, 1.0) * 1e6), std::memory_order_release);
 }
@@ -188,6 +210,7 @@ struct Server {
   const SimPioneerOptions& o;
   std::atomic<std::uint32_t>& drop_ppm;
   std::atomic<std::uint32_t>& corrupt_ppm;
+  std::atomic<SonarFault>& sonar_fault;
 
   void send(const pio::Frame& f) {
     const int fd = s.fd();
@@ -232,6 +255,43 @@ struct Server {
     s.truth.commanded = {};
     s.truth.motors_enabled = false;
     s.robot.command({});
+    s.fired_count = 0;
+  }
+
+  // Fires the transducers due by `t` (each array its next one per fire period) and keeps
+  // their readings for the next SIP.
+  void fireSonar(core::Timestamp t) {
+    if (!s.truth.sonar_on || s.truth.session != SessionState::kOpen) {
+      s.next_fire = t + s.fire_period;
+      return;
+    }
+    {
+      const std::lock_guard<std::mutex> lock(s.dynamic_mutex);
+      if (s.dynamic_changed) {
+        s.heard.resize(s.static_obstacles);
+        s.heard.insert(s.heard.end(), s.dynamic.begin(), s.dynamic.end());
+        s.dynamic_changed = false;
+      }
+    }
+    if (t - s.next_fire > 4 * s.fire_period) s.next_fire = t;  // fell behind: skip, do not burst
+    const core::Pose2 pose = s.robot.pose();
+    while (t >= s.next_fire) {
+      s.next_fire += s.fire_period;
+      const SonarModel::Firing f = s.sonar.fireNext();
+      for (std::size_t k = 0; k < f.count; ++k) {
+        const std::size_t i = f.index[k];
+        const double r = s.sonar.measure(i, pose, s.heard, s.rng);
+        const auto range =
+            static_cast<std::uint16_t>(std::clamp(std::lround(r * 1000.0 / s.model.range_conv_mm), 0L, 65535L));
+        std::size_t slot = 0;
+        while (slot < s.fired_count && s.fired[slot].index != i) ++slot;
+        if (slot == s.fired_count) {
+          if (s.fired_count == s.fired.size()) continue;
+          ++s.fired_count;
+        }
+        s.fired[slot] = {static_cast<std::uint8_t>(i), range};
+      }
+    }
   }
 
   void handle(const pio::Packet& p, core::Timestamp t) {
@@ -255,6 +315,8 @@ struct Server {
       } else if (c->id == pio::command::kOpen && tr.session == SessionState::kWaitOpen) {
         tr.session = SessionState::kOpen;
         tr.motors_enabled = false;  // as on the robot: motors wait for ENABLE 1
+        tr.sonar_on = true;         // and the sonar fire from the start
+        s.fired_count = 0;
         tr.last_command_time = t;
         ++tr.sessions;
       }
@@ -308,7 +370,17 @@ struct Server {
         ++tr.estops;
         break;
       case pio::command::kSetO: s.odom_origin = s.robot.pose(); break;
-      case pio::command::kSonar: s.sonar_on = value != 0; break;
+      case pio::command::kSonar:
+        tr.sonar_on = value != 0;
+        if (!tr.sonar_on) s.fired_count = 0;
+        break;
+      case pio::command::kSonarCycle:
+        if (value > 0 && value <= 1000) {
+          s.fire_period = std::chrono::milliseconds(value);
+        } else {
+          ++tr.ignored_commands;
+        }
+        break;
       default: ++tr.ignored_commands; break;
     }
     const std::lock_guard<std::mutex> lock(s.log_mutex);
@@ -335,14 +407,21 @@ struct Server {
     sip.right_velocity = static_cast<std::int16_t>(std::lround((vel.v + half) * 1000.0 / s.model.vel_conv_mm_s));
     sip.battery_decivolts = static_cast<std::uint8_t>(std::clamp(std::lround(o.battery_v * 10.0), 0L, 255L));
     sip.flags = s.truth.motors_enabled ? 0x0001 : 0x0000;
-    if (s.sonar_on) {
-      const int n = std::clamp(o.sonar_count, 0, static_cast<int>(pio::kMaxSonar));
-      for (int i = 0; i < n; ++i) {
-        sip.sonar[sip.sonar_count++] = {static_cast<std::uint8_t>(i),
-                                        static_cast<std::uint16_t>(std::lround(o.sonar_range_m * 1000.0 /
-                                                                               s.model.range_conv_mm))};
+    const SonarFault fault = sonar_fault.load(std::memory_order_acquire);
+    if (fault != SonarFault::kSilent) {
+      std::uniform_int_distribution<int> any_index(0, 2 * static_cast<int>(s.sonar.count()));
+      std::uniform_int_distribution<int> any_range(0, 65535);
+      for (std::size_t k = 0; k < s.fired_count; ++k) {
+        pio::SonarReading r = s.fired[k];
+        if (fault == SonarFault::kGarbage) {
+          r.index = static_cast<std::uint8_t>(any_index(s.rng));
+          r.range = static_cast<std::uint16_t>(any_range(s.rng));
+        }
+        sip.sonar[sip.sonar_count++] = r;
       }
+      s.truth.sonar_readings += s.fired_count;
     }
+    s.fired_count = 0;
     sip.tail_fields = 5;
     sip.battery_x10 = static_cast<std::uint16_t>(std::lround(o.battery_v * 10.0));
     sip.rot_velocity_decideg = static_cast<std::int16_t>(std::lround(vel.omega * 180.0 / std::numbers::pi * 10.0));
@@ -354,7 +433,7 @@ struct Server {
 
 void SimulatedPioneer::run(std::stop_token stop) {
   Impl& s = *impl_;
-  Server server{s, options_, drop_ppm_, corrupt_ppm_};
+  Server server{s, options_, drop_ppm_, corrupt_ppm_, sonar_fault_};
   core::Timestamp last_step = core::now();
   core::Timestamp next_sip = last_step + options_.sip_period;
   std::array<std::uint8_t, 512> buf{};
@@ -430,6 +509,7 @@ void SimulatedPioneer::run(std::stop_token stop) {
     }
     s.robot.step(core::toSeconds(t - last_step));
     last_step = t;
+    server.fireSonar(t);
     const core::VelocityCommand vel = s.robot.velocity();
     tr.pose = s.robot.pose();
     tr.velocity = vel;

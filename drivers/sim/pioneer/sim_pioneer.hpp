@@ -5,8 +5,11 @@
 // sim::Unicycle (acceleration limits) from VEL, RVEL, VEL2, STOP; honours ENABLE and
 // E_STOP (wheels stopped at once); sends a SIP every sip_period; and stops the wheels by
 // itself when no command arrived within its watchdog time (2 s, as ARCOS).
+// Its sonar (sim_sonar.hpp) hears the obstacle segments of the world it was given plus
+// any set at run time (people walking); each SIP carries the readings fired since the
+// previous one, as ARCOS does, and SONAR 0 / SONAR 1 turn the firing off and on.
 // Faults can be injected while it runs: outgoing bytes dropped or corrupted, SIPs delayed,
-// a hang (no reading, no SIPs), a disconnect.
+// a hang (no reading, no SIPs), a disconnect, sonar that is silent or reports garbage.
 //
 // Ground truth (pose, wheel speeds, commanded velocity) is published through a seqlock,
 // so a test or the simulated camera can read it from any thread at any rate.
@@ -21,9 +24,11 @@
 #include <vector>
 
 #include "linenav/core/clock.hpp"
-#include "linenav/core/types.hpp"
 #include "linenav/core/seqlock.hpp"
+#include "linenav/core/types.hpp"
 #include "linenav/drivers/sim/kinematics.hpp"
+#include "linenav/drivers/sim/pioneer/sim_sonar.hpp"
+#include "linenav/drivers/sim/world.hpp"
 
 namespace linenav::sim {
 
@@ -37,9 +42,11 @@ struct SimPioneerOptions {
   UnicycleLimits limits;
   core::Pose2 start;
   double battery_v = 12.8;
-  int sonar_count = 16;
-  double sonar_range_m = 5.0;  // no world yet: every sonar reads this
-  std::uint32_t seed = 1;      // fault injection randomness
+  // What the sonar hears (world coordinates; buildScene(world).obstacles). Empty: every
+  // reading is "no echo" (the model's max range).
+  std::vector<Segment2> obstacles;
+  SonarModelParams sonar;
+  std::uint32_t seed = 1;  // fault injection and sonar noise randomness
   // SCHED_FIFO priority of the server thread: a real controller keeps its own time, so a
   // bench on a loaded machine can keep the simulated one from being starved. Empty = normal.
   std::optional<int> fifo_priority;
@@ -71,7 +78,13 @@ struct SimTruth {
   std::uint64_t sessions = 0;         // handshakes completed (OPEN received)
   std::uint64_t bytes_dropped = 0;
   std::uint64_t bytes_corrupted = 0;
+  bool sonar_on = true;              // SONAR 0 turns it off; a new session turns it on
+  std::uint64_t sonar_readings = 0;  // readings sent in SIPs
 };
+
+// Sonar faults to inject: readings stop although SONAR is on, or they carry random
+// indices (also ones the robot does not have) and random ranges.
+enum class SonarFault : std::uint8_t { kNone, kSilent, kGarbage };
 
 // One command as the controller received it, for measuring the host's reaction time on
 // the robot's side (e.g. fault to zero velocity or E_STOP).
@@ -112,6 +125,10 @@ class SimulatedPioneer {
   void setByteCorruptProbability(double p) noexcept;
   void setSipDelay(core::Duration d) noexcept;
   void setHang(bool hang) noexcept { hang_.store(hang, std::memory_order_release); }
+  void setSonarFault(SonarFault f) noexcept { sonar_fault_.store(f, std::memory_order_release); }
+  // Obstacles heard besides options.obstacles (e.g. a person stepping into the path),
+  // replacing the previous set; any thread.
+  void setDynamicObstacles(std::vector<Segment2> obstacles);
   // Drops the connection: TCP closes the client (and keeps listening); the pty is closed
   // for good (the host sees a hang-up).
   void disconnect() noexcept { disconnect_.store(true, std::memory_order_release); }
@@ -133,6 +150,7 @@ class SimulatedPioneer {
   std::atomic<std::uint32_t> corrupt_ppm_{0};
   std::atomic<std::int64_t> sip_delay_ns_{0};
   std::atomic<bool> hang_{false};
+  std::atomic<SonarFault> sonar_fault_{SonarFault::kNone};
   std::atomic<bool> disconnect_{false};
   std::jthread thread_;
 };

@@ -2,7 +2,7 @@
 # TCP on loopback). Timing-based, so they run serially per binary and take seconds.
 # One label: linenav_add_gtest cannot pass a label list yet (gtest_discover_tests splits it).
 linenav_add_gtest(NAME pioneer_bench_tests LABELS pioneer TIMEOUT 60
-  SOURCES bench_test.cpp
+  SOURCES bench_test.cpp sonar_bench_test.cpp
   DEPS linenav::pioneer linenav::sim_pioneer linenav::devices_sim)
 
 # The bring-up commands end to end: `linenav robot info/drive` against `linenav sim robot`.

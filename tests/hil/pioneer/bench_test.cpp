@@ -58,12 +58,14 @@ TEST_F(PioneerBench, HandshakeNamesTheRobotAndOpensTheSession) {
   EXPECT_TRUE(id.model_known);
   EXPECT_DOUBLE_EQ(robot->model().dist_conv_mm, 1.0);
   ASSERT_TRUE(test::waitFor([&] { return robot->state().motors_enabled; }, 1s)) << "ENABLE 1 not reflected in SIPs";
+  // Each array fires one transducer per 40 ms: all 16 have reported within 320 ms.
+  EXPECT_TRUE(test::waitFor([&] { return robot->state().sonar_seen == 0xFFFFu; }, 1s)) << "16 sonars reported";
   const RobotState s = robot->state();
   EXPECT_EQ(s.link, LinkState::kConnected);
   EXPECT_GT(s.sips, 0u);
   EXPECT_NEAR(s.battery_v, 12.8, 1e-9);
-  EXPECT_EQ(s.sonar_seen, 0xFFFFu);  // 16 sonars reported
-  EXPECT_NEAR(s.sonar_m[7], 5.0, 1e-9);
+  EXPECT_NEAR(s.sonar_m[7], 5.0, 1e-9) << "no world: no echo, the max range";
+  EXPECT_EQ(s.malformed_sonar, 0u);
   EXPECT_EQ(sim_->truth().session, sim::SessionState::kOpen);
   EXPECT_EQ(sim_->truth().sessions, 1u);
 }

@@ -12,3 +12,8 @@ linenav_add_gtest(NAME sim_camera_tests LABELS "sim;camera"
           ${CMAKE_CURRENT_SOURCE_DIR}/../camera/replay_camera_test.cpp
           ${CMAKE_CURRENT_SOURCE_DIR}/../camera/sim_recording_test.cpp
   DEPS linenav::camera linenav::sim_camera linenav::devices_sim)
+# The simulated Pioneer's sonar model lives in drivers/sim/pioneer (it needs the robot
+# model's transducers); its unit tests need no pty.
+linenav_add_gtest(NAME sim_sonar_tests LABELS sim
+  SOURCES sim_sonar_test.cpp
+  DEPS linenav::sim_pioneer)
