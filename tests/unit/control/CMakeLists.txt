@@ -10,3 +10,7 @@ linenav_add_gtest(NAME control_no_allocation_tests LABELS control
 # GCC flags free() in the replacement operator delete as mismatched with new, although the
 # replacement operator new allocates with malloc.
 target_compile_options(control_no_allocation_tests PRIVATE -Wno-mismatched-new-delete)
+# The obstacle governor, also in a closed loop with the simulated Pioneer's sonar model.
+linenav_add_gtest(NAME obstacle_governor_tests LABELS control
+  SOURCES obstacle_governor_test.cpp
+  DEPS linenav::control linenav::sim_pioneer)
