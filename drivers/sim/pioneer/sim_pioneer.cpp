@@ -65,6 +65,7 @@ struct SimulatedPioneer::Impl {
   bool dynamic_changed = false;
   core::VelocityCommand target;  // what VEL/RVEL/VEL2 asked for (kept while motors are off)
   std::mt19937 rng;
+  std::mt19937 sonar_rng;  // its own stream: sonar noise does not shift the injected faults
 
   mutable std::mutex log_mutex;  // guards log only; the server appends, tests read
   std::deque<ReceivedCommand> log;
@@ -84,7 +85,8 @@ struct SimulatedPioneer::Impl {
         fire_period(o.sonar.fire_period),
         heard(o.obstacles),
         static_obstacles(o.obstacles.size()),
-        rng(o.seed) {
+        rng(o.seed),
+        sonar_rng(o.seed + 0x50A4u) {
     truth.pose = o.start;
   }
 
@@ -280,7 +282,7 @@ struct Server {
       const SonarModel::Firing f = s.sonar.fireNext();
       for (std::size_t k = 0; k < f.count; ++k) {
         const std::size_t i = f.index[k];
-        const double r = s.sonar.measure(i, pose, s.heard, s.rng);
+        const double r = s.sonar.measure(i, pose, s.heard, s.sonar_rng);
         const auto range =
             static_cast<std::uint16_t>(std::clamp(std::lround(r * 1000.0 / s.model.range_conv_mm), 0L, 65535L));
         std::size_t slot = 0;

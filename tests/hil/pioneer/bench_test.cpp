@@ -286,8 +286,9 @@ TEST_F(PioneerBench, Vel2CarriesWheelSpeeds) {
 TEST_F(PioneerBench, CorruptedAndDroppedBytesAreSurvived) {
   auto robot = connectRobot();
   robot->command({0.2, 0.1});
-  // Per byte: about one SIP in five is damaged.
-  sim_->setByteCorruptProbability(0.002);
+  // Per byte: about one SIP in five is damaged (a SIP carries about 5 sonar readings, 52
+  // bytes in all).
+  sim_->setByteCorruptProbability(0.003);
   sim_->setByteDropProbability(0.001);
   std::this_thread::sleep_for(2500ms);
   sim_->setByteCorruptProbability(0.0);

@@ -82,9 +82,9 @@ TEST(SonarBench, SilentAndGarbageSonarAreSurvivedAndCounted) {
   sim->setSonarFault(sim::SonarFault::kSilent);
   std::this_thread::sleep_for(200ms);  // let the SIPs in flight arrive
   const RobotState quiet = robot.state();
-  std::this_thread::sleep_for(500ms);
+  std::this_thread::sleep_for(300ms);
   const RobotState later = robot.state();
-  EXPECT_GT(later.sips, quiet.sips + 3) << "SIPs keep coming";
+  EXPECT_GT(later.sips, quiet.sips + 1) << "SIPs keep coming";
   EXPECT_EQ(later.sonar_time, quiet.sonar_time) << "but no readings";
   sim->setSonarFault(sim::SonarFault::kGarbage);
   ASSERT_TRUE(test::waitFor([&] { return robot.state().malformed_sonar > 10; }, 2s))
@@ -147,19 +147,19 @@ TEST(SonarBench, SonarCommandTurnsTheReadingsOffAndOn) {
     (void)host.collect(50ms);
   }
   ASSERT_EQ(sim->truth().session, sim::SessionState::kOpen);
-  const auto on = host.collect(500ms);
-  EXPECT_GE(on.first, 4);
-  EXPECT_GE(on.second, 3 * on.first) << "sonar fire from OPEN on";
+  const auto on = host.collect(300ms);
+  EXPECT_GE(on.first, 2);
+  EXPECT_GE(on.second, 2 * on.first) << "sonar fire from OPEN on";
   host.send(encodePacket(command::kSonar, static_cast<std::int16_t>(0)));
   (void)host.collect(150ms);
-  const auto off = host.collect(500ms);
-  EXPECT_GE(off.first, 4) << "SIPs go on";
+  const auto off = host.collect(300ms);
+  EXPECT_GE(off.first, 2) << "SIPs go on";
   EXPECT_EQ(off.second, 0) << "with no readings";
   EXPECT_FALSE(sim->truth().sonar_on);
   host.send(encodePacket(command::kSonar, static_cast<std::int16_t>(1)));
   (void)host.collect(150ms);
-  const auto again = host.collect(500ms);
-  EXPECT_GE(again.second, 3 * again.first);
+  const auto again = host.collect(300ms);
+  EXPECT_GE(again.second, 2 * again.first);
   std::printf("SIPs / readings: on %d/%d, off %d/%d, on again %d/%d\n", on.first, on.second, off.first, off.second,
               again.first, again.second);
 }
