@@ -430,7 +430,7 @@ TEST_F(PioneerBench, IoThreadIsPinnedAndRunsAtItsRealTimePriority) {
   EXPECT_TRUE(CPU_ISSET(cpu, &set));
   std::printf("[bench] arcos-io thread %d: SCHED_FIFO %d on cpu %d\n", tid, param.sched_priority, cpu);
   robot->command({0.1, 0.0});  // and it still serves the port
-  EXPECT_TRUE(waitUntil([&] { return sim_->truth().velocity.v > 0.05; }, 2s));
+  EXPECT_TRUE(test::waitFor([&] { return sim_->truth().velocity.v > 0.05; }, 2s));
 }
 
 TEST_F(PioneerBench, HandshakeFailsClearlyWhenNothingAnswers) {
