@@ -44,12 +44,18 @@ for tool in linenav linenavd linenavctl; do
 done
 has 'usr/share/doc/linenav/README\.md' "the README the unit's Documentation= names"
 has 'usr/share/doc/linenav/copyright' "the licence where Debian looks for it"
-# Whatever systemd/ installs (the unit, and sysusers.d, tmpfiles.d, udev files when they
-# exist) is in the package under its own name.
+# Whatever systemd/ installs (the unit, the sysusers.d, tmpfiles.d and udev files) is in the
+# package under its own name, the sysusers.d and tmpfiles.d files as linenav.conf (the name
+# those directories expect).
 for f in "$source"/systemd/*; do
   name=$(basename "$f")
-  [ "$name" = CMakeLists.txt ] && continue
-  grep -Eq "/$name\$" "$work/contents.txt" || fail "systemd/$name is not in the package"
+  case "$name" in
+    CMakeLists.txt) continue ;;
+    *.sysusers.conf) installed="sysusers\.d/${name%%.sysusers.conf}\.conf" ;;
+    *.tmpfiles.conf) installed="tmpfiles\.d/${name%%.tmpfiles.conf}\.conf" ;;
+    *) installed="$name" ;;
+  esac
+  grep -Eq "/$installed\$" "$work/contents.txt" || fail "systemd/$name is not in the package (as $installed)"
 done
 grep -E ' \./usr/bin/linenav$' "$work/contents.txt" | grep -q '^-rwxr-xr-x root/root ' \
   || fail "usr/bin/linenav is not an executable owned by root: $(grep -E ' \./usr/bin/linenav$' "$work/contents.txt")"

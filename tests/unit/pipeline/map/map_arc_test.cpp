@@ -14,6 +14,7 @@
 #include <regex>
 #include <string>
 
+#include "linenav/core/durable_file.hpp"
 #include "linenav/core/yaml_reader.hpp"
 #include "linenav/pipeline/features/line_geometry.hpp"
 #include "linenav/pipeline/map/map_builder.hpp"
@@ -93,8 +94,11 @@ TEST_F(MapArcTest, ADecreasingOrPartialDistanceIsRefusedNamingTheField) {
     std::ifstream in(yaml);
     text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   }
+  text = text.substr(0, text.rfind("\nsections: {") + 1);  // without its seal
+  // Each edit sealed again, as a crafted or hand-repaired file would be, so the checks
+  // behind the seal are what refuses it.
   const auto loadError = [&](const std::string& edited) -> std::string {
-    std::ofstream(yaml) << edited;
+    std::ofstream(yaml) << core::sealYaml(edited);
     try {
       (void)loadMap(dir_ / "m");
     } catch (const core::ConfigError& e) {
