@@ -57,8 +57,7 @@ core::VelocityCommand SpeedProfile::update(double omega, double dt) noexcept {
     turning_ = false;
   }
 
-  const double target =
-      stop_requested_ ? 0.0 : std::min(turning_ ? params_.v_turn : params_.v_straight, limit_);
+  const double target = stop_requested_ ? 0.0 : std::min(turning_ ? params_.v_turn : params_.v_straight, limit_);
   const double dv_max = params_.accel * step;
   v_ = std::clamp(target, v_ - dv_max, v_ + dv_max);
   v_ = std::clamp(v_, -params_.max_v, params_.max_v);

@@ -150,18 +150,20 @@ DaemonConfig readConfig(YamlReader& root) {
     // The robot port's I/O thread must not be preempted by a stage it serves. Left out, it
     // takes one above the highest stage priority: stages in SCHED_FIFO never run above it.
     int highest_stage = 0;
-    for (const StageThreadConfig* t : {&c.pipeline.acquire, &c.pipeline.extract, &c.pipeline.match,
-                                       &c.pipeline.control, &c.pipeline.watchdog}) {
+    for (const StageThreadConfig* t :
+         {&c.pipeline.acquire, &c.pipeline.extract, &c.pipeline.match, &c.pipeline.control, &c.pipeline.watchdog}) {
       if (t->priority) highest_stage = std::max(highest_stage, *t->priority);
     }
     if (c.robot.io_thread.priority && *c.robot.io_thread.priority <= highest_stage) {
-      root.section("robot").section("io_thread").fail(
-          "priority", "must be above every pipeline.threads priority (" + std::to_string(highest_stage) + ")");
+      root.section("robot")
+          .section("io_thread")
+          .fail("priority", "must be above every pipeline.threads priority (" + std::to_string(highest_stage) + ")");
     }
     if (!c.robot.io_thread.priority && highest_stage > 0) {
       if (highest_stage >= 99) {
-        root.section("robot").section("io_thread").fail(
-            "priority", "cannot be above a pipeline.threads priority of 99: lower the stages' priorities");
+        root.section("robot")
+            .section("io_thread")
+            .fail("priority", "cannot be above a pipeline.threads priority of 99: lower the stages' priorities");
       }
       c.robot.io_thread.priority = highest_stage + 1;
     }
@@ -171,8 +173,7 @@ DaemonConfig readConfig(YamlReader& root) {
     YamlReader r = root.section("status");
     r.get("socket", c.status.socket, nonEmpty());
     r.get("socket_mode", c.status.socket_mode, Check<std::string>([](const std::string& m) {
-            const bool octal = !m.empty() && m.size() <= 4 &&
-                               m.find_first_not_of("01234567") == std::string::npos;
+            const bool octal = !m.empty() && m.size() <= 4 && m.find_first_not_of("01234567") == std::string::npos;
             return octal ? std::string() : std::string("must be octal permission digits such as \"0660\"");
           }));
     r.get("max_clients", c.status.max_clients, inRange(1, 1024));

@@ -61,8 +61,8 @@ struct NavigationConfig {
   // and stop there, slowing down over the last end_slow_m of taught distance to end_speed.
   // end_approach = false, end_slow_m = 0: stop once I_N is the last key image (the paper).
   bool end_approach = true;
-  double end_slow_m = 1.0;   // m, 0..10
-  double end_speed = 0.05;   // m/s, > 0
+  double end_slow_m = 1.0;  // m, 0..10
+  double end_speed = 0.05;  // m/s, > 0
   // Repeated textures (pipeline/matching/match.hpp dropAmbiguous, map/switching.hpp): a line
   // with a look-alike as plausible in position does not vote (0 = every match, the paper),
   // and a switch stays provisional this many images (0 = trusted at once, the paper).
@@ -117,18 +117,18 @@ struct PipelineConfig {
 struct StatusConfig {
   std::string socket = "/run/linenav/linenavd.sock";
   std::string socket_mode = "0666";  // octal; who can open the socket may view and e-stop
-  int max_clients = 32;          // connections at once; a new one closes the one idle longest
-  double idle_timeout_s = 10.0;  // a connection silent this long is closed
+  int max_clients = 32;              // connections at once; a new one closes the one idle longest
+  double idle_timeout_s = 10.0;      // a connection silent this long is closed
 };
 
 // Who may run the operator commands (release, idle, teach, repeat, resume; anyone who can
 // open the socket may use status, watch and estop) and where teach and repeat may write
 // and read.
 struct AccessConfig {
-  std::string operator_user = "root";       // a user name or uid; empty: no user by itself
-  std::string operator_group = "linenav";   // members are operators; empty: none
-  bool owner_is_operator = true;            // the daemon's own uid is an operator too
-  std::string path_roots;                   // colon-separated directories; empty: state.dir
+  std::string operator_user = "root";      // a user name or uid; empty: no user by itself
+  std::string operator_group = "linenav";  // members are operators; empty: none
+  bool owner_is_operator = true;           // the daemon's own uid is an operator too
+  std::string path_roots;                  // colon-separated directories; empty: state.dir
 };
 
 // Where the daemon keeps state that must survive a restart (the latched emergency stop).

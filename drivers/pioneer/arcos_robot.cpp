@@ -202,8 +202,8 @@ void ArcosRobot::connect() {
   last_command_sent_ = core::Timestamp{};
   sent_generation_ = motion_generation_.load(std::memory_order_acquire);
   publish();
-  io_ = core::startThread({"arcos-io", options_.io_cpu, options_.io_priority}, [this](std::stop_token stop) { run(stop); },
-                          &io_report_);
+  io_ = core::startThread(
+      {"arcos-io", options_.io_cpu, options_.io_priority}, [this](std::stop_token stop) { run(stop); }, &io_report_);
   if (!io_report_.warning.empty()) spdlog::warn("robot {}: I/O thread: {}", address_, io_report_.warning);
 }
 
@@ -256,7 +256,9 @@ ArcosRobot::Motion ArcosRobot::unpack(std::uint64_t word) noexcept {
   return m;
 }
 
-bool ArcosRobot::latched() const noexcept { return (motion_.load(std::memory_order_acquire) & kLatchedBit) != 0; }
+bool ArcosRobot::latched() const noexcept {
+  return (motion_.load(std::memory_order_acquire) & kLatchedBit) != 0;
+}
 
 bool ArcosRobot::publishMotion(Motion::Kind kind, double a, double b) noexcept {
   Motion m;
@@ -285,7 +287,9 @@ void ArcosRobot::commandWheels(double left, double right) noexcept {
 }
 
 // Latched: the setpoint is zero already.
-void ArcosRobot::stop() noexcept { (void)publishMotion(Motion::Kind::kVelocity, 0.0, 0.0); }
+void ArcosRobot::stop() noexcept {
+  (void)publishMotion(Motion::Kind::kVelocity, 0.0, 0.0);
+}
 
 void ArcosRobot::emergencyStop() noexcept {
   // The I/O thread's request bit first: E_STOP goes out on its next pass whatever happens

@@ -25,18 +25,18 @@
 
 #include <atomic>
 #include <cstring>
-#include <type_traits>
 #include <functional>
 #include <memory>
 #include <optional>
 #include <string>
 #include <thread>
+#include <type_traits>
 
+#include "linenav/core/seqlock.hpp"
+#include "linenav/core/thread.hpp"
 #include "linenav/drivers/pioneer/codec.hpp"
 #include "linenav/drivers/pioneer/model.hpp"
 #include "linenav/drivers/pioneer/robot.hpp"
-#include "linenav/core/seqlock.hpp"
-#include "linenav/core/thread.hpp"
 #include "linenav/drivers/pioneer/sip.hpp"
 #include "linenav/drivers/pioneer/transport.hpp"
 
@@ -177,7 +177,7 @@ class ArcosRobot final : public Robot {
   ModelParams model_;
   TripleSnapshot<RobotState> state_;
   core::Seqlock<Identity> identity_;
-  std::atomic<std::uint64_t> motion_{0};            // the motion word (pack()); any thread
+  std::atomic<std::uint64_t> motion_{0};             // the motion word (pack()); any thread
   std::atomic<std::uint64_t> motion_generation_{0};  // bumped after each change of motion_
   std::atomic<std::uint32_t> requests_{0};
   std::atomic<std::uint64_t> refused_{0};

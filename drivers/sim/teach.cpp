@@ -80,7 +80,8 @@ struct PersonPlan {
   double extra_time = 0.0;  // time the plan adds to a constant-speed drive, s
 
   [[nodiscard]] double wander(double along, double amplitude) const {
-    return 1.0 + amplitude * (0.6 * std::sin(wander_k1 * along + wander_p1) + 0.4 * std::sin(wander_k2 * along + wander_p2));
+    return 1.0 +
+           amplitude * (0.6 * std::sin(wander_k1 * along + wander_p1) + 0.4 * std::sin(wander_k2 * along + wander_p2));
   }
 };
 
@@ -176,8 +177,8 @@ TeachResult runTeach(const Scene& scene, const TeachOptions& options,
   // (A plain struct and a flag, not an optional: GCC 12 warns falsely on optionals of vectors.)
   const bool person = options.person.has_value();
   const PersonPlan plan = person ? planPerson(path, *options.person) : PersonPlan{};
-  double max_time =
-      options.max_time_s > 0 ? options.max_time_s : 3.0 * path.length() / std::min(speeds.speed, speeds.turn_speed) + 10;
+  double max_time = options.max_time_s > 0 ? options.max_time_s
+                                           : 3.0 * path.length() / std::min(speeds.speed, speeds.turn_speed) + 10;
   if (person && options.max_time_s <= 0) max_time += plan.extra_time + 60.0;
   const double frame_period = 1.0 / options.rate_hz;
   double next_frame = 0.0;
@@ -202,7 +203,8 @@ TeachResult runTeach(const Scene& scene, const TeachOptions& options,
       result.min_clearance = std::min(result.min_clearance, clearanceOf(scene, pose, options));
       if (!on_frame(f) || (options.max_frames > 0 && result.frames >= options.max_frames)) break;
     }
-    if (const auto hit = options.footprint ? checkCollision(scene, pose, *options.footprint) : checkCollision(scene, pose)) {
+    if (const auto hit =
+            options.footprint ? checkCollision(scene, pose, *options.footprint) : checkCollision(scene, pose)) {
       result.collision = hit;
       break;
     }

@@ -60,12 +60,12 @@ struct PersonTeach {
   double stops_per_10m = 0.5;      // stops along the route
   double stop_min_s = 2.0;         // each stop lasts between these
   double stop_max_s = 8.0;
-  double turn_pause_s = 2.0;       // pause in every turn (up to this, drawn per turn)
-  double end_crawl_m = 0.15;       // the last metres at crawl_v
-  int jitter_moves = 3;            // back-and-forth moves in each turn and at the end
-  double jitter_m = 0.05;          // their amplitude, m
-  double jitter_heading = 0.08;    // rad, heading jiggle in turns (left, right, back)
-  double accel = 0.15;             // m/s^2, how fast the person changes speed
+  double turn_pause_s = 2.0;     // pause in every turn (up to this, drawn per turn)
+  double end_crawl_m = 0.15;     // the last metres at crawl_v
+  int jitter_moves = 3;          // back-and-forth moves in each turn and at the end
+  double jitter_m = 0.05;        // their amplitude, m
+  double jitter_heading = 0.08;  // rad, heading jiggle in turns (left, right, back)
+  double accel = 0.15;           // m/s^2, how fast the person changes speed
 };
 
 struct TeachOptions {
@@ -77,7 +77,7 @@ struct TeachOptions {
   int max_frames = 0;       // stop after this many frames (0 = drive to the end of the path)
   double max_time_s = 0.0;  // safety stop (0 = 3 x the time the path needs at turn speed)
   core::Pose2 start_offset;  // added to the path start (x forward, y left, theta), for tests
-  std::optional<PersonTeach> person;  // drive like a person (nullopt: the scripted constant speeds)
+  std::optional<PersonTeach> person;   // drive like a person (nullopt: the scripted constant speeds)
   std::optional<Footprint> footprint;  // collision check with this outline instead of the disc
 };
 

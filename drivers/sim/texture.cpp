@@ -304,8 +304,8 @@ cv::Mat1f locker(cv::RNG& rng, int w, int h) {
     }
   }
   fillRect(img, w * 0.78, h * 0.45, w * 0.86, h * 0.56, body - 60.0f);  // handle recess
-  fillRect(img, w * 0.8, h * 0.48, w * 0.84, h * 0.5, 220.0f);         // lock
-  fillRect(img, w * 0.35, h * 0.2, w * 0.65, h * 0.24, 230.0f);        // number plate
+  fillRect(img, w * 0.8, h * 0.48, w * 0.84, h * 0.5, 220.0f);          // lock
+  fillRect(img, w * 0.35, h * 0.2, w * 0.65, h * 0.24, 230.0f);         // number plate
   return img;
 }
 
@@ -418,7 +418,9 @@ Texture makeTexture(const TextureSpec& spec) {
       case TextureKind::Tabletop: img = tabletop(rng, size.width, size.height); break;
       case TextureKind::Person: img = person(rng, size.width, size.height); break;
       case TextureKind::Radiator: img = radiator(size.width, size.height); break;
-      case TextureKind::Locker: img = locker(rng, size.width, size.height); break;
+      case TextureKind::Locker:
+        img = locker(rng, size.width, size.height);
+        break;
       default: img = cv::Mat1f(size, 128.0f); break;
     }
     if (!sized) {

@@ -24,11 +24,10 @@ namespace {
 namespace fs = std::filesystem;
 using core::YamlReader;
 
-const std::vector<std::string> kTextureNames = {"plaster", "floor_tiles", "ceiling_tiles", "wood",
-                                                "door_frame", "opening", "skirting", "poster",
-                                                "light", "cardboard", "cabinet", "concrete",
-                                                "tabletop", "person", "radiator", "paint", "blockwork",
-                                                "wall_tiles", "locker", "vinyl"};
+const std::vector<std::string> kTextureNames = {"plaster", "floor_tiles", "ceiling_tiles", "wood",   "door_frame",
+                                                "opening", "skirting",    "poster",        "light",  "cardboard",
+                                                "cabinet", "concrete",    "tabletop",      "person", "radiator",
+                                                "paint",   "blockwork",   "wall_tiles",    "locker", "vinyl"};
 
 Eigen::Vector2d readPoint(YamlReader& parent, const std::string& key) {
   if (!parent.has(key)) parent.fail(key, "missing required key (expected {x: .., y: ..})");
@@ -333,8 +332,8 @@ double segmentsDistance(const Eigen::Vector2d& a, const Eigen::Vector2d& b, cons
   const double d3 = cross(d - c, a - c);
   const double d4 = cross(d - c, b - c);
   if (((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0))) return 0.0;
-  return std::min({segmentDistance(a, c, d), segmentDistance(b, c, d), segmentDistance(c, a, b),
-                   segmentDistance(d, a, b)});
+  return std::min(
+      {segmentDistance(a, c, d), segmentDistance(b, c, d), segmentDistance(c, a, b), segmentDistance(d, a, b)});
 }
 
 // Distance from a convex counter-clockwise polygon (its outline and inside) to segment ab.
@@ -517,8 +516,8 @@ WorldDesc withRoute(WorldDesc world, const std::string& route) {
   }
   std::string known;
   for (const RouteDesc& r : world.routes) known += (known.empty() ? "" : ", ") + r.name;
-  throw core::ConfigError("world '" + world.name + "': no route '" + route + "' (routes: " +
-                          (known.empty() ? "none" : known) + ")");
+  throw core::ConfigError("world '" + world.name + "': no route '" + route +
+                          "' (routes: " + (known.empty() ? "none" : known) + ")");
 }
 
 namespace {
@@ -530,7 +529,9 @@ std::string num(double v) {
   return std::string(buf, r.ptr);
 }
 
-std::string point(const Eigen::Vector2d& p) { return "{x: " + num(p.x()) + ", y: " + num(p.y()) + "}"; }
+std::string point(const Eigen::Vector2d& p) {
+  return "{x: " + num(p.x()) + ", y: " + num(p.y()) + "}";
+}
 
 // A YAML double-quoted scalar.
 std::string quoted(const std::string& s) {
@@ -577,8 +578,8 @@ std::string worldToYaml(const WorldDesc& w) {
     out << "    items:\n";
     for (const WallItem& item : wall.items) {
       const bool door = item.kind == WallItem::Kind::Door;
-      out << "      - {kind: " << (door ? "door" : "poster") << ", at: " << num(item.at) << ", width: " << num(item.width)
-          << ", height: " << num(item.height);
+      out << "      - {kind: " << (door ? "door" : "poster") << ", at: " << num(item.at)
+          << ", width: " << num(item.width) << ", height: " << num(item.height);
       if (door) {
         out << ", open: " << (item.open ? "true" : "false");
       } else {
@@ -816,8 +817,8 @@ std::optional<Collision> checkCollision(const Scene& scene, const core::Pose2& p
                                         const std::vector<Segment2>& extra) {
   const std::array<Eigen::Vector2d, 4> poly = footprint.corners(pose);
   // A solid farther from the rotation centre than the farthest corner cannot touch.
-  const double reach = std::max(std::hypot(footprint.front, footprint.half_width),
-                                std::hypot(footprint.rear, footprint.half_width));
+  const double reach =
+      std::max(std::hypot(footprint.front, footprint.half_width), std::hypot(footprint.rear, footprint.half_width));
   const Eigen::Vector2d centre(pose.x, pose.y);
   for (const std::vector<Segment2>* list : {&scene.obstacles, &extra}) {
     for (const Segment2& s : *list) {

@@ -27,8 +27,21 @@ namespace linenav::sim {
 // Procedural textures (texture.hpp makes the images). New kinds go at the end: the order
 // is part of every texture's seed.
 enum class TextureKind {
-  Plaster, FloorTiles, CeilingTiles, Wood, DoorFrame, Opening, Skirting, Poster, Light,
-  Cardboard, Cabinet, Concrete, Tabletop, Person, Radiator,
+  Plaster,
+  FloorTiles,
+  CeilingTiles,
+  Wood,
+  DoorFrame,
+  Opening,
+  Skirting,
+  Poster,
+  Light,
+  Cardboard,
+  Cabinet,
+  Concrete,
+  Tabletop,
+  Person,
+  Radiator,
   Paint,      // smooth painted wall, its brightness from the seed (low texture)
   Blockwork,  // painted concrete blocks in stretcher bond
   WallTiles,  // ceramic wall tiles with grout lines (hospitals, washrooms)

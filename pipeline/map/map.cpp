@@ -87,8 +87,8 @@ std::vector<double> arcFromKeyPoses(const Map& map) {
   arc.reserve(map.size());
   for (const KeyImage& k : map.keyImages()) {
     if (!k.pose) return {};
-    const double step = arc.empty() ? 0.0 : std::hypot(k.pose->x - map.key(k.id - 1).pose->x,
-                                                       k.pose->y - map.key(k.id - 1).pose->y);
+    const double step =
+        arc.empty() ? 0.0 : std::hypot(k.pose->x - map.key(k.id - 1).pose->x, k.pose->y - map.key(k.id - 1).pose->y);
     arc.push_back((arc.empty() ? 0.0 : arc.back()) + step);
   }
   return arc;

@@ -24,35 +24,50 @@ const char* toString(NavState s) noexcept {
 
 const char* toString(NavPhase p) noexcept {
   switch (p) {
-    case NavPhase::initializing: return "initializing";
-    case NavPhase::following: return "following";
-    case NavPhase::holding: return "holding";
-    case NavPhase::bridging: return "bridging";
-    case NavPhase::lost: return "lost";
-    case NavPhase::end_of_map: return "end_of_map";
+    case NavPhase::initializing:
+      return "initializing";
+    case NavPhase::following:
+      return "following";
+    case NavPhase::holding:
+      return "holding";
+    case NavPhase::bridging:
+      return "bridging";
+    case NavPhase::lost:
+      return "lost";
+    case NavPhase::end_of_map:
+      return "end_of_map";
   }
   return "unknown";
 }
 
 NavState stateOf(NavPhase p) noexcept {
   switch (p) {
-    case NavPhase::initializing: return NavState::initializing;
+    case NavPhase::initializing:
+      return NavState::initializing;
     case NavPhase::following:
     case NavPhase::holding:
-    case NavPhase::bridging: return NavState::navigating;
-    case NavPhase::lost: return NavState::lost;
-    case NavPhase::end_of_map: return NavState::end_of_map;
+    case NavPhase::bridging:
+      return NavState::navigating;
+    case NavPhase::lost:
+      return NavState::lost;
+    case NavPhase::end_of_map:
+      return NavState::end_of_map;
   }
   return NavState::lost;
 }
 
 const char* toString(EndReason r) noexcept {
   switch (r) {
-    case EndReason::none: return "none";
-    case EndReason::last_key: return "last_key";
-    case EndReason::arrived: return "arrived";
-    case EndReason::distance: return "distance";
-    case EndReason::passed: return "passed";
+    case EndReason::none:
+      return "none";
+    case EndReason::last_key:
+      return "last_key";
+    case EndReason::arrived:
+      return "arrived";
+    case EndReason::distance:
+      return "distance";
+    case EndReason::passed:
+      return "passed";
   }
   return "unknown";
 }
@@ -302,14 +317,13 @@ double Navigator::heldOmega() const {
   return tau > 0.0 ? last_usable_omega_ * std::exp(-degenerate_s_ / tau) : last_usable_omega_;
 }
 
-bool Navigator::endOfRoute(const features::Features& I_a, const map::Placement& used, double dt,
-                           NavDiagnostics& d) {
+bool Navigator::endOfRoute(const features::Features& I_a, const map::Placement& used, double dt, NavDiagnostics& d) {
   const core::NavigationConfig& c = options_.navigation;
   const bool metres = route_.known() && route_.unit() == map::Route::Unit::metres;
   // Without distances or times in the map, only "I_N is the last key image" is known.
-  const double remaining = route_.known()                ? route_.remaining(used.I_N)
+  const double remaining = route_.known()              ? route_.remaining(used.I_N)
                            : used.I_N == route_.last() ? 0.0
-                                                         : std::numeric_limits<double>::infinity();
+                                                       : std::numeric_limits<double>::infinity();
   d.end_remaining = route_.known() ? remaining : -1.0;
   d.end_metres = metres;
   d.end_scale = end_scale_;
@@ -472,7 +486,7 @@ double Navigator::follow(const features::Features& I_a, double dt, NavDiagnostic
     return heldOmega();
   }
   speed_.requestStop(d.ibvs == control::IbvsStatus::too_few_lines ? control::StopMode::ramp
-                                                                   : control::StopMode::immediate);
+                                                                  : control::StopMode::immediate);
   return 0.0;
 }
 

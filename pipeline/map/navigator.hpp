@@ -24,8 +24,8 @@
 //                 localization, whole map
 //   following     v from the speed profile,  holding                         a degenerate J_a
 //                 omega from the law         bridging                        a loss while turning, the map agreeing
-//                                            lost                            a loss otherwise; lost_after_frames without a law
-//                                            end_of_map                      the end (below)
+//                                            lost                            a loss otherwise; lost_after_frames
+//                                            without a law end_of_map                      the end (below)
 //   holding       the last usable omega,     following                       a usable law
 //                 decaying, for up to        lost, end_of_map, bridging      as following
 //                 degenerate_hold_s, then
@@ -176,10 +176,10 @@ enum class NavPhase : std::uint8_t {
 // Why the route ended (NavDiagnostics::end_reason).
 enum class EndReason : std::uint8_t {
   none,
-  last_key,   // I_N is the last key image (the paper; navigation.end_approach = false)
-  arrived,    // the view reached the last key image's (map::viewScale <= 1)
-  distance,   // the commanded distance reached the taught distance left
-  passed,     // localization lost after the view had reached the last key image's
+  last_key,  // I_N is the last key image (the paper; navigation.end_approach = false)
+  arrived,   // the view reached the last key image's (map::viewScale <= 1)
+  distance,  // the commanded distance reached the taught distance left
+  passed,    // localization lost after the view had reached the last key image's
 };
 [[nodiscard]] const char* toString(EndReason r) noexcept;
 
@@ -196,8 +196,8 @@ struct NavDiagnostics {
   int initial_matches = 0;
   map::SwitchDecision decision = map::SwitchDecision::stay;
   bool switched = false;
-  bool reverted = false;      // the last switch was taken back (navigation.switch_trial_frames)
-  int ambiguous = 0;          // matches left out as ambiguous (navigation.ambiguity_ratio)
+  bool reverted = false;  // the last switch was taken back (navigation.switch_trial_frames)
+  int ambiguous = 0;      // matches left out as ambiguous (navigation.ambiguity_ratio)
   control::IbvsStatus ibvs = control::IbvsStatus::too_few_lines;
   int control_lines = 0;     // lines the law was computed from
   int rejected_lines = 0;    // left out as inconsistent with the majority (control.outlier_k)
@@ -219,10 +219,10 @@ struct NavDiagnostics {
   int bridges_regained = 0;   // of those, ended by re-localization
   double bridge_taught_rad = 0.0;  // the map's turn over the bridge's window (at its start)
   bool bridge_refused = false;     // a loss in a turn stopped the robot: the map disagreed
-  double end_remaining = 0.0;  // taught distance (m) or time (s) from I_N to the last key image; -1: unknown
-  bool end_metres = false;     // end_remaining in metres (the map has taught distances)
-  double speed_limit = 0.0;    // the end's speed limit (m/s), +inf when none
-  double end_scale = 0.0;      // map::viewScale of the last key image against I_a (0: unmeasured)
+  double end_remaining = 0.0;      // taught distance (m) or time (s) from I_N to the last key image; -1: unknown
+  bool end_metres = false;         // end_remaining in metres (the map has taught distances)
+  double speed_limit = 0.0;        // the end's speed limit (m/s), +inf when none
+  double end_scale = 0.0;          // map::viewScale of the last key image against I_a (0: unmeasured)
   EndReason end_reason = EndReason::none;
   core::VelocityCommand command;
   double processing_s = 0.0;  // time spent in feed()
@@ -312,7 +312,7 @@ class Navigator {
   // bridging
   map::Placement bridge_from_;      // the placement localization was lost at
   double bridge_omega_ = 0.0;
-  double bridge_limit_rad_ = 0.0;   // min(bridge_rad, |taught turn|)
+  double bridge_limit_rad_ = 0.0;  // min(bridge_rad, |taught turn|)
   double bridge_taught_rad_ = 0.0;
   double bridge_s_ = 0.0;
   double bridge_rad_ = 0.0;

@@ -61,7 +61,7 @@ std::optional<double> rotationFromLines(const features::Features& a, const featu
 
 std::optional<double> viewScale(const features::Features& a, const features::Features& b,
                                 std::span<const matching::Match> matches, std::size_t min_lines) {
-  constexpr double kMaxSlope = 0.5;      // |sin| of the segment's angle to the image rows: 30 deg
+  constexpr double kMaxSlope = 0.5;       // |sin| of the segment's angle to the image rows: 30 deg
   constexpr double kMinElevation = 0.08;  // tan of the elevation, about 40 px at f = 500
   const auto elevation = [](const features::Segment& s) {
     const double x = 0.5 * (s.an.x + s.bn.x);

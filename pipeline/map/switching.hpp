@@ -98,8 +98,8 @@ class KeySwitcher {
   int hits_ = 0;
   int poor_ = 0;
   bool lost_ = false;
-  int trial_left_ = 0;   // images the last switch stays provisional
-  int switch_n_NN_ = 0;  // n(I_a, I_NN) of the image that switched
+  int trial_left_ = 0;      // images the last switch stays provisional
+  int switch_n_NN_ = 0;     // n(I_a, I_NN) of the image that switched
   bool recompare_ = false;  // the next update() is the reverting image compared again
   int reverts_ = 0;
 };

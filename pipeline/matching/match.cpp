@@ -303,8 +303,7 @@ namespace {
 constexpr double kSamePlacePx = 3.0;  // a rival this close to the chosen line is the same line
 
 // match2's geometric tests for sb (second view) as the match of sa (first view).
-bool plausiblePair(const features::Segment& sa, const features::Segment& sb, double dominant,
-                   const Match2Options& o) {
+bool plausiblePair(const features::Segment& sa, const features::Segment& sb, double dominant, const Match2Options& o) {
   if (std::abs(wrap(wrap(angleOf(sb) - angleOf(sa)) - dominant)) > o.rotation_tolerance) return false;
   if (std::min(sa.length, sb.length) < o.min_length_ratio * std::max(sa.length, sb.length)) return false;
   const cv::Point2f da = sa.direction;

@@ -4,13 +4,12 @@
 #include <fcntl.h>
 #include <grp.h>
 #include <poll.h>
+#include <spdlog/spdlog.h>
 #include <sys/eventfd.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
 #include <unistd.h>
-
-#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -41,9 +40,13 @@ constexpr core::Duration kListenRest = 100ms;
 // other can be: it has had no chance to be useful.
 constexpr core::Duration kFresh = 500ms;
 
-std::string errnoText(int err) { return std::strerror(err); }
+std::string errnoText(int err) {
+  return std::strerror(err);
+}
 
-json errorReply(const std::string& what) { return {{"ok", false}, {"error", what}}; }
+json errorReply(const std::string& what) {
+  return {{"ok", false}, {"error", what}};
+}
 
 // Bytes a person can read in a log or an error: printable ASCII kept, the rest as \xNN.
 std::string printable(std::string_view text, std::size_t limit = 120) {
@@ -99,11 +102,15 @@ Peer peerOf(int fd) {
   return p;
 }
 
-void sendBestEffort(int fd, const std::string& line) { (void)::send(fd, line.data(), line.size(), MSG_NOSIGNAL | MSG_DONTWAIT); }
+void sendBestEffort(int fd, const std::string& line) {
+  (void)::send(fd, line.data(), line.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+}
 
 }  // namespace
 
-bool Peer::inGroup(gid_t g) const noexcept { return gid == g || std::find(groups.begin(), groups.end(), g) != groups.end(); }
+bool Peer::inGroup(gid_t g) const noexcept {
+  return gid == g || std::find(groups.begin(), groups.end(), g) != groups.end();
+}
 
 struct ControlServer::Client {
   int fd = -1;
@@ -536,9 +543,8 @@ void ControlServer::run(std::stop_token stop) {
         ids.push_back(id);
         if (!c.in_flight) wait = std::min(wait, std::max(core::Duration::zero(), c.last_activity + idle_timeout - now));
       }
-      const int timeout_ms =
-          static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(wait).count()) +
-          (wait > core::Duration::zero() ? 1 : 0);
+      const int timeout_ms = static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(wait).count()) +
+                             (wait > core::Duration::zero() ? 1 : 0);
       if (::poll(fds.data(), fds.size(), timeout_ms) < 0 && errno != EINTR) {
         logError("poll: " + errnoText(errno));
         core::sleepUntil(core::now() + 10ms);

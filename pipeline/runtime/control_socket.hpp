@@ -26,9 +26,8 @@
 //   Every command is logged with the peer's uid and pid and its outcome (status at debug).
 #pragma once
 
-#include <sys/types.h>
-
 #include <nlohmann/json.hpp>
+#include <sys/types.h>
 
 #include <atomic>
 #include <condition_variable>
@@ -110,8 +109,8 @@ class ControlServer {
   RequestHandler handler_;
   ControlServerOptions options_;
   int listen_fd_ = -1;
-  int wake_fd_ = -1;   // ends poll() at shutdown
-  int done_fd_ = -1;   // the worker has replies
+  int wake_fd_ = -1;     // ends poll() at shutdown
+  int done_fd_ = -1;     // the worker has replies
   int reserve_fd_ = -1;  // kept free for EMFILE
 
   std::mutex queue_mutex_;  // jobs_ and done_ only; held for a push or a swap, never longer

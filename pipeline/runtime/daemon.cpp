@@ -1,11 +1,10 @@
 // linenavd's wiring; see daemon.hpp.
 #include "linenav/pipeline/runtime/daemon.hpp"
 
-#include <spdlog/spdlog.h>
-
 #include <grp.h>
-#include <pwd.h>
 #include <poll.h>
+#include <pwd.h>
+#include <spdlog/spdlog.h>
 #include <sys/eventfd.h>
 #include <unistd.h>
 
@@ -31,8 +30,12 @@ namespace fs = std::filesystem;
 
 constexpr auto kSupervisorPeriod = 10ms;
 
-json okReply(const std::string& message) { return {{"ok", true}, {"message", message}}; }
-json errorReply(const std::string& error) { return {{"ok", false}, {"error", error}}; }
+json okReply(const std::string& message) {
+  return {{"ok", true}, {"message", message}};
+}
+json errorReply(const std::string& error) {
+  return {{"ok", false}, {"error", error}};
+}
 
 std::vector<std::string> splitRoots(const std::string& text) {
   std::vector<std::string> out;
@@ -130,7 +133,6 @@ DaemonDevices openDevices(const core::DaemonConfig& config, sim::SimPioneerOptio
   return d;
 }
 
-
 AccessPolicy AccessPolicy::fromConfig(const core::DaemonConfig& config) {
   AccessPolicy a;
   std::vector<std::string> who;
@@ -192,7 +194,8 @@ std::string AccessPolicy::confine(const std::string& path, bool must_exist) cons
     resolved = fs::canonical(p, ec);
     if (ec) throw std::runtime_error(path + ": " + ec.message());
   } else {
-    if (!fs::is_directory(p.parent_path(), ec)) throw std::runtime_error(p.parent_path().string() + ": no such directory");
+    if (!fs::is_directory(p.parent_path(), ec))
+      throw std::runtime_error(p.parent_path().string() + ": no such directory");
     resolved = fs::weakly_canonical(p, ec);
     if (ec) throw std::runtime_error(path + ": " + ec.message());
   }
@@ -236,9 +239,8 @@ Daemon::Daemon(core::DaemonConfig config, DaemonDevices devices)
   if (const std::optional<std::string> was = armed_.load()) {
     // The last process ended while the robot was commanded to move, without a clean stop.
     devices_.robot->emergencyStop();
-    if (latch_.trip(FaultReason::unclean_restart,
-                    "linenavd ended while the robot was commanded to move (" + *was +
-                        "); check the robot, then linenavctl release")) {
+    if (latch_.trip(FaultReason::unclean_restart, "linenavd ended while the robot was commanded to move (" + *was +
+                                                      "); check the robot, then linenavctl release")) {
       std::string error;
       if (const std::optional<LatchRecord> r = latch_.record(&error)) {
         spdlog::error("emergency stop latched: {} ({})", toString(r->reason), r->detailText());
@@ -296,7 +298,8 @@ std::string Daemon::mode() const {
   switch (mode_) {
     case Mode::teach: return "teach";
     case Mode::repeat: return "repeat";
-    case Mode::paused: return "paused";
+    case Mode::paused:
+      return "paused";
     case Mode::idle: break;
   }
   return "idle";
@@ -610,7 +613,8 @@ void Daemon::supervise(std::stop_token stop) {
   supervisor_id_.store(std::this_thread::get_id());
   while (!stop.stop_requested()) {
     pollfd fds[2] = {{latch_.wakeFd(), POLLIN, 0}, {supervisor_wake_fd_, POLLIN, 0}};
-    (void)::poll(fds, 2, static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(kSupervisorPeriod).count()));
+    (void)::poll(fds, 2,
+                 static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(kSupervisorPeriod).count()));
     std::uint64_t drained = 0;
     for (const pollfd& p : fds) {
       if (p.revents & POLLIN) (void)!::read(p.fd, &drained, sizeof drained);
@@ -740,7 +744,8 @@ StatusSnapshot Daemon::status() const {
     s.sim.motors_enabled = t.motors_enabled;
     s.sim.estops = t.estops;
     s.sim.commands = t.commands;
-    if (t.estop_received != core::Timestamp{}) s.sim.last_estop_s = core::toSeconds(t.estop_received.time_since_epoch());
+    if (t.estop_received != core::Timestamp{})
+      s.sim.last_estop_s = core::toSeconds(t.estop_received.time_since_epoch());
   }
   if (server) s.server = server();
   return s;

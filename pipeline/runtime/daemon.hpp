@@ -166,7 +166,7 @@ class Daemon {
                            std::shared_ptr<FrameTrace> trace);
   void stopModeLocked(const std::string& event, bool keep_map);
   bool releaseLocked(const std::string& who);
-  void releaseLatch();          // on the supervisor itself, or by asking it
+  void releaseLatch();           // on the supervisor itself, or by asking it
   std::string releaseOnOwner();  // the supervisor: empty on success, else why not
   void recordLatch();            // the supervisor: records and logs a new trip
   [[nodiscard]] TeachDriver teachDriver();

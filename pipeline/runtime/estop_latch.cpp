@@ -1,10 +1,9 @@
 // The emergency-stop latch and the armed marker; see estop_latch.hpp.
 #include "linenav/pipeline/runtime/estop_latch.hpp"
 
+#include <nlohmann/json.hpp>
 #include <sys/eventfd.h>
 #include <unistd.h>
-
-#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <filesystem>
@@ -28,7 +27,9 @@ void copyText(std::array<char, N>& out, std::string_view text) noexcept {
   out[n] = '\0';
 }
 
-std::string dumpSafe(const nlohmann::json& j) { return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace); }
+std::string dumpSafe(const nlohmann::json& j) {
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
 
 std::string readFile(const std::string& file) {
   std::ifstream in(file);
@@ -97,7 +98,9 @@ bool EstopLatch::trip(FaultReason reason, std::string_view detail) noexcept {
   return true;
 }
 
-bool EstopLatch::tripped() const noexcept { return (state_.load(std::memory_order_acquire) & kReasonMask) != 0; }
+bool EstopLatch::tripped() const noexcept {
+  return (state_.load(std::memory_order_acquire) & kReasonMask) != 0;
+}
 
 FaultReason EstopLatch::reason() const noexcept {
   return static_cast<FaultReason>(state_.load(std::memory_order_acquire) & kReasonMask);
@@ -133,8 +136,8 @@ std::optional<LatchRecord> EstopLatch::record(std::string* persist_error) {
   if (!dir_.empty()) {
     try {
       core::replaceFileDurably<std::runtime_error>(
-          path(), dumpSafe({{"reason", toString(r.reason)}, {"detail", r.detailText()}, {"date", r.dateText()}}) +
-                      '\n');
+          path(),
+          dumpSafe({{"reason", toString(r.reason)}, {"detail", r.detailText()}, {"date", r.dateText()}}) + '\n');
     } catch (const std::exception& e) {
       if (persist_error != nullptr) *persist_error = e.what();
     }
@@ -159,7 +162,9 @@ bool EstopLatch::release() {
   return true;
 }
 
-std::string ArmedMarker::path() const { return dir_.empty() ? std::string() : (fs::path(dir_) / "armed.json").string(); }
+std::string ArmedMarker::path() const {
+  return dir_.empty() ? std::string() : (fs::path(dir_) / "armed.json").string();
+}
 
 bool ArmedMarker::armed() const {
   std::error_code ec;

@@ -90,10 +90,10 @@ class EstopLatch {
   std::string dir_;
   // (trip number << 8) | FaultReason: one word, so "tripped, and why" is never torn.
   std::atomic<std::uint64_t> state_{0};
-  core::Seqlock<Detail> detail_;                 // written by the requester that won the trip
-  std::atomic<std::uint64_t> detail_trip_{0};    // trip whose detail_ is complete
-  core::Seqlock<LatchRecord> record_;            // written by the owner
-  std::uint64_t recorded_trip_ = 0;              // owner only
+  core::Seqlock<Detail> detail_;               // written by the requester that won the trip
+  std::atomic<std::uint64_t> detail_trip_{0};  // trip whose detail_ is complete
+  core::Seqlock<LatchRecord> record_;          // written by the owner
+  std::uint64_t recorded_trip_ = 0;            // owner only
   int wake_fd_ = -1;
 };
 

@@ -21,8 +21,8 @@ enum class FaultReason : std::uint8_t {
   deadline_missed,    // pipeline.max_consecutive_misses late commands in a row
   localization_lost,  // lost for pipeline.lost_latch_s while driving
   end_of_map,
-  unclean_restart,    // the daemon ended while the robot was commanded to move
-  unknown,            // a latch file that cannot be read: treated as latched
+  unclean_restart,  // the daemon ended while the robot was commanded to move
+  unknown,          // a latch file that cannot be read: treated as latched
 };
 
 // The name in status JSON and in state.dir/estop.json, e.g. "stage_stall".

@@ -71,8 +71,8 @@ class RepeatPipeline {
  public:
   // Borrows the camera, robot, navigator and latch; they must outlive the pipeline. Without
   // a latch the pipeline keeps one of its own (in memory), which release() clears.
-  RepeatPipeline(const core::DaemonConfig& config, camera::Camera& camera, pioneer::Robot& robot,
-                 Navigator& navigator, EstopLatch* latch = nullptr);
+  RepeatPipeline(const core::DaemonConfig& config, camera::Camera& camera, pioneer::Robot& robot, Navigator& navigator,
+                 EstopLatch* latch = nullptr);
   ~RepeatPipeline();
   RepeatPipeline(const RepeatPipeline&) = delete;
   RepeatPipeline& operator=(const RepeatPipeline&) = delete;
@@ -167,7 +167,7 @@ class RepeatPipeline {
   std::atomic<bool> hold_{false};
   std::atomic<std::int64_t> stall_ns_{0};
   std::atomic<bool> navigator_restart_pending_{false};  // set by release(), done by match
-  core::Seqlock<NavPublished> nav_;  // for status (a normal-priority reader)
+  core::Seqlock<NavPublished> nav_;                     // for status (a normal-priority reader)
   // The navigation state alone for the watchdog: an atomic, because the watchdog runs above
   // the match stage and must never wait for it in the middle of a seqlock write.
   std::atomic<NavState> nav_state_{NavState::initializing};

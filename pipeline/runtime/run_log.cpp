@@ -36,9 +36,12 @@ constexpr auto kVerdictWait = std::chrono::seconds(1);
 
 const char* toString(SendRecord::Verdict v) noexcept {
   switch (v) {
-    case SendRecord::Verdict::sent: return "sent";
-    case SendRecord::Verdict::late: return "late";
-    case SendRecord::Verdict::latched: return "latched";
+    case SendRecord::Verdict::sent:
+      return "sent";
+    case SendRecord::Verdict::late:
+      return "late";
+    case SendRecord::Verdict::latched:
+      return "latched";
   }
   return "?";
 }
@@ -57,8 +60,12 @@ std::ostream& operator<<(std::ostream& o, Fixed f) {
   o.precision(precision);
   return o;
 }
-Fixed secondsOf(core::Duration d) { return {core::toSeconds(d), 4}; }
-Fixed ms(core::Duration d) { return {core::toSeconds(d) * 1e3, 3}; }
+Fixed secondsOf(core::Duration d) {
+  return {core::toSeconds(d), 4};
+}
+Fixed ms(core::Duration d) {
+  return {core::toSeconds(d) * 1e3, 3};
+}
 
 std::string readText(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
@@ -72,8 +79,7 @@ std::string readText(const fs::path& file) {
 
 std::string mapId(const fs::path& map_dir) {
   const std::string text = readText(map_dir / "map.yaml");
-  const std::uint64_t h =
-      map::fnv1a64({reinterpret_cast<const std::uint8_t*>(text.data()), text.size()});
+  const std::uint64_t h = map::fnv1a64({reinterpret_cast<const std::uint8_t*>(text.data()), text.size()});
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
   return hex;
@@ -145,9 +151,8 @@ RunLog::RunLog(RunLogOptions options, RunStart start, OdometrySource odometry, s
   t0_ = core::now();
   started_iso_ = core::utcIsoNow();
   core::replaceFileDurably<RunLogError>(
-      dir_ / "config.yaml",
-      start_.config_text.empty() ? "# the built-in defaults (no config file)\n"
-                                 : "# " + start_.config_name + "\n" + start_.config_text);
+      dir_ / "config.yaml", start_.config_text.empty() ? "# the built-in defaults (no config file)\n"
+                                                       : "# " + start_.config_name + "\n" + start_.config_text);
   writeMeta(false, "");
   trace_csv_.open(dir_ / "trace.csv");
   odometry_csv_.open(dir_ / "odometry.csv");
@@ -214,8 +219,8 @@ void RunLog::sampleOdometry() {
   if (!odometry_ || failed_) return;
   const std::optional<OdometrySample> s = odometry_();
   if (!s) return;
-  odometry_csv_ << secondsOf(s->time - t0_) << ',' << s->pose.x << ',' << s->pose.y << ',' << s->pose.theta
-                << ',' << s->v << ',' << s->omega << '\n';
+  odometry_csv_ << secondsOf(s->time - t0_) << ',' << s->pose.x << ',' << s->pose.y << ',' << s->pose.theta << ','
+                << s->v << ',' << s->omega << '\n';
   ++odometry_rows_;
 }
 
@@ -254,14 +259,16 @@ void RunLog::drain(bool all) {
       << map::toString(d.decision) << ',' << d.lines << ',' << d.counts.n_P_a << ',' << d.counts.n_a_N << ','
       << d.counts.n_a_NN << ',' << d.counts.n_a_N_NN << ',' << d.counts.n_P_a_N << ',' << d.initial_best << ','
       << d.initial_matches << ',' << control::toString(d.ibvs) << ',' << d.control_lines << ',' << d.rejected_lines
-      << ',' << d.three_view << ',' << d.two_view_NN << ',' << d.X_a << ',' << d.X_N << ',' << d.X_NN << ','
-      << d.J_a << ',' << d.error << ',' << d.e_lat << ',' << d.lateral_lines << ',' << d.omega_law << ','
-      << d.omega_NN << ',' << d.bridging << ',' << r.command.v << ',' << r.command.omega << ','
+      << ',' << d.three_view << ',' << d.two_view_NN << ',' << d.X_a << ',' << d.X_N << ',' << d.X_NN << ',' << d.J_a
+      << ',' << d.error << ',' << d.e_lat << ',' << d.lateral_lines << ',' << d.omega_law << ',' << d.omega_NN << ','
+      << d.bridging << ',' << r.command.v << ',' << r.command.omega << ','
       << (sent != nullptr ? toString(sent->verdict) : "none") << ',';
     if (sent != nullptr) o << ms(sent->done - r.capture);
     o << ',';
-    if (acq != nullptr && acq->has_truth) o << acq->truth.x << ',' << acq->truth.y << ',' << acq->truth.theta;
-    else o << ",";
+    if (acq != nullptr && acq->has_truth)
+      o << acq->truth.x << ',' << acq->truth.y << ',' << acq->truth.theta;
+    else
+      o << ",";
     o << '\n';
   }
 }
@@ -289,10 +296,8 @@ void RunLog::writeMeta(bool complete, const std::string& end) {
   j["run"] = dir_.filename().string();
   j["started"] = started_iso_;
   j["complete"] = complete;
-  j["map"] = {{"dir", start_.map_dir},
-              {"id", start_.map_id},
-              {"key_images", start_.key_images},
-              {"source", start_.map_source}};
+  j["map"] = {
+      {"dir", start_.map_dir}, {"id", start_.map_id}, {"key_images", start_.key_images}, {"source", start_.map_source}};
   j["camera"] = start_.camera;
   j["robot"] = start_.robot;
   j["config"] = {{"file", "config.yaml"}, {"source", start_.config_name}};
@@ -339,9 +344,8 @@ void RunLog::finish(const std::string& end) {
                latches_written_ > 0 ? ", latched" : "");
 }
 
-std::unique_ptr<RunLog> startRunLog(const core::DaemonConfig& config, const std::string& map_dir,
-                                    const map::Map& map, const pioneer::Robot& robot,
-                                    std::shared_ptr<FrameTrace> trace) {
+std::unique_ptr<RunLog> startRunLog(const core::DaemonConfig& config, const std::string& map_dir, const map::Map& map,
+                                    const pioneer::Robot& robot, std::shared_ptr<FrameTrace> trace) {
   if (config.state.dir.empty() || config.state.runs_kept == 0) return nullptr;
   try {
     RunLogOptions o;

@@ -55,8 +55,8 @@ class RunLogError : public std::runtime_error {
 };
 
 struct RunLogOptions {
-  std::filesystem::path runs_dir;  // STATE_DIR/runs
-  int keep = 20;                   // run directories kept, the new one included (>= 1)
+  std::filesystem::path runs_dir;    // STATE_DIR/runs
+  int keep = 20;                     // run directories kept, the new one included (>= 1)
   std::size_t trace_frames = 54000;  // records per trace log (30 min at 30 fps)
   core::Duration flush_period = std::chrono::milliseconds(500);
   core::Duration odometry_period = std::chrono::milliseconds(100);
@@ -67,9 +67,9 @@ struct RunStart {
   std::string map_dir;
   std::string map_id;  // mapId(map_dir)
   std::size_t key_images = 0;
-  std::string map_source;  // the recording the map was built from
-  std::string camera;      // camera.uri
-  std::string robot;       // robot.port
+  std::string map_source;   // the recording the map was built from
+  std::string camera;       // camera.uri
+  std::string robot;        // robot.port
   std::string config_name;  // where the config came from
   std::string config_text;  // its text; empty: the built-in defaults
 };
@@ -88,8 +88,7 @@ class RunLog {
   // Creates the run directory (after removing the oldest runs beyond keep - 1) and writes
   // run.json and config.yaml; throws RunLogError naming the path when it cannot. With no
   // `trace` given one of options.trace_frames records per log is made.
-  RunLog(RunLogOptions options, RunStart start, OdometrySource odometry = {},
-         std::shared_ptr<FrameTrace> trace = {});
+  RunLog(RunLogOptions options, RunStart start, OdometrySource odometry = {}, std::shared_ptr<FrameTrace> trace = {});
   // finish("daemon stopped") when not finished.
   ~RunLog();
   RunLog(const RunLog&) = delete;

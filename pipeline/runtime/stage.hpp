@@ -12,11 +12,16 @@ inline constexpr std::size_t kStageCount = static_cast<std::size_t>(Stage::count
 
 [[nodiscard]] constexpr const char* toString(Stage s) noexcept {
   switch (s) {
-    case Stage::acquire: return "acquire";
-    case Stage::extract: return "extract";
-    case Stage::match: return "match";
-    case Stage::control: return "control";
-    case Stage::count: break;
+    case Stage::acquire:
+      return "acquire";
+    case Stage::extract:
+      return "extract";
+    case Stage::match:
+      return "match";
+    case Stage::control:
+      return "control";
+    case Stage::count:
+      break;
   }
   return "?";
 }

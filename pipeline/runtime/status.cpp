@@ -107,18 +107,12 @@ nlohmann::json toJson(const StatusSnapshot& s) {
                 {"last_estop_s", s.sim.last_estop_s}};
   }
   if (s.server.present) {
-    j["server"] = {{"clients", s.server.clients},
-                   {"accepted", s.server.accepted},
-                   {"requests", s.server.requests},
-                   {"evicted", s.server.evicted},
-                   {"idle_closed", s.server.idle_closed},
-                   {"slow_dropped", s.server.slow_dropped},
-                   {"oversized", s.server.oversized},
-                   {"malformed", s.server.malformed},
-                   {"denied", s.server.denied},
-                   {"busy", s.server.busy},
-                   {"errors", s.server.errors},
-                   {"fd_exhausted", s.server.fd_exhausted}};
+    j["server"] = {{"clients", s.server.clients},         {"accepted", s.server.accepted},
+                   {"requests", s.server.requests},       {"evicted", s.server.evicted},
+                   {"idle_closed", s.server.idle_closed}, {"slow_dropped", s.server.slow_dropped},
+                   {"oversized", s.server.oversized},     {"malformed", s.server.malformed},
+                   {"denied", s.server.denied},           {"busy", s.server.busy},
+                   {"errors", s.server.errors},           {"fd_exhausted", s.server.fd_exhausted}};
   }
   return j;
 }
@@ -248,8 +242,8 @@ std::string toText(const StatusSnapshot& s) {
                               " in a row)");
   line("Drops", std::to_string(s.drops) + ", stale skipped " + std::to_string(s.skipped));
   line("E-stop", s.estop ? "LATCHED: " + std::string(toString(s.estop_reason)) +
-                              (s.estop_detail.empty() ? "" : " (" + s.estop_detail + ")") +
-                              (s.estop_date.empty() ? "" : " at " + s.estop_date)
+                               (s.estop_detail.empty() ? "" : " (" + s.estop_detail + ")") +
+                               (s.estop_date.empty() ? "" : " at " + s.estop_date)
                          : std::string(s.hold ? "released, holding" : "released"));
   line("Motion", s.armed ? "commanded (teach or repeat)" : "none commanded");
   line("Pipeline", s.healthy ? "healthy" : "UNHEALTHY");
@@ -263,12 +257,12 @@ std::string toText(const StatusSnapshot& s) {
                                 num(s.sim.v, "%.3f m/s") + ", omega " + num(s.sim.omega, "%.3f rad/s") + " (truth)");
   }
   if (s.server.present) {
-    line("Control socket", std::to_string(s.server.clients) + " clients, " + std::to_string(s.server.requests) +
-                               " requests; closed: " + std::to_string(s.server.evicted) + " evicted, " +
-                               std::to_string(s.server.idle_closed) + " idle, " + std::to_string(s.server.slow_dropped) +
-                               " not reading, " + std::to_string(s.server.oversized) + " oversized; " +
-                               std::to_string(s.server.malformed) + " malformed, " + std::to_string(s.server.denied) +
-                               " denied, " + std::to_string(s.server.errors) + " errors");
+    line("Control socket",
+         std::to_string(s.server.clients) + " clients, " + std::to_string(s.server.requests) + " requests; closed: " +
+             std::to_string(s.server.evicted) + " evicted, " + std::to_string(s.server.idle_closed) + " idle, " +
+             std::to_string(s.server.slow_dropped) + " not reading, " + std::to_string(s.server.oversized) +
+             " oversized; " + std::to_string(s.server.malformed) + " malformed, " + std::to_string(s.server.denied) +
+             " denied, " + std::to_string(s.server.errors) + " errors");
   }
   line("Uptime", num(s.uptime_s, "%.1f s"));
   return out.str();

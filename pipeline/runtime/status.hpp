@@ -52,8 +52,8 @@ struct SimTruthStatus {
   double x = 0.0;
   double y = 0.0;
   double theta = 0.0;
-  double v = 0.0;      // actual, m/s
-  double omega = 0.0;  // actual, rad/s
+  double v = 0.0;            // actual, m/s
+  double omega = 0.0;        // actual, rad/s
   double commanded_v = 0.0;  // the setpoint the simulator last received
   double commanded_omega = 0.0;
   bool motors_enabled = false;
@@ -67,18 +67,18 @@ struct SimTruthStatus {
 // The control socket's counters: what hostile or broken clients cost the server.
 struct ServerStatus {
   bool present = false;
-  int clients = 0;                    // connected now
+  int clients = 0;  // connected now
   std::uint64_t accepted = 0;
   std::uint64_t requests = 0;
-  std::uint64_t evicted = 0;          // closed to make room (client cap), the oldest idle first
-  std::uint64_t idle_closed = 0;      // closed after the idle timeout
-  std::uint64_t slow_dropped = 0;     // output buffer full: a client that does not read
-  std::uint64_t oversized = 0;        // a line longer than the limit
-  std::uint64_t malformed = 0;        // not JSON, not UTF-8, not an object with "cmd"
-  std::uint64_t denied = 0;           // operator commands from viewers
-  std::uint64_t busy = 0;             // operator commands refused: the queue was full
-  std::uint64_t errors = 0;           // exceptions caught in the server loop
-  std::uint64_t fd_exhausted = 0;     // accept() found no file descriptor (EMFILE/ENFILE)
+  std::uint64_t evicted = 0;       // closed to make room (client cap), the oldest idle first
+  std::uint64_t idle_closed = 0;   // closed after the idle timeout
+  std::uint64_t slow_dropped = 0;  // output buffer full: a client that does not read
+  std::uint64_t oversized = 0;     // a line longer than the limit
+  std::uint64_t malformed = 0;     // not JSON, not UTF-8, not an object with "cmd"
+  std::uint64_t denied = 0;        // operator commands from viewers
+  std::uint64_t busy = 0;          // operator commands refused: the queue was full
+  std::uint64_t errors = 0;        // exceptions caught in the server loop
+  std::uint64_t fd_exhausted = 0;  // accept() found no file descriptor (EMFILE/ENFILE)
 };
 
 struct StatusSnapshot {

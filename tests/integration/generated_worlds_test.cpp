@@ -318,9 +318,10 @@ INSTANTIATE_TEST_SUITE_P(Seeds, GeneratedWorld, ::testing::Range(1, kSeeds + 1),
 
 TEST(Table, TwentySeedsMeetTheTargets) {
   std::vector<Figures> all;
-  std::string table = std::string(constantTeach() ? "teach: the world's constant speeds (LINENAV_GEN_TEACH=constant)"
-                                                  : "teach: person-like (sim::PersonTeach, seeded by the world's seed)") +
-                      "; teach and repeat at 10 fps; offset start 0.15-0.3 m, 4-10 deg, 1.5-2.5 m along\n" + header();
+  std::string table =
+      std::string(constantTeach() ? "teach: the world's constant speeds (LINENAV_GEN_TEACH=constant)"
+                                  : "teach: person-like (sim::PersonTeach, seeded by the world's seed)") +
+      "; teach and repeat at 10 fps; offset start 0.15-0.3 m, 4-10 deg, 1.5-2.5 m along\n" + header();
   for (int seed = 1; seed <= kSeeds; ++seed) {
     const std::string world = "gen:" + std::to_string(seed);
     const std::optional<Figures> f = load(world);

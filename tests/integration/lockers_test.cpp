@@ -33,13 +33,13 @@ namespace linenav::sim_loop {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
-constexpr double kTeachFps = 6.0;      // the paper's teach rate
-constexpr double kRepeatFps = 10.0;    // affordable in make test; switches need two frames
-constexpr double kSlowM = 0.2;         // the teach slows down over the last 0.2 m ...
-constexpr double kSlowFrom = 0.13;     // ... from 0.13 m/s ...
-constexpr double kSlowTo = 0.02;       // ... to 0.02 m/s
-constexpr double kStandS = 2.0;        // then stands at the end
-constexpr double kWrongOmega = 0.02;   // rad/s: a command beyond noise
+constexpr double kTeachFps = 6.0;        // the paper's teach rate
+constexpr double kRepeatFps = 10.0;      // affordable in make test; switches need two frames
+constexpr double kSlowM = 0.2;           // the teach slows down over the last 0.2 m ...
+constexpr double kSlowFrom = 0.13;       // ... from 0.13 m/s ...
+constexpr double kSlowTo = 0.02;         // ... to 0.02 m/s
+constexpr double kStandS = 2.0;          // then stands at the end
+constexpr double kWrongOmega = 0.02;     // rad/s: a command beyond noise
 constexpr double kTurningRadPerM = 0.2;  // |d theta / d s| of the taught path: it turns there
 constexpr double kAheadRad = 0.05;       // heading this far past the taught one: turning back is right
 
@@ -56,7 +56,7 @@ struct Taught {
   std::vector<double> curvature;        // d theta / d s of the taught path per teach frame
   std::vector<double> along;            // of each teach frame on the reference
   sim::Path reference;
-  map::Map selected;  // the key image selection's map
+  map::Map selected;   // the key image selection's map
   map::Map dense_end;  // every frame of the slow-down and the stop a key image
   int slow_frames = 0;
 };
@@ -98,8 +98,9 @@ std::vector<TeachSample> personsTeach(const sim::Scene& scene) {
     const double w = std::clamp((ft - t[j]) / std::max(t[j + 1] - t[j], 1e-9), 0.0, 1.0);
     const core::Pose2& a = dense[j].pose;
     const core::Pose2& b = dense[j + 1].pose;
-    frames.push_back({dense[j].s + w * (dense[j + 1].s - dense[j].s),
-                      {a.x + w * (b.x - a.x), a.y + w * (b.y - a.y), a.theta + w * core::wrapAngle(b.theta - a.theta)}});
+    frames.push_back(
+        {dense[j].s + w * (dense[j + 1].s - dense[j].s),
+         {a.x + w * (b.x - a.x), a.y + w * (b.y - a.y), a.theta + w * core::wrapAngle(b.theta - a.theta)}});
   }
   return frames;
 }
@@ -152,9 +153,10 @@ const Taught& taught() {
       const double ds = frames[b].s - frames[a].s;
       r.curvature.push_back(ds > 0.05 ? core::wrapAngle(frames[b].pose.theta - frames[a].pose.theta) / ds : 0.0);
     }
-    std::printf("[lockers] teach: %zu frames over %.2f m (%d in the last %.1f m and the stop) -> %zu key images; "
-                "dense-end map %zu\n",
-                frames.size(), length, r.slow_frames, kSlowM, r.selected.size(), r.dense_end.size());
+    std::printf(
+        "[lockers] teach: %zu frames over %.2f m (%d in the last %.1f m and the stop) -> %zu key images; "
+        "dense-end map %zu\n",
+        frames.size(), length, r.slow_frames, kSlowM, r.selected.size(), r.dense_end.size());
     return r;
   }();
   return t;
@@ -198,8 +200,8 @@ Measured repeatOn(const std::string& name, const map::Map& map, const NavigatorO
       }
     }
     const double k = t.curvature[best];
-    const bool opposite = std::abs(k) > kTurningRadPerM && s.command.omega * k < 0.0 &&
-                          std::abs(s.command.omega) > kWrongOmega;
+    const bool opposite =
+        std::abs(k) > kTurningRadPerM && s.command.omega * k < 0.0 && std::abs(s.command.omega) > kWrongOmega;
     // Turned further than the taught heading already: turning back is a correction.
     const bool ahead = core::wrapAngle(truth.theta - t.trajectory[best].theta) * k > kAheadRad * std::abs(k);
     opposite_run = opposite ? opposite_run + 1.0 / kRepeatFps : 0.0;
@@ -215,10 +217,10 @@ Measured repeatOn(const std::string& name, const map::Map& map, const NavigatorO
     if (trace) {
       const NavDiagnostics& d = s.diag;
       std::fprintf(trace, "%s,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%s,%d,%d,%d,%d,%d,%d,%s,%s,%d,%.4f,%.4f,%.3f\n",
-                   name.c_str(), t_s, along, truth.theta, t.trajectory[best].theta, k, s.command.v,
-                   toString(d.phase), d.I_P, d.I_N, d.counts.n_P_a, d.counts.n_a_N, d.counts.n_a_NN,
-                   d.counts.n_a_N_NN, map::toString(d.decision), control::toString(d.ibvs), d.ambiguous,
-                   s.command.omega, d.omega_law, d.end_scale);
+                   name.c_str(), t_s, along, truth.theta, t.trajectory[best].theta, k, s.command.v, toString(d.phase),
+                   d.I_P, d.I_N, d.counts.n_P_a, d.counts.n_a_N, d.counts.n_a_NN, d.counts.n_a_N_NN,
+                   map::toString(d.decision), control::toString(d.ibvs), d.ambiguous, s.command.omega, d.omega_law,
+                   d.end_scale);
     }
   };
   m.run = repeat(t.world, t.K, t.mount, map, t.reference, o);
@@ -227,13 +229,15 @@ Measured repeatOn(const std::string& name, const map::Map& map, const NavigatorO
   const core::Pose2& at = m.run.trajectory.back();
   m.end_error_m = std::hypot(at.x - end.x, at.y - end.y);
   m.end_along_m = (at.x - end.x) * std::cos(end.theta) + (at.y - end.y) * std::sin(end.theta);
-  std::printf("[lockers] %-22s frames %4d state %-10s (%s) stopped at end %d collision %s | end error %.3f m "
-              "(along %+.3f) | longest wrong turn %.2f s (opposite %.2f s) | bridges %d (wrong way %d) | reverts %d | lost %d | "
-              "after 3 m: mean %.3f max %.3f m\n",
-              name.c_str(), m.run.frames, m.run.end_state.c_str(), m.end_reason.c_str(), m.run.stopped_at_end,
-              m.run.collision ? m.run.collision->what.c_str() : "none", m.end_error_m, m.end_along_m, m.wrong_turn_s,
-              m.opposite_turn_s, m.bridges, m.bridges_wrong_way, m.reverts, m.run.lost_events, m.run.lateral_mean_m,
-              m.run.lateral_max_m);
+  std::printf(
+      "[lockers] %-22s frames %4d state %-10s (%s) stopped at end %d collision %s | end error %.3f m "
+      "(along %+.3f) | longest wrong turn %.2f s (opposite %.2f s) | bridges %d (wrong way %d) | reverts %d | lost %d "
+      "| "
+      "after 3 m: mean %.3f max %.3f m\n",
+      name.c_str(), m.run.frames, m.run.end_state.c_str(), m.end_reason.c_str(), m.run.stopped_at_end,
+      m.run.collision ? m.run.collision->what.c_str() : "none", m.end_error_m, m.end_along_m, m.wrong_turn_s,
+      m.opposite_turn_s, m.bridges, m.bridges_wrong_way, m.reverts, m.run.lost_events, m.run.lateral_mean_m,
+      m.run.lateral_max_m);
   ::testing::Test::RecordProperty(name + "_end_error_m", std::to_string(m.end_error_m));
   ::testing::Test::RecordProperty(name + "_wrong_turn_s", std::to_string(m.wrong_turn_s));
   return m;

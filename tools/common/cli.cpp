@@ -60,7 +60,8 @@ std::string footerText(const ToolDoc& doc) {
 
 void setFooters(CLI::App& app, const std::string& footer) {
   app.footer(footer);
-  for (CLI::App* sub : app.get_subcommands([](CLI::App* s) { return !s->get_name().empty(); })) setFooters(*sub, footer);
+  for (CLI::App* sub : app.get_subcommands([](CLI::App* s) { return !s->get_name().empty(); }))
+    setFooters(*sub, footer);
 }
 
 void writeFile(const std::string& path, const std::string& text) {
@@ -83,7 +84,8 @@ std::size_t editDistance(const std::string& a, const std::string& b) {
     for (std::size_t j = 1; j <= b.size(); ++j) {
       const std::size_t cost = a[i - 1] == b[j - 1] ? 0 : 1;
       d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost});
-      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
+        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
     }
   }
   return d[a.size()][b.size()];
@@ -270,7 +272,8 @@ void collect(const CLI::App& app, const std::string& path, std::vector<Completio
     }
   }
   out.push_back(node);
-  for (const CLI::App* sub : commandsOf(app)) collect(*sub, path.empty() ? sub->get_name() : path + " " + sub->get_name(), out);
+  for (const CLI::App* sub : commandsOf(app))
+    collect(*sub, path.empty() ? sub->get_name() : path + " " + sub->get_name(), out);
 }
 
 std::string joined(const std::vector<std::string>& words) {
@@ -318,7 +321,8 @@ void finishCommandLine(CLI::App& app, const ToolDoc& doc) {
   app.set_version_flag("--version", version::line(doc.name), "Print the version and the git commit, and exit");
   // Hidden (empty group): the build writes the man page and the completion with these.
   app.add_option_function<std::string>(
-         "--generate-man", [&app, doc](const std::string& file) {
+         "--generate-man",
+         [&app, doc](const std::string& file) {
            writeFile(file, manPage(app, doc));
            throw CLI::Success();
          },
@@ -326,7 +330,8 @@ void finishCommandLine(CLI::App& app, const ToolDoc& doc) {
       ->group("")
       ->trigger_on_parse();
   app.add_option_function<std::string>(
-         "--generate-bash-completion", [&app, doc](const std::string& file) {
+         "--generate-bash-completion",
+         [&app, doc](const std::string& file) {
            writeFile(file, bashCompletion(app, doc.name));
            throw CLI::Success();
          },
@@ -354,8 +359,8 @@ std::optional<int> parseCommandLine(CLI::App& app, int argc, const char* const* 
 
 std::string manPage(const CLI::App& app, const ToolDoc& doc) {
   std::ostringstream out;
-  out << ".\\\" Generated from the command tree of " << doc.name << " " << version::kProject
-      << " (" << doc.name << " --generate-man); do not edit.\n";
+  out << ".\\\" Generated from the command tree of " << doc.name << " " << version::kProject << " (" << doc.name
+      << " --generate-man); do not edit.\n";
   out << ".TH \"" << upper(doc.name) << "\" \"" << doc.man_section << "\" \"\" \"linenav " << version::kProject
       << "\" \"linenav manual\"\n";
   out << ".SH NAME\n" << roff(doc.name) << " \\- " << roff(doc.summary) << "\n";
@@ -381,7 +386,8 @@ std::string manPage(const CLI::App& app, const ToolDoc& doc) {
     manCommands(out, app, doc.name);
   }
   out << ".SH \"EXIT STATUS\"\n";
-  for (const auto& [code, meaning] : tabLines(doc.exit_status)) out << ".TP\n.B " << roff(code) << "\n" << roff(meaning) << "\n";
+  for (const auto& [code, meaning] : tabLines(doc.exit_status))
+    out << ".TP\n.B " << roff(code) << "\n" << roff(meaning) << "\n";
   if (!doc.files.empty()) {
     out << ".SH FILES\n";
     for (const auto& [path, what] : tabLines(doc.files)) out << ".TP\n.I " << roff(path) << "\n" << roff(what) << "\n";
@@ -394,10 +400,11 @@ std::string bashCompletion(const CLI::App& app, const std::string& tool) {
   std::vector<CompletionNode> nodes;
   collect(app, "", nodes);
   std::string fn = "_" + tool;
-  std::replace_if(fn.begin(), fn.end(), [](char c) { return !std::isalnum(static_cast<unsigned char>(c)); }, '_');
+  std::replace_if(
+      fn.begin(), fn.end(), [](char c) { return !std::isalnum(static_cast<unsigned char>(c)); }, '_');
   std::ostringstream out;
-  out << "# bash completion for " << tool << " " << version::kProject << ", generated from its command tree ("
-      << tool << " --generate-bash-completion); do not edit.\n";
+  out << "# bash completion for " << tool << " " << version::kProject << ", generated from its command tree (" << tool
+      << " --generate-bash-completion); do not edit.\n";
   auto table = [&](const char* name, auto member) {
     out << fn << "_" << name << "() {\n  case \"$1\" in\n";
     for (const CompletionNode& n : nodes) {

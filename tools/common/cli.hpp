@@ -30,13 +30,13 @@ enum ExitCode : int {
 
 // What the generated man page says beyond the command tree.
 struct ToolDoc {
-  std::string name;          // "linenav"
-  int man_section = 1;       // 8 for the daemon
-  std::string summary;       // the NAME line: "linenav - <summary>"
-  std::string description;   // DESCRIPTION; a blank line starts a new paragraph
-  std::string exit_status;   // "CODE\tMEANING" lines; standardExitStatus() for most tools
-  std::string files;         // "PATH\tWHAT" lines for FILES; may be empty
-  std::string see_also;      // "linenavd(8), linenavctl(1)"
+  std::string name;         // "linenav"
+  int man_section = 1;      // 8 for the daemon
+  std::string summary;      // the NAME line: "linenav - <summary>"
+  std::string description;  // DESCRIPTION; a blank line starts a new paragraph
+  std::string exit_status;  // "CODE\tMEANING" lines; standardExitStatus() for most tools
+  std::string files;        // "PATH\tWHAT" lines for FILES; may be empty
+  std::string see_also;     // "linenavd(8), linenavctl(1)"
 };
 
 // The exit codes above as "CODE\tMEANING" lines, without kExitDevice when the tool opens no
@@ -57,7 +57,8 @@ void finishCommandLine(CLI::App& app, const ToolDoc& doc);
 // The candidates closest to `word` (edit distance with transpositions, at most 1 for words
 // of up to 4 letters and 2 beyond, or `word` a prefix of exactly one), best first; empty
 // when none is close enough to suggest.
-[[nodiscard]] std::vector<std::string> closestNames(const std::string& word, const std::vector<std::string>& candidates);
+[[nodiscard]] std::vector<std::string> closestNames(const std::string& word,
+                                                    const std::vector<std::string>& candidates);
 
 // The man page (roff) and the bash completion script of a command tree.
 [[nodiscard]] std::string manPage(const CLI::App& app, const ToolDoc& doc);

@@ -24,7 +24,9 @@ std::string format(const char* fmt, double a, double b = 0.0) {
 }
 
 // Whole amounts (frames) as integers, others (seconds, metres) with one decimal.
-std::string amount(double x) { return format(x == std::floor(x) ? "%.0f" : "%.1f", x); }
+std::string amount(double x) {
+  return format(x == std::floor(x) ? "%.0f" : "%.1f", x);
+}
 
 }  // namespace
 

@@ -5,7 +5,8 @@ namespace linenav::tools::version {
 
 std::string line(std::string_view tool) {
   std::string out(tool);
-  for (const char* part : {" ", kProject, " (commit ", kCommit, ", ", kBuildType, ", ", kCompiler, ")"}) out.append(part);
+  for (const char* part : {" ", kProject, " (commit ", kCommit, ", ", kBuildType, ", ", kCompiler, ")"})
+    out.append(part);
   return out;
 }
 

@@ -9,15 +9,15 @@
 //                                              calibrate from board views (OpenCV), write the
 //                                              file the cameras, the daemon and import read
 #include <CLI/CLI.hpp>
-#include <algorithm>
-#include <cmath>
-#include <filesystem>
-#include <optional>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
+#include <optional>
 #include <thread>
 
 #include "command.hpp"
@@ -69,7 +69,8 @@ LinesDrawn drawLines(const cv::Mat& frame, const core::Intrinsics& K) {
   cv::cvtColor(shown, out.image, cv::COLOR_GRAY2BGR);
   for (const features::Segment& s : f.segments) {
     const double c = std::abs(std::cos(s.theta));
-    const cv::Scalar colour = c > 0.8 ? cv::Scalar(0, 0, 255) : (c < 0.3 ? cv::Scalar(0, 200, 0) : cv::Scalar(255, 80, 0));
+    const cv::Scalar colour =
+        c > 0.8 ? cv::Scalar(0, 0, 255) : (c < 0.3 ? cv::Scalar(0, 200, 0) : cv::Scalar(255, 80, 0));
     cv::line(out.image, s.a, s.b, colour, 2, cv::LINE_AA);
   }
   char label[64];
@@ -258,9 +259,9 @@ int runFakeGige(camera::FakeGigeOptions options, const std::string& source_uri, 
                {"width", options.width},
                {"height", options.height}});
   } else {
-    std::printf("fake GigE Vision camera serial %s on %s (open it as aravis:%s) serving %s; %s\n", options.serial.c_str(),
-              options.address.c_str(), options.address.c_str(), what.c_str(),
-              seconds > 0 ? ("for " + std::to_string(seconds) + " s").c_str() : "Ctrl-C to stop");
+    std::printf("fake GigE Vision camera serial %s on %s (open it as aravis:%s) serving %s; %s\n",
+                options.serial.c_str(), options.address.c_str(), options.address.c_str(), what.c_str(),
+                seconds > 0 ? ("for " + std::to_string(seconds) + " s").c_str() : "Ctrl-C to stop");
     std::fflush(stdout);
   }
   std::signal(SIGINT, [](int) { g_stop = 1; });

@@ -310,9 +310,11 @@ int runDemo(const DemoArgs& a) {
   if (!a.trace.empty()) {
     repeat_trace.open(a.trace + "_repeat.csv");
     if (!repeat_trace) throw std::runtime_error(a.trace + "_repeat.csv: cannot write the repeat trace");
-    repeat_trace << "t,x,y,theta,lateral,along,state,I_P,I_N,I_NN,lines,n_P_a,n_a_N,n_a_NN,n_a_N_NN,n_P_a_N,decision,"
-                    "ibvs,control_lines,three_view,X_a,X_N,X_NN,J_a,error,e_lat,lateral_lines,omega_law,v,omega,rejected,two_view_NN,omega_NN,bridging,bridge_rad,initial_best,initial_matches,phase,reverted,ambiguous,"
-                    "end_remaining,end_scale,speed_limit\n";
+    repeat_trace
+        << "t,x,y,theta,lateral,along,state,I_P,I_N,I_NN,lines,n_P_a,n_a_N,n_a_NN,n_a_N_NN,n_P_a_N,decision,"
+           "ibvs,control_lines,three_view,X_a,X_N,X_NN,J_a,error,e_lat,lateral_lines,omega_law,v,omega,rejected,two_"
+           "view_NN,omega_NN,bridging,bridge_rad,initial_best,initial_matches,phase,reverted,ambiguous,"
+           "end_remaining,end_scale,speed_limit\n";
   }
   const bool tracing = !a.trace.empty();
   Progress repeat_progress("demo repeat", reference.length(), "m", !quiet);
@@ -347,10 +349,10 @@ int runDemo(const DemoArgs& a) {
                      << ',' << d.counts.n_P_a_N << ',' << map::toString(d.decision) << ',' << control::toString(d.ibvs)
                      << ',' << d.control_lines << ',' << d.three_view << ',' << d.X_a << ',' << d.X_N << ',' << d.X_NN
                      << ',' << d.J_a << ',' << d.error << ',' << d.e_lat << ',' << d.lateral_lines << ',' << d.omega_law
-                     << ',' << s.command.v << ',' << s.command.omega << ',' << d.rejected_lines << ',' << d.two_view_NN << ','
-                     << d.omega_NN << ',' << d.bridging << ',' << d.bridge_rad << ',' << d.initial_best << ','
-                     << d.initial_matches << ',' << toString(d.phase) << ',' << d.reverted << ',' << d.ambiguous
-                     << ',' << d.end_remaining << ',' << d.end_scale << ',' << d.speed_limit << '\n';
+                     << ',' << s.command.v << ',' << s.command.omega << ',' << d.rejected_lines << ',' << d.two_view_NN
+                     << ',' << d.omega_NN << ',' << d.bridging << ',' << d.bridge_rad << ',' << d.initial_best << ','
+                     << d.initial_matches << ',' << toString(d.phase) << ',' << d.reverted << ',' << d.ambiguous << ','
+                     << d.end_remaining << ',' << d.end_scale << ',' << d.speed_limit << '\n';
       }
       if (!quiet) {
         char detail[96];
@@ -415,9 +417,10 @@ int runDemo(const DemoArgs& a) {
                 r.completed ? "yes" : "no", r.remaining_m, r.distance_m);
     std::printf("  end: %s (%s), %.3f m from the taught end (%+.3f m along its heading)\n", r.end_state.c_str(),
                 toString(end_reason), end_error_m, end_along_m);
-    std::printf("  longest run turning against the taught turn: %.2f s (%.2f s with corrections of an over-rotation); "
-                "switches taken back %d\n",
-                wrong_turn_s, opposite_turn_s, reverts);
+    std::printf(
+        "  longest run turning against the taught turn: %.2f s (%.2f s with corrections of an over-rotation); "
+        "switches taken back %d\n",
+        wrong_turn_s, opposite_turn_s, reverts);
     std::printf("  collision: %s\n", r.collision ? r.collision->what.c_str() : "none");
     std::printf("  processing rate: %.1f frames/s (Navigator incl. line extraction; rendering %.1f ms/frame)\n",
                 r.rate_hz, r.frames > 0 ? 1e3 * r.render_seconds / r.frames : 0.0);
@@ -476,7 +479,8 @@ void register_demo(CLI::App& app) {
   cmd->add_flag("--end-approach,!--no-end-approach", a.end_approach,
                 "drive on to the last key image's view and stop there; --no-end-approach = the paper "
                 "(stop once I_N is the last key image)");
-  cmd->add_option("--end-slow", a.end_slow_m, "slow down over this much taught distance before the end, m; 0 = the paper")
+  cmd->add_option("--end-slow", a.end_slow_m,
+                  "slow down over this much taught distance before the end, m; 0 = the paper")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 10.0));
   cmd->add_option("--end-speed", a.end_speed, "speed of the last centimetres, m/s")

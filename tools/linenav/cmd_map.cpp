@@ -4,7 +4,6 @@
 // the teach recording's ground truth (simulated or imported poses) or else its odometry,
 // with the key images placed on it; the key images' own poses when no recording is found.
 #include <CLI/CLI.hpp>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -17,12 +16,12 @@
 #include <string>
 
 #include "command.hpp"
-#include "plot.hpp"
 #include "linenav/core/config.hpp"
 #include "linenav/drivers/camera/recording.hpp"
 #include "linenav/pipeline/features/undistort.hpp"
 #include "linenav/pipeline/map/map_builder.hpp"
 #include "linenav/pipeline/map/map_store.hpp"
+#include "plot.hpp"
 
 namespace linenav::tools {
 
@@ -30,7 +29,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string keyImagesText(std::size_t n) { return std::to_string(n) + (n == 1 ? " key image" : " key images"); }
+std::string keyImagesText(std::size_t n) {
+  return std::to_string(n) + (n == 1 ? " key image" : " key images");
+}
 
 nlohmann::json keyImagesJson(const map::Map& m) {
   nlohmann::json keys = nlohmann::json::array();
@@ -114,9 +115,8 @@ TaughtPath taughtPath(const map::Map& m, const std::string& recording) {
   if (!rec.empty() && (!recording.empty() || fs::exists(fs::path(rec) / "recording.yaml", ec))) {
     try {
       const camera::RecordingReader r(rec);
-      const bool truth = !r.rows().empty() && std::all_of(r.rows().begin(), r.rows().end(), [](const auto& row) {
-        return row.ground_truth.has_value();
-      });
+      const bool truth = !r.rows().empty() && std::all_of(r.rows().begin(), r.rows().end(),
+                                                          [](const auto& row) { return row.ground_truth.has_value(); });
       for (const camera::RecordingRow& row : r.rows()) {
         const core::Pose2 q = truth ? *row.ground_truth : row.odometry;
         p.xy.emplace_back(q.x, q.y);
@@ -126,7 +126,8 @@ TaughtPath taughtPath(const map::Map& m, const std::string& recording) {
       return p;
     } catch (const std::exception& e) {
       if (!recording.empty()) throw;  // asked for: say why it cannot be read
-      std::fprintf(stderr, "linenav map show: the map's recording %s cannot be read (%s); drawing the key images' poses\n",
+      std::fprintf(stderr,
+                   "linenav map show: the map's recording %s cannot be read (%s); drawing the key images' poses\n",
                    rec.c_str(), e.what());
     }
   }
@@ -202,8 +203,8 @@ int showMap(const std::string& dir, const std::string& out, int columns, const s
       if (k.pose) keys.push_back({{k.pose->x, k.pose->y}, "#" + std::to_string(k.id), cv::Scalar(0, 0, 200)});
     }
     const std::string label = path.source == "ground_truth" ? "taught path, ground truth of " + path.recording
-                              : path.source == "odometry"    ? "taught path, odometry of " + path.recording
-                                                             : "key image poses";
+                              : path.source == "odometry"   ? "taught path, odometry of " + path.recording
+                                                            : "key image poses";
     plot::drawTopView(sheet, cv::Rect(0, sheet.rows - path_h, sheet.cols, path_h), "taught path (top view)",
                       {{path.xy, cv::Scalar(200, 90, 20), label, 2}}, keys);
   }
@@ -238,8 +239,8 @@ int showMap(const std::string& dir, const std::string& out, int columns, const s
   std::printf("%zu key images, %zu edges; contact sheet written to %s\n", m.size(), m.edges().size(), out.c_str());
   if (!path.source.empty()) {
     const std::string from = path.source == "key_images" ? "key images' poses"
-                             : path.source == "odometry"  ? "odometry of " + path.recording
-                                                          : "ground truth of " + path.recording;
+                             : path.source == "odometry" ? "odometry of " + path.recording
+                                                         : "ground truth of " + path.recording;
     std::printf("taught path: %.1f m from the %s\n", plot::pathLength(path.xy), from.c_str());
   }
   return 0;

@@ -4,6 +4,7 @@
 // `linenav record upgrade DIR`: a recording of an older format checked and brought to the
 // current one (drivers/camera/recording.hpp).
 #include <CLI/CLI.hpp>
+
 #include <chrono>
 #include <cstdio>
 #include <exception>
@@ -111,6 +112,6 @@ upgrade->callback([] {
     exitWith(1);
   }
 });
-}
+}  // namespace linenav::tools
 
 }  // namespace linenav::tools

@@ -25,10 +25,8 @@ void register_recover(CLI::App& app) {
     try {
       const pipeline::RecoveryResult r = pipeline::recoverRecording(*dir);
       if (*json) {
-        printJson({{"recording", *dir},
-                   {"frames", r.frames},
-                   {"torn_rows", r.torn_rows},
-                   {"stray_frames", r.stray_frames}});
+        printJson(
+            {{"recording", *dir}, {"frames", r.frames}, {"torn_rows", r.torn_rows}, {"stray_frames", r.stray_frames}});
         return;
       }
       std::printf("%s: recovered %lld frames (%lld torn index rows dropped, %lld stray frame files removed)\n",

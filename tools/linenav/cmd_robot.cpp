@@ -58,8 +58,10 @@ struct RobotArgs {
 };
 
 nlohmann::json stateJson(const pioneer::RobotState& s) {
-  return {{"pose", toJson(s.pose)},     {"v", s.v},
-          {"omega", s.omega},           {"battery_v", s.battery_v},
+  return {{"pose", toJson(s.pose)},
+          {"v", s.v},
+          {"omega", s.omega},
+          {"battery_v", s.battery_v},
           {"motors_enabled", s.motors_enabled}};
 }
 
@@ -150,8 +152,9 @@ int runDrive(const RobotArgs& a) {
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
   const pioneer::RobotState start = robot.state();
-  if (!a.json) std::printf("driving %s at v %.3f m/s, omega %.3f rad/s for %.2f s (Ctrl-C stops)\n", a.port.c_str(), a.v, a.w,
-              seconds);
+  if (!a.json)
+    std::printf("driving %s at v %.3f m/s, omega %.3f rad/s for %.2f s (Ctrl-C stops)\n", a.port.c_str(), a.v, a.w,
+                seconds);
   robot.command({a.v, a.w});
   const core::Timestamp end = core::now() + core::fromSeconds(seconds);
   core::Timestamp next_print = core::now();

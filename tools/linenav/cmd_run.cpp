@@ -5,7 +5,6 @@
 // of each command, the latches, and the path when the run has odometry or ground truth.
 // `linenav run list [STATE_DIR]`: the runs kept, oldest first.
 #include <CLI/CLI.hpp>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -173,8 +172,8 @@ int showRun(const fs::path& dir, const std::string& out, bool json) {
                             r.meta.value("/map/dir"_json_pointer, std::string("?")) + " (" +
                             r.meta.value("/map/id"_json_pointer, std::string("?")) + ")";
   const bool complete = r.meta.value("complete", false);
-  const std::string end = complete ? "ended: " + r.meta.value("end", std::string())
-                                   : "incomplete: the daemon stopped before the run ended";
+  const std::string end =
+      complete ? "ended: " + r.meta.value("end", std::string()) : "incomplete: the daemon stopped before the run ended";
   cv::putText(img, title, {10, 18}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   char line2[256];
   std::snprintf(line2, sizeof line2, "%s   %zu frames, %d key switches, %zu latch(es); %s",
@@ -205,20 +204,21 @@ int showRun(const fs::path& dir, const std::string& out, bool json) {
     return 1;
   }
   if (json) {
-    printJson({{"run", dir.string()},
-               {"out", out},
-               {"complete", complete},
-               {"end", r.meta.value("end", std::string())},
-               {"map", r.meta.value("map", nlohmann::json::object())},
-               {"frames", t.size()},
-               {"duration_s", t.empty() ? 0.0 : t.back() - t.front()},
-               {"key_switches", switches},
-               {"states", states},
-               {"verdicts", verdicts},
-               {"latches", r.latches.size()},
-               {"odometry_samples", odometry.size()},
-               {"trace_truncated", tr.truncated_last_row},
-               {"path", has_path ? nlohmann::json{{"source", path_source}, {"length_m", path_m}} : nlohmann::json(nullptr)}});
+    printJson(
+        {{"run", dir.string()},
+         {"out", out},
+         {"complete", complete},
+         {"end", r.meta.value("end", std::string())},
+         {"map", r.meta.value("map", nlohmann::json::object())},
+         {"frames", t.size()},
+         {"duration_s", t.empty() ? 0.0 : t.back() - t.front()},
+         {"key_switches", switches},
+         {"states", states},
+         {"verdicts", verdicts},
+         {"latches", r.latches.size()},
+         {"odometry_samples", odometry.size()},
+         {"trace_truncated", tr.truncated_last_row},
+         {"path", has_path ? nlohmann::json{{"source", path_source}, {"length_m", path_m}} : nlohmann::json(nullptr)}});
     return 0;
   }
   std::printf("%s: %zu frames over %.1f s, %d key switches, %zu latch(es); %s\n", dir.string().c_str(), t.size(),
@@ -262,7 +262,8 @@ int listRunsCommand(const std::string& state_dir, bool json) {
       continue;
     }
     std::printf("%s  %6zu frames  %s  %s%s\n", e["run"].get<std::string>().c_str(), e["frames"].get<std::size_t>(),
-                e["map"].get<std::string>().c_str(), e["complete"].get<bool>() ? e["end"].get<std::string>().c_str() : "incomplete",
+                e["map"].get<std::string>().c_str(),
+                e["complete"].get<bool>() ? e["end"].get<std::string>().c_str() : "incomplete",
                 e["latches"].get<std::size_t>() > 0 ? "  (latched)" : "");
   }
   return 0;

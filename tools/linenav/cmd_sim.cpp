@@ -249,9 +249,10 @@ int runGenerate(const GenerateArgs& args) {
   g.seed = args.seed;
   g.short_world = args.short_world;
   const sim::WorldDesc world = sim::generateWorld(g);
-  const std::string yaml = "# " + world.description + "; " + world.features + "\n# Written by `linenav sim generate --seed " +
-                           std::to_string(args.seed) + (args.short_world ? " --short" : "") + "`; the same world is " +
-                           sim::genAddress(g) + ".\n" + sim::worldToYaml(world);
+  const std::string yaml = "# " + world.description + "; " + world.features +
+                           "\n# Written by `linenav sim generate --seed " + std::to_string(args.seed) +
+                           (args.short_world ? " --short" : "") + "`; the same world is " + sim::genAddress(g) + ".\n" +
+                           sim::worldToYaml(world);
   // Whole or not at all: a temporary file renamed into place.
   const std::string tmp = args.out + ".tmp";
   {
@@ -262,11 +263,13 @@ int runGenerate(const GenerateArgs& args) {
   }
   std::filesystem::rename(tmp, args.out);
   const sim::Scene scene = sim::buildScene(world);
-  std::printf("wrote %s: %s (%s)\n  features: %s\n  centre line %.1f m, %zu walls, %zu boxes, %zu lights, %zu lighting zones\n",
-              args.out.c_str(), sim::genAddress(g).c_str(), world.description.c_str(), world.features.c_str(),
-              scene.path.length(), world.walls.size(), world.boxes.size(), world.lights.size(), world.lighting.size());
+  std::printf(
+      "wrote %s: %s (%s)\n  features: %s\n  centre line %.1f m, %zu walls, %zu boxes, %zu lights, %zu lighting zones\n",
+      args.out.c_str(), sim::genAddress(g).c_str(), world.description.c_str(), world.features.c_str(),
+      scene.path.length(), world.walls.size(), world.boxes.size(), world.lights.size(), world.lighting.size());
   for (const sim::RouteDesc& r : world.routes) {
-    std::printf("  route %s: %zu waypoints, %.1f m\n", r.name.c_str(), r.waypoints.size(), sim::Path(r.waypoints).length());
+    std::printf("  route %s: %zu waypoints, %.1f m\n", r.name.c_str(), r.waypoints.size(),
+                sim::Path(r.waypoints).length());
   }
   if (!args.plot.empty()) {
     sim::TopView top(scene, 40.0);
@@ -296,7 +299,8 @@ void register_sim(CLI::App& app) {
 
   static ViewArgs view;
   CLI::App* v = group.add_subcommand("view", "Render the camera view at one robot pose to a PNG");
-  v->add_option("--world", view.world, "world name (conf/worlds/NAME.yaml), file or gen:SEED[:short]")->capture_default_str();
+  v->add_option("--world", view.world, "world name (conf/worlds/NAME.yaml), file or gen:SEED[:short]")
+      ->capture_default_str();
   v->add_option("--pose", view.pose, "robot pose X,Y,THETA (m, m, rad)")->capture_default_str();
   v->add_option("--out", view.out, "output PNG")->capture_default_str();
   v->add_option("--perturb", view.perturb, "perturbations, e.g. noise=3,dead_light=2,people=2 (see perturb.hpp)");

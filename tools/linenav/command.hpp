@@ -3,7 +3,6 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
-
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
@@ -43,9 +42,11 @@ inline void printJson(const nlohmann::json& j) {
 
 // The JSON shapes several reports share.
 inline nlohmann::json toJson(const core::Intrinsics& k) {
-  return {{"width", k.width}, {"height", k.height}, {"fx", k.fx},          {"fy", k.fy},
-          {"cx", k.cx},       {"cy", k.cy},         {"distortion", k.distortion}};
+  return {{"width", k.width}, {"height", k.height},        {"fx", k.fx}, {"fy", k.fy}, {"cx", k.cx},
+          {"cy", k.cy},       {"distortion", k.distortion}};
 }
-inline nlohmann::json toJson(const core::Pose2& p) { return {{"x", p.x}, {"y", p.y}, {"theta", p.theta}}; }
+inline nlohmann::json toJson(const core::Pose2& p) {
+  return {{"x", p.x}, {"y", p.y}, {"theta", p.theta}};
+}
 
 }  // namespace linenav::tools

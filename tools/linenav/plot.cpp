@@ -169,7 +169,8 @@ void drawTopView(cv::Mat& img, cv::Rect area, const std::string& title, const st
   };
   for (const Path& p : paths) std::for_each(p.xy.begin(), p.xy.end(), grow);
   for (const Point& p : points) grow(p.xy);
-  const cv::Rect inner(area.x + 10, area.y + 26, area.width - 20, area.height - 36 - 16 * static_cast<int>(paths.size()));
+  const cv::Rect inner(area.x + 10, area.y + 26, area.width - 20,
+                       area.height - 36 - 16 * static_cast<int>(paths.size()));
   cv::rectangle(img, inner, kInk, 1);
   text(img, title, {area.x + 10, area.y + 16}, 0.45, kInk);
   if (!std::isfinite(min_x)) {

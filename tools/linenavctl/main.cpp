@@ -40,9 +40,8 @@ struct Call {
                    request.value("cmd", "?").c_str(), t.connect_ms, t.send_ms, t.reply_ms, t.totalMs());
     }
     if (!reply.value("ok", false)) {
-      throw std::runtime_error(reply.contains("error") && reply["error"].is_string()
-                                   ? reply["error"].get<std::string>()
-                                   : std::string("request refused"));
+      throw std::runtime_error(reply.contains("error") && reply["error"].is_string() ? reply["error"].get<std::string>()
+                                                                                     : std::string("request refused"));
     }
     return reply;
   }

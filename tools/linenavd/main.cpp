@@ -71,11 +71,12 @@ int main(int argc, char** argv) {
 
   try {
     const auto& p = config.pipeline;
-    const bool stages_realtime = p.acquire.priority || p.extract.priority || p.match.priority || p.control.priority ||
-                                 p.watchdog.priority;
+    const bool stages_realtime =
+        p.acquire.priority || p.extract.priority || p.match.priority || p.control.priority || p.watchdog.priority;
     if (stages_realtime && !config.robot.io_thread.priority) {
-      spdlog::warn("robot.io_thread.priority is not set: the thread that writes to the robot runs below the "
-                   "real-time stages");
+      spdlog::warn(
+          "robot.io_thread.priority is not set: the thread that writes to the robot runs below the "
+          "real-time stages");
     }
     linenav::pipeline::Daemon daemon(config, linenav::pipeline::openDevices(config));
     linenav::pipeline::ControlServer server(

@@ -130,15 +130,15 @@ struct Bench {
       const auto num = [](double v) { return YAML::Node(v).as<std::string>(); };
       robot_timing = ", command_period_s: " + num(shipped.robot.command_period_s) +
                      ", link_timeout_s: " + num(shipped.robot.link_timeout_s);
-      pipeline_timing = "stall_s: " + num(shipped.pipeline.stall_s) + ", deadline_s: " + num(shipped.pipeline.deadline_s) +
+      pipeline_timing = "stall_s: " + num(shipped.pipeline.stall_s) +
+                        ", deadline_s: " + num(shipped.pipeline.deadline_s) +
                         ", max_consecutive_misses: " + std::to_string(shipped.pipeline.max_consecutive_misses) +
                         ", lost_latch_s: " + num(shipped.pipeline.lost_latch_s) +
                         ", watchdog_hz: " + num(shipped.pipeline.watchdog_hz) + ", ";
       camera_lost = num(shipped.camera.lost_after_s);
       lost_after_frames = shipped.navigation.lost_after_frames;
     }
-    const std::string robot = "robot: {port: \"sim:\"" + robot_timing +
-                              ", io_thread: {cpu: 1, priority: 85}}\n";
+    const std::string robot = "robot: {port: \"sim:\"" + robot_timing + ", io_thread: {cpu: 1, priority: 85}}\n";
     // The stages pinned and SCHED_FIFO as in the shipped conf/linenavd.yaml (where that is
     // refused they run at normal priority with a warning).
     const std::string threads =
@@ -147,12 +147,11 @@ struct Bench {
     const std::string pipeline = "pipeline: {lock_memory: false, " + pipeline_timing + threads + "}\n";
     const std::string yaml = "camera: {uri: \"sim:" + o.world + "\", fps: 30, lost_after_s: " + camera_lost + "}\n" +
                              robot + "navigation: {lost_after_frames: " + std::to_string(lost_after_frames) + "}\n" +
-                             "control: {lambda: 1.5}\n" + pipeline +
-                             "status: {socket: \"" + (dir / "ctl.sock").string() + "\"}\n" +
-                             "state: {dir: \"" + (state_dir ? *state_dir : dir / "state").string() + "\"}\n" +
-                             "teach: {driver: path}\n" + "log: {sink: console, async: false, level: warn}\n" +
-                             "access: {path_roots: \"" + fs::temp_directory_path().string() + "\"}\n" +
-                             o.extra_yaml;
+                             "control: {lambda: 1.5}\n" + pipeline + "status: {socket: \"" +
+                             (dir / "ctl.sock").string() + "\"}\n" + "state: {dir: \"" +
+                             (state_dir ? *state_dir : dir / "state").string() + "\"}\n" + "teach: {driver: path}\n" +
+                             "log: {sink: console, async: false, level: warn}\n" + "access: {path_roots: \"" +
+                             fs::temp_directory_path().string() + "\"}\n" + o.extra_yaml;
     config = core::parseConfig(yaml, name + ".yaml");
     sim::SimPioneerOptions so;
     if (tight) so.sip_period = std::chrono::milliseconds(50);

@@ -41,10 +41,11 @@ std::unique_ptr<Bench> drivingBench(const std::string& name, const BenchOptions&
 
 void report(const std::string& fault, const std::optional<WireStop>& stop, const std::string& reason,
             double detectable_ms = 0.0) {
-  std::printf("[hil] %-23s -> %-13s on the wire after %6.1f ms (%6.1f ms after detectable at %5.1f ms); latched "
-              "reason: %s\n",
-              fault.c_str(), stop ? stop->what.c_str() : "nothing", stop ? stop->ms : -1.0,
-              stop ? stop->ms - detectable_ms : -1.0, detectable_ms, reason.c_str());
+  std::printf(
+      "[hil] %-23s -> %-13s on the wire after %6.1f ms (%6.1f ms after detectable at %5.1f ms); latched "
+      "reason: %s\n",
+      fault.c_str(), stop ? stop->what.c_str() : "nothing", stop ? stop->ms : -1.0,
+      stop ? stop->ms - detectable_ms : -1.0, detectable_ms, reason.c_str());
   ::testing::Test::RecordProperty(fault + "_ms", stop ? std::to_string(stop->ms) : "none");
 }
 
@@ -230,7 +231,8 @@ TEST(DaemonLatch, EstopSurvivesARestartAndOnlyReleaseClearsIt) {
   EXPECT_EQ(s.at("estop_reason"), "operator_request");
   EXPECT_NE(s.at("estop_detail").get<std::string>().find("before the daemon started"), std::string::npos);
   // A latched daemon starts no mode, and the robot's motors stay off.
-  const nlohmann::json refused = b.daemon->handle({{"cmd", "teach"}, {"dir", (b.dir / "rec").string()}}, pipeline::Peer{});
+  const nlohmann::json refused =
+      b.daemon->handle({{"cmd", "teach"}, {"dir", (b.dir / "rec").string()}}, pipeline::Peer{});
   EXPECT_FALSE(refused.at("ok").get<bool>());
   EXPECT_NE(refused.at("error").get<std::string>().find("emergency stop latched"), std::string::npos);
   EXPECT_TRUE(waitFor([&] { return !b.sim().truth().motors_enabled; }, 1s));

@@ -2,7 +2,6 @@
 // robot on /dev/ttyUSB0 (termios, TIOCEXCL, ARCOS), with the controller simulated.
 // Tolerances are stated at each check; the measured figures are printed.
 #include <gtest/gtest.h>
-
 #include <sched.h>
 
 #include <cmath>

@@ -103,8 +103,8 @@ TEST(MotionWord, NoCommandSurvivesAnEstopWhateverTheInterleaving) {
   stop = true;
   for (std::thread& t : drivers) t.join();
   std::printf("[motion] %d e-stops against %llu commands from 3 threads: %llu refused, %d stale setpoints\n", rounds,
-              static_cast<unsigned long long>(issued.load()),
-              static_cast<unsigned long long>(robot.refusedCommands()), stale);
+              static_cast<unsigned long long>(issued.load()), static_cast<unsigned long long>(robot.refusedCommands()),
+              stale);
   EXPECT_EQ(stale, 0);
   EXPECT_GT(robot.refusedCommands(), 0U);
 }

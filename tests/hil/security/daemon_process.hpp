@@ -7,13 +7,12 @@
 #pragma once
 
 #include <fcntl.h>
+#include <nlohmann/json.hpp>
 #include <poll.h>
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
-
-#include <nlohmann/json.hpp>
 
 #include <chrono>
 #include <cmath>
@@ -36,8 +35,12 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 using nlohmann::json;
 
-inline double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-inline double monotonicSeconds() { return std::chrono::duration<double>(Clock::now().time_since_epoch()).count(); }
+inline double secondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+inline double monotonicSeconds() {
+  return std::chrono::duration<double>(Clock::now().time_since_epoch()).count();
+}
 
 inline fs::path tempDir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("linenav-sec-" + name + "-" + std::to_string(::getpid()));
@@ -56,7 +59,7 @@ struct ProcessRun {
 // Runs argv (no shell) to completion, capturing its output. in_child runs after fork in the
 // child (e.g. to drop privileges); it must only make async-signal-safe calls.
 inline ProcessRun runProgram(const std::vector<std::string>& argv, double timeout_s = 20.0,
-                      const std::function<void()>& in_child = {}) {
+                             const std::function<void()>& in_child = {}) {
   int out[2];
   int err[2];
   if (::pipe2(out, O_CLOEXEC) != 0 || ::pipe2(err, O_CLOEXEC) != 0) throw std::runtime_error("pipe failed");
@@ -104,12 +107,12 @@ inline ProcessRun runProgram(const std::vector<std::string>& argv, double timeou
 }
 
 struct DaemonOptions {
-  std::optional<fs::path> state_dir;      // default: inside the daemon's directory
-  std::string navigation_map;             // navigation.map
-  std::string access;                     // the access: section; default: roots = dir and the map's parent
-  std::string extra_status;               // more keys of the status: section, e.g. "max_clients: 64"
-  std::optional<rlim_t> nofile;           // RLIMIT_NOFILE of the daemon
-  std::string map_root;                   // a directory teach and repeat may use
+  std::optional<fs::path> state_dir;  // default: inside the daemon's directory
+  std::string navigation_map;         // navigation.map
+  std::string access;                 // the access: section; default: roots = dir and the map's parent
+  std::string extra_status;           // more keys of the status: section, e.g. "max_clients: 64"
+  std::optional<rlim_t> nofile;       // RLIMIT_NOFILE of the daemon
+  std::string map_root;               // a directory teach and repeat may use
   // The stages pinned and SCHED_FIFO as in conf/linenavd.yaml, the robot port's thread above
   // them (falls back to normal priority where refused): a repeat on a machine busy with other
   // tests then still meets its deadlines.
@@ -215,8 +218,8 @@ class DaemonProcess {
   [[nodiscard]] int fdCount() const {
     int n = 0;
     std::error_code ec;
-    for (auto it = fs::directory_iterator("/proc/" + std::to_string(pid) + "/fd", ec); !ec && it != fs::directory_iterator();
-         it.increment(ec)) {
+    for (auto it = fs::directory_iterator("/proc/" + std::to_string(pid) + "/fd", ec);
+         !ec && it != fs::directory_iterator(); it.increment(ec)) {
       ++n;
     }
     return n;
@@ -267,13 +270,13 @@ class DaemonProcess {
 // What the simulated robot did over a window, from its ground truth in the status.
 struct Stillness {
   int samples = 0;
-  double max_v = 0.0;          // |actual v|, m/s
-  double max_omega = 0.0;      // |actual omega|, rad/s
-  double max_commanded = 0.0;  // |setpoint| received by the simulator (v, or omega)
-  double moved_m = 0.0;        // largest distance from the first pose
-  double turned_rad = 0.0;     // largest heading change from the first pose
-  bool motors_enabled = false; // ever, over the window
-  std::string modes;           // the daemon's modes seen
+  double max_v = 0.0;           // |actual v|, m/s
+  double max_omega = 0.0;       // |actual omega|, rad/s
+  double max_commanded = 0.0;   // |setpoint| received by the simulator (v, or omega)
+  double moved_m = 0.0;         // largest distance from the first pose
+  double turned_rad = 0.0;      // largest heading change from the first pose
+  bool motors_enabled = false;  // ever, over the window
+  std::string modes;            // the daemon's modes seen
 };
 
 inline Stillness watchRobot(const DaemonProcess& d, double seconds) {

@@ -3,8 +3,9 @@
 // what it measures: the replies, the daemon's file descriptors, memory and CPU time from
 // /proc, and what the simulated robot's wheels did (its ground truth, the simulator's side
 // of the serial line). Each TEST is its own ctest entry; they run in parallel.
-#include <gtest/gtest.h>
+#include <fcntl.h>
 #include <grp.h>
+#include <gtest/gtest.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/un.h>
@@ -14,8 +15,6 @@
 #include <cerrno>
 #include <cstring>
 #include <numeric>
-
-#include <fcntl.h>
 
 #include "daemon_process.hpp"
 #include "linenav/pipeline/map/map_store.hpp"
@@ -195,11 +194,13 @@ void report(const char* what, const std::vector<EstopTiming>& runs) {
     wall.push_back(t.wall_ms);
     robot.push_back(t.robot_ms);
   }
-  std::printf("[security] %s: %zu x linenavctl estop: request median %.1f max %.1f ms | process median %.1f max %.1f ms"
-              " | to E_STOP at the robot median %.1f max %.1f ms\n",
-              what, runs.size(), median(request), *std::max_element(request.begin(), request.end()), median(wall),
-              *std::max_element(wall.begin(), wall.end()), median(robot), *std::max_element(robot.begin(), robot.end()));
-  ::testing::Test::RecordProperty("estop_request_max_ms", std::to_string(*std::max_element(request.begin(), request.end())));
+  std::printf(
+      "[security] %s: %zu x linenavctl estop: request median %.1f max %.1f ms | process median %.1f max %.1f ms"
+      " | to E_STOP at the robot median %.1f max %.1f ms\n",
+      what, runs.size(), median(request), *std::max_element(request.begin(), request.end()), median(wall),
+      *std::max_element(wall.begin(), wall.end()), median(robot), *std::max_element(robot.begin(), robot.end()));
+  ::testing::Test::RecordProperty("estop_request_max_ms",
+                                  std::to_string(*std::max_element(request.begin(), request.end())));
 }
 
 // Estop timed with no hostile client, then released, so that the first estop under load
@@ -256,10 +257,10 @@ TEST(Security, InvalidUtf8GetsAValidJsonErrorNamingTheByteAndTheDaemonLives) {
   const std::vector<std::string> hostile = {
       "\xff\n",
       "{\"cmd\":\"\xff\xfe\"}\n",
-      "{\"cmd\":\"status\",\"x\":\"\xc3\x28\"}\n",  // a lead byte without its continuation
-      "{\"cmd\":\"\xc0\xaf\"}\n",                    // an overlong encoding of '/'
+      "{\"cmd\":\"status\",\"x\":\"\xc3\x28\"}\n",        // a lead byte without its continuation
+      "{\"cmd\":\"\xc0\xaf\"}\n",                         // an overlong encoding of '/'
       "{\"cmd\":\"repeat\",\"map\":\"\xed\xa0\x80\"}\n",  // a UTF-16 surrogate in UTF-8
-      "{\"cmd\":\"\\ud800\"}\n",                     // a lone surrogate as a JSON escape
+      "{\"cmd\":\"\\ud800\"}\n",                          // a lone surrogate as a JSON escape
       "\x01\x02\x03\x80\n",
   };
   RawClient c(d.socket);
@@ -457,10 +458,11 @@ TEST(Security, ReleaseAfterAnEstopInRepeatLeavesTheRobotStoppedUntilResume) {
   ASSERT_EQ(rel.code, 0) << rel.err;
   const Stillness s = watchRobot(*d, 5.0);
   const json st = d->status();
-  std::printf("[security] after release: %d samples over 5 s, max |v| %.4f m/s, max |omega| %.4f rad/s, max setpoint "
-              "%.4f, moved %.4f m, turned %.4f rad, modes %s, motors %s\n",
-              s.samples, s.max_v, s.max_omega, s.max_commanded, s.moved_m, s.turned_rad, s.modes.c_str(),
-              s.motors_enabled ? "enabled" : "off");
+  std::printf(
+      "[security] after release: %d samples over 5 s, max |v| %.4f m/s, max |omega| %.4f rad/s, max setpoint "
+      "%.4f, moved %.4f m, turned %.4f rad, modes %s, motors %s\n",
+      s.samples, s.max_v, s.max_omega, s.max_commanded, s.moved_m, s.turned_rad, s.modes.c_str(),
+      s.motors_enabled ? "enabled" : "off");
   EXPECT_GE(s.samples, 50);
   EXPECT_EQ(s.max_v, 0.0);
   EXPECT_EQ(s.max_omega, 0.0);
@@ -473,8 +475,7 @@ TEST(Security, ReleaseAfterAnEstopInRepeatLeavesTheRobotStoppedUntilResume) {
   // The operator's command is what moves it.
   const ProcessRun resumed = d->ctl({"resume"});
   ASSERT_EQ(resumed.code, 0) << resumed.err;
-  EXPECT_TRUE(waitFor([&] { return d->status().at("sim").at("v").get<double>() > 0.05; }, 30.0))
-      << d->status().dump();
+  EXPECT_TRUE(waitFor([&] { return d->status().at("sim").at("v").get<double>() > 0.05; }, 30.0)) << d->status().dump();
 }
 
 // A map in the config is loaded, not driven: it used to start the repeat on its own.
@@ -485,9 +486,10 @@ TEST(Security, AStartWithNavigationMapSetNeverDrives) {
   DaemonProcess d("preload", o);
   const Stillness s = watchRobot(d, 5.0);
   const json st = d.status();
-  std::printf("[security] preloaded map: %d samples over 5 s, max |v| %.4f, max setpoint %.4f, moved %.4f m, modes %s, "
-              "key images %d\n",
-              s.samples, s.max_v, s.max_commanded, s.moved_m, s.modes.c_str(), st.at("key_images").get<int>());
+  std::printf(
+      "[security] preloaded map: %d samples over 5 s, max |v| %.4f, max setpoint %.4f, moved %.4f m, modes %s, "
+      "key images %d\n",
+      s.samples, s.max_v, s.max_commanded, s.moved_m, s.modes.c_str(), st.at("key_images").get<int>());
   EXPECT_GE(s.samples, 50);
   EXPECT_EQ(s.max_v, 0.0);
   EXPECT_EQ(s.max_omega, 0.0);
@@ -517,11 +519,12 @@ TEST(Security, KilledDuringARepeatTheDaemonComesBackLatchedAndTheRobotNeverMoves
   const ProcessRun repeat = d.ctl({"repeat", kMap});
   const ProcessRun resume = d.ctl({"resume"});
   const json after = d.status();
-  std::printf("[security] after kill -9: estop %s (%s: %s); 5 s: max |v| %.4f, max setpoint %.4f, moved %.4f m, motors "
-              "%s; repeat refused: %s",
-              st.at("estop").get<bool>() ? "latched" : "released", st.at("estop_reason").get<std::string>().c_str(),
-              st.at("estop_detail").get<std::string>().c_str(), s.max_v, s.max_commanded, s.moved_m,
-              s.motors_enabled ? "enabled" : "off", repeat.err.c_str());
+  std::printf(
+      "[security] after kill -9: estop %s (%s: %s); 5 s: max |v| %.4f, max setpoint %.4f, moved %.4f m, motors "
+      "%s; repeat refused: %s",
+      st.at("estop").get<bool>() ? "latched" : "released", st.at("estop_reason").get<std::string>().c_str(),
+      st.at("estop_detail").get<std::string>().c_str(), s.max_v, s.max_commanded, s.moved_m,
+      s.motors_enabled ? "enabled" : "off", repeat.err.c_str());
   EXPECT_TRUE(st.at("estop").get<bool>());
   EXPECT_EQ(st.at("estop_reason"), "unclean_restart");
   EXPECT_TRUE(fs::exists(state / "estop.json"));
@@ -568,8 +571,8 @@ TEST(Security, AViewerIsRefusedReleaseButMayStopTheRobot) {
     DaemonProcess d2("viewer-root", {});
     const fs::path ctl = d2.dir / "linenavctl";
     fs::copy_file(LINENAVCTL, ctl);
-    fs::permissions(ctl, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
-                             fs::perms::others_read | fs::perms::others_exec);
+    fs::permissions(ctl, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec | fs::perms::others_read |
+                             fs::perms::others_exec);
     fs::permissions(d2.dir, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
                                 fs::perms::others_read | fs::perms::others_exec);
     const auto as_nobody = [] {
@@ -618,10 +621,10 @@ TEST(Security, TeachAndRepeatPathsAreConfinedToTheConfiguredRoots) {
   const bool armed_while_teaching = fs::exists(d.dir / "state" / "armed.json");
   const ProcessRun idle = d.ctl({"idle"});
   const json after = d.status();
-  std::printf("[security] relative path: teach rec from %s -> %s (mode %s); armed.json while teaching %s, after idle %s\n",
-              dir.c_str(), teaching.at("recording").get<std::string>().c_str(),
-              teaching.at("mode").get<std::string>().c_str(), armed_while_teaching ? "present" : "absent",
-              fs::exists(d.dir / "state" / "armed.json") ? "present" : "absent");
+  std::printf(
+      "[security] relative path: teach rec from %s -> %s (mode %s); armed.json while teaching %s, after idle %s\n",
+      dir.c_str(), teaching.at("recording").get<std::string>().c_str(), teaching.at("mode").get<std::string>().c_str(),
+      armed_while_teaching ? "present" : "absent", fs::exists(d.dir / "state" / "armed.json") ? "present" : "absent");
   EXPECT_EQ(relative.code, 0) << relative.err;
   EXPECT_EQ(teaching.at("mode"), "teach");
   EXPECT_EQ(teaching.at("recording"), (fs::canonical(d.dir) / "rec").string());

@@ -199,11 +199,11 @@ TEST(DaemonLoop, RepeatsTheTaughtPathFromAnOffsetStartAndStopsAtTheEndOfTheMap) 
       "localization lost %llu times | "
       "status v = 0 in %d of %d moving samples\n",
       kWorld.c_str(), core::toSeconds(core::now() - t0), ended ? "at end of map" : "no", s.last_event.c_str(),
-      s.estop ? pipeline::toString(s.estop_reason) : "no", converge_m ? std::to_string(*converge_m).c_str() : "never", mean, rms,
-      max_abs, remaining, driven, static_cast<unsigned long long>(run.frames),
+      s.estop ? pipeline::toString(s.estop_reason) : "no", converge_m ? std::to_string(*converge_m).c_str() : "never",
+      mean, rms, max_abs, remaining, driven, static_cast<unsigned long long>(run.frames),
       static_cast<unsigned long long>(run.commands_sent), static_cast<unsigned long long>(run.deadline_misses),
-      run.end_to_end.p99_s * 1000.0,
-      static_cast<unsigned long long>(run.localization_losses), zero_v_while_moving, moving_samples);
+      run.end_to_end.p99_s * 1000.0, static_cast<unsigned long long>(run.localization_losses), zero_v_while_moving,
+      moving_samples);
   if (trace) writeTrace(trace_prefix, *trace, m.reference, truth_log);
   checkRunDirectory(b, driven);
   ::testing::Test::RecordProperty("max_m", std::to_string(max_abs));

@@ -144,7 +144,8 @@ TEST(TeachDriver, PersonCrawlsStopsAndJigglesInTurnsAndAtTheEnd) {
   EXPECT_FALSE(r.collision.has_value());
   EXPECT_GE(crawling, 30) << "slow-downs to 0.02 m/s";
   EXPECT_GE(longest_stop, 2.0) << "stops of several seconds";
-  for (std::size_t k = 0; k < corners.size(); ++k) EXPECT_GT(reversing_near_corner[k], 0) << "back and forth in turn " << k;
+  for (std::size_t k = 0; k < corners.size(); ++k)
+    EXPECT_GT(reversing_near_corner[k], 0) << "back and forth in turn " << k;
   EXPECT_GT(reversing_at_end, 0) << "back and forth at the end";
   EXPECT_LE(max_v_last, 0.021) << "creeps over the last metres";
   EXPECT_GE(r.reversals, 3 * 3) << "three moves in each of two turns and at the end";

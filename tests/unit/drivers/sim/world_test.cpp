@@ -1,5 +1,7 @@
 // World files: the shipped worlds have the promised shape, and bad files are refused with
 // errors that name the file, the line and the field.
+#include "linenav/drivers/sim/world.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,7 +9,6 @@
 
 #include "linenav/core/yaml_reader.hpp"
 #include "linenav/drivers/sim/renderer.hpp"
-#include "linenav/drivers/sim/world.hpp"
 
 namespace linenav::sim {
 namespace {
@@ -180,7 +181,8 @@ path:
     double worst = 0.0;
     cv::Mat1f row;
     cv::reduce(img(cv::Rect(0, 90, img.cols, 60)), row, 0, cv::REDUCE_AVG, CV_32F);
-    for (int x = 1; x < row.cols; ++x) worst = std::max(worst, static_cast<double>(std::abs(row(0, x) - row(0, x - 1))));
+    for (int x = 1; x < row.cols; ++x)
+      worst = std::max(worst, static_cast<double>(std::abs(row(0, x) - row(0, x - 1))));
     return worst;
   };
   // The ramp itself adds ~0.13 gray levels per column here; a cut without the linear fade

@@ -3,7 +3,6 @@
 // written before the field gets it from its key images' poses, and a damaged one is refused
 // naming the field.
 #include <gtest/gtest.h>
-
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
@@ -46,7 +45,8 @@ Map arcMap(bool arcs, bool poses) {
     if (poses) k.pose = core::Pose2{0.5 * i, (i == 3 ? 0.4 : 0.0), 0.0};
     if (arcs) k.arc_m = 0.55 * i;
     k.features.kind = features::DescriptorKind::FastLbd;
-    for (int s = 0; s < 10; ++s) k.features.segments.push_back(features::makeSegment({x(rng), y(rng)}, {x(rng), y(rng)}, K));
+    for (int s = 0; s < 10; ++s)
+      k.features.segments.push_back(features::makeSegment({x(rng), y(rng)}, {x(rng), y(rng)}, K));
     k.features.descriptors = cv::Mat(10, 32, CV_8U, cv::Scalar(17 * i));
     m.appendKeyImage(std::move(k));
   }

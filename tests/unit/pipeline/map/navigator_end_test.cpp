@@ -35,7 +35,8 @@ features::Features withFloorAndCeiling(const Scene& s, features::Features f) {
   for (int i = 0; i < 6; ++i) {
     const float x0 = 60.0F + 70.0F * static_cast<float>(i);
     f.segments.push_back(features::makeSegment({x0, rows[i]}, {x0 + 150.0F, rows[i]}, s.K));
-    for (int c = 0; c < d.cols; ++c) d.at<std::uint8_t>(static_cast<int>(f.size()) - 1, c) = static_cast<std::uint8_t>(byte(rng));
+    for (int c = 0; c < d.cols; ++c)
+      d.at<std::uint8_t>(static_cast<int>(f.size()) - 1, c) = static_cast<std::uint8_t>(byte(rng));
   }
   f.descriptors = d;
   return f;

@@ -66,7 +66,8 @@ Views makeViews() {
     const float x = 30.0F + 60.0F * static_cast<float>(i);
     const bool vertical = i % 2 == 0;
     const cv::Point2f p0 = vertical ? cv::Point2f(x, 40.0F) : cv::Point2f(x, 420.0F + 4.0F * static_cast<float>(i));
-    const cv::Point2f p1 = vertical ? cv::Point2f(x, 150.0F) : cv::Point2f(x + 50.0F, 420.0F + 4.0F * static_cast<float>(i));
+    const cv::Point2f p1 =
+        vertical ? cv::Point2f(x, 150.0F) : cv::Point2f(x + 50.0F, 420.0F + 4.0F * static_cast<float>(i));
     sa.push_back(features::makeSegment(p0, p1, K));
     sb.push_back(features::makeSegment(p0 + cv::Point2f(shift, 0), p1 + cv::Point2f(shift, 0), K));
     const auto d = random_row();
@@ -195,8 +196,8 @@ TEST(Ambiguity, ALookAlikeAcrossLinesMatchedInBetweenIsNoRival) {
   features::Features b = a;
   for (int i = 0; i < 6; ++i) {
     const cv::Point2f d(6.0F, 0.0F);
-    b.segments[static_cast<std::size_t>(i)] =
-        features::makeSegment(a.segments[static_cast<std::size_t>(i)].a + d, a.segments[static_cast<std::size_t>(i)].b + d, K);
+    b.segments[static_cast<std::size_t>(i)] = features::makeSegment(a.segments[static_cast<std::size_t>(i)].a + d,
+                                                                    a.segments[static_cast<std::size_t>(i)].b + d, K);
     cv::Mat row = b.descriptors.row(i);
     flip(row, 0, 100, 8);
   }

@@ -3,8 +3,8 @@
 // that does not read is dropped rather than waited for, the cap closes the client idle
 // longest, idle clients are closed, viewers never reach the handler with an operator
 // command, and a slow operator command does not delay an estop.
-#include <gtest/gtest.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <sys/un.h>
@@ -30,7 +30,9 @@ std::string tempSocket(const char* name) {
       .string();
 }
 
-double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 
 int connectTo(const std::string& path) {
   const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
@@ -44,7 +46,9 @@ int connectTo(const std::string& path) {
   return fd;
 }
 
-void writeAll(int fd, const std::string& s) { ASSERT_EQ(::write(fd, s.data(), s.size()), static_cast<ssize_t>(s.size())); }
+void writeAll(int fd, const std::string& s) {
+  ASSERT_EQ(::write(fd, s.data(), s.size()), static_cast<ssize_t>(s.size()));
+}
 
 // Reads one line (or "" when the peer closed or the timeout passed).
 std::string readLine(int fd, double timeout_s = 2.0) {
@@ -84,8 +88,12 @@ TEST(ControlServer, EveryReplyIsValidJsonWhateverTheBytes) {
   ControlServer server(path, echo);
   const int fd = connectTo(path);
   ASSERT_GE(fd, 0);
-  const std::vector<std::string> lines = {"\xff", "{\"cmd\":\"\xff\"}", "{\"cmd\":\"status\",\"a\":\"\xe2\x82\"}",
-                                          "[\"\xc0\x80\"]", std::string("{\"cmd\":\"st\0atus\"}", 17), "\x7f\x01"};
+  const std::vector<std::string> lines = {"\xff",
+                                          "{\"cmd\":\"\xff\"}",
+                                          "{\"cmd\":\"status\",\"a\":\"\xe2\x82\"}",
+                                          "[\"\xc0\x80\"]",
+                                          std::string("{\"cmd\":\"st\0atus\"}", 17),
+                                          "\x7f\x01"};
   for (const std::string& l : lines) writeAll(fd, l + "\n");
   for (std::size_t i = 0; i < lines.size(); ++i) {
     const std::string reply = readLine(fd);
@@ -126,9 +134,12 @@ TEST(ControlServer, AClientThatDoesNotReadIsDroppedAndOthersAreServed) {
   const std::string path = tempSocket("ln-cs-noread");
   ControlServerOptions o;
   o.max_output = 64 * 1024;
-  ControlServer server(path, [](const json& req, const Peer&) -> json {
-    return {{"ok", true}, {"pad", std::string(req["cmd"] == "status" ? 8000 : 1, 'x')}};
-  }, o);
+  ControlServer server(
+      path,
+      [](const json& req, const Peer&) -> json {
+        return {{"ok", true}, {"pad", std::string(req["cmd"] == "status" ? 8000 : 1, 'x')}};
+      },
+      o);
   const int hog = connectTo(path);
   ASSERT_GE(hog, 0);
   ::fcntl(hog, F_SETFL, O_NONBLOCK);
@@ -160,7 +171,7 @@ TEST(ControlServer, TheCapClosesTheClientIdleLongest) {
   const int b = connectTo(path);
   std::this_thread::sleep_for(20ms);
   const int c = connectTo(path);
-  std::this_thread::sleep_for(600ms);  // none of them fresh any more
+  std::this_thread::sleep_for(600ms);     // none of them fresh any more
   writeAll(a, "{\"cmd\":\"status\"}\n");  // a was first, but now it is the most recent
   ASSERT_FALSE(readLine(a).empty());
   const int d = connectTo(path);
@@ -217,10 +228,13 @@ TEST(ControlServer, AViewersOperatorCommandNeverReachesTheHandler) {
   ControlServerOptions o;
   o.is_operator = [](const Peer&) { return false; };
   o.operator_description = "uid 0 or the group linenav";
-  ControlServer server(path, [&](const json& req, const Peer& p) {
-    ++handled;
-    return echo(req, p);
-  }, o);
+  ControlServer server(
+      path,
+      [&](const json& req, const Peer& p) {
+        ++handled;
+        return echo(req, p);
+      },
+      o);
   const json r = requestOnce(path, {{"cmd", "release"}});
   EXPECT_FALSE(r["ok"].get<bool>());
   EXPECT_EQ(r["error"].get<std::string>().rfind("permission denied: 'release' needs uid 0 or the group linenav", 0), 0U)
@@ -257,10 +271,13 @@ TEST(ControlServer, AFullWorkerQueueAnswersBusy) {
   const std::string path = tempSocket("ln-cs-busy");
   ControlServerOptions o;
   o.max_queued = 1;
-  ControlServer server(path, [](const json& req, const Peer& p) {
-    std::this_thread::sleep_for(400ms);
-    return echo(req, p);
-  }, o);
+  ControlServer server(
+      path,
+      [](const json& req, const Peer& p) {
+        std::this_thread::sleep_for(400ms);
+        return echo(req, p);
+      },
+      o);
   std::vector<int> fds;
   for (int i = 0; i < 3; ++i) {
     fds.push_back(connectTo(path));

@@ -117,7 +117,9 @@ TEST(ControlSocket, StaleSocketFileIsReplacedAtStart) {
   } catch (const SocketError& e) {
     EXPECT_NE(std::string(e.what()).find("stale socket"), std::string::npos) << e.what();
   }
-  ControlServer second(path, [](const nlohmann::json&, const Peer&) -> nlohmann::json { return {{"ok", true}, {"n", 2}}; });
+  ControlServer second(path, [](const nlohmann::json&, const Peer&) -> nlohmann::json {
+    return {{"ok", true}, {"n", 2}};
+  });
   EXPECT_EQ(requestOnce(path, {{"cmd", "status"}})["n"], 2);
 }
 

@@ -27,11 +27,12 @@ fs::path tempDir(const std::string& name) {
 }
 
 core::DaemonConfig configFor(const fs::path& dir, const std::string& access = "") {
-  const std::string yaml = "camera: {uri: \"sim:room\", fps: 30}\nrobot: {port: \"sim:\"}\n"
-                           "pipeline: {lock_memory: false}\nstatus: {socket: \"" +
-                           (dir / "ctl.sock").string() + "\"}\nstate: {dir: \"" + (dir / "state").string() +
-                           "\"}\nteach: {driver: path}\nlog: {sink: console, async: false, level: warn}\n" +
-                           (access.empty() ? "" : "access: " + access + "\n");
+  const std::string yaml =
+      "camera: {uri: \"sim:room\", fps: 30}\nrobot: {port: \"sim:\"}\n"
+      "pipeline: {lock_memory: false}\nstatus: {socket: \"" +
+      (dir / "ctl.sock").string() + "\"}\nstate: {dir: \"" + (dir / "state").string() +
+      "\"}\nteach: {driver: path}\nlog: {sink: console, async: false, level: warn}\n" +
+      (access.empty() ? "" : "access: " + access + "\n");
   return core::parseConfig(yaml, "daemon_test.yaml");
 }
 
@@ -87,7 +88,8 @@ TEST(Daemon, EstopsFromManyThreadsRacingReleasesEndLatchedWithTheirReason) {
 TEST(Daemon, AnArmedMarkerLeftByACrashStartsLatchedWithTheMotorsOff) {
   const fs::path dir = tempDir("armed");
   fs::create_directories(dir / "state");
-  std::ofstream(dir / "state" / "armed.json") << "{\"motion\": \"repeat /maps/hall\", \"date\": \"2024-01-01T00:00:00Z\"}\n";
+  std::ofstream(dir / "state" / "armed.json")
+      << "{\"motion\": \"repeat /maps/hall\", \"date\": \"2024-01-01T00:00:00Z\"}\n";
   const core::DaemonConfig config = configFor(dir);
   DaemonDevices devices = openDevices(config);
   sim::SimulatedRobot* simulated = devices.simulated;

@@ -2,6 +2,8 @@
 // The run directory of a repeat (pipeline/runtime/run_log.hpp): what the writer makes of a
 // FrameTrace filled the way the pipeline's stages fill it, the ring of runs, and reading
 // runs back, complete, cut by a crash, or broken.
+#include "linenav/pipeline/runtime/run_log.hpp"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -12,7 +14,6 @@
 #include <thread>
 
 #include "linenav/core/config.hpp"
-#include "linenav/pipeline/runtime/run_log.hpp"
 
 namespace linenav::pipeline {
 namespace {
@@ -103,8 +104,8 @@ TEST(RunLog, WritesEveryNavigatedFrameWithItsVerdictTruthAndOdometryWhileTheRunG
   FrameTrace& t = *log->trace();
   const core::Timestamp t0 = core::now();
   const std::vector<std::optional<SendRecord::Verdict>> verdicts = {
-      SendRecord::Verdict::sent, SendRecord::Verdict::sent, std::nullopt, SendRecord::Verdict::late,
-      SendRecord::Verdict::sent, SendRecord::Verdict::latched};
+      SendRecord::Verdict::sent, SendRecord::Verdict::sent, std::nullopt,
+      SendRecord::Verdict::late, SendRecord::Verdict::sent, SendRecord::Verdict::latched};
   int switches = 0;
   for (int i = 0; i < 60; ++i) {
     const bool sw = i % 10 == 9;
@@ -135,10 +136,10 @@ TEST(RunLog, WritesEveryNavigatedFrameWithItsVerdictTruthAndOdometryWhileTheRunG
   int none = 0;
   for (std::size_t i = 0; i < v.size(); ++i) {
     const auto& want = verdicts[i % verdicts.size()];
-    const std::string expect = !want ? "none"
+    const std::string expect = !want                                ? "none"
                                : *want == SendRecord::Verdict::sent ? "sent"
                                : *want == SendRecord::Verdict::late ? "late"
-                                                                     : "latched";
+                                                                    : "latched";
     EXPECT_EQ(v[i], expect) << "frame " << i;
     sent += expect == "sent";
     late += expect == "late";
@@ -256,9 +257,7 @@ TEST(RunLog, ABrokenRunIsRefusedNamingTheFileAndLine) {
   for (int i = 0; i < 3; ++i) appendFrame(*log.trace(), t0 + i * 33ms, 2, false, SendRecord::Verdict::sent, 0.0);
   log.finish("stopped");
   const fs::path dir = log.dir();
-  {
-    std::ofstream(dir / "trace.csv", std::ios::app) << "1,2,3\n";
-  }
+  { std::ofstream(dir / "trace.csv", std::ios::app) << "1,2,3\n"; }
   try {
     (void)readRun(dir);
     FAIL() << "a row with 3 cells was accepted";
