@@ -211,8 +211,13 @@ std::string sealYaml(std::string_view text) {
 }
 
 bool hasSealLine(std::string_view text) {
-  return text.substr(0, kChecksumKey.size()) == kChecksumKey ||
-         text.find("\n" + std::string(kChecksumKey)) != std::string_view::npos;
+  if (text.substr(0, kChecksumKey.size()) == kChecksumKey) return true;
+  // Searched as a line start by hand: `"\n" + std::string` makes GCC 12 at -O3 report a
+  // bogus -Wrestrict inside basic_string (GCC bug 105329), as in image_import.cpp.
+  for (std::size_t at = text.find(kChecksumKey); at != std::string_view::npos; at = text.find(kChecksumKey, at + 1)) {
+    if (at > 0 && text[at - 1] == '\n') return true;
+  }
+  return false;
 }
 
 SealCheck checkSeal(std::string_view text) {
