@@ -72,7 +72,7 @@ SANITIZE_TSAN_TARGETS ?= core_tests core_concurrency_tests pipeline_runtime_conc
 sanitize-core: deps
 	@cmake -S . -B $(BUILD)-asan -G $(GENERATOR) -DCMAKE_BUILD_TYPE=Debug -DLINENAV_SANITIZE=address,undefined -DLINENAV_BUILD_BENCH=OFF >/dev/null
 	@cmake --build $(BUILD)-asan -j $(JOBS) --target core_tests core_concurrency_tests
-	@ctest --test-dir $(BUILD)-asan --output-on-failure -j $(JOBS) -L 'core|concurrency' -LE no-sanitize
+	@ctest --test-dir $(BUILD)-asan --output-on-failure -j $(JOBS) -L 'core|concurrency' -LE no-sanitize -E '^pipeline\.runtime\.concurrency$$'
 	@cmake -S . -B $(BUILD)-tsan -G $(GENERATOR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DLINENAV_SANITIZE=thread -DLINENAV_BUILD_BENCH=OFF >/dev/null
 	@cmake --build $(BUILD)-tsan -j $(JOBS) --target $(SANITIZE_TSAN_TARGETS)
 	@ctest --test-dir $(BUILD)-tsan --output-on-failure -j $(JOBS) -L concurrency

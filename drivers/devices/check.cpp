@@ -53,7 +53,10 @@ core::DaemonConfig checkConfigFile(const std::string& path, const DeviceRegistry
   const YAML::Node section = top[p.key.substr(0, dot)];
   if (section && section.IsMap()) {
     const YAML::Node value = section[p.key.substr(dot + 1)];
-    if (value && value.Mark().line >= 0) where += ":" + std::to_string(value.Mark().line + 1);
+    if (value && value.Mark().line >= 0) {
+      where += ':';  // not ":" + std::string: GCC 12 -O3's bogus -Wrestrict (GCC bug 105329)
+      where += std::to_string(value.Mark().line + 1);
+    }
   }
   throw core::ConfigError(where + ": " + p.key + " = " + p.value + ": " + p.what);
 }
