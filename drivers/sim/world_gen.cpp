@@ -135,7 +135,7 @@ enum class TurnKind {
 struct Turn {
   int sign = 1;  // +1 left
   TurnKind kind = TurnKind::Corner;
-  Mm stub = 0;  // length of the dead-end arm beyond the junction square
+  Mm dead_end = 0;  // length of the dead-end arm beyond the junction square
 };
 
 struct Leg {
@@ -190,7 +190,7 @@ std::optional<Plan> drawPlan(Rng& rng, bool short_world) {
   for (Turn& t : p.turns) {
     const std::size_t kind = rng.weighted({0.6, 0.2, 0.2});
     t.kind = kind == 0 ? TurnKind::Corner : kind == 1 ? TurnKind::Stem : TurnKind::Bar;
-    t.stub = mm(short_world ? rng.uniform(1.5, 3.5) : rng.uniform(2.0, 6.0), 100);
+    t.dead_end = mm(short_world ? rng.uniform(1.5, 3.5) : rng.uniform(2.0, 6.0), 100);
   }
   const int nlegs = nturns + 1;
   std::vector<Mm> width(static_cast<std::size_t>(nlegs));
@@ -238,9 +238,9 @@ std::optional<Plan> drawPlan(Rng& rng, bool short_world) {
     const auto u = static_cast<std::size_t>(i);
     Leg& leg = p.legs[u];
     leg.back = i == 0 ? start_back
-                      : p.legs[u - 1].width / 2 + (p.turns[u - 1].kind == TurnKind::Stem ? p.turns[u - 1].stub : 0);
-    leg.front =
-        i == nlegs - 1 ? end_front : p.legs[u + 1].width / 2 + (p.turns[u].kind == TurnKind::Bar ? p.turns[u].stub : 0);
+                      : p.legs[u - 1].width / 2 + (p.turns[u - 1].kind == TurnKind::Stem ? p.turns[u - 1].dead_end : 0);
+    leg.front = i == nlegs - 1 ? end_front
+                               : p.legs[u + 1].width / 2 + (p.turns[u].kind == TurnKind::Bar ? p.turns[u].dead_end : 0);
     p.rects.push_back(band(leg.a, leg.dir, -leg.back, leg.length() + leg.front, leg.width / 2, leg.width / 2));
   }
   // The other arm of a T where the path comes up the stem: behind the exit leg's start.
@@ -835,10 +835,10 @@ void Builder::addLights() {
     const Leg& in = plan_.legs[k];
     const Leg& out = plan_.legs[k + 1];
     if (t.kind == TurnKind::Stem) {
-      row(vec(in.b), (out.dir + 2) % 4, metres(in.width) / 2 + 0.4, metres(in.width) / 2 + metres(t.stub) - 0.5,
+      row(vec(in.b), (out.dir + 2) % 4, metres(in.width) / 2 + 0.4, metres(in.width) / 2 + metres(t.dead_end) - 0.5,
           metres(out.width));
     } else if (t.kind == TurnKind::Bar) {
-      row(vec(in.b), in.dir, metres(out.width) / 2 + 0.4, metres(out.width) / 2 + metres(t.stub) - 0.5,
+      row(vec(in.b), in.dir, metres(out.width) / 2 + 0.4, metres(out.width) / 2 + metres(t.dead_end) - 0.5,
           metres(in.width));
     }
   }
@@ -929,9 +929,9 @@ void Builder::addPathAndRoutes() {
     const double back = std::min(2.0, metres(in.length()) - 0.3);
     r.waypoints = {c - di * back, c};
     if (t.kind == TurnKind::Stem) {
-      r.waypoints.push_back(c - dj * (metres(in.width) / 2 + metres(t.stub) - 0.8));
+      r.waypoints.push_back(c - dj * (metres(in.width) / 2 + metres(t.dead_end) - 0.8));
     } else {
-      r.waypoints.push_back(c + di * (metres(out.width) / 2 + metres(t.stub) - 0.8));
+      r.waypoints.push_back(c + di * (metres(out.width) / 2 + metres(t.dead_end) - 0.8));
     }
     world_.routes.push_back(r);
   }
