@@ -120,6 +120,34 @@ control:
   accel: 0.3                        # m/s^2 ramp on v, (0, 10]
   camera_offset: 0.13               # delta of Fig. 4: camera ahead of the rotation centre, m
 
+obstacle:                           # the obstacle governor of the control stage (control/
+                                    # obstacle_governor.hpp): from the Pioneer's sonar and front
+                                    # bumpers it only ever lowers the navigator's command; the
+                                    # safety gate, watchdog and latches still decide after it
+  enabled: true                     # false: the command passes unchanged. true with a robot
+                                    # model that has no sonar refuses to start
+  slow_distance: 1.2                # m of free way ahead inside the swept corridor below which
+                                    # speed is lowered, (0, 5], > stop_distance
+  stop_distance: 0.45               # m of free way the robot stops before, plus its reaction
+                                    # and braking distance at the speed it has, (0, 5]
+  corridor_margin: 0.10             # m beyond the robot's half width either side of the arc it
+                                    # drives that counts as in the way, 0..1
+  creep_speed: 0.05                 # m/s, the speed near stop_distance while slowing, (0, 1.2]
+  deceleration: 0.3                 # m/s^2 the robot brakes with, (0, 10]
+  reaction_time: 0.35               # s driven before braking starts (sonar refresh + control
+                                    # period), 0..2
+  resume_distance: 0.20             # m beyond stop_distance the way must be free to count as
+                                    # clear after a stop (no chatter at the threshold), 0..5
+  resume_delay_s: 2.0               # s the way must stay clear (bumpers released) before the
+                                    # robot moves again, 0..600
+  resume_accel: 0.3                 # m/s^2, the ramp of the speed after a stop, (0, 10]
+  rotate_margin: 0.10               # m beyond the robot's radius that must be free to rotate in
+                                    # place, 0..2
+  silent_timeout_s: 1.0             # s without a usable reading from any front sonar (off, dead,
+                                    # only garbage): the robot is stopped, (0, 10]
+  cone_spread: 0.5                  # fraction of the half beam width an echo is spread over
+                                    # (the object may be anywhere in the beam), 0..1
+
 pipeline:
   deadline_s: 0.1666667             # capture time + this = deadline of a command (6 Hz), 0.01..2
   stall_s: 0.5                      # a stage silent this long latches E_STOP, (0, 5]

@@ -77,6 +77,24 @@ std::optional<std::string> ObstacleGovernorParams::validate() const {
   return std::nullopt;
 }
 
+ObstacleGovernorParams ObstacleGovernorParams::fromConfig(const core::ObstacleConfig& c) noexcept {
+  ObstacleGovernorParams p;
+  p.enabled = c.enabled;
+  p.slow_distance = c.slow_distance;
+  p.stop_distance = c.stop_distance;
+  p.corridor_margin = c.corridor_margin;
+  p.creep_speed = c.creep_speed;
+  p.deceleration = c.deceleration;
+  p.reaction_time = c.reaction_time;
+  p.resume_distance = c.resume_distance;
+  p.resume_delay_s = c.resume_delay_s;
+  p.resume_accel = c.resume_accel;
+  p.rotate_margin = c.rotate_margin;
+  p.silent_timeout_s = c.silent_timeout_s;
+  p.cone_spread = c.cone_spread;
+  return p;
+}
+
 ObstacleGovernor::ObstacleGovernor(ObstacleGovernorParams params, ObstacleGeometry geometry)
     : params_(params), geometry_(std::move(geometry)) {
   if (const auto error = params_.validate()) throw std::invalid_argument(*error);

@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "linenav/core/clock.hpp"
+#include "linenav/core/config.hpp"
 #include "linenav/core/types.hpp"
 
 namespace linenav::control {
@@ -73,6 +74,8 @@ struct ObstacleGovernorParams {
 
   // The first parameter at fault as "obstacle.NAME = VALUE: must be ...", or nothing.
   [[nodiscard]] std::optional<std::string> validate() const;
+  // The config's obstacle section (conf/linenavd.yaml); validate() still applies.
+  [[nodiscard]] static ObstacleGovernorParams fromConfig(const core::ObstacleConfig& c) noexcept;
 };
 
 enum class ObstacleState : std::uint8_t { disabled, clear, slowing, blocked };

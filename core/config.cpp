@@ -128,6 +128,28 @@ DaemonConfig readConfig(YamlReader& root) {
     r.finish();
   }
   {
+    YamlReader r = root.section("obstacle");
+    ObstacleConfig& o = c.obstacle;
+    r.get("enabled", o.enabled);
+    r.get("slow_distance", o.slow_distance, aboveAndAtMost(0.0, 5.0));
+    r.get("stop_distance", o.stop_distance, aboveAndAtMost(0.0, 5.0));
+    r.get("corridor_margin", o.corridor_margin, inRange(0.0, 1.0));
+    r.get("creep_speed", o.creep_speed, aboveAndAtMost(0.0, 1.2));
+    r.get("deceleration", o.deceleration, aboveAndAtMost(0.0, 10.0));
+    r.get("reaction_time", o.reaction_time, inRange(0.0, 2.0));
+    r.get("resume_distance", o.resume_distance, inRange(0.0, 5.0));
+    r.get("resume_delay_s", o.resume_delay_s, inRange(0.0, 600.0));
+    r.get("resume_accel", o.resume_accel, aboveAndAtMost(0.0, 10.0));
+    r.get("rotate_margin", o.rotate_margin, inRange(0.0, 2.0));
+    r.get("silent_timeout_s", o.silent_timeout_s, aboveAndAtMost(0.0, 10.0));
+    r.get("cone_spread", o.cone_spread, inRange(0.0, 1.0));
+    if (o.slow_distance <= o.stop_distance) {
+      r.fail("slow_distance", numberText(o.slow_distance) + " m must be more than obstacle.stop_distance (" +
+                                  numberText(o.stop_distance) + " m)");
+    }
+    r.finish();
+  }
+  {
     YamlReader r = root.section("pipeline");
     r.get("deadline_s", c.pipeline.deadline_s, inRange(0.01, 2.0));
     r.get("stall_s", c.pipeline.stall_s, aboveAndAtMost(0.0, 5.0));

@@ -98,6 +98,25 @@ struct ControlConfig {
   double camera_offset = 0.13;  // delta: camera ahead of the rotation centre (m)
 };
 
+// The obstacle governor of the control stage (control/obstacle_governor.hpp,
+// control::ObstacleGovernorParams::fromConfig): the Pioneer's sonar and bumpers lower the
+// navigator's command, stop before an obstacle and resume when it is gone.
+struct ObstacleConfig {
+  bool enabled = true;
+  double slow_distance = 1.2;     // m of free way ahead below which speed is lowered
+  double stop_distance = 0.45;    // m of free way the robot stops before (plus its braking distance)
+  double corridor_margin = 0.10;  // m beyond the half width, either side of the swept arc
+  double creep_speed = 0.05;      // m/s near the stop distance
+  double deceleration = 0.3;      // m/s^2 the robot brakes with
+  double reaction_time = 0.35;    // s driven before braking starts
+  double resume_distance = 0.20;  // m beyond stop_distance the way must be free to resume
+  double resume_delay_s = 2.0;    // s free before moving again
+  double resume_accel = 0.3;      // m/s^2, the ramp after a stop
+  double rotate_margin = 0.10;    // m beyond the radius that must be free to rotate in place
+  double silent_timeout_s = 1.0;  // s without a reading from any front sonar: stopped
+  double cone_spread = 0.5;       // fraction of the half beam width an echo is spread over
+};
+
 struct PipelineConfig {
   double deadline_s = 1.0 / 6.0;  // capture time + this = deadline of the command
   double stall_s = 0.5;           // a stage heartbeat older than this latches E_STOP
@@ -163,6 +182,7 @@ struct DaemonConfig {
   FeaturesConfig features;
   MatchingConfig matching;
   ControlConfig control;
+  ObstacleConfig obstacle;
   PipelineConfig pipeline;
   StatusConfig status;
   StateConfig state;

@@ -6,6 +6,7 @@
 #include <tuple>
 
 #include "linenav/control/ibvs_law.hpp"
+#include "linenav/control/obstacle_governor.hpp"
 #include "linenav/control/speed_profile.hpp"
 #include "linenav/pipeline/features/features.hpp"
 #include "linenav/pipeline/map/localizer.hpp"
@@ -43,6 +44,14 @@ TEST(Defaults, EveryLibrarysParametersAreTheShippedConfigs) {
       return std::tuple(n.bridge_rad, n.bridge_s, n.bridge_keys, n.lost_after_frames, n.min_matches);
     };
     EXPECT_EQ(bridge(NavigatorOptions{}.navigation), bridge(NavigatorOptions::fromConfig(c).navigation));
+    const auto obstacle = [](const control::ObstacleGovernorParams& p) {
+      return std::tuple(p.enabled, p.slow_distance, p.stop_distance, p.corridor_margin, p.creep_speed, p.deceleration,
+                        p.reaction_time, p.resume_distance, p.resume_delay_s, p.resume_accel, p.rotate_margin,
+                        p.silent_timeout_s, p.cone_spread);
+    };
+    EXPECT_EQ(obstacle(control::ObstacleGovernorParams{}),
+              obstacle(control::ObstacleGovernorParams::fromConfig(c.obstacle)));
+    EXPECT_FALSE(control::ObstacleGovernorParams::fromConfig(c.obstacle).validate().has_value());
   }
 }
 

@@ -86,6 +86,22 @@ TEST(Config, CrossFieldRulesAreChecked) {
             "stages' priorities");
 }
 
+TEST(Config, TheObstacleSectionIsReadAndCheckedKeyByKey) {
+  const DaemonConfig c =
+      parseConfig("obstacle:\n  enabled: false\n  stop_distance: 0.6\n  slow_distance: 1.5\n", "t.yaml");
+  EXPECT_FALSE(c.obstacle.enabled);
+  EXPECT_DOUBLE_EQ(c.obstacle.stop_distance, 0.6);
+  EXPECT_DOUBLE_EQ(c.obstacle.slow_distance, 1.5);
+  EXPECT_EQ(errorOf("obstacle:\n  stop_distance: 0\n"), "test.yaml:2: obstacle.stop_distance = 0: must be in (0, 5]");
+  EXPECT_EQ(errorOf("obstacle:\n  silent_timeout_s: .inf\n"),
+            "test.yaml:2: obstacle.silent_timeout_s = .inf: expected a finite number");
+  EXPECT_EQ(errorOf("obstacle:\n  cone_spread: 1.5\n"), "test.yaml:2: obstacle.cone_spread = 1.5: must be in [0, 1]");
+  EXPECT_EQ(errorOf("obstacle:\n  slow_distance: 0.4\n"),
+            "test.yaml:2: obstacle.slow_distance: 0.4 m must be more than obstacle.stop_distance (0.45 m)");
+  EXPECT_EQ(errorOf("obstacle:\n  stop_distanse: 0.5\n").substr(0, 50),
+            "test.yaml:2: obstacle.stop_distanse: unknown key (");
+}
+
 TEST(Config, MissingFileAndSyntaxErrorsAreClear) {
   try {
     (void)loadConfig("/nonexistent/linenavd.yaml");
