@@ -11,6 +11,7 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cmath>
@@ -36,6 +37,79 @@ std::string errnoText() { return std::strerror(errno); }
 void closeFd(int& fd) noexcept {
   if (fd >= 0) ::close(fd);
   fd = -1;
+}
+
+// How far outside the body's outline a solid closes a bumper (its travel), m.
+constexpr double kBumperReach = 0.01;
+// How deep a bumper reaches into the outline from the front or rear edge, m.
+constexpr double kBumperDepth = 0.06;
+constexpr int kBumperSegments = 5;
+
+// Whether segment a-b (robot frame) crosses the axis-aligned box, by Liang-Barsky clipping.
+bool segmentCrossesBox(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double x0, double x1, double y0,
+                       double y1) noexcept {
+  double t0 = 0.0;
+  double t1 = 1.0;
+  const Eigen::Vector2d d = b - a;
+  const double p[4] = {-d.x(), d.x(), -d.y(), d.y()};
+  const double q[4] = {a.x() - x0, x1 - a.x(), a.y() - y0, y1 - a.y()};
+  for (int i = 0; i < 4; ++i) {
+    if (p[i] == 0.0) {
+      if (q[i] < 0.0) return false;
+      continue;
+    }
+    const double t = q[i] / p[i];
+    if (p[i] < 0.0) {
+      t0 = std::max(t0, t);
+    } else {
+      t1 = std::min(t1, t);
+    }
+    if (t0 > t1) return false;
+  }
+  return true;
+}
+
+struct Bumpers {
+  std::uint8_t front = 0;
+  std::uint8_t rear = 0;
+};
+
+// The bumper segments of a robot of `model`'s body at `pose` that a solid touches.
+Bumpers bumperContacts(const pio::ModelParams& model, const core::Pose2& pose, const std::vector<Segment2>& solids) {
+  Bumpers out;
+  const double c = std::cos(pose.theta);
+  const double sn = std::sin(pose.theta);
+  const double hw = model.width_m / 2.0;
+  const double reach = std::hypot(std::max(model.length_front_m, model.length_rear_m), hw) + kBumperReach;
+  const auto local = [&](const Eigen::Vector2d& w) {
+    const double dx = w.x() - pose.x;
+    const double dy = w.y() - pose.y;
+    return Eigen::Vector2d(c * dx + sn * dy, -sn * dx + c * dy);
+  };
+  const double seg_w = (2.0 * hw + 2.0 * kBumperReach) / kBumperSegments;
+  for (const Segment2& s : solids) {
+    const Eigen::Vector2d a = local(s.a);
+    const Eigen::Vector2d b = local(s.b);
+    // Far from the body: cannot touch (the nearest point of the segment to the centre).
+    const Eigen::Vector2d d = b - a;
+    const double len2 = d.squaredNorm();
+    const double t = len2 > 0.0 ? std::clamp(-a.dot(d) / len2, 0.0, 1.0) : 0.0;
+    if ((a + t * d).norm() > reach) continue;
+    for (int k = 0; k < kBumperSegments; ++k) {
+      // Front: segment 0 at the left (+y); rear: segment 0 at the right (-y).
+      const double front_y0 = hw + kBumperReach - (k + 1) * seg_w;
+      const double rear_y0 = -hw - kBumperReach + k * seg_w;
+      if (segmentCrossesBox(a, b, model.length_front_m - kBumperDepth, model.length_front_m + kBumperReach, front_y0,
+                            front_y0 + seg_w)) {
+        out.front |= static_cast<std::uint8_t>(1u << k);
+      }
+      if (segmentCrossesBox(a, b, -model.length_rear_m - kBumperReach, -model.length_rear_m + kBumperDepth, rear_y0,
+                            rear_y0 + seg_w)) {
+        out.rear |= static_cast<std::uint8_t>(1u << k);
+      }
+    }
+  }
+  return out;
 }
 
 }  // namespace
@@ -260,6 +334,24 @@ struct Server {
     s.fired_count = 0;
   }
 
+  // The solids set at run time join the world's.
+  void takeDynamicObstacles() {
+    const std::lock_guard<std::mutex> lock(s.dynamic_mutex);
+    if (s.dynamic_changed) {
+      s.heard.resize(s.static_obstacles);
+      s.heard.insert(s.heard.end(), s.dynamic.begin(), s.dynamic.end());
+      s.dynamic_changed = false;
+    }
+  }
+
+  // The bumpers at the robot's true pose, into the ground truth.
+  void senseBumpers() {
+    takeDynamicObstacles();
+    const Bumpers b = bumperContacts(s.model, s.robot.pose(), s.heard);
+    s.truth.front_bumpers = b.front;
+    s.truth.rear_bumpers = b.rear;
+  }
+
   // Fires the transducers due by `t` (each array its next one per fire period) and keeps
   // their readings for the next SIP.
   void fireSonar(core::Timestamp t) {
@@ -267,14 +359,7 @@ struct Server {
       s.next_fire = t + s.fire_period;
       return;
     }
-    {
-      const std::lock_guard<std::mutex> lock(s.dynamic_mutex);
-      if (s.dynamic_changed) {
-        s.heard.resize(s.static_obstacles);
-        s.heard.insert(s.heard.end(), s.dynamic.begin(), s.dynamic.end());
-        s.dynamic_changed = false;
-      }
-    }
+    takeDynamicObstacles();
     if (t - s.next_fire > 4 * s.fire_period) s.next_fire = t;  // fell behind: skip, do not burst
     const core::Pose2 pose = s.robot.pose();
     while (t >= s.next_fire) {
@@ -409,6 +494,9 @@ struct Server {
     sip.right_velocity = static_cast<std::int16_t>(std::lround((vel.v + half) * 1000.0 / s.model.vel_conv_mm_s));
     sip.battery_decivolts = static_cast<std::uint8_t>(std::clamp(std::lround(o.battery_v * 10.0), 0L, 255L));
     sip.flags = s.truth.motors_enabled ? 0x0001 : 0x0000;
+    senseBumpers();
+    sip.stall_bumpers =
+        static_cast<std::uint16_t>(((s.truth.rear_bumpers & 0x7F) << 1) | ((s.truth.front_bumpers & 0x7F) << 9));
     const SonarFault fault = sonar_fault.load(std::memory_order_acquire);
     if (fault != SonarFault::kSilent) {
       std::uniform_int_distribution<int> any_index(0, 2 * static_cast<int>(s.sonar.count()));

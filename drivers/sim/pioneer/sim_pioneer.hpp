@@ -5,6 +5,8 @@
 // sim::Unicycle (acceleration limits) from VEL, RVEL, VEL2, STOP; honours ENABLE and
 // E_STOP (wheels stopped at once); sends a SIP every sip_period; and stops the wheels by
 // itself when no command arrived within its watchdog time (2 s, as ARCOS).
+// Its bumpers (five segments front and rear) close on contact with the same solids the
+// sonar hears; the wheels do not stop by themselves (ARCOS leaves that to the host).
 // Its sonar (sim_sonar.hpp) hears the obstacle segments of the world it was given plus
 // any set at run time (people walking); each SIP carries the readings fired since the
 // previous one, as ARCOS does, and SONAR 0 / SONAR 1 turn the firing off and on.
@@ -78,6 +80,11 @@ struct SimTruth {
   std::uint64_t sessions = 0;         // handshakes completed (OPEN received)
   std::uint64_t bytes_dropped = 0;
   std::uint64_t bytes_corrupted = 0;
+  // Bumper segments touching a solid (the world's obstacles and the dynamic ones), as the
+  // SIP's stall-and-bumpers word carries them: bit i = segment i from the robot's left to
+  // its right (front) or right to left (rear), five each.
+  std::uint8_t front_bumpers = 0;
+  std::uint8_t rear_bumpers = 0;
   bool sonar_on = true;              // SONAR 0 turns it off; a new session turns it on
   std::uint64_t sonar_readings = 0;  // readings sent in SIPs
 };

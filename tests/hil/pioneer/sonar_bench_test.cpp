@@ -15,6 +15,7 @@
 
 #include "linenav/drivers/pioneer/arcos_robot.hpp"
 #include "linenav/drivers/pioneer/codec.hpp"
+#include "linenav/drivers/pioneer/model.hpp"
 #include "linenav/drivers/pioneer/sip.hpp"
 #include "linenav/drivers/sim/pioneer/sim_pioneer.hpp"
 #include "linenav/tests/support/wait.hpp"
@@ -92,6 +93,36 @@ TEST(SonarBench, SilentAndGarbageSonarAreSurvivedAndCounted) {
   EXPECT_EQ(robot.state().link, LinkState::kConnected);
   std::printf("garbage: %llu readings dropped for bad indices\n",
               static_cast<unsigned long long>(robot.state().malformed_sonar));
+  robot.disconnect();
+}
+
+// Contact closes the bumper segments it touches, in the SIP's stall-and-bumpers word, and
+// the driver reads them; nothing touching, nothing pressed.
+TEST(SonarBench, ContactClosesTheBumperSegmentsItTouches) {
+  auto sim = sim::SimulatedPioneer::onPty("", {});  // at the origin, facing +x
+  ArcosRobot robot(sim->address(), benchOptions());
+  robot.connect();
+  const ModelParams model = modelFor("Pioneer", "p3dx-sh");
+  const auto pressed = [&](std::uint8_t front, std::uint8_t rear) {
+    return test::waitFor([&] { return robot.state().front_bumpers == front && robot.state().rear_bumpers == rear; },
+                         1s);
+  };
+  ASSERT_TRUE(pressed(0, 0));
+  // A person's front edge 5 mm ahead of the bumper, across the middle: the middle three.
+  sim->setDynamicObstacles({{{model.length_front_m + 0.005, -0.12}, {model.length_front_m + 0.005, 0.12}, "person"}});
+  EXPECT_TRUE(pressed(0b01110, 0)) << int(robot.state().front_bumpers);
+  EXPECT_EQ(sim->truth().front_bumpers, 0b01110);
+  // At the front left corner only: segment 0.
+  sim->setDynamicObstacles({{{model.length_front_m - 0.02, model.width_m / 2 + 0.004},
+                             {model.length_front_m + 0.05, model.width_m / 2 + 0.004},
+                             "door frame"}});
+  EXPECT_TRUE(pressed(0b00001, 0)) << int(robot.state().front_bumpers);
+  // Behind, across the whole width: every rear segment.
+  sim->setDynamicObstacles({{{-model.length_rear_m - 0.005, -1.0}, {-model.length_rear_m - 0.005, 1.0}, "wall"}});
+  EXPECT_TRUE(pressed(0, 0b11111)) << int(robot.state().rear_bumpers);
+  // 3 cm away: nothing.
+  sim->setDynamicObstacles({{{model.length_front_m + 0.03, -1.0}, {model.length_front_m + 0.03, 1.0}, "wall"}});
+  EXPECT_TRUE(pressed(0, 0));
   robot.disconnect();
 }
 
