@@ -19,6 +19,7 @@
 #include "linenav/drivers/sim/pioneer/sim_bench.hpp"
 #include "linenav/drivers/usb/gamepad_supervisor.hpp"
 #include "linenav/drivers/usb/libusb_gamepad.hpp"
+#include "linenav/pipeline/runtime/obstacle_stage.hpp"
 
 namespace linenav::pipeline {
 
@@ -226,6 +227,11 @@ Daemon::Daemon(core::DaemonConfig config, DaemonDevices devices)
       latch_(config_.state.dir),
       armed_(config_.state.dir) {
   if (!devices_.robot || !devices_.camera) throw std::invalid_argument("Daemon: a robot and a camera are needed");
+  // A governor that would have no sonar to hear with refuses here, not at the first repeat.
+  if (const std::optional<std::string> why =
+          obstacleRefusal(config_.obstacle, robotModel(devices_.robot->identity()))) {
+    throw std::runtime_error(*why);
+  }
   started_ = core::now();
   supervisor_wake_fd_ = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
   // Until the supervisor runs, this thread is the latch's only writer.

@@ -17,6 +17,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "linenav/control/obstacle_governor.hpp"
 #include "linenav/core/clock.hpp"
 #include "linenav/core/types.hpp"
 #include "linenav/pipeline/map/navigator.hpp"
@@ -75,7 +76,9 @@ struct SendRecord {
   core::Timestamp capture{};
   core::Timestamp done{};  // handed to the robot driver, or refused
   Verdict verdict = Verdict::sent;
-  core::VelocityCommand command;  // as handed to the driver
+  core::VelocityCommand command;  // as handed to the driver (after the obstacle governor)
+  bool governed = false;          // the obstacle governor ran (obstacle.enabled)
+  control::ObstacleStatus obstacle;
 };
 
 struct FrameTrace {

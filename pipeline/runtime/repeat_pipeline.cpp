@@ -34,10 +34,13 @@ RepeatPipeline::RepeatPipeline(const core::DaemonConfig& config, camera::Camera&
       frames_ring_(static_cast<std::size_t>(config.pipeline.ring_capacity)),
       features_ring_(kFeatureSlots),
       features_free_(kFeatureSlots),
-      commands_ring_(static_cast<std::size_t>(config.pipeline.ring_capacity)) {
+      commands_ring_(static_cast<std::size_t>(config.pipeline.ring_capacity)),
+      governor_(makeObstacleGovernor(config.obstacle, robotModel(robot.identity()))),
+      sonar_count_(governor_ ? obstacleGeometry(robotModel(robot.identity())).sonar.size() : 0) {
   for (std::uint32_t i = 0; i < kFeatureSlots; ++i) {
     if (!features_free_.tryPush(i)) throw std::logic_error("features free ring too small");
   }
+  obstacle_.store(ObstaclePublished{governor_.has_value(), {}, {}});
 }
 
 RepeatPipeline::~RepeatPipeline() { stop(); }
@@ -214,15 +217,32 @@ void RepeatPipeline::controlLoop(std::stop_token stop) {
       continue;
     }
     const CommandItem& c = *latest.item;
+    // The obstacle governor: only ever lowers the navigator's command (never reverses); the
+    // latch, the deadline gate and the watchdog still decide after it.
+    core::VelocityCommand command = c.command;
+    control::ObstacleStatus obstacle;
+    if (governor_) {
+      const pioneer::RobotState robot = robot_.state();
+      const control::GovernorOutput g = governor_->update(c.command, obstacleInput(robot, sonar_count_, core::now()));
+      command = g.command;
+      obstacle = g.status;
+      obstacle_.store(ObstaclePublished{true, g.status, governor_->counters()});
+    }
+    const bool governed = governor_.has_value();
     if (latch_->tripped()) {  // the watchdog (or whoever tripped it) has stopped the robot
-      if (trace_) trace_->sent.append(SendRecord{c.capture, core::now(), SendRecord::Verdict::latched, c.command});
+      if (trace_) {
+        trace_->sent.append(
+            SendRecord{c.capture, core::now(), SendRecord::Verdict::latched, command, governed, obstacle});
+      }
       continue;
     }
     const core::Deadline deadline{c.capture, core::fromSeconds(config_.pipeline.deadline_s)};
-    const control::GateOutput out = gate_.admit(c.command, deadline, core::now());
+    const control::GateOutput out = gate_.admit(command, deadline, core::now());
     if (out.verdict == control::GateVerdict::refused_late) {
       misses_.fetch_add(1, std::memory_order_relaxed);
-      if (trace_) trace_->sent.append(SendRecord{c.capture, core::now(), SendRecord::Verdict::late, c.command});
+      if (trace_) {
+        trace_->sent.append(SendRecord{c.capture, core::now(), SendRecord::Verdict::late, command, governed, obstacle});
+      }
       // A late command from a frame that was not tracked while driving (initial
       // localization over every key image can take longer than a deadline) is counted but
       // does not build towards the latch: the robot stood still while it was computed.
@@ -248,7 +268,9 @@ void RepeatPipeline::controlLoop(std::stop_token stop) {
     last_command_capture_ns_.store(core::toNs(c.capture), std::memory_order_release);
     stage_latency_[static_cast<std::size_t>(Stage::control)].record(core::toSeconds(sent - c.matched));
     end_to_end_.record(core::toSeconds(sent - c.capture));
-    if (trace_) trace_->sent.append(SendRecord{c.capture, sent, SendRecord::Verdict::sent, out.command});
+    if (trace_) {
+      trace_->sent.append(SendRecord{c.capture, sent, SendRecord::Verdict::sent, out.command, governed, obstacle});
+    }
   }
 }
 
@@ -338,6 +360,8 @@ StatusSnapshot RepeatPipeline::status() const {
   s.estop_detail = latch.detailText();
   s.healthy = healthy();
   s.robot = robotStatus(robot_.state());
+  const ObstaclePublished obstacle = obstacle_.load();
+  s.obstacle = obstacleView(obstacle);
   s.uptime_s = core::toSeconds(core::now() - started_);
   return s;
 }

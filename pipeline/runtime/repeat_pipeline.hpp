@@ -22,8 +22,9 @@
 //   owns a latch of its own and release() clears it.
 //
 // Robot::command() is called from two threads here, and from nowhere else in the pipeline:
-// the control stage (the navigator's command, only when the latch is not tripped and the
-// command is inside its deadline: control::SafetyGate) and the watchdog (zero velocity, the
+// the control stage (the navigator's command as the obstacle governor lowered it, only when
+// the latch is not tripped and the command is inside its deadline: control::SafetyGate) and
+// the watchdog (zero velocity, the
 // hold). Both run only between start() and stop(), which only the daemon's operator
 // commands (repeat, resume) and stops call.
 #pragma once
@@ -48,6 +49,7 @@
 #include "linenav/pipeline/map/navigator.hpp"
 #include "linenav/pipeline/runtime/estop_latch.hpp"
 #include "linenav/pipeline/runtime/frame_trace.hpp"
+#include "linenav/pipeline/runtime/obstacle_stage.hpp"
 #include "linenav/pipeline/runtime/status.hpp"
 #include "linenav/pipeline/runtime/watchdog.hpp"
 
@@ -148,6 +150,11 @@ class RepeatPipeline {
   core::SpscRing<std::uint32_t> features_free_;
   core::SpscRing<CommandItem> commands_ring_;
   control::SafetyGate gate_;
+  // The obstacle governor (obstacle_stage.hpp), control thread only; empty when
+  // obstacle.enabled is false. What it did last, for status.
+  std::optional<control::ObstacleGovernor> governor_;
+  std::size_t sonar_count_ = 0;
+  core::Seqlock<ObstaclePublished> obstacle_;
 
   std::array<std::atomic<std::int64_t>, kStageCount> heartbeat_ns_{};
   std::array<core::LatencyHistogram, kStageCount> stage_latency_{};

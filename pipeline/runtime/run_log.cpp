@@ -27,7 +27,7 @@ constexpr const char* kTraceHeader =
     "t_s,frame,skipped,extract_ms,match_ms,latency_ms,state,I_P,I_N,I_NN,switched,decision,lines,n_P_a,n_a_N,"
     "n_a_NN,n_a_N_NN,n_P_a_N,initial_best,initial_matches,ibvs,control_lines,rejected_lines,three_view,two_view_NN,"
     "X_a,X_N,X_NN,J_a,error,e_lat,lateral_lines,omega_law,omega_NN,bridging,v,omega,verdict,sent_ms,truth_x,"
-    "truth_y,truth_theta\n";
+    "truth_y,truth_theta,sent_v,sent_omega,obstacle,obstacle_reason,obstacle_sonar,obstacle_range,obstacle_gap\n";
 constexpr const char* kOdometryHeader = "t_s,x,y,theta,v,omega\n";
 
 // A nav record is written once its command's fate is known, or this long after it was
@@ -269,6 +269,20 @@ void RunLog::drain(bool all) {
       o << acq->truth.x << ',' << acq->truth.y << ',' << acq->truth.theta;
     else
       o << ",";
+    // What the control stage handed on (after the obstacle governor) and the governor's state.
+    o << ',';
+    if (sent != nullptr)
+      o << sent->command.v << ',' << sent->command.omega;
+    else
+      o << ',';
+    o << ',';
+    if (sent != nullptr && sent->governed) {
+      const control::ObstacleStatus& g = sent->obstacle;
+      o << control::toString(g.state) << ',' << control::toString(g.reason) << ',' << g.transducer << ','
+        << g.nearest_range << ',' << g.nearest_gap;
+    } else {
+      o << (sent != nullptr ? "disabled" : "") << ",,,,";
+    }
     o << '\n';
   }
 }

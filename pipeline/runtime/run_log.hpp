@@ -7,7 +7,9 @@
 //   config.yaml   the daemon's config as it was loaded (text of the file or string)
 //   trace.csv     one row per frame the navigator saw: stage times, state, I_P/I_N/I_NN,
 //                 match counts, switch decision, the law's terms, (v, omega), what the
-//                 control stage did with the command, and the true pose on simulated sources
+//                 control stage did with the command, and the true pose on simulated sources;
+//                 then what was handed to the robot (sent_v, sent_omega) and the obstacle
+//                 governor's state, reason, nearest sonar, its range and free way
 //   odometry.csv  the robot's odometry sampled at 10 Hz (time, x, y, theta, v, omega)
 //   latch.json    every emergency-stop latch seen during the run (absent: none)
 //

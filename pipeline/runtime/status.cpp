@@ -19,6 +19,9 @@ RobotStatus robotStatus(const pioneer::RobotState& r) noexcept {
   s.x = r.pose.x;
   s.y = r.pose.y;
   s.theta = r.pose.theta;
+  s.front_bumpers = r.front_bumpers;
+  s.rear_bumpers = r.rear_bumpers;
+  s.malformed_sonar = r.malformed_sonar;
   return s;
 }
 
@@ -90,9 +93,29 @@ nlohmann::json toJson(const StatusSnapshot& s) {
         {"x", s.robot.x},
         {"y", s.robot.y},
         {"theta", s.robot.theta},
-        {"port", s.robot.port}}},
+        {"port", s.robot.port},
+        {"front_bumpers", s.robot.front_bumpers},
+        {"rear_bumpers", s.robot.rear_bumpers},
+        {"malformed_sonar", s.robot.malformed_sonar}}},
       {"uptime_s", s.uptime_s},
   };
+  if (s.obstacle.present) {
+    const ObstacleStatusView& o = s.obstacle;
+    j["obstacle"] = {{"state", o.state},
+                     {"reason", o.reason},
+                     {"transducer", o.transducer},
+                     {"nearest_range_m", o.nearest_range_m},
+                     {"nearest_gap_m", o.nearest_gap_m},
+                     {"blocked_s", o.blocked_s},
+                     {"clear_s", o.clear_s},
+                     {"resuming", o.resuming},
+                     {"speed_factor", o.speed_factor},
+                     {"readings", o.readings},
+                     {"garbage_readings", o.garbage_readings},
+                     {"blocks", o.blocks},
+                     {"silent_blocks", o.silent_blocks},
+                     {"rotations_refused", o.rotations_refused}};
+  }
   if (s.sim.present) {
     j["sim"] = {{"x", s.sim.x},
                 {"y", s.sim.y},
@@ -178,6 +201,28 @@ StatusSnapshot fromJson(const nlohmann::json& j) {
     s.robot.y = r.value("y", 0.0);
     s.robot.theta = r.value("theta", 0.0);
     s.robot.port = r.value("port", "");
+    s.robot.front_bumpers = r.value("front_bumpers", std::uint8_t{0});
+    s.robot.rear_bumpers = r.value("rear_bumpers", std::uint8_t{0});
+    s.robot.malformed_sonar = r.value("malformed_sonar", std::uint64_t{0});
+  }
+  if (j.contains("obstacle") && j["obstacle"].is_object()) {
+    const nlohmann::json& m = j["obstacle"];
+    ObstacleStatusView& o = s.obstacle;
+    o.present = true;
+    o.state = m.value("state", "disabled");
+    o.reason = m.value("reason", "none");
+    o.transducer = m.value("transducer", -1);
+    o.nearest_range_m = m.value("nearest_range_m", -1.0);
+    o.nearest_gap_m = m.value("nearest_gap_m", -1.0);
+    o.blocked_s = m.value("blocked_s", 0.0);
+    o.clear_s = m.value("clear_s", 0.0);
+    o.resuming = m.value("resuming", false);
+    o.speed_factor = m.value("speed_factor", 1.0);
+    o.readings = m.value("readings", std::uint64_t{0});
+    o.garbage_readings = m.value("garbage_readings", std::uint64_t{0});
+    o.blocks = m.value("blocks", std::uint64_t{0});
+    o.silent_blocks = m.value("silent_blocks", std::uint64_t{0});
+    o.rotations_refused = m.value("rotations_refused", std::uint64_t{0});
   }
   if (j.contains("sim") && j["sim"].is_object()) {
     const nlohmann::json& m = j["sim"];
@@ -252,6 +297,30 @@ std::string toText(const StatusSnapshot& s) {
   line("Robot battery", num(s.robot.battery_v, "%.1f V"));
   line("Robot motors", std::string(s.robot.motors_enabled ? "enabled" : "disabled") +
                            (s.robot.stalled ? ", STALLED" : "") + (s.robot.estop_pressed ? ", e-stop pressed" : ""));
+  if (s.robot.front_bumpers != 0 || s.robot.rear_bumpers != 0) {
+    line("Robot bumpers", std::string(s.robot.front_bumpers != 0 ? "FRONT pressed" : "") +
+                              (s.robot.front_bumpers != 0 && s.robot.rear_bumpers != 0 ? ", " : "") +
+                              (s.robot.rear_bumpers != 0 ? "REAR pressed" : ""));
+  }
+  if (s.obstacle.present) {
+    const ObstacleStatusView& o = s.obstacle;
+    std::string text = o.state;
+    if (o.state == "blocked") {
+      text = "BLOCKED: " + o.reason + " for " + num(o.blocked_s, "%.1f s");
+      if (o.clear_s > 0.0) text += ", clear " + num(o.clear_s, "%.1f s");
+    } else if (o.state == "slowing") {
+      text = "slowing to " + num(o.speed_factor * 100.0, "%.0f%%");
+    }
+    if (o.resuming) text += ", resuming";
+    if (o.transducer >= 0) {
+      text += "; nearest " + num(o.nearest_range_m, "%.2f m") + " (sonar " + std::to_string(o.transducer) +
+              ", free way " + num(o.nearest_gap_m, "%.2f m") + ")";
+    }
+    line("Obstacles", text);
+    line("Sonar", std::to_string(o.readings) + " readings, " + std::to_string(o.garbage_readings) + " garbage, " +
+                      std::to_string(s.robot.malformed_sonar) + " malformed; " + std::to_string(o.blocks) + " stops (" +
+                      std::to_string(o.silent_blocks) + " for silent sonar)");
+  }
   if (s.sim.present) {
     line("Simulated robot", "x " + num(s.sim.x, "%.3f") + " m, y " + num(s.sim.y, "%.3f") + " m, v " +
                                 num(s.sim.v, "%.3f m/s") + ", omega " + num(s.sim.omega, "%.3f rad/s") + " (truth)");
@@ -271,6 +340,7 @@ std::string toText(const StatusSnapshot& s) {
 std::string oneLine(const StatusSnapshot& s) {
   std::string text = s.mode;
   if (s.estop) text += ", E-STOP " + std::string(toString(s.estop_reason));
+  if (s.obstacle.present && s.obstacle.state == "blocked") text += ", blocked: " + s.obstacle.reason;
   text += ", key " + std::to_string(s.key_P) + "/" + std::to_string(s.key_N) + ", v " + num(s.v, "%.2f") +
           ", omega " + num(s.omega, "%.2f") + ", misses " + std::to_string(s.deadline_misses);
   return text;

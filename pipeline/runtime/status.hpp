@@ -40,6 +40,9 @@ struct RobotStatus {
   double y = 0.0;
   double theta = 0.0;
   std::string port;
+  std::uint8_t front_bumpers = 0;  // bit per bumper segment, set = pressed
+  std::uint8_t rear_bumpers = 0;
+  std::uint64_t malformed_sonar = 0;  // sonar readings the driver dropped (malformed, no such index)
 };
 
 // The robot part of a snapshot, from the driver's last state.
@@ -62,6 +65,26 @@ struct SimTruthStatus {
   // When the latest E_STOP arrived, on the steady clock (CLOCK_MONOTONIC, the same in
   // every process of the machine), in seconds; 0: none yet.
   double last_estop_s = 0.0;
+};
+
+// The obstacle governor of the control stage (control/obstacle_governor.hpp), as the control
+// thread last published it; present only while repeating.
+struct ObstacleStatusView {
+  bool present = false;
+  std::string state = "disabled";  // disabled | clear | slowing | blocked
+  std::string reason = "none";     // while blocked: obstacle | bumper | sonar_silent
+  int transducer = -1;             // sonar index of the nearest echo in the swept corridor, -1 none
+  double nearest_range_m = -1.0;   // its range (-1 none)
+  double nearest_gap_m = -1.0;     // free way ahead of the body to it along the arc (-1 none)
+  double blocked_s = 0.0;          // time in the current stop
+  double clear_s = 0.0;            // while blocked: time the way has been clear
+  bool resuming = false;           // ramping up after a stop
+  double speed_factor = 1.0;       // the fraction of the navigator's command let through
+  std::uint64_t readings = 0;
+  std::uint64_t garbage_readings = 0;  // non-finite or negative ranges
+  std::uint64_t blocks = 0;            // stops so far
+  std::uint64_t silent_blocks = 0;     // ... of which for silent front sonar
+  std::uint64_t rotations_refused = 0;
 };
 
 // The control socket's counters: what hostile or broken clients cost the server.
@@ -114,6 +137,7 @@ struct StatusSnapshot {
   bool armed = false;      // the robot is commanded to move (state.dir/armed.json exists)
   bool healthy = true;
   RobotStatus robot;
+  ObstacleStatusView obstacle;
   SimTruthStatus sim;
   ServerStatus server;
   double uptime_s = 0.0;

@@ -160,5 +160,42 @@ TEST(StatusText, ABridgeInProgressIsShownWithTheCountOfBridges) {
   EXPECT_EQ(back.bridges, 2);
 }
 
+// The obstacle governor's state says why the robot waits, in the text and through the JSON.
+TEST(StatusText, TheObstacleGovernorSaysWhyTheRobotWaits) {
+  StatusSnapshot s;
+  s.mode = "repeat";
+  s.obstacle.present = true;
+  s.obstacle.state = "blocked";
+  s.obstacle.reason = "obstacle";
+  s.obstacle.transducer = 3;
+  s.obstacle.nearest_range_m = 0.62;
+  s.obstacle.nearest_gap_m = 0.45;
+  s.obstacle.blocked_s = 12.5;
+  s.obstacle.garbage_readings = 4;
+  s.obstacle.blocks = 2;
+  s.robot.front_bumpers = 0b00100;
+  s.robot.malformed_sonar = 7;
+  const std::string text = toText(s);
+  EXPECT_NE(
+      text.find("Obstacles           : BLOCKED: obstacle for 12.5 s; nearest 0.62 m (sonar 3, free way 0.45 m)\n"),
+      std::string::npos)
+      << text;
+  EXPECT_NE(text.find("Robot bumpers       : FRONT pressed\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("4 garbage, 7 malformed; 2 stops"), std::string::npos) << text;
+  EXPECT_NE(oneLine(s).find("blocked: obstacle"), std::string::npos);
+  const StatusSnapshot back = fromJson(toJson(s));
+  EXPECT_TRUE(back.obstacle.present);
+  EXPECT_EQ(back.obstacle.state, "blocked");
+  EXPECT_EQ(back.obstacle.reason, "obstacle");
+  EXPECT_EQ(back.obstacle.transducer, 3);
+  EXPECT_DOUBLE_EQ(back.obstacle.nearest_range_m, 0.62);
+  EXPECT_DOUBLE_EQ(back.obstacle.blocked_s, 12.5);
+  EXPECT_EQ(back.robot.front_bumpers, 0b00100);
+  EXPECT_EQ(back.robot.malformed_sonar, 7u);
+  // Not repeating: no governor in the snapshot.
+  EXPECT_FALSE(fromJson(toJson(StatusSnapshot{})).obstacle.present);
+  EXPECT_EQ(toText(StatusSnapshot{}).find("Obstacles"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace linenav::pipeline

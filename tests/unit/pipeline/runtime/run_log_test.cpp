@@ -177,6 +177,49 @@ TEST(RunLog, WritesEveryNavigatedFrameWithItsVerdictTruthAndOdometryWhileTheRunG
   fs::remove_all(root);
 }
 
+// The obstacle governor's state and what was handed to the robot after it, per frame.
+TEST(RunLog, TheTraceCarriesTheObstacleGovernorsStateAndTheCommandSent) {
+  const fs::path root = scratch("obstacle");
+  RunLogOptions o;
+  o.runs_dir = root / "runs";
+  RunLog log(o, someStart());
+  FrameTrace& t = *log.trace();
+  const core::Timestamp t0 = core::now();
+  for (int i = 0; i < 3; ++i) appendFrame(t, t0 + i * 33ms, 1, false, std::nullopt, 0.0);
+  SendRecord blocked;
+  blocked.capture = t0;
+  blocked.done = t0 + 30ms;
+  blocked.command = {0.0, 0.0};
+  blocked.governed = true;
+  blocked.obstacle.state = control::ObstacleState::blocked;
+  blocked.obstacle.reason = control::BlockReason::obstacle;
+  blocked.obstacle.transducer = 3;
+  blocked.obstacle.nearest_range = 0.62;
+  blocked.obstacle.nearest_gap = 0.45;
+  t.sent.append(blocked);
+  SendRecord slowing = blocked;
+  slowing.capture = t0 + 33ms;
+  slowing.command = {0.05, 0.01};
+  slowing.obstacle.state = control::ObstacleState::slowing;
+  slowing.obstacle.reason = control::BlockReason::none;
+  t.sent.append(slowing);
+  SendRecord ungoverned;
+  ungoverned.capture = t0 + 66ms;
+  ungoverned.command = {0.15, 0.02};
+  t.sent.append(ungoverned);
+  log.finish("stopped");
+  const RunData r = readRun(log.dir());
+  ASSERT_EQ(r.trace.rows.size(), 3u);
+  EXPECT_EQ(r.trace.text("obstacle"), (std::vector<std::string>{"blocked", "slowing", "disabled"}));
+  EXPECT_EQ(r.trace.text("obstacle_reason"), (std::vector<std::string>{"obstacle", "none", ""}));
+  EXPECT_EQ(r.trace.numbers("obstacle_sonar")[0], 3.0);
+  EXPECT_DOUBLE_EQ(r.trace.numbers("obstacle_range")[0], 0.62);
+  EXPECT_DOUBLE_EQ(r.trace.numbers("obstacle_gap")[0], 0.45);
+  EXPECT_EQ(r.trace.numbers("sent_v"), (std::vector<double>{0.0, 0.05, 0.15}));
+  EXPECT_EQ(r.trace.numbers("v"), (std::vector<double>{0.15, 0.15, 0.15})) << "the navigator's command";
+  fs::remove_all(root);
+}
+
 TEST(RunLog, TraceBeyondItsCapacityIsCountedNotWritten) {
   const fs::path root = scratch("overflow");
   RunLogOptions o;
