@@ -1,0 +1,13 @@
+# The obstacle governor in the daemon (issue 20 point 4; obstacle_daemon_test.cpp): one
+# repeat of a 6 m corridor in real time with a person stepping in and standing for a
+# minute, the bumper, garbage and silent sonar. In `make test` (label "integration"),
+# RUN_SERIAL as the daemon_loop tests: it runs at 30 fps in real time. About 130 s wall
+# (the minute's wait is most of it).
+add_executable(obstacle_daemon_test obstacle_daemon_test.cpp)
+target_link_libraries(obstacle_daemon_test PRIVATE linenav::pipeline linenav::sim_loop GTest::gtest GTest::gtest_main)
+linenav_target_warnings(obstacle_daemon_test)
+linenav_apply_sanitizers(obstacle_daemon_test)
+add_test(NAME integration.obstacle.daemon COMMAND obstacle_daemon_test)
+set_tests_properties(integration.obstacle.daemon PROPERTIES LABELS integration TIMEOUT 400 RUN_SERIAL TRUE
+                     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_property(GLOBAL APPEND PROPERTY LINENAV_TEST_TARGETS obstacle_daemon_test)
