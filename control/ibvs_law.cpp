@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "linenav/core/enum_names.hpp"
+
 namespace linenav::control {
 namespace {
 
@@ -43,20 +45,14 @@ IbvsParams IbvsParams::fromConfig(const core::ControlConfig& c) noexcept {
   return p;
 }
 
+namespace {
+constexpr core::EnumNames<IbvsStatus, 5> kIbvsStatusNames{
+    {"ok", "guarded", "too_few_lines", "degenerate", "invalid_input"}};
+static_assert(kIbvsStatusNames.size() == static_cast<std::size_t>(IbvsStatus::invalid_input) + 1);
+}  // namespace
+
 const char* toString(IbvsStatus s) noexcept {
-  switch (s) {
-    case IbvsStatus::ok:
-      return "ok";
-    case IbvsStatus::guarded:
-      return "guarded";
-    case IbvsStatus::too_few_lines:
-      return "too_few_lines";
-    case IbvsStatus::degenerate:
-      return "degenerate";
-    case IbvsStatus::invalid_input:
-      return "invalid_input";
-  }
-  return "unknown";
+  return kIbvsStatusNames.name(s);
 }
 
 IbvsLaw::IbvsLaw(IbvsParams params) : params_(params) {

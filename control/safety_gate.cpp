@@ -3,26 +3,18 @@
 
 #include <cmath>
 
+#include "linenav/core/enum_names.hpp"
+
 namespace linenav::control {
 
+namespace {
+constexpr core::EnumNames<StopReason, 7> kStopReasonNames{
+    {"none", "operator_request", "watchdog", "end_of_map", "localization_lost", "control_degenerate", "robot_fault"}};
+static_assert(kStopReasonNames.size() == static_cast<std::size_t>(StopReason::robot_fault) + 1);
+}  // namespace
+
 const char* toString(StopReason r) noexcept {
-  switch (r) {
-    case StopReason::none:
-      return "none";
-    case StopReason::operator_request:
-      return "operator_request";
-    case StopReason::watchdog:
-      return "watchdog";
-    case StopReason::end_of_map:
-      return "end_of_map";
-    case StopReason::localization_lost:
-      return "localization_lost";
-    case StopReason::control_degenerate:
-      return "control_degenerate";
-    case StopReason::robot_fault:
-      return "robot_fault";
-  }
-  return "unknown";
+  return kStopReasonNames.name(r);
 }
 
 GateOutput SafetyGate::admit(core::VelocityCommand command, const core::Deadline& deadline,

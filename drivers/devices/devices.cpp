@@ -166,6 +166,8 @@ pioneer::ArcosOptions arcosOptions(const core::DaemonConfig& config) {
   o.link_timeout = core::fromSeconds(config.robot.link_timeout_s);
   o.reconnect =
       config.robot.reconnect == "always" ? pioneer::ReconnectPolicy::kAlways : pioneer::ReconnectPolicy::kNever;
+  o.io_cpu = config.robot.io_thread.cpu;
+  o.io_priority = config.robot.io_thread.priority;
   return o;
 }
 

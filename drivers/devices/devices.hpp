@@ -15,6 +15,7 @@
 // interfaces' own lifecycles); dropping the Devices stops and closes them, camera first.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
@@ -46,14 +47,31 @@ class DeviceError : public std::runtime_error {
 // Who drives the robot in teach mode: the command for `now`, or nothing once the run is over.
 using TeachDriver = std::function<std::optional<core::VelocityCommand>(core::Timestamp now)>;
 
+// The simulated robot's ground truth, measured on the simulator's side of the serial line:
+// what the wheels really do (status shows it next to what the driver believes).
+struct SimulatedRobotTruth {
+  core::Pose2 pose;                 // true pose in the world
+  core::VelocityCommand velocity;   // actual (v, omega)
+  core::VelocityCommand commanded;  // the setpoint the simulator last received
+  bool motors_enabled = false;
+  std::uint64_t estops = 0;          // E_STOPs received
+  std::uint64_t commands = 0;        // commands received
+  core::Timestamp estop_received{};  // of the latest E_STOP; epoch when none
+};
+
 // What a simulated device set offers beyond the device interfaces.
 class SimulationControl {
  public:
   virtual ~SimulationControl() = default;
   // The simulated world the camera renders; empty when the camera is not simulated.
   [[nodiscard]] virtual std::string world() const = 0;
+  // The simulated robot's ground truth; nothing when the robot is not simulated.
+  [[nodiscard]] virtual std::optional<SimulatedRobotTruth> robotTruth() const = 0;
   // The simulated robot's true pose; nothing when the robot is not simulated.
-  [[nodiscard]] virtual std::optional<core::Pose2> truePose() const = 0;
+  [[nodiscard]] std::optional<core::Pose2> truePose() const {
+    const std::optional<SimulatedRobotTruth> t = robotTruth();
+    return t ? std::optional<core::Pose2>(t->pose) : std::nullopt;
+  }
   // What a recording made with this set says of its source (world, camera mount).
   virtual void describe(camera::RecordingMeta& meta) const = 0;
 };
@@ -130,7 +148,8 @@ class DeviceRegistry {
 [[nodiscard]] std::unique_ptr<pioneer::Robot> openRobot(const std::string& address, pioneer::ArcosOptions options,
                                                         const DeviceRegistry& registry);
 
-// The driver options robot.* asks for (command period, link timeout, reconnect, baud).
+// The driver options robot.* asks for (command period, link timeout, reconnect, baud, the
+// I/O thread's CPU and priority).
 [[nodiscard]] pioneer::ArcosOptions arcosOptions(const core::DaemonConfig& config);
 // The open options camera.* asks for.
 [[nodiscard]] camera::OpenOptions cameraOptions(const core::DaemonConfig& config);

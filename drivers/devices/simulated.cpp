@@ -15,9 +15,18 @@ namespace {
 class Simulation final : public SimulationControl {
  public:
   [[nodiscard]] std::string world() const override { return world_ ? world_->name : std::string(); }
-  [[nodiscard]] std::optional<core::Pose2> truePose() const override {
+  [[nodiscard]] std::optional<SimulatedRobotTruth> robotTruth() const override {
     if (robot_ == nullptr) return std::nullopt;
-    return robot_->simulator().truth().pose;
+    const sim::SimTruth t = robot_->simulator().truth();
+    SimulatedRobotTruth out;
+    out.pose = t.pose;
+    out.velocity = t.velocity;
+    out.commanded = t.commanded;
+    out.motors_enabled = t.motors_enabled;
+    out.estops = t.estops;
+    out.commands = t.commands;
+    out.estop_received = t.estop_received;
+    return out;
   }
   void describe(camera::RecordingMeta& meta) const override {
     if (!world_) return;
@@ -110,6 +119,10 @@ void addSimulatedDevices(DeviceRegistry& registry, const SimulationOptions& opti
                               } else if (const auto world = simWorldName(context.camera_uri)) {
                                 p = sim::pioneerAtPathStart(s.loadWorld(*world), p);
                               }
+                              // The simulated controller is hardware of its own: it runs at the
+                              // driver's I/O priority, above the stages, so a stage that reads its
+                              // ground truth never preempts its writer.
+                              if (!p.fifo_priority) p.fifo_priority = arcos.io_priority;
                               auto robot = std::make_unique<sim::SimulatedRobot>(std::move(p), std::move(arcos));
                               s.robot_ = robot.get();
                               return std::unique_ptr<pioneer::Robot>(std::move(robot));

@@ -4,24 +4,18 @@
 #include <algorithm>
 #include <cmath>
 
+#include "linenav/core/enum_names.hpp"
+
 namespace linenav::usb {
 
+namespace {
+constexpr core::EnumNames<TeleopReason, 6> kTeleopReasonNames{
+    {"moving", "no report yet", "dead-man released", "reports stale", "e-stop held", "disconnected"}};
+static_assert(kTeleopReasonNames.size() == static_cast<std::size_t>(TeleopReason::Disconnected) + 1);
+}  // namespace
+
 const char* name(TeleopReason reason) {
-  switch (reason) {
-    case TeleopReason::Moving:
-      return "moving";
-    case TeleopReason::NoReport:
-      return "no report yet";
-    case TeleopReason::DeadmanReleased:
-      return "dead-man released";
-    case TeleopReason::ReportsStale:
-      return "reports stale";
-    case TeleopReason::EstopHeld:
-      return "e-stop held";
-    case TeleopReason::Disconnected:
-      return "disconnected";
-  }
-  return "?";
+  return kTeleopReasonNames.name(reason);
 }
 
 double shapeAxis(double value, double dead_zone) noexcept {

@@ -8,36 +8,19 @@
 #include <string>
 #include <utility>
 
+#include "linenav/core/enum_names.hpp"
 #include "linenav/pipeline/map/map_store.hpp"
 
 namespace linenav {
 
-const char* toString(NavState s) noexcept {
-  switch (s) {
-    case NavState::initializing: return "initializing";
-    case NavState::navigating: return "navigating";
-    case NavState::lost: return "lost";
-    case NavState::end_of_map: return "end_of_map";
-  }
-  return "unknown";
-}
+namespace {
+constexpr core::EnumNames<NavPhase, 6> kNavPhaseNames{
+    {"initializing", "following", "holding", "bridging", "lost", "end_of_map"}};
+static_assert(kNavPhaseNames.size() == static_cast<std::size_t>(NavPhase::end_of_map) + 1);
+}  // namespace
 
 const char* toString(NavPhase p) noexcept {
-  switch (p) {
-    case NavPhase::initializing:
-      return "initializing";
-    case NavPhase::following:
-      return "following";
-    case NavPhase::holding:
-      return "holding";
-    case NavPhase::bridging:
-      return "bridging";
-    case NavPhase::lost:
-      return "lost";
-    case NavPhase::end_of_map:
-      return "end_of_map";
-  }
-  return "unknown";
+  return kNavPhaseNames.name(p);
 }
 
 NavState stateOf(NavPhase p) noexcept {
@@ -56,20 +39,13 @@ NavState stateOf(NavPhase p) noexcept {
   return NavState::lost;
 }
 
+namespace {
+constexpr core::EnumNames<EndReason, 5> kEndReasonNames{{"none", "last_key", "arrived", "distance", "passed"}};
+static_assert(kEndReasonNames.size() == static_cast<std::size_t>(EndReason::passed) + 1);
+}  // namespace
+
 const char* toString(EndReason r) noexcept {
-  switch (r) {
-    case EndReason::none:
-      return "none";
-    case EndReason::last_key:
-      return "last_key";
-    case EndReason::arrived:
-      return "arrived";
-    case EndReason::distance:
-      return "distance";
-    case EndReason::passed:
-      return "passed";
-  }
-  return "unknown";
+  return kEndReasonNames.name(r);
 }
 
 NavigatorOptions NavigatorOptions::fromConfig(const core::DaemonConfig& c) {

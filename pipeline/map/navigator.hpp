@@ -125,6 +125,7 @@
 #include "linenav/control/speed_profile.hpp"
 #include "linenav/core/clock.hpp"
 #include "linenav/core/config.hpp"
+#include "linenav/core/nav_state.hpp"
 #include "linenav/core/types.hpp"
 #include "linenav/pipeline/features/features.hpp"
 #include "linenav/pipeline/map/localizer.hpp"
@@ -153,13 +154,8 @@ struct NavigatorOptions {
   [[nodiscard]] static NavigatorOptions fromConfig(const core::DaemonConfig& c);
 };
 
-enum class NavState : std::uint8_t {
-  initializing,  // initial localization has not succeeded yet; stopped
-  navigating,    // following the map
-  lost,          // localization lost; stopped, re-running initial localization
-  end_of_map,    // reached the end; stopping / stopped
-};
-[[nodiscard]] const char* toString(NavState s) noexcept;
+// initializing / navigating / lost / end_of_map (core/nav_state.hpp: the status reports it).
+using NavState = core::NavState;
 
 // The Navigator's explicit state (see the table in the file comment).
 enum class NavPhase : std::uint8_t {

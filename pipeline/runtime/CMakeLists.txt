@@ -14,8 +14,8 @@ list(FILTER runtime_sources EXCLUDE REGEX "/profile[^/]*\\.cpp$")
 list(FILTER runtime_sources EXCLUDE REGEX "/(control_client|status|fault)\\.cpp$")
 linenav_add_library(NAME pipeline FOLDER pipeline/runtime
   SOURCES ${runtime_sources}
-  PUBLIC_DEPS linenav::control_client linenav::core linenav::control linenav::camera linenav::pioneer linenav::map
-              linenav::features linenav::sim linenav::sim_bench linenav::usb
+  PUBLIC_DEPS linenav::control_client linenav::core linenav::control linenav::camera linenav::devices
+              linenav::pioneer linenav::map linenav::features linenav::usb
               nlohmann_json::nlohmann_json
   PRIVATE_DEPS PkgConfig::SYSTEMD)
 

@@ -15,10 +15,7 @@
 #include <sstream>
 
 #include "linenav/core/clock.hpp"
-#include "linenav/drivers/camera/sim_camera.hpp"
-#include "linenav/drivers/sim/pioneer/sim_bench.hpp"
 #include "linenav/drivers/usb/gamepad_supervisor.hpp"
-#include "linenav/drivers/usb/libusb_gamepad.hpp"
 
 namespace linenav::pipeline {
 
@@ -53,85 +50,7 @@ bool inside(const fs::path& inner, const fs::path& root) {
   return !rel.empty() && rel != "." && *rel.begin() != "..";
 }
 
-// The scripted teach driver of the simulated world: pure pursuit along the world's path
-// at its speeds (as `linenav sim record` drives it), from the simulated robot's true pose.
-TeachDriver pathDriver(const sim::WorldDesc& world, const sim::SimulatedPioneer& simulator) {
-  auto path = std::make_shared<sim::Path>(world.path.waypoints);
-  const sim::PathDesc speeds = world.path;
-  constexpr double kLookahead = 1.0;  // m, a smooth operator (sim_loop::TeachOptions)
-  return [path, speeds, &simulator](core::Timestamp) -> std::optional<core::VelocityCommand> {
-    const core::Pose2 pose = simulator.truth().pose;
-    const sim::Path::Projection pr = path->project({pose.x, pose.y});
-    if (path->length() - pr.along < 0.03) return std::nullopt;
-    const double v = path->distanceToCorner(pr.along) < speeds.turn_zone ? speeds.turn_speed : speeds.speed;
-    const double target = pr.along + kLookahead;
-    Eigen::Vector2d goal = path->pointAt(target);
-    if (target > path->length()) {
-      const auto& w = path->waypoints();
-      goal = w.back() + (target - path->length()) * (w.back() - w[w.size() - 2]).normalized();
-    }
-    const double alpha = core::wrapAngle(std::atan2(goal.y() - pose.y, goal.x() - pose.x) - pose.theta);
-    if (std::abs(alpha) > 1.2) return core::VelocityCommand{0.0, std::copysign(0.5, alpha)};
-    return core::VelocityCommand{v, 2.0 * v * std::sin(alpha) / kLookahead};
-  };
-}
-
 }  // namespace
-
-pioneer::ArcosOptions arcosOptions(const core::DaemonConfig& config) {
-  pioneer::ArcosOptions o;
-  o.baud = config.robot.baud;
-  o.command_period = core::fromSeconds(config.robot.command_period_s);
-  o.link_timeout = core::fromSeconds(config.robot.link_timeout_s);
-  o.reconnect = config.robot.reconnect == "always" ? pioneer::ReconnectPolicy::kAlways : pioneer::ReconnectPolicy::kNever;
-  o.io_cpu = config.robot.io_thread.cpu;
-  o.io_priority = config.robot.io_thread.priority;
-  return o;
-}
-
-std::optional<sim::WorldDesc> simulatedWorld(const core::DaemonConfig& config) {
-  const camera::CameraUri uri = camera::parseCameraUri(config.camera.uri);
-  if (uri.scheme != "sim") return std::nullopt;
-  return sim::loadWorld(sim::findWorld(uri.target.empty() ? "corridor" : uri.target));
-}
-
-DaemonDevices openDevices(const core::DaemonConfig& config, sim::SimPioneerOptions sim_options,
-                          std::optional<core::Pose2> start) {
-  DaemonDevices d;
-  d.world = simulatedWorld(config);
-  if (start) {
-    sim_options.start = *start;
-  } else if (d.world) {
-    sim_options = sim::pioneerAtPathStart(*d.world, sim_options);
-  }
-  // The simulated controller is hardware of its own: it runs at the driver's I/O priority,
-  // above the stages, so a stage that reads its ground truth never preempts its writer.
-  if (!sim_options.fifo_priority) sim_options.fifo_priority = config.robot.io_thread.priority;
-  d.robot = sim::openRobot(config.robot.port, arcosOptions(config), sim_options);
-  d.robot->connect();
-  d.simulated = dynamic_cast<sim::SimulatedRobot*>(d.robot.get());
-  if (d.simulated != nullptr && d.world) {
-    // The simulated world follows the simulated robot: render from its ground truth.
-    sim::SimCameraOptions o;
-    o.fps = config.camera.fps;
-    d.camera = sim::cameraFollowing(*d.world, *d.simulated, o);
-  } else {
-    camera::OpenOptions o;
-    o.width = config.camera.width;
-    o.height = config.camera.height;
-    o.fps = config.camera.fps;
-    o.calibration = config.camera.calibration;
-    d.camera = camera::openCamera(config.camera.uri, o);
-  }
-  if (!config.gamepad.device.empty()) {
-    d.usb = std::make_shared<usb::UsbContext>();
-    usb::TeleopConfig t;
-    t.max_v = config.gamepad.max_v;
-    t.max_omega = config.gamepad.max_omega;
-    d.gamepad = usb::superviseGamepad(*d.usb, config.gamepad.device, t);
-  }
-  return d;
-}
 
 AccessPolicy AccessPolicy::fromConfig(const core::DaemonConfig& config) {
   AccessPolicy a;
@@ -265,7 +184,7 @@ Daemon::Daemon(core::DaemonConfig config, DaemonDevices devices)
       navigator_ =
           Navigator::load(config_.navigation.map, devices_.camera->intrinsics(), NavigatorOptions::fromConfig(config_));
       map_ = config_.navigation.map;
-      mode_ = Mode::paused;
+      mode_ = RunMode::paused;
       spdlog::info("navigation.map = {}: {} key images loaded; paused until `linenavctl resume`", map_,
                    navigator_->map().size());
       if (last_event_.empty()) last_event_ = "map preloaded; `linenavctl resume` starts the repeat";
@@ -293,16 +212,9 @@ Daemon::~Daemon() {
   ::close(supervisor_wake_fd_);
 }
 
-std::string Daemon::mode() const {
+RunMode Daemon::mode() const {
   const std::lock_guard<std::mutex> lock(state_);
-  switch (mode_) {
-    case Mode::teach: return "teach";
-    case Mode::repeat: return "repeat";
-    case Mode::paused:
-      return "paused";
-    case Mode::idle: break;
-  }
-  return "idle";
+  return mode_;
 }
 
 void Daemon::setEvent(const std::string& event) {
@@ -379,8 +291,8 @@ std::string Daemon::resume() {
   std::string map;
   {
     const std::lock_guard<std::mutex> state(state_);
-    if (mode_ == Mode::repeat) throw std::runtime_error("already repeating " + map_);
-    if (mode_ != Mode::paused || !navigator_) {
+    if (mode_ == RunMode::repeat) throw std::runtime_error("already repeating " + map_);
+    if (mode_ != RunMode::paused || !navigator_) {
       throw std::runtime_error("nothing to resume: no map is loaded (`linenavctl repeat MAP` loads one)");
     }
     map = map_;
@@ -420,7 +332,7 @@ void Daemon::startPipelineLocked(std::unique_ptr<Navigator> fresh, const std::st
   {
     const std::lock_guard<std::mutex> state(state_);
     pipeline_ = std::move(pipeline);
-    mode_ = Mode::repeat;
+    mode_ = RunMode::repeat;
     last_event_.clear();
   }
   // A trip between the check above and enableMotors() would have been cleared in the driver
@@ -429,38 +341,18 @@ void Daemon::startPipelineLocked(std::unique_ptr<Navigator> fresh, const std::st
   spdlog::info("repeat mode: map {} with {} key images", map_dir, navigator->map().size());
 }
 
-TeachDriver Daemon::teachDriver() {
-  if (config_.teach.driver == "path") {
-    if (devices_.simulated == nullptr || !devices_.world) {
-      throw std::runtime_error("teach.driver = path drives the simulated world's path: needs robot.port = sim: and "
-                               "camera.uri = sim:WORLD");
-    }
-    return pathDriver(*devices_.world, devices_.simulated->simulator());
-  }
-  if (!devices_.gamepad) {
-    throw std::runtime_error("teach.driver = gamepad but gamepad.device is empty: no one could drive the robot");
-  }
-  // Zero unless the dead-man button is held and the gamepad's reports are fresh (usb::Teleop).
-  std::shared_ptr<usb::GamepadSupervisor> pad = devices_.gamepad;
-  return [pad](core::Timestamp now) -> std::optional<core::VelocityCommand> { return pad->output(now).command; };
-}
-
 void Daemon::startTeach(const std::string& dir) {
   const std::lock_guard<std::mutex> lock(transition_);
   refuseWhenLatched("teach");
-  TeachDriver driver = teachDriver();
+  // teach.driver's, opened with the devices: the gamepad (zero unless its dead-man button is
+  // held and its reports are fresh, usb::Teleop) or a registered scripted driver.
+  if (!devices_.teach) throw std::runtime_error(devices_.teach_problem);
+  TeachDriver driver = devices_.teach;
   stopModeLocked("", false);
   TeachSessionOptions o;
   o.dir = dir;
   o.record_hz = config_.teach.record_hz;
-  o.meta.source = config_.camera.uri;
-  o.meta.world = devices_.world ? devices_.world->name : std::string();
-  if (devices_.world) {
-    const sim::CameraMount mount;
-    o.meta.camera_height = mount.height;
-    o.meta.camera_delta = mount.delta;
-    o.meta.camera_tilt = mount.tilt;
-  }
+  o.meta = devices_.recording;  // source, and for a simulated set its world and camera mount
   o.pool_slots = config_.pipeline.frame_pool_slots;
   o.acquire = config_.pipeline.acquire;
   o.recorder = config_.pipeline.extract;  // the recorder takes the extract stage's CPU
@@ -478,7 +370,7 @@ void Daemon::startTeach(const std::string& dir) {
   {
     const std::lock_guard<std::mutex> state(state_);
     teach_ = std::move(teach);
-    mode_ = Mode::teach;
+    mode_ = RunMode::teach;
     recording_ = dir;
     last_event_.clear();
   }
@@ -504,7 +396,7 @@ void Daemon::stopModeLocked(const std::string& event, bool keep_map) {
       navigator = std::move(navigator_);
       map_.clear();
     }
-    mode_ = navigator_ ? Mode::paused : Mode::idle;
+    mode_ = navigator_ ? RunMode::paused : RunMode::idle;
     if (!event.empty()) last_event_ = event;
   }
   std::string failure;
@@ -557,10 +449,10 @@ bool Daemon::releaseLocked(const std::string& who) {
   stopModeLocked("", true);
   releaseLatch();
   devices_.robot->stop();
-  const std::string m = mode();
+  const RunMode m = mode();
   setEvent("emergency stop released (" + who + "); robot stopped, " +
-           (m == "paused" ? std::string("`linenavctl resume` repeats again") : std::string("idle")));
-  spdlog::info("emergency stop released by {}; mode {}", who, m);
+           (m == RunMode::paused ? std::string("`linenavctl resume` repeats again") : std::string("idle")));
+  spdlog::info("emergency stop released by {}; mode {}", who, toString(m));
   return true;
 }
 
@@ -658,16 +550,16 @@ void Daemon::superviseModes(core::Timestamp now) {
   {
     const std::lock_guard<std::mutex> state(state_);
     const pioneer::RobotState robot = devices_.robot->state();
-    if (mode_ == Mode::repeat && pipeline_) {
+    if (mode_ == RunMode::repeat && pipeline_) {
       const StatusSnapshot s = pipeline_->status();
       const bool still = std::abs(robot.v) < 1e-3 && std::abs(robot.omega) < 1e-3 && s.v == 0.0;
-      if (s.nav_state == toString(NavState::end_of_map) && still && !latch_.tripped()) {
+      if (s.nav_state == NavState::end_of_map && still && !latch_.tripped()) {
         if (end_seen_ == core::Timestamp{}) end_seen_ = now;
         if (now - end_seen_ > 300ms) transition = "repeat ended: end of map";
       } else {
         end_seen_ = {};
       }
-    } else if (mode_ == Mode::teach && teach_) {
+    } else if (mode_ == RunMode::teach && teach_) {
       if (latch_.tripped()) {
         transition = "teach ended by the emergency stop";
       } else if (robot.link != pioneer::LinkState::kConnected) {
@@ -699,18 +591,18 @@ StatusSnapshot Daemon::status() const {
   std::function<ServerStatus()> server;
   {
     const std::lock_guard<std::mutex> lock(state_);
-    if (mode_ == Mode::repeat && pipeline_) {
+    if (mode_ == RunMode::repeat && pipeline_) {
       s = pipeline_->status();
       s.map = map_;
     } else {
       s.robot = robotStatus(devices_.robot->state());
-      s.mode = mode_ == Mode::paused ? "paused" : "idle";
-      if (mode_ == Mode::paused) {
+      s.mode = mode_ == RunMode::paused ? RunMode::paused : RunMode::idle;
+      if (mode_ == RunMode::paused) {
         s.map = map_;
         if (navigator_) s.key_images = static_cast<int>(navigator_->map().size());
       }
-      if (mode_ == Mode::teach && teach_) {
-        s.mode = "teach";
+      if (mode_ == RunMode::teach && teach_) {
+        s.mode = RunMode::teach;
         s.recording = recording_;
         s.frames = teach_->framesWritten();
         s.drops = teach_->drops();
@@ -731,21 +623,21 @@ StatusSnapshot Daemon::status() const {
   s.estop_date = latch.dateText();
   s.armed = armed_now_.load(std::memory_order_acquire);
   s.robot.port = config_.robot.port;
-  if (devices_.simulated != nullptr) {
-    const sim::SimTruth t = devices_.simulated->simulator().truth();
+  if (const std::optional<devices::SimulatedRobotTruth> t =
+          devices_.simulation ? devices_.simulation->robotTruth() : std::nullopt) {
     s.sim.present = true;
-    s.sim.x = t.pose.x;
-    s.sim.y = t.pose.y;
-    s.sim.theta = t.pose.theta;
-    s.sim.v = t.velocity.v;
-    s.sim.omega = t.velocity.omega;
-    s.sim.commanded_v = t.commanded.v;
-    s.sim.commanded_omega = t.commanded.omega;
-    s.sim.motors_enabled = t.motors_enabled;
-    s.sim.estops = t.estops;
-    s.sim.commands = t.commands;
-    if (t.estop_received != core::Timestamp{})
-      s.sim.last_estop_s = core::toSeconds(t.estop_received.time_since_epoch());
+    s.sim.x = t->pose.x;
+    s.sim.y = t->pose.y;
+    s.sim.theta = t->pose.theta;
+    s.sim.v = t->velocity.v;
+    s.sim.omega = t->velocity.omega;
+    s.sim.commanded_v = t->commanded.v;
+    s.sim.commanded_omega = t->commanded.omega;
+    s.sim.motors_enabled = t->motors_enabled;
+    s.sim.estops = t->estops;
+    s.sim.commands = t->commands;
+    if (t->estop_received != core::Timestamp{})
+      s.sim.last_estop_s = core::toSeconds(t->estop_received.time_since_epoch());
   }
   if (server) s.server = server();
   return s;

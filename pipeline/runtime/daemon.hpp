@@ -1,7 +1,7 @@
 // linenavd's wiring as a class, so tests run the whole daemon in-process: the devices, at
 // most one running mode, the emergency-stop latch and the armed marker (estop_latch.hpp),
 // and the requests of the control socket. linenavd's main only loads the config, opens the
-// devices, serves the socket and talks to systemd.
+// devices (devices::openDevices), serves the socket and talks to systemd.
 //
 // Modes:
 //   idle    nothing runs; the robot is stopped.
@@ -53,10 +53,8 @@
 
 #include "linenav/core/config.hpp"
 #include "linenav/drivers/camera/camera.hpp"
-#include "linenav/drivers/pioneer/arcos_robot.hpp"
+#include "linenav/drivers/devices/devices.hpp"
 #include "linenav/drivers/pioneer/robot.hpp"
-#include "linenav/drivers/sim/pioneer/open_robot.hpp"
-#include "linenav/drivers/sim/world.hpp"
 #include "linenav/pipeline/map/navigator.hpp"
 #include "linenav/pipeline/runtime/control_socket.hpp"
 #include "linenav/pipeline/runtime/estop_latch.hpp"
@@ -65,31 +63,12 @@
 #include "linenav/pipeline/runtime/status.hpp"
 #include "linenav/pipeline/runtime/teach_session.hpp"
 
-namespace linenav::usb {
-class UsbContext;
-class GamepadSupervisor;
-}  // namespace linenav::usb
-
 namespace linenav::pipeline {
 
-struct DaemonDevices {
-  std::unique_ptr<pioneer::Robot> robot;    // connected
-  std::unique_ptr<camera::Camera> camera;
-  sim::SimulatedRobot* simulated = nullptr;  // `robot` when it is the in-process simulated Pioneer
-  std::optional<sim::WorldDesc> world;       // the simulated camera's world
-  std::shared_ptr<usb::UsbContext> usb;
-  std::shared_ptr<usb::GamepadSupervisor> gamepad;  // when gamepad.device is set
-};
-
-// The driver options the config asks for (command period, link timeout, reconnect, baud,
-// the I/O thread's CPU and priority).
-[[nodiscard]] pioneer::ArcosOptions arcosOptions(const core::DaemonConfig& config);
-// The world a sim:WORLD camera address names (corridor when empty); nullopt for others.
-[[nodiscard]] std::optional<sim::WorldDesc> simulatedWorld(const core::DaemonConfig& config);
-// Opens and connects what the config names. With robot.port = sim: the simulated Pioneer
-// starts at `start`, by default the simulated world's path start.
-[[nodiscard]] DaemonDevices openDevices(const core::DaemonConfig& config, sim::SimPioneerOptions sim_options = {},
-                                        std::optional<core::Pose2> start = std::nullopt);
+// What the daemon drives, opened by devices::openDevices (drivers/devices): the robot
+// (connected), the camera (started), the gamepad and the teach driver, as interfaces; a
+// simulated set's ground truth and recording description through its SimulationControl.
+using DaemonDevices = devices::Devices;
 
 // Who may run operator commands and where teach and repeat may write and read
 // (access.* in the config).
@@ -145,7 +124,7 @@ class Daemon {
   [[nodiscard]] StatusSnapshot status() const;
   // What systemd's WATCHDOG=1 reports outside repeat (in repeat: its watchdog thread).
   [[nodiscard]] bool healthy() const;
-  [[nodiscard]] std::string mode() const;
+  [[nodiscard]] RunMode mode() const;
   [[nodiscard]] const AccessPolicy& access() const noexcept { return access_; }
   // The control socket's counters, for status (set once the server runs; empty: none).
   void setServerStats(std::function<ServerStatus()> stats);
@@ -156,8 +135,6 @@ class Daemon {
   [[nodiscard]] pioneer::Robot& robot() noexcept { return *devices_.robot; }
 
  private:
-  enum class Mode : std::uint8_t { idle, paused, teach, repeat };
-
   void supervise(std::stop_token stop);
   void superviseModes(core::Timestamp now);
   // With transition_ held:
@@ -169,7 +146,6 @@ class Daemon {
   void releaseLatch();           // on the supervisor itself, or by asking it
   std::string releaseOnOwner();  // the supervisor: empty on success, else why not
   void recordLatch();            // the supervisor: records and logs a new trip
-  [[nodiscard]] TeachDriver teachDriver();
   void setEvent(const std::string& event);
 
   core::DaemonConfig config_;
@@ -181,7 +157,7 @@ class Daemon {
 
   std::mutex transition_;     // mode changes (operator commands, the supervisor's try_lock)
   mutable std::mutex state_;  // the fields below; held briefly, never across I/O or joins
-  Mode mode_ = Mode::idle;
+  RunMode mode_ = RunMode::idle;
   std::unique_ptr<Navigator> navigator_;
   std::unique_ptr<RepeatPipeline> pipeline_;
   std::unique_ptr<TeachSession> teach_;

@@ -15,6 +15,7 @@
 #include "linenav/core/thread.hpp"
 #include "linenav/drivers/camera/recording.hpp"
 #include "linenav/drivers/camera/replay_camera.hpp"
+#include "linenav/drivers/devices/devices.hpp"
 #include "linenav/drivers/pioneer/codec.hpp"
 #include "linenav/drivers/pioneer/model.hpp"
 #include "linenav/drivers/sim/camera/sim_camera.hpp"
@@ -23,7 +24,6 @@
 #include "linenav/pipeline/map/map_builder.hpp"
 #include "linenav/pipeline/map/map_store.hpp"
 #include "linenav/pipeline/map/sim_loop/closed_loop.hpp"
-#include "linenav/pipeline/runtime/daemon.hpp"
 #include "linenav/pipeline/runtime/repeat_pipeline.hpp"
 
 namespace linenav::pipeline {
@@ -377,7 +377,7 @@ ProfileReport runProfile(const ProfileSpec& spec) {
   sim::SimBenchOptions bench_options;
   // The driver as the daemon configures it (command period, link timeout, baud), not the
   // driver's own defaults: the profile measures the daemon's path to the wire.
-  bench_options.arcos = arcosOptions(config);
+  bench_options.arcos = devices::arcosOptions(config);
   report.command_period_s = config.robot.command_period_s;
   report.link_timeout_s = config.robot.link_timeout_s;
   bench_options.camera = camera_options;
@@ -430,8 +430,8 @@ ProfileReport runProfile(const ProfileSpec& spec) {
     core::sleepUntil(std::min(end, last + 100ms));
     const core::Timestamp t = core::now();
     const StatusSnapshot s = pipeline.status();
-    if (s.nav_state == toString(NavState::navigating)) report.navigating_s += core::toSeconds(t - last);
-    report.end_state = s.nav_state;
+    if (s.nav_state == NavState::navigating) report.navigating_s += core::toSeconds(t - last);
+    report.end_state = s.nav_state ? toString(*s.nav_state) : "";
     if (pipeline.latched()) {
       ++report.latches;
       const std::string why = toString(pipeline.faultReason());
@@ -444,7 +444,7 @@ ProfileReport runProfile(const ProfileSpec& spec) {
     if (spec.on_repeat) spec.on_repeat(core::toSeconds(t - start), s);
     if (t >= end) break;
     if (!spec.on_repeat && t >= next_say) {
-      say(std::to_string(static_cast<int>(core::toSeconds(t - start))) + " s: " + s.nav_state + ", frames " +
+      say(std::to_string(static_cast<int>(core::toSeconds(t - start))) + " s: " + report.end_state + ", frames " +
           std::to_string(s.frames) + ", misses " + std::to_string(s.deadline_misses));
       next_say += 10s;
     }

@@ -32,13 +32,7 @@ RepeatPipeline::RepeatPipeline(const core::DaemonConfig& config, camera::Camera&
       pool_(static_cast<std::size_t>(config.pipeline.frame_pool_slots),
             core::ImageFormat{camera.intrinsics().width, camera.intrinsics().height, 1}),
       frames_ring_(static_cast<std::size_t>(config.pipeline.ring_capacity)),
-      features_ring_(kFeatureSlots),
-      features_free_(kFeatureSlots),
-      commands_ring_(static_cast<std::size_t>(config.pipeline.ring_capacity)) {
-  for (std::uint32_t i = 0; i < kFeatureSlots; ++i) {
-    if (!features_free_.tryPush(i)) throw std::logic_error("features free ring too small");
-  }
-}
+      commands_ring_(static_cast<std::size_t>(config.pipeline.ring_capacity)) {}
 
 RepeatPipeline::~RepeatPipeline() { stop(); }
 
@@ -126,24 +120,19 @@ void RepeatPipeline::extractLoop(std::stop_token stop) {
       continue;
     }
     const core::FrameRef ref = *latest.item;
-    std::optional<std::uint32_t> slot = features_free_.tryPop();
-    if (!slot) {  // match stage holds every slot: drop this frame
+    const std::optional<std::uint32_t> slot = features_.claim();
+    if (!slot) {  // the match stage holds every slot: drop this frame (counted)
       (void)pool_.release(ref);
       continue;
     }
     const core::Timestamp acquired = core::now();
     const cv::Mat image(ref->format.height, ref->format.width, CV_8UC1, ref->pixels);
-    extractor.extract(image, feature_slots_[*slot]);
+    extractor.extract(image, features_.payload(*slot));
     const core::Timestamp capture = ref->capture_time;
     (void)pool_.release(ref);
     const core::Timestamp done = core::now();
     stage_latency_[static_cast<std::size_t>(Stage::extract)].record(core::toSeconds(done - acquired));
-    const auto skipped = static_cast<std::uint32_t>(latest.skipped);
-    if (!features_ring_.tryPush(FeaturesItem{*slot, skipped, capture, acquired, done})) {
-      // Cannot happen (kFeatureSlots items at most), but never lose a slot.
-      while (!features_free_.tryPush(*slot)) {
-      }
-    }
+    features_.publish(*slot, FeaturesMeta{static_cast<std::uint32_t>(latest.skipped), capture, acquired, done});
   }
 }
 
@@ -151,24 +140,20 @@ void RepeatPipeline::matchLoop(std::stop_token stop) {
   while (!stop.stop_requested()) {
     beat(Stage::match);
     if (navigator_restart_pending_.exchange(false)) navigator_.restart();
-    auto latest = features_ring_.popLatest([this](FeaturesItem&& skipped) noexcept {
-      while (!features_free_.tryPush(skipped.slot)) {
-      }
-    });
-    if (!latest.item) {
+    const auto latest = features_.takeLatest();  // stale feature sets go back to extract
+    if (!latest) {
       core::sleepUntil(core::now() + kPoll);
       continue;
     }
-    const FeaturesItem item = *latest.item;
+    const FeaturesMeta& item = latest->meta;
     if (const std::int64_t stall = stall_ns_.exchange(0); stall > 0) {
       core::sleepUntil(core::now() + core::Duration(stall));  // injected fault
     }
     // A frame that went through initial localization (every key image) may take longer
     // than a deadline; only frames tracked while already navigating count as driving.
     const bool was_navigating = navigator_.state() == NavState::navigating;
-    const NavStep& step = navigator_.feed(feature_slots_[item.slot], item.capture);
-    while (!features_free_.tryPush(item.slot)) {
-    }
+    const NavStep& step = navigator_.feed(features_.payload(latest->slot), item.capture);
+    features_.giveBack(latest->slot);
     const core::Timestamp done = core::now();
     stage_latency_[static_cast<std::size_t>(Stage::match)].record(core::toSeconds(done - item.extracted));
     const NavDiagnostics& d = step.diag;
@@ -196,7 +181,7 @@ void RepeatPipeline::matchLoop(std::stop_token stop) {
                             d.bridges, step.command.v, step.command.omega});
     if (trace_) {
       trace_->navigated.append(NavRecord{item.capture, item.acquired, item.extracted, done,
-                                         item.skipped + static_cast<std::uint32_t>(latest.skipped), d, step.command});
+                                         item.skipped + static_cast<std::uint32_t>(latest->skipped), d, step.command});
     }
     (void)commands_ring_.tryPush(
         CommandItem{step.command, item.capture, done, d.state == NavState::end_of_map,
@@ -297,18 +282,18 @@ void RepeatPipeline::watchdogLoop(std::stop_token stop) {
 }
 
 std::uint64_t RepeatPipeline::drops() const noexcept {
-  return frames_ring_.dropped() + features_ring_.dropped() + commands_ring_.dropped() + pool_.exhausted();
+  return frames_ring_.dropped() + features_.starved() + commands_ring_.dropped() + pool_.exhausted();
 }
 
 std::uint64_t RepeatPipeline::skipped() const noexcept {
-  return frames_ring_.skipped() + features_ring_.skipped() + commands_ring_.skipped();
+  return frames_ring_.skipped() + features_.skipped() + commands_ring_.skipped();
 }
 
 StatusSnapshot RepeatPipeline::status() const {
   StatusSnapshot s;
-  s.mode = "repeat";
+  s.mode = RunMode::repeat;
   const NavPublished nav = nav_.load();
-  s.nav_state = toString(nav.state);
+  s.nav_state = nav.state;
   s.bridging = nav.bridging;
   s.bridges = nav.bridges;
   s.key_images = static_cast<int>(navigator_.map().size());

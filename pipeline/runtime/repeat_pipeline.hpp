@@ -48,6 +48,7 @@
 #include "linenav/pipeline/map/navigator.hpp"
 #include "linenav/pipeline/runtime/estop_latch.hpp"
 #include "linenav/pipeline/runtime/frame_trace.hpp"
+#include "linenav/pipeline/runtime/slot_handoff.hpp"
 #include "linenav/pipeline/runtime/status.hpp"
 #include "linenav/pipeline/runtime/watchdog.hpp"
 
@@ -112,8 +113,8 @@ class RepeatPipeline {
  private:
   static constexpr std::size_t kFeatureSlots = 4;
 
-  struct FeaturesItem {
-    std::uint32_t slot = 0;
+  // What comes with a feature set from extract to match (the set itself stays in its slot).
+  struct FeaturesMeta {
     std::uint32_t skipped = 0;  // frames skipped by extract for this one
     core::Timestamp capture{};
     core::Timestamp acquired{};
@@ -143,9 +144,7 @@ class RepeatPipeline {
 
   core::FramePool pool_;
   core::SpscRing<core::FrameRef> frames_ring_;
-  std::array<features::Features, kFeatureSlots> feature_slots_;
-  core::SpscRing<FeaturesItem> features_ring_;
-  core::SpscRing<std::uint32_t> features_free_;
+  SlotHandoff<features::Features, FeaturesMeta, kFeatureSlots> features_;  // extract -> match
   core::SpscRing<CommandItem> commands_ring_;
   control::SafetyGate gate_;
 

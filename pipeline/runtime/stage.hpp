@@ -5,25 +5,17 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "linenav/core/enum_names.hpp"
+
 namespace linenav::pipeline {
 
 enum class Stage : std::uint8_t { acquire, extract, match, control, count };
 inline constexpr std::size_t kStageCount = static_cast<std::size_t>(Stage::count);
 
+inline constexpr core::EnumNames<Stage, kStageCount> kStageNames{{"acquire", "extract", "match", "control"}};
+
 [[nodiscard]] constexpr const char* toString(Stage s) noexcept {
-  switch (s) {
-    case Stage::acquire:
-      return "acquire";
-    case Stage::extract:
-      return "extract";
-    case Stage::match:
-      return "match";
-    case Stage::control:
-      return "control";
-    case Stage::count:
-      break;
-  }
-  return "?";
+  return kStageNames.name(s);
 }
 
 }  // namespace linenav::pipeline

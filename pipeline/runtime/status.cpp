@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <sstream>
+#include <stdexcept>
 
 namespace linenav::pipeline {
 
@@ -24,10 +25,6 @@ RobotStatus robotStatus(const pioneer::RobotState& r) noexcept {
 
 namespace {
 
-nlohmann::json latencyJson(const LatencySummary& l) {
-  return {{"last_s", l.last_s}, {"p50_s", l.p50_s}, {"p99_s", l.p99_s}, {"max_s", l.max_s}, {"count", l.count}};
-}
-
 std::string ms(const LatencySummary& l) {
   char buf[96];
   std::snprintf(buf, sizeof(buf), "last %.1f ms, p50 %.1f ms, p99 %.1f ms, max %.1f ms", l.last_s * 1e3,
@@ -45,13 +42,13 @@ std::string num(double v, const char* fmt) {
 
 nlohmann::json toJson(const StatusSnapshot& s) {
   nlohmann::json stages = nlohmann::json::object();
-  for (std::size_t i = 0; i < kStageCount; ++i) stages[toString(static_cast<Stage>(i))] = latencyJson(s.stages[i]);
+  for (std::size_t i = 0; i < kStageCount; ++i) stages[toString(static_cast<Stage>(i))] = s.stages[i];
   nlohmann::json j = {
-      {"mode", s.mode},
+      {"mode", toString(s.mode)},
       {"map", s.map},
       {"recording", s.recording},
       {"last_event", s.last_event},
-      {"nav_state", s.nav_state},
+      {"nav_state", s.nav_state ? toString(*s.nav_state) : ""},
       {"key_images", s.key_images},
       {"key_P", s.key_P},
       {"key_N", s.key_N},
@@ -61,7 +58,7 @@ nlohmann::json toJson(const StatusSnapshot& s) {
       {"v", s.v},
       {"omega", s.omega},
       {"stages", stages},
-      {"end_to_end", latencyJson(s.end_to_end)},
+      {"end_to_end", s.end_to_end},
       {"frames", s.frames},
       {"commands_sent", s.commands_sent},
       {"deadline_misses", s.deadline_misses},
@@ -78,52 +75,28 @@ nlohmann::json toJson(const StatusSnapshot& s) {
       {"estop_date", s.estop_date},
       {"armed", s.armed},
       {"healthy", s.healthy},
-      {"robot",
-       {{"connected", s.robot.connected},
-        {"link_ok", s.robot.link_ok},
-        {"motors_enabled", s.robot.motors_enabled},
-        {"stalled", s.robot.stalled},
-        {"estop_pressed", s.robot.estop_pressed},
-        {"battery_v", s.robot.battery_v},
-        {"v", s.robot.v},
-        {"omega", s.robot.omega},
-        {"x", s.robot.x},
-        {"y", s.robot.y},
-        {"theta", s.robot.theta},
-        {"port", s.robot.port}}},
+      {"robot", s.robot},
       {"uptime_s", s.uptime_s},
   };
-  if (s.sim.present) {
-    j["sim"] = {{"x", s.sim.x},
-                {"y", s.sim.y},
-                {"theta", s.sim.theta},
-                {"v", s.sim.v},
-                {"omega", s.sim.omega},
-                {"commanded_v", s.sim.commanded_v},
-                {"commanded_omega", s.sim.commanded_omega},
-                {"motors_enabled", s.sim.motors_enabled},
-                {"estops", s.sim.estops},
-                {"commands", s.sim.commands},
-                {"last_estop_s", s.sim.last_estop_s}};
-  }
-  if (s.server.present) {
-    j["server"] = {{"clients", s.server.clients},         {"accepted", s.server.accepted},
-                   {"requests", s.server.requests},       {"evicted", s.server.evicted},
-                   {"idle_closed", s.server.idle_closed}, {"slow_dropped", s.server.slow_dropped},
-                   {"oversized", s.server.oversized},     {"malformed", s.server.malformed},
-                   {"denied", s.server.denied},           {"busy", s.server.busy},
-                   {"errors", s.server.errors},           {"fd_exhausted", s.server.fd_exhausted}};
-  }
+  if (s.sim.present) j["sim"] = s.sim;
+  if (s.server.present) j["server"] = s.server;
   return j;
 }
 
 StatusSnapshot fromJson(const nlohmann::json& j) {
   StatusSnapshot s;
-  s.mode = j.value("mode", "");
+  if (const std::string mode = j.value("mode", std::string(toString(RunMode::idle))); !mode.empty()) {
+    const std::optional<RunMode> m = kRunModeNames.parse(mode);
+    if (!m) throw std::runtime_error("status: mode = '" + mode + "': not a mode this client knows");
+    s.mode = *m;
+  }
   s.map = j.value("map", "");
   s.recording = j.value("recording", "");
   s.last_event = j.value("last_event", "");
-  s.nav_state = j.value("nav_state", "");
+  if (const std::string nav = j.value("nav_state", ""); !nav.empty()) {
+    s.nav_state = core::kNavStateNames.parse(nav);
+    if (!s.nav_state) throw std::runtime_error("status: nav_state = '" + nav + "': not a state this client knows");
+  }
   s.key_images = j.value("key_images", 0);
   s.key_P = j.value("key_P", -1);
   s.key_N = j.value("key_N", -1);
@@ -132,22 +105,13 @@ StatusSnapshot fromJson(const nlohmann::json& j) {
   s.matches_a_N_NN = j.value("matches_a_N_NN", 0);
   s.v = j.value("v", 0.0);
   s.omega = j.value("omega", 0.0);
-  auto lat = [](const nlohmann::json& l) {
-    LatencySummary out;
-    out.last_s = l.value("last_s", 0.0);
-    out.p50_s = l.value("p50_s", 0.0);
-    out.p99_s = l.value("p99_s", 0.0);
-    out.max_s = l.value("max_s", 0.0);
-    out.count = l.value("count", std::uint64_t{0});
-    return out;
-  };
   if (j.contains("stages")) {
     for (std::size_t i = 0; i < kStageCount; ++i) {
       const char* name = toString(static_cast<Stage>(i));
-      if (j["stages"].contains(name)) s.stages[i] = lat(j["stages"][name]);
+      if (j["stages"].contains(name)) s.stages[i] = j["stages"][name].get<LatencySummary>();
     }
   }
-  if (j.contains("end_to_end")) s.end_to_end = lat(j["end_to_end"]);
+  if (j.contains("end_to_end")) s.end_to_end = j["end_to_end"].get<LatencySummary>();
   s.frames = j.value("frames", std::uint64_t{0});
   s.commands_sent = j.value("commands_sent", std::uint64_t{0});
   s.deadline_misses = j.value("deadline_misses", std::uint64_t{0});
@@ -164,51 +128,14 @@ StatusSnapshot fromJson(const nlohmann::json& j) {
   s.estop_date = j.value("estop_date", "");
   s.armed = j.value("armed", false);
   s.healthy = j.value("healthy", true);
-  if (j.contains("robot")) {
-    const nlohmann::json& r = j["robot"];
-    s.robot.connected = r.value("connected", false);
-    s.robot.link_ok = r.value("link_ok", false);
-    s.robot.motors_enabled = r.value("motors_enabled", false);
-    s.robot.stalled = r.value("stalled", false);
-    s.robot.estop_pressed = r.value("estop_pressed", false);
-    s.robot.battery_v = r.value("battery_v", 0.0);
-    s.robot.v = r.value("v", 0.0);
-    s.robot.omega = r.value("omega", 0.0);
-    s.robot.x = r.value("x", 0.0);
-    s.robot.y = r.value("y", 0.0);
-    s.robot.theta = r.value("theta", 0.0);
-    s.robot.port = r.value("port", "");
-  }
+  if (j.contains("robot") && j["robot"].is_object()) s.robot = j["robot"].get<RobotStatus>();
   if (j.contains("sim") && j["sim"].is_object()) {
-    const nlohmann::json& m = j["sim"];
+    s.sim = j["sim"].get<SimTruthStatus>();
     s.sim.present = true;
-    s.sim.x = m.value("x", 0.0);
-    s.sim.y = m.value("y", 0.0);
-    s.sim.theta = m.value("theta", 0.0);
-    s.sim.v = m.value("v", 0.0);
-    s.sim.omega = m.value("omega", 0.0);
-    s.sim.commanded_v = m.value("commanded_v", 0.0);
-    s.sim.commanded_omega = m.value("commanded_omega", 0.0);
-    s.sim.motors_enabled = m.value("motors_enabled", false);
-    s.sim.estops = m.value("estops", std::uint64_t{0});
-    s.sim.commands = m.value("commands", std::uint64_t{0});
-    s.sim.last_estop_s = m.value("last_estop_s", 0.0);
   }
   if (j.contains("server") && j["server"].is_object()) {
-    const nlohmann::json& m = j["server"];
+    s.server = j["server"].get<ServerStatus>();
     s.server.present = true;
-    s.server.clients = m.value("clients", 0);
-    s.server.accepted = m.value("accepted", std::uint64_t{0});
-    s.server.requests = m.value("requests", std::uint64_t{0});
-    s.server.evicted = m.value("evicted", std::uint64_t{0});
-    s.server.idle_closed = m.value("idle_closed", std::uint64_t{0});
-    s.server.slow_dropped = m.value("slow_dropped", std::uint64_t{0});
-    s.server.oversized = m.value("oversized", std::uint64_t{0});
-    s.server.malformed = m.value("malformed", std::uint64_t{0});
-    s.server.denied = m.value("denied", std::uint64_t{0});
-    s.server.busy = m.value("busy", std::uint64_t{0});
-    s.server.errors = m.value("errors", std::uint64_t{0});
-    s.server.fd_exhausted = m.value("fd_exhausted", std::uint64_t{0});
   }
   s.uptime_s = j.value("uptime_s", 0.0);
   return s;
@@ -221,13 +148,13 @@ std::string toText(const StatusSnapshot& s) {
     std::snprintf(buf, sizeof(buf), "%-20s", key.c_str());
     out << buf << ": " << value << "\n";
   };
-  line("Mode", s.mode);
+  line("Mode", toString(s.mode));
   if (!s.map.empty()) line("Map", s.map);
   if (!s.recording.empty()) line("Recording", s.recording);
   if (!s.last_event.empty()) line("Last event", s.last_event);
-  line("Navigation", (s.nav_state.empty() ? "-" : s.nav_state) + (s.bridging ? " (bridging a loss in a turn)" : "") +
-                         ", localization lost " + std::to_string(s.localization_losses) + " times, " +
-                         std::to_string(s.bridges) + " bridges");
+  line("Navigation", std::string(s.nav_state ? toString(*s.nav_state) : "-") +
+                         (s.bridging ? " (bridging a loss in a turn)" : "") + ", localization lost " +
+                         std::to_string(s.localization_losses) + " times, " + std::to_string(s.bridges) + " bridges");
   line("Key images", std::to_string(s.key_images) + " (P " + std::to_string(s.key_P) + ", N " +
                          std::to_string(s.key_N) + ", NN " + std::to_string(s.key_NN) + ")");
   line("Matches", "n(a,N) " + std::to_string(s.matches_a_N) + ", n(a,N,NN) " + std::to_string(s.matches_a_N_NN));
@@ -269,7 +196,7 @@ std::string toText(const StatusSnapshot& s) {
 }
 
 std::string oneLine(const StatusSnapshot& s) {
-  std::string text = s.mode;
+  std::string text = toString(s.mode);
   if (s.estop) text += ", E-STOP " + std::string(toString(s.estop_reason));
   text += ", key " + std::to_string(s.key_P) + "/" + std::to_string(s.key_N) + ", v " + num(s.v, "%.2f") +
           ", omega " + num(s.omega, "%.2f") + ", misses " + std::to_string(s.deadline_misses);

@@ -11,13 +11,29 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 
+#include "linenav/core/enum_names.hpp"
+#include "linenav/core/nav_state.hpp"
 #include "linenav/drivers/pioneer/robot.hpp"
 #include "linenav/pipeline/runtime/fault.hpp"
 #include "linenav/pipeline/runtime/stage.hpp"
 
 namespace linenav::pipeline {
+
+// What the daemon is doing (daemon.hpp, "Modes").
+enum class RunMode : std::uint8_t {
+  idle,    // nothing runs; the robot is stopped
+  paused,  // a map is loaded, nothing runs, the robot is stopped
+  teach,
+  repeat,
+};
+inline constexpr core::EnumNames<RunMode, 4> kRunModeNames{{"idle", "paused", "teach", "repeat"}};
+static_assert(kRunModeNames.size() == static_cast<std::size_t>(RunMode::repeat) + 1);
+[[nodiscard]] constexpr const char* toString(RunMode m) noexcept {
+  return kRunModeNames.name(m);
+}
 
 struct LatencySummary {
   double last_s = 0.0;
@@ -81,12 +97,23 @@ struct ServerStatus {
   std::uint64_t fd_exhausted = 0;  // accept() found no file descriptor (EMFILE/ENFILE)
 };
 
+// Each part's JSON object has a key per field, named as the field (present: whether the
+// object is there at all); missing keys keep the defaults. One list per struct, for both
+// directions.
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(LatencySummary, last_s, p50_s, p99_s, max_s, count)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(RobotStatus, connected, link_ok, motors_enabled, stalled, estop_pressed,
+                                                battery_v, v, omega, x, y, theta, port)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(SimTruthStatus, x, y, theta, v, omega, commanded_v, commanded_omega,
+                                                motors_enabled, estops, commands, last_estop_s)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(ServerStatus, clients, accepted, requests, evicted, idle_closed,
+                                                slow_dropped, oversized, malformed, denied, busy, errors, fd_exhausted)
+
 struct StatusSnapshot {
-  std::string mode = "idle";  // idle | teach | repeat | paused (map loaded, robot stopped)
-  std::string map;            // map directory in repeat and paused mode
-  std::string recording;      // recording directory in teach mode
-  std::string last_event;     // the last mode change not asked for, e.g. "repeat ended: end of map"
-  std::string nav_state;      // e.g. localizing, tracking, end_of_map, lost
+  RunMode mode = RunMode::idle;
+  std::string map;                          // map directory in repeat and paused mode
+  std::string recording;                    // recording directory in teach mode
+  std::string last_event;                   // the last mode change not asked for, e.g. "repeat ended: end of map"
+  std::optional<core::NavState> nav_state;  // in repeat mode
   int key_images = 0;
   int key_P = -1;
   int key_N = -1;
@@ -119,8 +146,12 @@ struct StatusSnapshot {
   double uptime_s = 0.0;
 };
 
+// Modes, navigation states and fault reasons are written by name ("nav_state" is "" outside
+// repeat).
 [[nodiscard]] nlohmann::json toJson(const StatusSnapshot& s);
-// The inverse, for clients; missing keys keep their defaults.
+// The inverse, for clients; missing keys keep their defaults. A mode or navigation state
+// this build does not know throws std::runtime_error naming the key and the value (an
+// unknown fault reason reads as FaultReason::unknown).
 [[nodiscard]] StatusSnapshot fromJson(const nlohmann::json& j);
 // chronyc-like lines: "Mode            : repeat".
 [[nodiscard]] std::string toText(const StatusSnapshot& s);

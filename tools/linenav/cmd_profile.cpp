@@ -38,8 +38,9 @@ int runProfileCommand(ProfileArgs& a) {
   spec.on_repeat = [&](double elapsed_s, const pipeline::StatusSnapshot& s) {
     if (!repeating) progress.restart("linenav profile", spec.seconds, "s");
     repeating = true;
-    progress.update(elapsed_s, s.nav_state + ", " + std::to_string(s.frames) + " frames, " +
-                                   std::to_string(s.deadline_misses) + " deadline misses");
+    progress.update(elapsed_s, std::string(s.nav_state ? toString(*s.nav_state) : "-") + ", " +
+                                   std::to_string(s.frames) + " frames, " + std::to_string(s.deadline_misses) +
+                                   " deadline misses");
   };
   const pipeline::ProfileReport r = pipeline::runProfile(spec);
   progress.finish();

@@ -78,7 +78,8 @@ int main(int argc, char** argv) {
           "robot.io_thread.priority is not set: the thread that writes to the robot runs below the "
           "real-time stages");
     }
-    linenav::pipeline::Daemon daemon(config, linenav::pipeline::openDevices(config));
+    // The real drivers and the simulated devices' schemes (sim:WORLD, sim:, teach.driver = path).
+    linenav::pipeline::Daemon daemon(config, linenav::devices::openDevices(config, linenav::devices::allDevices()));
     linenav::pipeline::ControlServer server(
         config.status.socket,
         [&daemon](const nlohmann::json& req, const linenav::pipeline::Peer& peer) { return daemon.handle(req, peer); },
@@ -95,7 +96,7 @@ int main(int argc, char** argv) {
       const linenav::pipeline::StatusSnapshot s = daemon.status();
       sd_notifyf(0, "STATUS=%s", linenav::pipeline::oneLine(s).c_str());
       // In repeat the pipeline's watchdog thread pets systemd; otherwise the daemon does.
-      if (daemon.healthy() && s.mode != "repeat") sd_notify(0, "WATCHDOG=1");
+      if (daemon.healthy() && s.mode != linenav::pipeline::RunMode::repeat) sd_notify(0, "WATCHDOG=1");
     }
     sd_notify(0, "STOPPING=1");
     spdlog::info("linenavd stopping");

@@ -38,12 +38,4 @@ class SimulatedRobot final : public pioneer::Robot {
   std::unique_ptr<pioneer::ArcosRobot> robot_;
 };
 
-// Transitional, for pipeline/runtime/daemon.cpp's own openDevices only: "sim:" is the
-// simulated robot, anything else an ArcosRobot on that address (whose form its transport
-// checks at connect()). Everything else opens robots through devices::openRobot; delete
-// this when the daemon does too.
-[[nodiscard]] std::unique_ptr<pioneer::Robot> openRobot(const std::string& address,
-                                                        pioneer::ArcosOptions options = {},
-                                                        SimPioneerOptions sim_options = {});
-
 }  // namespace linenav::sim

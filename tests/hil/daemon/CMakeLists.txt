@@ -3,7 +3,8 @@
 # latch and teach mode through linenavctl. One binary, one ctest entry (label hil); the map of
 # the room it repeats is the one the fixture hil.room_map teaches (tests/hil/security).
 add_executable(daemon_hil_test daemon_faults_test.cpp)
-target_link_libraries(daemon_hil_test PRIVATE linenav::pipeline linenav::sim_loop GTest::gtest GTest::gtest_main)
+target_link_libraries(daemon_hil_test PRIVATE linenav::pipeline linenav::devices_sim linenav::sim_loop GTest::gtest
+                      GTest::gtest_main)
 target_compile_definitions(daemon_hil_test PRIVATE LINENAVCTL="$<TARGET_FILE:linenavctl>"
                            LINENAV_HIL_ROOM_MAP="${PROJECT_BINARY_DIR}/tests/hil/maps/room")
 add_dependencies(daemon_hil_test linenavctl)

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "linenav/core/config.hpp"
+#include "linenav/drivers/devices/simulated.hpp"
 #include "linenav/drivers/pioneer/codec.hpp"
 #include "linenav/pipeline/map/map_store.hpp"
 #include "linenav/pipeline/map/sim_loop/closed_loop.hpp"
@@ -41,6 +42,8 @@ class FaultyCamera final : public camera::Camera {
     if (m == Mode::blank && r.ok()) out.setTo(cv::Scalar(128));
     return r;
   }
+  void start() override { inner_->start(); }
+  void stop() noexcept override { inner_->stop(); }
   const core::Intrinsics& intrinsics() const override { return inner_->intrinsics(); }
   std::string describe() const override { return "faulty(" + inner_->describe() + ")"; }
 
@@ -113,7 +116,7 @@ struct BenchOptions {
 struct Bench {
   fs::path dir;
   core::DaemonConfig config;
-  sim::SimulatedRobot* simulated = nullptr;
+  sim::SimulatedPioneer* simulated = nullptr;
   FaultyCamera* camera = nullptr;
   std::unique_ptr<pipeline::Daemon> daemon;
   std::unique_ptr<pipeline::ControlServer> server;
@@ -157,8 +160,12 @@ struct Bench {
     if (tight) so.sip_period = std::chrono::milliseconds(50);
     // Above the pipeline's stages: the robot's controller is hardware of its own.
     so.fifo_priority = 85;
-    pipeline::DaemonDevices devices = pipeline::openDevices(config, so, o.start);
-    simulated = devices.simulated;
+    devices::SimulationOptions sim_options;
+    sim_options.pioneer = so;
+    sim_options.start = o.start;
+    pipeline::DaemonDevices devices = devices::openDevices(config, devices::allDevices(sim_options));
+    simulated = devices::simulatedPioneer(devices.simulation.get());
+    if (simulated == nullptr) throw std::logic_error("the bench's robot is not the simulated Pioneer");
     auto faulty = std::make_unique<FaultyCamera>(std::move(devices.camera));
     camera = faulty.get();
     devices.camera = std::move(faulty);
@@ -177,7 +184,7 @@ struct Bench {
     fs::remove_all(dir, ec);
   }
 
-  [[nodiscard]] sim::SimulatedPioneer& sim() { return simulated->simulator(); }
+  [[nodiscard]] sim::SimulatedPioneer& sim() { return *simulated; }
   [[nodiscard]] nlohmann::json statusJson() const {
     return pipeline::requestOnce(config.status.socket, {{"cmd", "status"}}).at("status");
   }

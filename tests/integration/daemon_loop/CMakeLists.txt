@@ -16,7 +16,8 @@
 foreach(world room corridor)
   set(target daemon_loop_${world}_test)
   add_executable(${target} daemon_loop_test.cpp)
-  target_link_libraries(${target} PRIVATE linenav::pipeline linenav::sim_loop GTest::gtest GTest::gtest_main)
+  target_link_libraries(${target} PRIVATE linenav::pipeline linenav::devices_sim linenav::sim_loop GTest::gtest
+                        GTest::gtest_main)
   # The run directory the repeat leaves is drawn with `linenav run show`.
   target_compile_definitions(${target} PRIVATE LINENAV_TOOL="$<TARGET_FILE:linenav>")
   add_dependencies(${target} linenav)

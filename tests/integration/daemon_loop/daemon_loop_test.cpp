@@ -177,12 +177,12 @@ TEST(DaemonLoop, RepeatsTheTaughtPathFromAnOffsetStartAndStopsAtTheEndOfTheMap) 
     }
     if (++samples % 10 == 0) {
       const pipeline::StatusSnapshot s = b.daemon->status();
-      if (s.mode == "repeat") run = s;
-      if (s.mode == "repeat" && s.nav_state == "navigating" && t.velocity.v > 0.05) {
+      if (s.mode == pipeline::RunMode::repeat) run = s;
+      if (s.mode == pipeline::RunMode::repeat && s.nav_state == core::NavState::navigating && t.velocity.v > 0.05) {
         ++moving_samples;
         if (std::abs(s.v) < 1e-3) ++zero_v_while_moving;
       }
-      if (s.mode == "idle") {
+      if (s.mode == pipeline::RunMode::idle) {
         ended = s.last_event == "repeat ended: end of map";
         break;
       }

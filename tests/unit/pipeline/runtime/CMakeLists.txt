@@ -6,8 +6,10 @@ linenav_add_gtest(NAME pipeline_runtime_tests LABELS pipeline
 # hostile clients, the daemon's estop/release/restart paths. Label concurrency: TSan runs
 # them (make sanitize-core, in CI). One ctest entry for the binary: its tests take 8 s
 # together, and starting the binary (the whole pipeline and OpenCV) once per test cost more.
-add_executable(pipeline_runtime_concurrency_tests estop_latch_test.cpp control_server_test.cpp daemon_test.cpp)
-target_link_libraries(pipeline_runtime_concurrency_tests PRIVATE linenav::pipeline GTest::gtest GTest::gtest_main)
+add_executable(pipeline_runtime_concurrency_tests estop_latch_test.cpp control_server_test.cpp daemon_test.cpp
+               slot_handoff_test.cpp)
+target_link_libraries(pipeline_runtime_concurrency_tests PRIVATE linenav::pipeline linenav::devices_sim GTest::gtest
+                      GTest::gtest_main)
 linenav_target_warnings(pipeline_runtime_concurrency_tests)
 linenav_apply_sanitizers(pipeline_runtime_concurrency_tests)
 add_test(NAME pipeline.runtime.concurrency COMMAND pipeline_runtime_concurrency_tests)

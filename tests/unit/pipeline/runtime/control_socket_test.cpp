@@ -12,6 +12,8 @@
 #include <atomic>
 #include <cstring>
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "linenav/pipeline/runtime/status.hpp"
 
@@ -29,7 +31,7 @@ TEST(ControlSocket, StatusRequestGetsTheSnapshot) {
   ControlServer server(path, [&](const nlohmann::json& req, const Peer&) -> nlohmann::json {
     if (req["cmd"] == "status") {
       StatusSnapshot s;
-      s.mode = "repeat";
+      s.mode = RunMode::repeat;
       s.key_P = 3;
       s.estop = estops.load() > 0;
       return {{"ok", true}, {"status", toJson(s)}};
@@ -125,7 +127,7 @@ TEST(ControlSocket, StaleSocketFileIsReplacedAtStart) {
 
 TEST(StatusText, KeyValueLinesInTheMannerOfChronyc) {
   StatusSnapshot s;
-  s.mode = "repeat";
+  s.mode = RunMode::repeat;
   s.estop = true;
   s.estop_reason = FaultReason::stage_stall;
   s.estop_detail = "match stage silent for 0.52 s";
@@ -146,8 +148,8 @@ TEST(StatusText, KeyValueLinesInTheMannerOfChronyc) {
 // A robot rotating in place through a loss in a turn says so, in the text and the JSON.
 TEST(StatusText, ABridgeInProgressIsShownWithTheCountOfBridges) {
   StatusSnapshot s;
-  s.mode = "repeat";
-  s.nav_state = "navigating";
+  s.mode = RunMode::repeat;
+  s.nav_state = core::NavState::navigating;
   s.bridging = true;
   s.bridges = 2;
   s.localization_losses = 1;
@@ -158,6 +160,51 @@ TEST(StatusText, ABridgeInProgressIsShownWithTheCountOfBridges) {
   const StatusSnapshot back = fromJson(toJson(s));
   EXPECT_TRUE(back.bridging);
   EXPECT_EQ(back.bridges, 2);
+}
+
+// Modes and navigation states are enums in the snapshot and names only in its JSON and
+// text; every value goes through JSON and back, and a name this build does not know is
+// refused naming the key, not read as some other state.
+TEST(StatusJson, ModesAndNavigationStatesTravelByNameAndComeBackAsTheSameValue) {
+  std::vector<std::string> names;
+  for (std::size_t i = 0; i < kRunModeNames.size(); ++i) {
+    StatusSnapshot s;
+    s.mode = static_cast<RunMode>(i);
+    const nlohmann::json j = toJson(s);
+    names.push_back(j.at("mode").get<std::string>());
+    EXPECT_EQ(fromJson(j).mode, s.mode) << names.back();
+    EXPECT_NE(toText(s).find("Mode                : " + names.back() + "\n"), std::string::npos) << toText(s);
+  }
+  EXPECT_EQ(names, (std::vector<std::string>{"idle", "paused", "teach", "repeat"}));
+  names.clear();
+  for (std::size_t i = 0; i < core::kNavStateNames.size(); ++i) {
+    StatusSnapshot s;
+    s.nav_state = static_cast<core::NavState>(i);
+    const nlohmann::json j = toJson(s);
+    names.push_back(j.at("nav_state").get<std::string>());
+    EXPECT_EQ(fromJson(j).nav_state, s.nav_state) << names.back();
+  }
+  EXPECT_EQ(names, (std::vector<std::string>{"initializing", "navigating", "lost", "end_of_map"}));
+  StatusSnapshot none;
+  EXPECT_EQ(toJson(none).at("nav_state"), "") << "no navigation outside repeat";
+  EXPECT_FALSE(fromJson(toJson(none)).nav_state.has_value());
+
+  nlohmann::json bad = toJson(none);
+  bad["mode"] = "docking";
+  try {
+    (void)fromJson(bad);
+    ADD_FAILURE() << "an unknown mode was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("mode = 'docking'"), std::string::npos) << e.what();
+  }
+  bad = toJson(none);
+  bad["nav_state"] = "tracking";
+  try {
+    (void)fromJson(bad);
+    ADD_FAILURE() << "an unknown navigation state was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("nav_state = 'tracking'"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -13,6 +13,8 @@
 #include <thread>
 #include <vector>
 
+#include "linenav/drivers/devices/simulated.hpp"
+
 namespace linenav::pipeline {
 namespace {
 
@@ -34,6 +36,10 @@ core::DaemonConfig configFor(const fs::path& dir, const std::string& access = ""
       "\"}\nteach: {driver: path}\nlog: {sink: console, async: false, level: warn}\n" +
       (access.empty() ? "" : "access: " + access + "\n");
   return core::parseConfig(yaml, "daemon_test.yaml");
+}
+
+DaemonDevices openDevices(const core::DaemonConfig& config) {
+  return devices::openDevices(config, devices::allDevices());
 }
 
 template <typename Pred>
@@ -92,7 +98,8 @@ TEST(Daemon, AnArmedMarkerLeftByACrashStartsLatchedWithTheMotorsOff) {
       << "{\"motion\": \"repeat /maps/hall\", \"date\": \"2024-01-01T00:00:00Z\"}\n";
   const core::DaemonConfig config = configFor(dir);
   DaemonDevices devices = openDevices(config);
-  sim::SimulatedRobot* simulated = devices.simulated;
+  sim::SimulatedPioneer* simulator = devices::simulatedPioneer(devices.simulation.get());
+  ASSERT_NE(simulator, nullptr);
   Daemon d(config, std::move(devices));
   const StatusSnapshot s = d.status();
   EXPECT_TRUE(s.estop);
@@ -100,8 +107,8 @@ TEST(Daemon, AnArmedMarkerLeftByACrashStartsLatchedWithTheMotorsOff) {
   EXPECT_NE(s.estop_detail.find("repeat /maps/hall since 2024-01-01T00:00:00Z"), std::string::npos) << s.estop_detail;
   EXPECT_TRUE(fs::exists(dir / "state" / "estop.json"));
   EXPECT_FALSE(fs::exists(dir / "state" / "armed.json"));
-  EXPECT_TRUE(waitFor([&] { return simulated->simulator().truth().estops > 0; }, 1000ms));
-  EXPECT_FALSE(simulated->simulator().truth().motors_enabled);
+  EXPECT_TRUE(waitFor([&] { return simulator->truth().estops > 0; }, 1000ms));
+  EXPECT_FALSE(simulator->truth().motors_enabled);
   EXPECT_THROW(d.startTeach((dir / "rec").string()), std::runtime_error);
   fs::remove_all(dir);
 }
@@ -110,16 +117,17 @@ TEST(Daemon, ReleaseLeavesTheRobotStoppedWithItsMotorsOff) {
   const fs::path dir = tempDir("release");
   const core::DaemonConfig config = configFor(dir);
   DaemonDevices devices = openDevices(config);
-  sim::SimulatedRobot* simulated = devices.simulated;
+  sim::SimulatedPioneer* simulator = devices::simulatedPioneer(devices.simulation.get());
+  ASSERT_NE(simulator, nullptr);
   Daemon d(config, std::move(devices));
   EXPECT_TRUE(d.estop("test"));
-  ASSERT_TRUE(waitFor([&] { return !simulated->simulator().truth().motors_enabled; }, 1000ms));
+  ASSERT_TRUE(waitFor([&] { return !simulator->truth().motors_enabled; }, 1000ms));
   EXPECT_TRUE(d.release());
   EXPECT_FALSE(d.release()) << "nothing left to release";
   std::this_thread::sleep_for(300ms);
-  EXPECT_FALSE(simulated->simulator().truth().motors_enabled);
-  EXPECT_EQ(simulated->simulator().truth().commanded.v, 0.0);
-  EXPECT_EQ(d.mode(), "idle");
+  EXPECT_FALSE(simulator->truth().motors_enabled);
+  EXPECT_EQ(simulator->truth().commanded.v, 0.0);
+  EXPECT_EQ(d.mode(), RunMode::idle);
   EXPECT_FALSE(d.status().armed);
   fs::remove_all(dir);
 }
