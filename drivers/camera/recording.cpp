@@ -2,6 +2,7 @@
 #include "linenav/drivers/camera/recording.hpp"
 
 #include <fcntl.h>
+#include <opencv2/imgcodecs.hpp>
 #include <unistd.h>
 
 #include <cerrno>
@@ -12,11 +13,11 @@
 #include <ctime>
 #include <filesystem>
 #include <map>
-#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
 #include "linenav/core/clock.hpp"
 #include "linenav/core/durable_file.hpp"
+#include "linenav/core/intrinsics_yaml.hpp"
 #include "linenav/core/yaml_reader.hpp"
 #include "linenav/drivers/camera/recording_tables.hpp"
 
@@ -57,20 +58,11 @@ void readMetaFields(core::YamlReader& r, RecordingMeta& m) {
   r.get("rate_hz", m.rate_hz, core::atLeast(0.0));
   r.get("date", m.date);
   r.get("perturb", m.perturb);
+  // The image size stands apart, in resolution (format 1 and 2).
   core::YamlReader res = r.section("resolution");
-  res.require("width", m.intrinsics.width, core::inRange(1, 16384));
-  res.require("height", m.intrinsics.height, core::inRange(1, 16384));
+  core::readImageSize(res, m.intrinsics);
   res.finish();
-  core::YamlReader k = r.section("intrinsics");
-  k.require("fx", m.intrinsics.fx, core::greaterThan(0.0));
-  k.require("fy", m.intrinsics.fy, core::greaterThan(0.0));
-  k.require("cx", m.intrinsics.cx);
-  k.require("cy", m.intrinsics.cy);
-  core::YamlReader d = k.section("distortion");
-  const char* names[5] = {"k1", "k2", "p1", "p2", "k3"};
-  for (std::size_t i = 0; i < 5; ++i) d.get(names[i], m.intrinsics.distortion[i]);
-  d.finish();
-  k.finish();
+  m.intrinsics = core::readIntrinsics(r.section("intrinsics"), core::ImageSize::apart, m.intrinsics);
   core::YamlReader cam = r.section("camera");
   cam.get("height", m.camera_height);
   cam.get("delta", m.camera_delta);
@@ -264,13 +256,8 @@ void writeRecordingYaml(const std::string& dir, RecordingMeta meta) {
   y << YAML::Key << "resolution" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "width"
     << YAML::Value << meta.intrinsics.width << YAML::Key << "height" << YAML::Value << meta.intrinsics.height
     << YAML::EndMap;
-  y << YAML::Key << "intrinsics" << YAML::Value << YAML::BeginMap;
-  y << YAML::Key << "fx" << YAML::Value << meta.intrinsics.fx << YAML::Key << "fy" << YAML::Value << meta.intrinsics.fy;
-  y << YAML::Key << "cx" << YAML::Value << meta.intrinsics.cx << YAML::Key << "cy" << YAML::Value << meta.intrinsics.cy;
-  y << YAML::Key << "distortion" << YAML::Value << YAML::Flow << YAML::BeginMap;
-  const char* names[5] = {"k1", "k2", "p1", "p2", "k3"};
-  for (std::size_t i = 0; i < 5; ++i) y << YAML::Key << names[i] << YAML::Value << meta.intrinsics.distortion[i];
-  y << YAML::EndMap << YAML::EndMap;
+  y << YAML::Key << "intrinsics" << YAML::Value;
+  core::writeIntrinsics(y, meta.intrinsics, core::ImageSize::apart);
   y << YAML::Key << "camera" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "height" << YAML::Value
     << meta.camera_height << YAML::Key << "delta" << YAML::Value << meta.camera_delta << YAML::Key << "tilt"
     << YAML::Value << meta.camera_tilt << YAML::EndMap;

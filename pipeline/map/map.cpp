@@ -5,6 +5,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "linenav/core/intrinsics_yaml.hpp"
+
 namespace linenav::map {
 
 int Map::addKeyImage(KeyImage key) {
@@ -76,9 +78,9 @@ void checkIntrinsics(const core::Intrinsics& map, const core::Intrinsics& camera
   if (!close(map.fy, camera.fy)) fail("fy", map.fy, camera.fy);
   if (!close(map.cx, camera.cx)) fail("cx", map.cx, camera.cx);
   if (!close(map.cy, camera.cy)) fail("cy", map.cy, camera.cy);
-  static const char* const names[5] = {"k1", "k2", "p1", "p2", "k3"};
-  for (std::size_t i = 0; i < 5; ++i) {
-    if (!close(map.distortion[i], camera.distortion[i])) fail(names[i], map.distortion[i], camera.distortion[i]);
+  for (std::size_t i = 0; i < core::kDistortionNames.size(); ++i) {
+    if (!close(map.distortion[i], camera.distortion[i]))
+      fail(core::kDistortionNames[i], map.distortion[i], camera.distortion[i]);
   }
 }
 

@@ -2,6 +2,7 @@
 #include "linenav/pipeline/map/map_store.hpp"
 
 #include <fcntl.h>
+#include <opencv2/imgcodecs.hpp>
 #include <stdio.h>
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
@@ -11,11 +12,11 @@
 #include <cstring>
 #include <fstream>
 #include <map>
-#include <opencv2/imgcodecs.hpp>
 #include <random>
 #include <sstream>
 
 #include "linenav/core/durable_file.hpp"
+#include "linenav/core/intrinsics_yaml.hpp"
 #include "linenav/core/yaml_reader.hpp"
 #include "linenav/pipeline/features/line_geometry.hpp"
 
@@ -197,14 +198,8 @@ std::string renderYaml(const Map& map, const std::vector<KeyBlobs>& files, const
   y << YAML::Key << "edges" << YAML::Value << map.edges().size();
   blobs.emit(y);
   y << YAML::EndMap;
-  y << YAML::Key << "intrinsics" << YAML::Value << YAML::BeginMap;
-  y << YAML::Key << "width" << YAML::Value << K.width << YAML::Key << "height" << YAML::Value << K.height;
-  y << YAML::Key << "fx" << YAML::Value << K.fx << YAML::Key << "fy" << YAML::Value << K.fy;
-  y << YAML::Key << "cx" << YAML::Value << K.cx << YAML::Key << "cy" << YAML::Value << K.cy;
-  y << YAML::Key << "distortion" << YAML::Value << YAML::Flow << YAML::BeginMap;
-  static const char* const names[5] = {"k1", "k2", "p1", "p2", "k3"};
-  for (std::size_t i = 0; i < 5; ++i) y << YAML::Key << names[i] << YAML::Value << K.distortion[i];
-  y << YAML::EndMap << YAML::EndMap;
+  y << YAML::Key << "intrinsics" << YAML::Value;
+  core::writeIntrinsics(y, K);
   y << YAML::Key << "parameters" << YAML::Value << YAML::BeginMap;
   y << YAML::Key << "min_three_view_matches" << YAML::Value << p.min_three_view_matches;
   y << YAML::Key << "min_inlier_ratio" << YAML::Value << p.min_inlier_ratio;
@@ -444,21 +439,7 @@ Map loadMap(const fs::path& dir, const LoadOptions& options) {
   BlobReader blobs(dir, yaml_path, manifest.sequence("blobs", false));
   manifest.finish();
 
-  core::Intrinsics K;
-  {
-    core::YamlReader r = root.section("intrinsics");
-    r.require("width", K.width, core::inRange(16, 8192));
-    r.require("height", K.height, core::inRange(16, 8192));
-    r.require("fx", K.fx, core::greaterThan(0.0));
-    r.require("fy", K.fy, core::greaterThan(0.0));
-    r.require("cx", K.cx);
-    r.require("cy", K.cy);
-    core::YamlReader d = r.section("distortion");
-    static const char* const names[5] = {"k1", "k2", "p1", "p2", "k3"};
-    for (std::size_t i = 0; i < 5; ++i) d.get(names[i], K.distortion[i]);
-    d.finish();
-    r.finish();
-  }
+  const core::Intrinsics K = core::readIntrinsics(root.section("intrinsics"));
   if (options.camera) checkIntrinsics(K, *options.camera, yaml_path);
 
   MapParams p;

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "linenav/core/durable_file.hpp"
+#include "linenav/core/intrinsics_yaml.hpp"
 #include "linenav/core/thread.hpp"
 #include "linenav/core/yaml_reader.hpp"
 
@@ -21,7 +22,6 @@ namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
 constexpr auto kPoll = 1ms;  // the recorder's idle poll; it is not on the control path
-constexpr std::array<const char*, 5> kDistortionNames = {"k1", "k2", "p1", "p2", "k3"};
 
 core::ThreadOptions threadOptions(const char* name, const core::StageThreadConfig& c) {
   return core::ThreadOptions{name, c.cpu, c.priority};
@@ -34,13 +34,8 @@ void writePartialHeader(const std::string& dir, const camera::RecordingMeta& m) 
   y << YAML::Key << "source" << YAML::Value << m.source;
   y << YAML::Key << "world" << YAML::Value << m.world;
   y << YAML::Key << "rate_hz" << YAML::Value << m.rate_hz;
-  y << YAML::Key << "width" << YAML::Value << m.intrinsics.width;
-  y << YAML::Key << "height" << YAML::Value << m.intrinsics.height;
-  y << YAML::Key << "fx" << YAML::Value << m.intrinsics.fx << YAML::Key << "fy" << YAML::Value << m.intrinsics.fy;
-  y << YAML::Key << "cx" << YAML::Value << m.intrinsics.cx << YAML::Key << "cy" << YAML::Value << m.intrinsics.cy;
-  for (std::size_t i = 0; i < kDistortionNames.size(); ++i) {
-    y << YAML::Key << kDistortionNames[i] << YAML::Value << m.intrinsics.distortion[i];
-  }
+  y << YAML::Key << "intrinsics" << YAML::Value;
+  core::writeIntrinsics(y, m.intrinsics);
   y << YAML::Key << "camera_height" << YAML::Value << m.camera_height;
   y << YAML::Key << "camera_delta" << YAML::Value << m.camera_delta;
   y << YAML::Key << "camera_tilt" << YAML::Value << m.camera_tilt;
@@ -60,13 +55,7 @@ camera::RecordingMeta readPartialHeader(const std::string& dir) {
     r.get("source", m.source);
     r.get("world", m.world);
     r.get("rate_hz", m.rate_hz, core::atLeast(0.0));
-    r.require("width", m.intrinsics.width, core::inRange(1, 16384));
-    r.require("height", m.intrinsics.height, core::inRange(1, 16384));
-    r.require("fx", m.intrinsics.fx, core::greaterThan(0.0));
-    r.require("fy", m.intrinsics.fy, core::greaterThan(0.0));
-    r.require("cx", m.intrinsics.cx);
-    r.require("cy", m.intrinsics.cy);
-    for (std::size_t i = 0; i < kDistortionNames.size(); ++i) r.get(kDistortionNames[i], m.intrinsics.distortion[i]);
+    m.intrinsics = core::readIntrinsics(r.section("intrinsics"));
     r.get("camera_height", m.camera_height);
     r.get("camera_delta", m.camera_delta);
     r.get("camera_tilt", m.camera_tilt);
