@@ -302,37 +302,56 @@ struct WallBuild {
   }
 };
 
-// The boundary of the union of rectangles as walls, each with the free space on its left,
-// merged into maximal straight runs (coordinate compression: exact in millimetres).
-std::vector<WallBuild> unionWalls(const std::vector<Rect>& rects) {
-  std::vector<Mm> xs, ys;
-  for (const Rect& r : rects) {
-    xs.insert(xs.end(), {r.x0, r.x1});
-    ys.insert(ys.end(), {r.y0, r.y1});
-  }
-  std::sort(xs.begin(), xs.end());
-  xs.erase(std::unique(xs.begin(), xs.end()), xs.end());
-  std::sort(ys.begin(), ys.end());
-  ys.erase(std::unique(ys.begin(), ys.end()), ys.end());
-  const int nx = static_cast<int>(xs.size()) - 1;
-  const int ny = static_cast<int>(ys.size()) - 1;
-  std::vector<char> cell(static_cast<std::size_t>(nx * ny), 0);
-  for (int i = 0; i < nx; ++i) {
-    for (int j = 0; j < ny; ++j) {
-      const double cx =
-          0.5 * static_cast<double>(xs[static_cast<std::size_t>(i)] + xs[static_cast<std::size_t>(i + 1)]);
-      const double cy =
-          0.5 * static_cast<double>(ys[static_cast<std::size_t>(j)] + ys[static_cast<std::size_t>(j + 1)]);
-      for (const Rect& r : rects) {
-        if (r.contains(cx, cy)) cell[static_cast<std::size_t>(i * ny + j)] = 1;
+// The rectangles' edges as a grid (coordinate compression: exact in millimetres) and which
+// of its cells lie inside their union: the cell between xs[i], xs[i + 1] and ys[j], ys[j + 1]
+// is inside when a rectangle contains its centre.
+class UnionGrid {
+ public:
+  explicit UnionGrid(const std::vector<Rect>& rects) {
+    for (const Rect& r : rects) {
+      xs_.insert(xs_.end(), {r.x0, r.x1});
+      ys_.insert(ys_.end(), {r.y0, r.y1});
+    }
+    for (std::vector<Mm>* v : {&xs_, &ys_}) {
+      std::sort(v->begin(), v->end());
+      v->erase(std::unique(v->begin(), v->end()), v->end());
+    }
+    nx_ = std::max(0, static_cast<int>(xs_.size()) - 1);
+    ny_ = std::max(0, static_cast<int>(ys_.size()) - 1);
+    cell_.assign(static_cast<std::size_t>(nx_ * ny_), 0);
+    for (int i = 0; i < nx_; ++i) {
+      for (int j = 0; j < ny_; ++j) {
+        const double cx = 0.5 * static_cast<double>(x(i) + x(i + 1));
+        const double cy = 0.5 * static_cast<double>(y(j) + y(j + 1));
+        const bool in = std::any_of(rects.begin(), rects.end(), [&](const Rect& r) { return r.contains(cx, cy); });
+        cell_[static_cast<std::size_t>(i * ny_ + j)] = in ? 1 : 0;
       }
     }
   }
-  auto inside = [&](int i, int j) {
-    return i >= 0 && j >= 0 && i < nx && j < ny && cell[static_cast<std::size_t>(i * ny + j)] != 0;
-  };
-  auto X = [&](int i) { return xs[static_cast<std::size_t>(i)]; };
-  auto Y = [&](int j) { return ys[static_cast<std::size_t>(j)]; };
+  [[nodiscard]] int nx() const noexcept { return nx_; }  // cells along x
+  [[nodiscard]] int ny() const noexcept { return ny_; }
+  [[nodiscard]] Mm x(int i) const { return xs_[static_cast<std::size_t>(i)]; }
+  [[nodiscard]] Mm y(int j) const { return ys_[static_cast<std::size_t>(j)]; }
+  // False outside the grid.
+  [[nodiscard]] bool inside(int i, int j) const noexcept {
+    return i >= 0 && j >= 0 && i < nx_ && j < ny_ && cell_[static_cast<std::size_t>(i * ny_ + j)] != 0;
+  }
+
+ private:
+  std::vector<Mm> xs_, ys_;
+  int nx_ = 0, ny_ = 0;
+  std::vector<char> cell_;
+};
+
+// The boundary of the union of rectangles as walls, each with the free space on its left,
+// merged into maximal straight runs.
+std::vector<WallBuild> unionWalls(const std::vector<Rect>& rects) {
+  const UnionGrid grid(rects);
+  const int nx = grid.nx();
+  const int ny = grid.ny();
+  auto inside = [&](int i, int j) { return grid.inside(i, j); };
+  auto X = [&](int i) { return grid.x(i); };
+  auto Y = [&](int j) { return grid.y(j); };
   std::vector<WallBuild> walls;
   auto add = [&](Pt from, Pt to) {
     WallBuild w;
@@ -384,38 +403,25 @@ std::vector<WallBuild> unionWalls(const std::vector<Rect>& rects) {
 // The union as non-overlapping rectangles (floors and ceilings must not overlap: coplanar
 // patches would fight over the depth test).
 std::vector<Rect> unionRects(const std::vector<Rect>& rects) {
-  std::vector<Mm> xs, ys;
-  for (const Rect& r : rects) {
-    xs.insert(xs.end(), {r.x0, r.x1});
-    ys.insert(ys.end(), {r.y0, r.y1});
-  }
-  std::sort(xs.begin(), xs.end());
-  xs.erase(std::unique(xs.begin(), xs.end()), xs.end());
-  std::sort(ys.begin(), ys.end());
-  ys.erase(std::unique(ys.begin(), ys.end()), ys.end());
+  const UnionGrid grid(rects);
   std::vector<Rect> out;
-  std::map<std::pair<std::size_t, std::size_t>, std::size_t> open;  // x-run -> rect growing upwards
-  for (std::size_t j = 0; j + 1 < ys.size(); ++j) {
-    std::map<std::pair<std::size_t, std::size_t>, std::size_t> next;
-    const double cy = 0.5 * static_cast<double>(ys[j] + ys[j + 1]);
-    std::size_t i = 0;
-    while (i + 1 < xs.size()) {
-      auto in = [&](std::size_t k) {
-        const double cx = 0.5 * static_cast<double>(xs[k] + xs[k + 1]);
-        return std::any_of(rects.begin(), rects.end(), [&](const Rect& r) { return r.contains(cx, cy); });
-      };
-      if (!in(i)) {
+  std::map<std::pair<int, int>, std::size_t> open;  // x-run -> rect growing upwards
+  for (int j = 0; j < grid.ny(); ++j) {
+    std::map<std::pair<int, int>, std::size_t> next;
+    int i = 0;
+    while (i < grid.nx()) {
+      if (!grid.inside(i, j)) {
         ++i;
         continue;
       }
-      std::size_t k = i;
-      while (k + 1 < xs.size() && in(k)) ++k;
+      int k = i;
+      while (k < grid.nx() && grid.inside(k, j)) ++k;
       const auto key = std::make_pair(i, k);
       if (const auto it = open.find(key); it != open.end()) {
-        out[it->second].y1 = ys[j + 1];
+        out[it->second].y1 = grid.y(j + 1);
         next[key] = it->second;
       } else {
-        out.push_back({xs[i], ys[j], xs[k], ys[j + 1]});
+        out.push_back({grid.x(i), grid.y(j), grid.x(k), grid.y(j + 1)});
         next[key] = out.size() - 1;
       }
       i = k;

@@ -2,6 +2,7 @@
 #include "linenav/drivers/usb/gamepad_report.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 
 #include "linenav/drivers/usb/usb_error.hpp"
@@ -26,6 +27,24 @@ std::string hexByte(std::uint8_t b) {
   return s;
 }
 
+// The buttons a report byte's bits stand for, bit 0 first; 0 = a bit that means nothing.
+using ByteLayout = std::array<std::uint32_t, 8>;
+
+std::uint32_t buttonsOf(std::uint8_t byte, const ByteLayout& layout) noexcept {
+  std::uint32_t out = 0;
+  for (std::size_t bit = 0; bit < layout.size(); ++bit) {
+    if ((byte >> bit) & 1u) out |= layout[bit];
+  }
+  return out;
+}
+
+// Xbox 360 input report bytes 2 and 3.
+constexpr ByteLayout kXboxByte2 = {kDpadUp, kDpadDown, kDpadLeft, kDpadRight, kStart, kBack, kLeftStick, kRightStick};
+constexpr ByteLayout kXboxByte3 = {kLB, kRB, kGuide, 0, kA, kB, kX, kY};
+// DirectInput report byte 5 (above the hat's four bits) and byte 6.
+constexpr ByteLayout kDirectByte5 = {0, 0, 0, 0, kX, kA, kB, kY};
+constexpr ByteLayout kDirectByte6 = {kLB, kRB, kLT, kRT, kBack, kStart, kLeftStick, kRightStick};
+
 DecodedReport malformed(std::string why) {
   DecodedReport r;
   r.kind = DecodedReport::Kind::Malformed;
@@ -46,22 +65,7 @@ DecodedReport decodeXbox360(std::span<const std::uint8_t> b) {
   DecodedReport r;
   r.kind = DecodedReport::Kind::State;
   GamepadState& s = r.state;
-  const std::uint8_t b2 = b[2], b3 = b[3];
-  if (b2 & 0x01) s.buttons |= kDpadUp;
-  if (b2 & 0x02) s.buttons |= kDpadDown;
-  if (b2 & 0x04) s.buttons |= kDpadLeft;
-  if (b2 & 0x08) s.buttons |= kDpadRight;
-  if (b2 & 0x10) s.buttons |= kStart;
-  if (b2 & 0x20) s.buttons |= kBack;
-  if (b2 & 0x40) s.buttons |= kLeftStick;
-  if (b2 & 0x80) s.buttons |= kRightStick;
-  if (b3 & 0x01) s.buttons |= kLB;
-  if (b3 & 0x02) s.buttons |= kRB;
-  if (b3 & 0x04) s.buttons |= kGuide;
-  if (b3 & 0x10) s.buttons |= kA;
-  if (b3 & 0x20) s.buttons |= kB;
-  if (b3 & 0x40) s.buttons |= kX;
-  if (b3 & 0x80) s.buttons |= kY;
+  s.buttons |= buttonsOf(b[2], kXboxByte2) | buttonsOf(b[3], kXboxByte3);
   s.lt = b[4] / 255.0;
   s.rt = b[5] / 255.0;
   if (b[4] >= 128) s.buttons |= kLT;
@@ -90,21 +94,9 @@ DecodedReport decodeDirectInput(std::span<const std::uint8_t> b) {
   if (hat >= 1 && hat <= 3) s.buttons |= kDpadRight;
   if (hat >= 3 && hat <= 5) s.buttons |= kDpadDown;
   if (hat >= 5 && hat <= 7) s.buttons |= kDpadLeft;
-  const std::uint8_t b5 = b[5], b6 = b[6];
-  if (b5 & 0x10) s.buttons |= kX;
-  if (b5 & 0x20) s.buttons |= kA;
-  if (b5 & 0x40) s.buttons |= kB;
-  if (b5 & 0x80) s.buttons |= kY;
-  if (b6 & 0x01) s.buttons |= kLB;
-  if (b6 & 0x02) s.buttons |= kRB;
-  if (b6 & 0x04) s.buttons |= kLT;
-  if (b6 & 0x08) s.buttons |= kRT;
-  if (b6 & 0x10) s.buttons |= kBack;
-  if (b6 & 0x20) s.buttons |= kStart;
-  if (b6 & 0x40) s.buttons |= kLeftStick;
-  if (b6 & 0x80) s.buttons |= kRightStick;
-  s.lt = (b6 & 0x04) ? 1.0 : 0.0;
-  s.rt = (b6 & 0x08) ? 1.0 : 0.0;
+  s.buttons |= buttonsOf(b[5], kDirectByte5) | buttonsOf(b[6], kDirectByte6);
+  s.lt = (b[6] & 0x04) ? 1.0 : 0.0;
+  s.rt = (b[6] & 0x08) ? 1.0 : 0.0;
   return r;
 }
 

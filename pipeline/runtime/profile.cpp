@@ -61,12 +61,8 @@ nlohmann::json toJson(const ProfileReport& r) {
   j["longest_miss_run"] = r.longest_miss_run;
   j["drops"] = r.drops;
   j["skipped"] = r.skipped;
-  j["end_to_end_p50_s"] = r.end_to_end.p.p50_s;
-  j["end_to_end_p90_s"] = r.end_to_end.p.p90_s;
-  j["end_to_end_p99_s"] = r.end_to_end.p.p99_s;
-  j["end_to_end_p999_s"] = r.end_to_end.p.p999_s;
-  j["end_to_end_max_s"] = r.end_to_end.p.max_s;
-  j["end_to_end_count"] = r.end_to_end.p.count;
+  // The camera-to-wire figures at the top level (end_to_end_p50_s ... end_to_end_count).
+  for (const auto& [key, value] : percentilesJson(r.end_to_end.p).items()) j["end_to_end_" + key] = value;
   j["end_to_end_ends"] = r.end_to_end.what;
   j["end_to_end_pipeline"] = percentilesJson(r.end_to_end_pipeline.p);
   j["wire_measured"] = r.wire_measured;

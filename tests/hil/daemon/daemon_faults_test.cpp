@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 
 #include "bench.hpp"
 #include "linenav/drivers/camera/recording.hpp"
@@ -62,52 +63,41 @@ std::string latchedReason(Bench& b, core::Duration wait) {
   return reason;
 }
 
-TEST(DaemonFaults, StageStalling500msStopsTheRobotWithinTheDeadlineAndLatchesStageStall) {
-  auto b = drivingBench("stall");
+// What every injected fault must end in: the robot stopped on the wire within one deadline
+// + the margin after the injection, and the stop latched with `expected`.
+void expectStoppedWithinTheDeadlineAndLatched(const std::string& bench, const std::string& fault,
+                                              const std::function<void(Bench&)>& inject, const std::string& expected,
+                                              core::Duration latch_wait = 2s) {
+  auto b = drivingBench(bench);
   const core::Timestamp t0 = core::now();
-  b->daemon->injectStall(500ms);
+  inject(*b);
   const auto stop = firstStopAfter(b->sim(), t0, 2s);
-  const std::string reason = latchedReason(*b, 2s);
-  report("stage stall 500 ms", stop, reason);
+  const std::string reason = latchedReason(*b, latch_wait);
+  report(fault, stop, reason);
   ASSERT_TRUE(stop.has_value());
   EXPECT_LE(stop->ms, b->deadlineMs() + kMarginMs);
-  EXPECT_EQ(reason, "stage_stall");
+  EXPECT_EQ(reason, expected);
+}
+
+TEST(DaemonFaults, StageStalling500msStopsTheRobotWithinTheDeadlineAndLatchesStageStall) {
+  expectStoppedWithinTheDeadlineAndLatched(
+      "stall", "stage stall 500 ms", [](Bench& b) { b.daemon->injectStall(500ms); }, "stage_stall");
 }
 
 TEST(DaemonFaults, CameraThatStopsDeliveringStopsTheRobotAndLatchesCameraLost) {
-  auto b = drivingBench("camera");
-  const core::Timestamp t0 = core::now();
-  b->camera->setMode(FaultyCamera::Mode::silent);
-  const auto stop = firstStopAfter(b->sim(), t0, 2s);
-  const std::string reason = latchedReason(*b, 3s);
-  report("camera silent", stop, reason);
-  ASSERT_TRUE(stop.has_value());
-  EXPECT_LE(stop->ms, b->deadlineMs() + kMarginMs);
-  EXPECT_EQ(reason, "camera_lost");
+  expectStoppedWithinTheDeadlineAndLatched(
+      "camera", "camera silent", [](Bench& b) { b.camera->setMode(FaultyCamera::Mode::silent); }, "camera_lost", 3s);
 }
 
 TEST(DaemonFaults, RobotLinkDropStopsTheRobotAndLatchesRobotLinkLost) {
-  auto b = drivingBench("link");
-  const core::Timestamp t0 = core::now();
-  b->sim().setByteDropProbability(1.0);  // nothing from the robot reaches the host any more
-  const auto stop = firstStopAfter(b->sim(), t0, 2s);
-  const std::string reason = latchedReason(*b, 2s);
-  report("robot link drop", stop, reason);
-  ASSERT_TRUE(stop.has_value());
-  EXPECT_LE(stop->ms, b->deadlineMs() + kMarginMs);
-  EXPECT_EQ(reason, "robot_link_lost");
+  // Nothing from the robot reaches the host any more.
+  expectStoppedWithinTheDeadlineAndLatched(
+      "link", "robot link drop", [](Bench& b) { b.sim().setByteDropProbability(1.0); }, "robot_link_lost");
 }
 
 TEST(DaemonFaults, BlankSceneLosesLocalizationStopsTheRobotAndLatchesLocalizationLost) {
-  auto b = drivingBench("lost");
-  const core::Timestamp t0 = core::now();
-  b->camera->setMode(FaultyCamera::Mode::blank);
-  const auto stop = firstStopAfter(b->sim(), t0, 2s);
-  const std::string reason = latchedReason(*b, 2s);
-  report("localization loss", stop, reason);
-  ASSERT_TRUE(stop.has_value());
-  EXPECT_LE(stop->ms, b->deadlineMs() + kMarginMs);
-  EXPECT_EQ(reason, "localization_lost");
+  expectStoppedWithinTheDeadlineAndLatched(
+      "lost", "localization loss", [](Bench& b) { b.camera->setMode(FaultyCamera::Mode::blank); }, "localization_lost");
 }
 
 // A loss that initial localization regains within pipeline.lost_latch_s (1 s) stops the
