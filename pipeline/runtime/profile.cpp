@@ -62,7 +62,9 @@ nlohmann::json toJson(const ProfileReport& r) {
   j["drops"] = r.drops;
   j["skipped"] = r.skipped;
   // The camera-to-wire figures at the top level (end_to_end_p50_s ... end_to_end_count).
-  for (const auto& [key, value] : percentilesJson(r.end_to_end.p).items()) j["end_to_end_" + key] = value;
+  // Held in a local: items() refers to its json, and a temporary would be gone before the loop.
+  const nlohmann::json end_to_end = percentilesJson(r.end_to_end.p);
+  for (const auto& [key, value] : end_to_end.items()) j["end_to_end_" + key] = value;
   j["end_to_end_ends"] = r.end_to_end.what;
   j["end_to_end_pipeline"] = percentilesJson(r.end_to_end_pipeline.p);
   j["wire_measured"] = r.wire_measured;

@@ -6,7 +6,7 @@
 # 0.49-0.51 m, resumed 2.46-2.49 s after the person left, blocked 1.03-1.05 s after the
 # sonar fell silent.
 add_executable(obstacle_daemon_test obstacle_daemon_test.cpp)
-target_link_libraries(obstacle_daemon_test PRIVATE linenav::pipeline linenav::sim_loop GTest::gtest GTest::gtest_main)
+target_link_libraries(obstacle_daemon_test PRIVATE linenav::pipeline linenav::devices_sim linenav::sim_bench linenav::sim_loop GTest::gtest GTest::gtest_main)
 linenav_target_warnings(obstacle_daemon_test)
 linenav_apply_sanitizers(obstacle_daemon_test)
 add_test(NAME integration.obstacle.daemon COMMAND obstacle_daemon_test)

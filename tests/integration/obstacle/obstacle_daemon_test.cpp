@@ -151,7 +151,7 @@ TEST(ObstacleDaemon, StopsForAPersonWaitsResumesAndSurvivesBadSonar) {
   const double waited_s = last.status.obstacle.blocked_s;
   EXPECT_GE(waited_s, 59.0);
   EXPECT_NE(text.find("BLOCKED: obstacle"), std::string::npos) << text;
-  EXPECT_EQ(last.status.nav_state, "navigating");
+  EXPECT_EQ(last.status.nav_state, core::NavState::navigating);
 
   // 3. The person steps up against the front bumper.
   p = person(last.truth.pose.x + body.front + 0.2 + 0.005, 0.0);
@@ -187,7 +187,7 @@ TEST(ObstacleDaemon, StopsForAPersonWaitsResumesAndSurvivesBadSonar) {
   EXPECT_GT(malformed, 10u) << "readings for sonar the robot does not have are dropped and counted";
   EXPECT_FALSE(last.status.estop);
   EXPECT_TRUE(last.status.robot.link_ok);
-  EXPECT_EQ(last.status.mode, "repeat");
+  EXPECT_EQ(last.status.mode, pipeline::RunMode::repeat);
 
   // 6. Silent sonar while driving: stopped after silent_timeout_s.
   ASSERT_TRUE(
@@ -210,7 +210,7 @@ TEST(ObstacleDaemon, StopsForAPersonWaitsResumesAndSurvivesBadSonar) {
   b.sim().setSonarFault(sim::SonarFault::kNone);
 
   // 7. On to the end of the map.
-  ASSERT_TRUE(runUntil([](const Sample& s) { return s.status.mode == "idle"; }, 90.0, "the end of the map"));
+  ASSERT_TRUE(runUntil([](const Sample& s) { return s.status.mode == pipeline::RunMode::idle; }, 90.0, "the end of the map"));
   refresh();
   const double remaining = m.reference.length() - m.reference.project({last.truth.pose.x, last.truth.pose.y}).along;
   std::printf(

@@ -163,8 +163,7 @@ TEST(SlotHandoffStress, EveryPublishedItemIsTakenOrSkippedOnceAndNoPayloadIsTorn
   RecordProperty("taken", static_cast<int>(taken));
   RecordProperty("skipped", static_cast<int>(skipped));
   RecordProperty("starved", static_cast<int>(h.starved()));
-  static volatile std::uint64_t sink = 0;
-  sink = spin;  // the hold loop is not optimised away
+  asm volatile("" : : "r"(spin) : "memory");  // the hold loop is not optimised away
 }
 
 }  // namespace
