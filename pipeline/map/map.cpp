@@ -13,18 +13,28 @@ int Map::addKeyImage(KeyImage key) {
   return keys_.back().id;
 }
 
-void Map::connect(int from, int to) {
+void Map::connect(int from, int to) { connect(Edge{from, to}); }
+
+void Map::connect(Edge edge) {
+  const int from = edge.from;
+  const int to = edge.to;
   const int n = static_cast<int>(keys_.size());
   if (from < 0 || from >= n || to < 0 || to >= n) {
     throw MapError("map edge " + std::to_string(from) + " -> " + std::to_string(to) + ": key image id out of range [0, " +
                    std::to_string(n) + ")");
   }
   if (from == to) throw MapError("map edge " + std::to_string(from) + " -> " + std::to_string(to) + ": self loop");
-  const Edge e{from, to};
-  if (std::find(edges_.begin(), edges_.end(), e) != edges_.end()) {
+  if (std::any_of(edges_.begin(), edges_.end(), [&](const Edge& e) { return e.from == from && e.to == to; })) {
     throw MapError("map edge " + std::to_string(from) + " -> " + std::to_string(to) + ": duplicate");
   }
-  edges_.push_back(e);
+  if (edge.route.empty()) throw MapError("map edge " + std::to_string(from) + " -> " + std::to_string(to) + ": empty route name");
+  edges_.push_back(std::move(edge));
+}
+
+void Map::renameRoute(const std::string& from, const std::string& to) {
+  for (Edge& e : edges_) {
+    if (e.route == from) e.route = to;
+  }
 }
 
 int Map::appendKeyImage(KeyImage key) {

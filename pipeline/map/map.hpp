@@ -7,6 +7,11 @@
 // - The graph is directed (teach direction) and may branch; the paper's linear map is the
 //   special case where every key image has at most one successor and one predecessor.
 //   next()/previous() follow the first edge, which is all a linear map needs.
+// - Every edge carries the name of the taught route it belongs to (kDefaultRoute for a
+//   map built from one teach, and for maps written before routes had names); a route is a
+//   chain of edges. A map of several routes is joined where their views match
+//   (map_merge.hpp) and navigated along one planned route at a time (route_planner.hpp),
+//   never along the graph as such: the Localizer and the Navigator see a linear view.
 // - A Map holds no OpenCV state beyond cv::Mat buffers, so it can be moved between threads
 //   before navigation starts; it is not modified while navigating.
 #pragma once
@@ -42,6 +47,19 @@ struct MapParams {
   std::string source;               // recording or world the frames came from
 };
 
+// Where a route taught from a place of an existing map began: the key image of that map
+// the first teach frame was localized at (initial localization, Sec. II-D), so that
+// map_merge joins the new route there. Saved in map.yaml's `start` section.
+struct RouteStart {
+  std::string map;       // the map it was localized in (its directory, as given)
+  int key_image = -1;    // I_k of that initial localization
+  int matches = 0;       // its two-view matches
+  bool operator==(const RouteStart&) const = default;
+};
+
+// The name of the route of a map built from a single teach.
+inline constexpr const char* kDefaultRoute = "main";
+
 struct KeyImage {
   int id = 0;
   int frame = 0;                     // index of the frame in the teach sequence
@@ -59,7 +77,23 @@ struct KeyImage {
 struct Edge {
   int from = 0;
   int to = 0;
-  bool operator==(const Edge&) const = default;
+  std::string route = kDefaultRoute;  // the taught route this edge is part of
+  // A join between two routes (map_merge.hpp) carries what the key images' own fields cannot
+  // tell across two teach runs: the taught distance and time along it, and the pose of `to`
+  // in the frame of `from` (each teach run's odometry has its own origin). Within one route
+  // they are unset and come from the key images (graph.hpp, edgeLength).
+  std::optional<double> length_m;
+  std::optional<double> time_s;
+  std::optional<core::Pose2> step;
+  Edge() = default;
+  Edge(int f, int t, std::string r = kDefaultRoute) : from(f), to(t), route(std::move(r)) {}
+  bool operator==(const Edge& o) const {
+    const auto same_pose = [](const std::optional<core::Pose2>& a, const std::optional<core::Pose2>& b) {
+      return a.has_value() == b.has_value() && (!a || (a->x == b->x && a->y == b->y && a->theta == b->theta));
+    };
+    return from == o.from && to == o.to && route == o.route && length_m == o.length_m && time_s == o.time_s &&
+           same_pose(step, o.step);
+  }
 };
 
 class Map {
@@ -69,8 +103,9 @@ class Map {
 
   // Appends a key image, giving it the next id (returned).
   int addKeyImage(KeyImage key);
-  // Throws MapError for an unknown id or a duplicate edge.
+  // Throws MapError for an unknown id or a duplicate edge (same from and to).
   void connect(int from, int to);
+  void connect(Edge edge);
   // Appends a key image and connects the previous last one to it (linear teach).
   int appendKeyImage(KeyImage key);
 
@@ -90,12 +125,18 @@ class Map {
   [[nodiscard]] const core::Intrinsics& intrinsics() const noexcept { return intrinsics_; }
   [[nodiscard]] const MapParams& params() const noexcept { return params_; }
   void setParams(MapParams p) { params_ = std::move(p); }
+  // Gives every edge of route `from` the name `to` (e.g. before a merge).
+  void renameRoute(const std::string& from, const std::string& to);
+  // Where the teach of this map's route began in another map (nullopt: not localized).
+  [[nodiscard]] const std::optional<RouteStart>& start() const noexcept { return start_; }
+  void setStart(std::optional<RouteStart> s) { start_ = std::move(s); }
 
  private:
   core::Intrinsics intrinsics_;
   MapParams params_;
   std::vector<KeyImage> keys_;
   std::vector<Edge> edges_;
+  std::optional<RouteStart> start_;
 };
 
 // Throws MapError when `camera` differs from the map's intrinsics (size exactly; focal

@@ -231,9 +231,24 @@ std::string renderYaml(const Map& map, const std::vector<KeyBlobs>& files, const
   y << YAML::Key << "edges" << YAML::Value << YAML::BeginSeq;
   for (const Edge& e : map.edges()) {
     y << YAML::Flow << YAML::BeginMap << YAML::Key << "from" << YAML::Value << e.from << YAML::Key << "to"
-      << YAML::Value << e.to << YAML::EndMap;
+      << YAML::Value << e.to << YAML::Key << "route" << YAML::Value << e.route;
+    if (e.length_m) y << YAML::Key << "length_m" << YAML::Value << *e.length_m;
+    if (e.time_s) y << YAML::Key << "time_s" << YAML::Value << *e.time_s;
+    if (e.step) {
+      y << YAML::Key << "step" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "x" << YAML::Value
+        << e.step->x << YAML::Key << "y" << YAML::Value << e.step->y << YAML::Key << "theta" << YAML::Value
+        << e.step->theta << YAML::EndMap;
+    }
+    y << YAML::EndMap;
   }
   y << YAML::EndSeq;
+  if (map.start()) {
+    y << YAML::Key << "start" << YAML::Value << YAML::BeginMap;
+    y << YAML::Key << "map" << YAML::Value << map.start()->map;
+    y << YAML::Key << "key_image" << YAML::Value << map.start()->key_image;
+    y << YAML::Key << "matches" << YAML::Value << map.start()->matches;
+    y << YAML::EndMap;
+  }
   y << YAML::EndMap;
   return core::sealYaml(std::string(y.c_str()) + "\n");
 }
@@ -431,7 +446,9 @@ Map loadMap(const fs::path& dir, const LoadOptions& options) {
   if (format != "linenav-map") root.fail("format", "is '" + format + "', expected linenav-map");
   int version = 0;
   root.require("version", version);
-  if (version != kMapFormatVersion) {
+  // Version 2 is version 3 without route names on the edges, join figures or `start`: it
+  // loads as the single route kDefaultRoute.
+  if (version != kMapFormatVersion && version != 2) {
     root.fail("version", "unknown map format version " + std::to_string(version) + ": this build reads version " +
                              std::to_string(kMapFormatVersion));
   }
@@ -504,7 +521,9 @@ Map loadMap(const fs::path& dir, const LoadOptions& options) {
     if (r.has("arc_m")) {
       double arc = 0.0;
       r.require("arc_m", arc, core::atLeast(0.0));
-      if (i > 0 && (!map.key(static_cast<int>(i) - 1).arc_m || arc < *map.key(static_cast<int>(i) - 1).arc_m)) {
+      // Version 3: each route counts its own distance; checked along the edges below.
+      if (i > 0 && (!map.key(static_cast<int>(i) - 1).arc_m ||
+                    (version == 2 && arc < *map.key(static_cast<int>(i) - 1).arc_m))) {
         r.fail("arc_m", "must be given for every key image and never decrease along the route");
       }
       k.arc_m = arc;
@@ -546,18 +565,60 @@ Map loadMap(const fs::path& dir, const LoadOptions& options) {
   }
   for (std::size_t i = 0; i < edges.size(); ++i) {
     Edge e;
-    edges[i].require("from", e.from);
-    edges[i].require("to", e.to);
-    edges[i].finish();
-    try {
-      map.connect(e.from, e.to);
-    } catch (const MapError& err) {
-      edges[i].fail("from", err.what());
+    core::YamlReader& r = edges[i];
+    r.require("from", e.from);
+    r.require("to", e.to);
+    if (version >= 3) {
+      r.require("route", e.route, core::nonEmpty());
+      if (r.has("length_m")) {
+        double v = 0.0;
+        r.require("length_m", v, core::atLeast(0.0));
+        e.length_m = v;
+      }
+      if (r.has("time_s")) {
+        double v = 0.0;
+        r.require("time_s", v, core::atLeast(0.0));
+        e.time_s = v;
+      }
+      if (r.has("step")) {
+        core::Pose2 step;
+        core::YamlReader sr = r.section("step");
+        sr.require("x", step.x);
+        sr.require("y", step.y);
+        sr.require("theta", step.theta);
+        sr.finish();
+        e.step = step;
+      }
     }
+    r.finish();
+    try {
+      map.connect(e);
+    } catch (const MapError& err) {
+      r.fail("from", err.what());
+    }
+    // Within a route the taught distance grows along the edge (a join carries its own).
+    if (version >= 3 && !e.length_m) {
+      const std::optional<double>& a = map.key(e.from).arc_m;
+      const std::optional<double>& b = map.key(e.to).arc_m;
+      if (a && b && *b < *a) {
+        r.fail("to", "key image " + std::to_string(e.to) + " has arc_m " + std::to_string(*b) + " < " +
+                         std::to_string(*a) + " of key image " + std::to_string(e.from) +
+                         ": the taught distance must not decrease along a route");
+      }
+    }
+  }
+  if (version >= 3 && root.has("start")) {
+    RouteStart start;
+    core::YamlReader r = root.section("start");
+    r.require("map", start.map, core::nonEmpty());
+    r.require("key_image", start.key_image, core::atLeast(0));
+    r.require("matches", start.matches, core::atLeast(0));
+    r.finish();
+    map.setStart(std::move(start));
   }
   blobs.finish();
   root.finish();
-  if (with_arc == 0) {
+  if (with_arc == 0 && version == 2) {
     const std::vector<double> arc = arcFromKeyPoses(map);
     for (std::size_t i = 0; i < arc.size(); ++i) map.key(static_cast<int>(i)).arc_m = arc[i];
   }

@@ -12,7 +12,7 @@
 // on load from the endpoints and the map's intrinsics by features::makeSegment, the same
 // function the extractor uses, so a loaded map matches the one that was saved.
 //
-// Nothing is misread (format version 2):
+// Nothing is misread (format version 2 and 3):
 // - map.yaml is sealed: its last lines hold the FNV-1a 64 of each top-level section and of
 //   the whole file above them. One changed byte, a truncation (at an entry boundary or not)
 //   or appended data is refused, naming the section that changed. The seal is generic:
@@ -23,6 +23,12 @@
 //   file nothing refers to, and a blob whose name is absolute or leaves the directory, that
 //   is not a regular file reached without symbolic links (lstat: no /dev/zero, no FIFO) or
 //   whose size differs from the recorded one, before reading it; then its checksum.
+// - Format version 3 adds routes (map.hpp): each edge names its route and a join between two
+//   routes carries its length_m, time_s and step (the pose of `to` in `from`'s frame); an
+//   optional `start` section says where a route's teach was localized in another map. Key
+//   images' arc_m count along their own route, so the check that it never decreases runs
+//   along each route's edges. Version 2 maps (sealed, no route names) load as the single
+//   route kDefaultRoute, unchanged otherwise; saving writes version 3.
 // - Maps of format version 1 (no seal, no manifest) are refused with the command that
 //   rebuilds them from their recording: a map is derived data, rebuilt in a minute, and a
 //   version-1 file cannot be told from a damaged one.
@@ -44,7 +50,7 @@
 
 namespace linenav::map {
 
-inline constexpr int kMapFormatVersion = 2;
+inline constexpr int kMapFormatVersion = 3;
 
 struct SaveOptions {
   bool images = true;  // write the key images that have one

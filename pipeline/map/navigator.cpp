@@ -1,6 +1,8 @@
 // The repeat phase per frame; see navigator.hpp.
 #include "linenav/pipeline/map/navigator.hpp"
 
+#include "linenav/pipeline/map/graph.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -136,6 +138,10 @@ Navigator::Navigator(map::Map map, NavigatorOptions options)
       end_matcher_(options.match),
       law_(control::IbvsParams::fromConfig(options.control)),
       speed_(control::SpeedProfileParams::fromConfig(options.control)) {
+  if (!map::isLinear(*map_)) {
+    throw std::invalid_argument("navigator: the map branches (routes: " + map::routeList(*map_) +
+                                "); navigate one planned route of it (map::routeView)");
+  }
   for (const auto& [name, seconds] : {std::pair{"degenerate_hold_s", options_.degenerate_hold_s},
                                       std::pair{"degenerate_decay_s", options_.degenerate_decay_s}}) {
     if (!(seconds >= 0.0 && seconds <= 10.0)) {
@@ -180,11 +186,14 @@ Navigator::Navigator(map::Map map, NavigatorOptions options)
 Navigator::~Navigator() = default;
 
 std::unique_ptr<Navigator> Navigator::load(const std::filesystem::path& dir, const core::Intrinsics& camera,
-                                           NavigatorOptions options) {
+                                           NavigatorOptions options, const map::RouteRequest& route) {
   map::LoadOptions lo;
   lo.camera = camera;
   lo.images = false;
-  return std::make_unique<Navigator>(map::loadMap(dir, lo), options);
+  map::Map m = map::loadMap(dir, lo);
+  // A single-route map is its own route view; anything else is planned first.
+  if (!route.empty() || !map::isLinear(m) || map::routeNames(m).size() > 1) m = map::routeView(m, route).map;
+  return std::make_unique<Navigator>(std::move(m), options);
 }
 
 void Navigator::restart() {

@@ -130,6 +130,7 @@
 #include "linenav/pipeline/map/localizer.hpp"
 #include "linenav/pipeline/map/map.hpp"
 #include "linenav/pipeline/map/route.hpp"
+#include "linenav/pipeline/map/route_planner.hpp"
 
 namespace linenav {
 
@@ -235,12 +236,18 @@ struct NavStep {
 
 class Navigator {
  public:
-  // Throws std::invalid_argument for a map with fewer than two key images or bad options.
+  // Throws std::invalid_argument for a map with fewer than two key images, bad options, or a
+  // map that branches (a map of several routes is followed along one planned route: its
+  // linear view, map/route_planner.hpp).
   explicit Navigator(map::Map map, NavigatorOptions options = {});
   // Loads and validates a map; throws map::MapError when it was built for other intrinsics.
+  // The Navigator follows the route view of `route` (map/route_planner.hpp; an empty request:
+  // the map's first route, i.e. the whole map when it holds one); planning errors are
+  // map::MapError naming the unknown route or key image.
   [[nodiscard]] static std::unique_ptr<Navigator> load(const std::filesystem::path& dir,
                                                        const core::Intrinsics& camera,
-                                                       NavigatorOptions options = {});
+                                                       NavigatorOptions options = {},
+                                                       const map::RouteRequest& route = {});
   ~Navigator();
   Navigator(const Navigator&) = delete;
   Navigator& operator=(const Navigator&) = delete;

@@ -221,7 +221,7 @@ TEST_F(MapStoreTest, LoadRefusesACorruptedKeyImagePng) {
 TEST_F(MapStoreTest, LoadRefusesAnUnknownFormatVersion) {
   saveMap(testMap(2, false), map_dir_);
   std::string y = unsealed();
-  replaceOnce(y, "version: 2", "version: 7");
+  replaceOnce(y, "version: 3", "version: 7");
   writeResealed(y);
   const std::string e = loadError();
   EXPECT_NE(e.find("map.yaml"), std::string::npos) << e;
@@ -275,7 +275,7 @@ TEST_F(MapStoreTest, LoadRefusesASegmentCountThatDisagreesWithTheFile) {
 TEST_F(MapStoreTest, LoadRefusesAnEdgeToAMissingKeyImage) {
   saveMap(testMap(2, false), map_dir_);
   std::string y = unsealed();
-  replaceOnce(y, "{from: 0, to: 1}", "{from: 0, to: 5}");
+  replaceOnce(y, "{from: 0, to: 1, route: main}", "{from: 0, to: 5, route: main}");
   writeResealed(y);
   const std::string e = loadError();
   EXPECT_NE(e.find("edges[0]"), std::string::npos) << e;
@@ -438,7 +438,7 @@ TEST_F(MapStoreTest, LoadRefusesABlobThatIsALinkADeviceOrAFifoBeforeReadingIt) {
 TEST_F(MapStoreTest, LoadRefusesAVersion1MapWithTheCommandThatRebuildsIt) {
   saveMap(testMap(2, false), map_dir_);
   std::string y = unsealed();
-  replaceOnce(y, "version: 2", "version: 1");
+  replaceOnce(y, "version: 3", "version: 1");
   writeYaml(y);
   const std::string e = loadError();
   EXPECT_NE(e.find("map.yaml: version: map format version 1 has no checksum"), std::string::npos) << e;
