@@ -1,6 +1,7 @@
 // The daemon's status and control socket: a Unix stream socket speaking JSON lines. Each
 // request is one JSON object on one line, e.g. {"cmd":"status"}, {"cmd":"estop"},
-// {"cmd":"repeat","map":"/var/lib/linenav/maps/hall"}; each reply is one JSON object on one
+// {"cmd":"repeat","map":"/var/lib/linenav/maps/hall"} (optionally "route": NAME or "to": KEY,
+// and "from": KEY, for a map of several routes); each reply is one JSON object on one
 // line with "ok" (true/false) and either the result or "error". The client side is
 // control_client.hpp.
 //

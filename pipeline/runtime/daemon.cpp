@@ -337,8 +337,24 @@ json Daemon::handle(const json& req, const Peer& peer) {
     if (cmd == "repeat") {
       if (!req.contains("map") || !req["map"].is_string()) return errorReply("repeat needs \"map\"");
       const std::string map = access_.confine(req["map"].get<std::string>(), true);
-      startRepeat(map);
-      return okReply("repeating " + map);
+      // Optional: a route of a map of several routes, or a key image to go to (route_planner.hpp).
+      map::RouteRequest route;
+      if (req.contains("route")) {
+        if (!req["route"].is_string() || req["route"].get<std::string>().empty()) {
+          return errorReply("repeat: \"route\" must be a route name");
+        }
+        route.route = req["route"].get<std::string>();
+      }
+      for (const char* key : {"to", "from"}) {
+        if (!req.contains(key)) continue;
+        if (!req[key].is_number_integer()) return errorReply(std::string("repeat: \"") + key + "\" must be a key image id");
+        (std::string(key) == "to" ? route.to : route.from) = req[key].get<int>();
+      }
+      if (route.empty()) {
+        startRepeat(map);
+        return okReply("repeating " + map);
+      }
+      return okReply("repeating " + map + ", " + startRepeat(map, route));
     }
     if (cmd == "teach") {
       if (!req.contains("dir") || !req["dir"].is_string()) return errorReply("teach needs \"dir\"");
@@ -366,11 +382,21 @@ void Daemon::refuseWhenLatched(const char* what) const {
 }
 
 void Daemon::startRepeat(const std::string& map_dir, std::shared_ptr<FrameTrace> trace) {
+  (void)startRepeat(map_dir, map::RouteRequest{}, std::move(trace));
+}
+
+std::string Daemon::startRepeat(const std::string& map_dir, const map::RouteRequest& route,
+                                std::shared_ptr<FrameTrace> trace) {
   const std::lock_guard<std::mutex> lock(transition_);
   refuseWhenLatched("repeat");
-  auto navigator = Navigator::load(map_dir, devices_.camera->intrinsics(), NavigatorOptions::fromConfig(config_));
+  // Loading and planning first: a map or a route that cannot be followed changes nothing.
+  auto navigator =
+      Navigator::load(map_dir, devices_.camera->intrinsics(), NavigatorOptions::fromConfig(config_), route);
+  const std::string plan = map::describe(route) + ": " + std::to_string(navigator->map().size()) + " key images";
+  if (!route.empty()) spdlog::info("repeat {}: {}", map_dir, plan);
   stopModeLocked("", false);
   startPipelineLocked(std::move(navigator), map_dir, std::move(trace));
+  return plan;
 }
 
 std::string Daemon::resume() {

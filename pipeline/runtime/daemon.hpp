@@ -132,6 +132,11 @@ class Daemon {
   // Operator commands. Each throws std::runtime_error saying why when it cannot be done.
   // A repeat with a trace records every frame's way through the stages (diagnostics).
   void startRepeat(const std::string& map_dir, std::shared_ptr<FrameTrace> trace = {});
+  // The same along a planned route of a map of several routes (map/route_planner.hpp): the
+  // plan is made, and refused with the unknown route or key image named, before anything
+  // stops or starts. Returns the plan's description.
+  std::string startRepeat(const std::string& map_dir, const map::RouteRequest& route,
+                          std::shared_ptr<FrameTrace> trace = {});
   // Repeats the paused map again (from initial localization); returns it.
   std::string resume();
   void startTeach(const std::string& dir);

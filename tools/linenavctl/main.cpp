@@ -3,6 +3,8 @@
 //   linenavctl watch [--interval]  live refresh in the terminal
 //   linenavctl estop               anyone who can open the socket
 //   linenavctl release | idle | resume | teach DIR | repeat MAP   operators only
+//   linenavctl repeat MAP --route NAME | --to KEY [--from KEY]      a planned route of a map of
+//                                  several routes (`linenav map route` shows the plan)
 // Every step (connect, send, reply) has a timeout, and a failure says which step it was.
 // DIR and MAP are resolved against the current directory before they are sent: the daemon
 // has its own working directory and refuses relative paths.
@@ -81,7 +83,15 @@ int main(int argc, char** argv) {
   std::string dir;
   app.add_subcommand("teach", "Start teach mode, recording into DIR (operator)")->add_option("DIR", dir)->required();
   std::string map;
-  app.add_subcommand("repeat", "Load MAP and repeat its path (operator)")->add_option("MAP", map)->required();
+  std::string route;
+  int to = -1;
+  int from = -1;
+  auto* repeat = app.add_subcommand("repeat", "Load MAP and repeat its path (operator)");
+  repeat->add_option("MAP", map)->required();
+  auto* by_name =
+      repeat->add_option("--route", route, "follow the taught route of this name (a map of several routes)");
+  repeat->add_option("--to", to, "or: the shortest taught path to this key image")->excludes(by_name);
+  repeat->add_option("--from", from, "plan from this key image (default 0)");
 
   // --version, exit codes in --help, "did you mean" (tools/common/cli.hpp).
   linenav::tools::finishCommandLine(app, linenav::tools::linenavctlDoc());
@@ -111,7 +121,13 @@ int main(int argc, char** argv) {
       const json reply = call({{"cmd", "teach"}, {"dir", absolute(dir)}});
       std::cout << reply.value("message", "teach mode") << "\n";
     } else if (cmd == "repeat") {
-      const json reply = call({{"cmd", "repeat"}, {"map", absolute(map)}});
+      // The daemon plans the route and refuses an unknown one before anything moves; the
+      // repeat itself is this operator command, as without a route.
+      json request = {{"cmd", "repeat"}, {"map", absolute(map)}};
+      if (!route.empty()) request["route"] = route;
+      if (to >= 0) request["to"] = to;
+      if (from >= 0) request["from"] = from;
+      const json reply = call(request);
       std::cout << reply.value("message", "repeat mode") << "\n";
     } else {
       const json reply = call({{"cmd", cmd}});
