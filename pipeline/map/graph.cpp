@@ -108,8 +108,8 @@ std::string describeGraph(const Map& map) {
     if (chain.size() <= 6) {
       for (int k : chain) nodes += (nodes.empty() ? "" : " -> ") + std::to_string(k);
     } else {
-      nodes = std::to_string(chain[0]) + " -> " + std::to_string(chain[1]) + " -> ... -> " +
-              std::to_string(chain.back());
+      nodes =
+          std::to_string(chain[0]) + " -> " + std::to_string(chain[1]) + " -> ... -> " + std::to_string(chain.back());
     }
     if (metres) {
       std::snprintf(buf, sizeof buf, " (%zu edges, %.2f m)", chain.size() - 1, length);

@@ -13,7 +13,9 @@ int Map::addKeyImage(KeyImage key) {
   return keys_.back().id;
 }
 
-void Map::connect(int from, int to) { connect(Edge{from, to}); }
+void Map::connect(int from, int to) {
+  connect(Edge{from, to});
+}
 
 void Map::connect(Edge edge) {
   const int from = edge.from;
@@ -27,7 +29,8 @@ void Map::connect(Edge edge) {
   if (std::any_of(edges_.begin(), edges_.end(), [&](const Edge& e) { return e.from == from && e.to == to; })) {
     throw MapError("map edge " + std::to_string(from) + " -> " + std::to_string(to) + ": duplicate");
   }
-  if (edge.route.empty()) throw MapError("map edge " + std::to_string(from) + " -> " + std::to_string(to) + ": empty route name");
+  if (edge.route.empty())
+    throw MapError("map edge " + std::to_string(from) + " -> " + std::to_string(to) + ": empty route name");
   edges_.push_back(std::move(edge));
 }
 

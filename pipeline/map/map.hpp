@@ -51,9 +51,9 @@ struct MapParams {
 // the first teach frame was localized at (initial localization, Sec. II-D), so that
 // map_merge joins the new route there. Saved in map.yaml's `start` section.
 struct RouteStart {
-  std::string map;       // the map it was localized in (its directory, as given)
-  int key_image = -1;    // I_k of that initial localization
-  int matches = 0;       // its two-view matches
+  std::string map;     // the map it was localized in (its directory, as given)
+  int key_image = -1;  // I_k of that initial localization
+  int matches = 0;     // its two-view matches
   bool operator==(const RouteStart&) const = default;
 };
 

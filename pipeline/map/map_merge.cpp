@@ -56,11 +56,12 @@ Edge joinEdge(const Map& add, int a, int b, int from, int to, const std::string&
 std::string describe(const JoinFigures& j) {
   if (!j.tried) return "not tried";
   char buf[320];
-  std::snprintf(buf, sizeof buf,
-                "key image %d of the new route ~ key image %d of the map: %d two-view matches (best elsewhere: %d at key "
-                "image %d), %d three-view triplets with key image %d, trifocal inlier ratio %.2f (%d inliers)",
-                j.new_key, j.base_key, j.matches, j.rival_matches, j.rival_key, j.triplets, j.neighbour,
-                j.inlier_ratio, j.inliers);
+  std::snprintf(
+      buf, sizeof buf,
+      "key image %d of the new route ~ key image %d of the map: %d two-view matches (best elsewhere: %d at key "
+      "image %d), %d three-view triplets with key image %d, trifocal inlier ratio %.2f (%d inliers)",
+      j.new_key, j.base_key, j.matches, j.rival_matches, j.rival_key, j.triplets, j.neighbour, j.inlier_ratio,
+      j.inliers);
   return std::string(buf) + (j.joined ? ": joined" : ": not joined, " + j.why);
 }
 
@@ -104,8 +105,8 @@ JoinFigures findJoin(const Map& base, const KeyImage& key, const MergeOptions& o
     matcher.match3(key.features, base.key(j.base_key).features, base.key(j.neighbour).features, triplets);
     j.triplets = static_cast<int>(triplets.size());
     if (triplets.size() >= matching::kTrifocalMinLines) {
-      const std::vector<matching::LineTriplet> lines = matching::lineTriplets(
-          key.features, base.key(j.base_key).features, base.key(j.neighbour).features, triplets);
+      const std::vector<matching::LineTriplet> lines =
+          matching::lineTriplets(key.features, base.key(j.base_key).features, base.key(j.neighbour).features, triplets);
       if (const std::optional<matching::RansacResult> r = matching::ransacTrifocal(lines, options.ransac)) {
         j.inliers = static_cast<int>(r->inlier_count);
         j.inlier_ratio = r->inlier_ratio;
@@ -123,7 +124,8 @@ JoinFigures findJoin(const Map& base, const KeyImage& key, const MergeOptions& o
   } else if (j.inlier_ratio < min_ratio) {
     std::snprintf(buf, sizeof buf, "the trifocal check fails (inlier ratio %.2f < %.2f)", j.inlier_ratio, min_ratio);
   } else if (j.rival_key >= 0 && j.matches < options.min_margin * j.rival_matches) {
-    std::snprintf(buf, sizeof buf, "ambiguous: key image %d elsewhere in the map matches nearly as well (%d vs %d, margin %.2f)",
+    std::snprintf(buf, sizeof buf,
+                  "ambiguous: key image %d elsewhere in the map matches nearly as well (%d vs %d, margin %.2f)",
                   j.rival_key, j.rival_matches, j.matches, options.min_margin);
   } else {
     j.joined = true;
@@ -135,7 +137,8 @@ JoinFigures findJoin(const Map& base, const KeyImage& key, const MergeOptions& o
 
 MergeResult mergeRoute(const Map& base, const Map& add, const MergeOptions& options) {
   if (options.name.empty()) throw MergeError("map merge: the new route needs a name");
-  if (base.size() < 2) throw MergeError("map merge: the map has " + std::to_string(base.size()) + " key image(s), needs 2");
+  if (base.size() < 2)
+    throw MergeError("map merge: the map has " + std::to_string(base.size()) + " key image(s), needs 2");
   if (add.size() < 2) {
     throw MergeError("map merge: the new route has " + std::to_string(add.size()) + " key image(s), needs 2");
   }
@@ -149,8 +152,8 @@ MergeResult mergeRoute(const Map& base, const Map& add, const MergeOptions& opti
   }
   const std::vector<std::string> add_routes = routeNames(add);
   if (add_routes.size() != 1) {
-    throw MergeError("map merge: the new route's map holds " + std::to_string(add_routes.size()) +
-                     " routes (" + routeList(add) + "); merge one taught route at a time");
+    throw MergeError("map merge: the new route's map holds " + std::to_string(add_routes.size()) + " routes (" +
+                     routeList(add) + "); merge one taught route at a time");
   }
   checkRoutes(base);
   const std::vector<int> chain = routeChain(add, add_routes.front());
@@ -160,8 +163,8 @@ MergeResult mergeRoute(const Map& base, const Map& add, const MergeOptions& opti
     std::replace(base_routes.begin(), base_routes.end(), std::string(kDefaultRoute), options.base_name);
   }
   if (std::find(base_routes.begin(), base_routes.end(), options.name) != base_routes.end()) {
-    throw MergeError("map merge: the map already has a route named '" + options.name + "' (routes: " +
-                     routeList(base) + ")");
+    throw MergeError("map merge: the map already has a route named '" + options.name + "' (routes: " + routeList(base) +
+                     ")");
   }
   const auto has_arcs = [](const Map& m) {
     return std::all_of(m.keyImages().begin(), m.keyImages().end(), [](const KeyImage& k) { return k.arc_m; });
@@ -177,8 +180,8 @@ MergeResult mergeRoute(const Map& base, const Map& add, const MergeOptions& opti
   out.start.new_key = chain.front();
   if (out.start.joined && add.start()) {
     const RouteStart& s = *add.start();
-    const std::vector<int> close = s.key_image < static_cast<int>(base.size()) ? near(base, s.key_image, 2)
-                                                                               : std::vector<int>{};
+    const std::vector<int> close =
+        s.key_image < static_cast<int>(base.size()) ? near(base, s.key_image, 2) : std::vector<int>{};
     if (std::find(close.begin(), close.end(), out.start.base_key) == close.end()) {
       throw MergeError("map merge: the new route's teach was localized at key image " + std::to_string(s.key_image) +
                        " of " + s.map + " (" + std::to_string(s.matches) + " matches), but its first key image " +
@@ -198,7 +201,8 @@ MergeResult mergeRoute(const Map& base, const Map& add, const MergeOptions& opti
   // The kept key images of NEW: chain[s..e].
   const std::size_t s = out.start.joined ? 1 : 0;
   const std::size_t e = out.end.joined ? chain.size() - 2 : chain.size() - 1;
-  if (s > e) throw MergeError("map merge: both ends of the new route join the map; nothing is left to add between them");
+  if (s > e)
+    throw MergeError("map merge: both ends of the new route join the map; nothing is left to add between them");
 
   Map merged(base.intrinsics(), base.params());
   for (const KeyImage& k : base.keyImages()) merged.addKeyImage(k);
@@ -211,7 +215,8 @@ MergeResult mergeRoute(const Map& base, const Map& add, const MergeOptions& opti
     KeyImage k = add.key(chain[i]);
     id[static_cast<std::size_t>(chain[i])] = merged.addKeyImage(std::move(k));
   }
-  if (out.start.joined) merged.connect(joinEdge(add, chain[0], chain[1], out.start.base_key, id[chain[1]], options.name));
+  if (out.start.joined)
+    merged.connect(joinEdge(add, chain[0], chain[1], out.start.base_key, id[chain[1]], options.name));
   for (std::size_t i = s; i < e; ++i) {
     const Edge* original = findEdge(add, chain[i], chain[i + 1]);
     Edge edge = *original;
@@ -221,8 +226,8 @@ MergeResult mergeRoute(const Map& base, const Map& add, const MergeOptions& opti
     merged.connect(std::move(edge));
   }
   if (out.end.joined) {
-    merged.connect(joinEdge(add, chain[e], chain[e + 1], id[static_cast<std::size_t>(chain[e])], out.end.base_key,
-                            options.name));
+    merged.connect(
+        joinEdge(add, chain[e], chain[e + 1], id[static_cast<std::size_t>(chain[e])], out.end.base_key, options.name));
   }
   checkRoutes(merged);
   out.added = static_cast<int>(e - s + 1);

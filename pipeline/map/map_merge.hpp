@@ -52,23 +52,23 @@ struct MergeOptions {
   int min_matches = -1;          // -1: BASE's parameters.min_three_view_matches
   double min_inlier_ratio = -1;  // -1: BASE's parameters.min_inlier_ratio
   double min_margin = 1.2;
-  bool join_end = true;          // also try NEW's last key image
+  bool join_end = true;  // also try NEW's last key image
 };
 
 // What was found for one end of NEW.
 struct JoinFigures {
   bool tried = false;
   bool joined = false;
-  int new_key = -1;     // NEW's key image (0 or its last)
-  int base_key = -1;    // best BASE key image
-  int matches = 0;      // two-view matches with it
-  int rival_key = -1;   // best BASE key image more than two edges from base_key
+  int new_key = -1;    // NEW's key image (0 or its last)
+  int base_key = -1;   // best BASE key image
+  int matches = 0;     // two-view matches with it
+  int rival_key = -1;  // best BASE key image more than two edges from base_key
   int rival_matches = 0;
-  int neighbour = -1;   // BASE key image of the three-view check
+  int neighbour = -1;  // BASE key image of the three-view check
   int triplets = 0;
   int inliers = 0;
   double inlier_ratio = 0.0;
-  std::string why;      // why it was not joined ("" when joined)
+  std::string why;  // why it was not joined ("" when joined)
 };
 // "key image 0 of NEW ~ key image 9 of BASE: 143 matches (next best 61 at 3), 88 triplets with
 // 10, inlier ratio 0.92: joined"

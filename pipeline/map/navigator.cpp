@@ -1,8 +1,6 @@
 // The repeat phase per frame; see navigator.hpp.
 #include "linenav/pipeline/map/navigator.hpp"
 
-#include "linenav/pipeline/map/graph.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -10,6 +8,7 @@
 #include <string>
 #include <utility>
 
+#include "linenav/pipeline/map/graph.hpp"
 #include "linenav/pipeline/map/map_store.hpp"
 
 namespace linenav {

@@ -244,8 +244,7 @@ class Navigator {
   // The Navigator follows the route view of `route` (map/route_planner.hpp; an empty request:
   // the map's first route, i.e. the whole map when it holds one); planning errors are
   // map::MapError naming the unknown route or key image.
-  [[nodiscard]] static std::unique_ptr<Navigator> load(const std::filesystem::path& dir,
-                                                       const core::Intrinsics& camera,
+  [[nodiscard]] static std::unique_ptr<Navigator> load(const std::filesystem::path& dir, const core::Intrinsics& camera,
                                                        NavigatorOptions options = {},
                                                        const map::RouteRequest& route = {});
   ~Navigator();

@@ -180,7 +180,9 @@ RouteView routeView(const Map& map, const PlannedRoute& plan) {
   return view;
 }
 
-RouteView routeView(const Map& map, const RouteRequest& request) { return routeView(map, planRoute(map, request)); }
+RouteView routeView(const Map& map, const RouteRequest& request) {
+  return routeView(map, planRoute(map, request));
+}
 
 std::string describe(const PlannedRoute& plan) {
   std::string out;

@@ -54,7 +54,7 @@ struct PlannedRoute {
   std::vector<std::string> routes;  // the route of each edge (nodes.size() - 1)
   double length = 0.0;              // in `metres` ? m : s
   bool metres = true;
-  int joins = 0;                    // edges where the plan changes route
+  int joins = 0;  // edges where the plan changes route
 };
 
 // With an empty request (or only `from`): the map's first route (kDefaultRoute for a map of

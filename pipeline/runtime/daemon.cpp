@@ -347,7 +347,8 @@ json Daemon::handle(const json& req, const Peer& peer) {
       }
       for (const char* key : {"to", "from"}) {
         if (!req.contains(key)) continue;
-        if (!req[key].is_number_integer()) return errorReply(std::string("repeat: \"") + key + "\" must be a key image id");
+        if (!req[key].is_number_integer())
+          return errorReply(std::string("repeat: \"") + key + "\" must be a key image id");
         (std::string(key) == "to" ? route.to : route.from) = req[key].get<int>();
       }
       if (route.empty()) {

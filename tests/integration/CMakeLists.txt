@@ -101,3 +101,27 @@ add_test(NAME integration.generated.progress_path COMMAND generated_worlds_test 
 set_tests_properties(integration.generated.progress_path PROPERTIES LABELS integration TIMEOUT 120
                      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_property(GLOBAL APPEND PROPERTY LINENAV_TEST_TARGETS generated_worlds_test)
+
+# Routes that branch (issue 20 points 3 and 4; branching_routes_test.cpp): in the first short
+# generated world with a side branch, teach A-B, teach a branch from a place of that map,
+# merge, repeat A-B and A-C through the junction along planned routes, and A-C taught in one
+# go for comparison: three teaches and three repeats on short arms.
+set(LINENAV_TEE_SEED 2)
+add_executable(branching_routes_test branching_routes_test.cpp)
+target_link_libraries(branching_routes_test PRIVATE linenav::sim_loop GTest::gtest GTest::gtest_main)
+target_compile_definitions(branching_routes_test PRIVATE TEE_SEED=${LINENAV_TEE_SEED})
+linenav_target_warnings(branching_routes_test)
+linenav_apply_sanitizers(branching_routes_test)
+# In make test: the join, the plans, and both planned repeats within issue 19 point 5's
+# bounds: two teaches and two repeats at 20 fps, 47 s of CPU measured (user time, the
+# machine shared).
+add_test(NAME integration.branching_routes COMMAND branching_routes_test
+         --gtest_filter=BranchingRoutes.BothRoutesMeetTheBoundsThroughTheJunction)
+set_tests_properties(integration.branching_routes PROPERTIES LABELS integration TIMEOUT 900
+                     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+# The comparison with A-C taught in one go (a third teach and repeat) prints the three
+# repeats side by side with `make targets`.
+add_test(NAME targets.branching_routes COMMAND branching_routes_test)
+set_tests_properties(targets.branching_routes PROPERTIES LABELS targets TIMEOUT 1800
+                     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_property(GLOBAL APPEND PROPERTY LINENAV_TEST_TARGETS branching_routes_test)

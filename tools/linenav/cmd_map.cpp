@@ -1,8 +1,12 @@
-// `linenav map build RECORDING MAP`: key image selection (Sec. II-C) over a teach recording,
-// saved as a map directory. `linenav map show MAP --out sheet.png`: a contact sheet of the
-// key images with their lines drawn, the map's graph, and the taught path seen from above:
-// the teach recording's ground truth (simulated or imported poses) or else its odometry,
-// with the key images placed on it; the key images' own poses when no recording is found.
+// `linenav map build RECORDING MAP [--from BASE]`: key image selection (Sec. II-C) over a teach
+// recording, saved as a map directory; with --from, the recording's first frame is localized
+// in map BASE (a branch taught from a place BASE knows) and the map remembers where.
+// `linenav map show MAP --out sheet.png`: a contact sheet of the key images with their lines
+// drawn, the map's graph, and the taught path seen from above: the teach recording's ground
+// truth (simulated or imported poses) or else its odometry, with the key images placed on
+// it; the key images' own poses when no recording is found. The graph is drawn with one
+// colour per taught route (a merged map, `linenav map merge`), joins thicker, and printed as
+// text.
 #include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -19,6 +23,8 @@
 #include "linenav/core/config.hpp"
 #include "linenav/drivers/camera/recording.hpp"
 #include "linenav/pipeline/features/undistort.hpp"
+#include "linenav/pipeline/map/graph.hpp"
+#include "linenav/pipeline/map/localizer.hpp"
 #include "linenav/pipeline/map/map_builder.hpp"
 #include "linenav/pipeline/map/map_store.hpp"
 #include "plot.hpp"
@@ -45,8 +51,27 @@ nlohmann::json keyImagesJson(const map::Map& m) {
   return keys;
 }
 
+// A route taught from a place of map `base`: initial localization (Sec. II-D) of its first
+// frame (the map's first key image) in `base`, remembered in the map so that `linenav map
+// merge` joins it there. Throws when that place is not in `base`.
+map::RouteStart localizeStart(const map::Map& m, const std::string& base_dir) {
+  map::LoadOptions lo;
+  lo.camera = m.intrinsics();
+  lo.images = false;
+  const map::Map base = map::loadMap(base_dir, lo);
+  map::Localizer localizer(base);
+  const map::InitialResult r = localizer.initial(m.key(0).features);
+  if (!r.ok) {
+    throw std::runtime_error("--from " + base_dir +
+                             ": the recording's first frame is not localized in that map (best key image " +
+                             std::to_string(r.best) + " with " + std::to_string(r.best_matches) +
+                             " matches): teach a branch from a place the map knows");
+  }
+  return {fs::absolute(base_dir).lexically_normal().string(), r.best, r.best_matches};
+}
+
 int buildMap(const std::string& recording, const std::string& out, const std::string& config_path, bool no_images,
-             bool json) {
+             bool json, const std::string& from) {
   core::DaemonConfig config;
   if (!config_path.empty()) config = core::loadConfig(config_path);
   const camera::RecordingReader rec(recording);
@@ -77,7 +102,15 @@ int buildMap(const std::string& recording, const std::string& out, const std::st
                  frames, m.size());
     return 1;
   }
-  map::saveMap(m, out);
+  map::Map built = m;
+  if (!from.empty()) {
+    built.setStart(localizeStart(m, from));
+    std::fprintf(json ? stderr : stdout,
+                 "the route starts at key image %d of %s (%d two-view matches); `linenav map merge %s %s --out MAP` "
+                 "joins it there\n",
+                 built.start()->key_image, from.c_str(), built.start()->matches, from.c_str(), out.c_str());
+  }
+  map::saveMap(built, out);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (json) {
     printJson({{"recording", recording},
@@ -138,6 +171,25 @@ TaughtPath taughtPath(const map::Map& m, const std::string& recording) {
   return p;
 }
 
+// Each route: its name, key images in order, and the joins with their figures.
+nlohmann::json routesJson(const map::Map& m) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const std::string& name : map::routeNames(m)) {
+    const std::vector<int> chain = map::routeChain(m, name);
+    double length = 0.0;
+    bool metres = true;
+    for (std::size_t i = 1; i < chain.size(); ++i) {
+      const std::optional<double> l = map::edgeLength(m, *map::findEdge(m, chain[i - 1], chain[i]));
+      metres = metres && l.has_value();
+      length += l.value_or(0.0);
+    }
+    out.push_back({{"name", name},
+                   {"key_images", chain},
+                   {"length_m", metres ? nlohmann::json(length) : nlohmann::json(nullptr)}});
+  }
+  return out;
+}
+
 int showMap(const std::string& dir, const std::string& out, int columns, const std::string& recording, bool json) {
   const map::Map m = map::loadMap(dir);
   const TaughtPath path = taughtPath(m, recording);
@@ -185,11 +237,23 @@ int showMap(const std::string& dir, const std::string& out, int columns, const s
   auto node = [&](int id) { return cv::Point(20 + (id % 20) * step, gy + 50 * (id / 20)); };
   cv::putText(sheet, "graph (" + std::to_string(m.size()) + " key images, " + std::to_string(m.edges().size()) + " edges)",
               {10, gy - 14}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  // One colour per route (grey for a map of one route), named after the heading.
+  const std::vector<std::string> routes = map::routeNames(m);
+  static const cv::Scalar palette[] = {{120, 120, 120}, {0, 140, 255}, {200, 60, 160}, {40, 160, 40}, {220, 120, 0}};
+  const auto colour = [&](const std::string& route) {
+    const auto i = static_cast<std::size_t>(std::find(routes.begin(), routes.end(), route) - routes.begin());
+    return palette[i % std::size(palette)];
+  };
+  int legend_x = 360;
+  for (const std::string& r : routes) {
+    cv::putText(sheet, "route " + r, {legend_x, gy - 14}, cv::FONT_HERSHEY_SIMPLEX, 0.5, colour(r), 1, cv::LINE_AA);
+    legend_x += 30 + 10 * static_cast<int>(r.size()) + 50;
+  }
   for (const map::Edge& e : m.edges()) {
     // The head's length is a fraction of the arrow's: keep it near 8 px, or an edge that
-    // wraps to the next row gets a head of 150 px.
+    // wraps to the next row gets a head of 150 px. A join between routes is drawn thicker.
     const double length = cv::norm(node(e.to) - node(e.from));
-    cv::arrowedLine(sheet, node(e.from), node(e.to), cv::Scalar(120, 120, 120), 1, cv::LINE_AA, 0,
+    cv::arrowedLine(sheet, node(e.from), node(e.to), colour(e.route), e.step || e.length_m ? 2 : 1, cv::LINE_AA, 0,
                     length > 0.0 ? std::min(0.3, 8.0 / length) : 0.15);
   }
   for (const map::KeyImage& k : m.keyImages()) {
@@ -229,6 +293,7 @@ int showMap(const std::string& dir, const std::string& out, int columns, const s
                  {"source", p.source}}},
                {"keys", keyImagesJson(m)},
                {"graph", edges},
+               {"routes", routesJson(m)},
                {"path", path.source.empty() ? nlohmann::json(nullptr)
                                             : nlohmann::json{{"source", path.source},
                                                              {"recording", path.recording},
@@ -237,6 +302,7 @@ int showMap(const std::string& dir, const std::string& out, int columns, const s
     return 0;
   }
   std::printf("%zu key images, %zu edges; contact sheet written to %s\n", m.size(), m.edges().size(), out.c_str());
+  std::printf("%s", map::describeGraph(m).c_str());
   if (!path.source.empty()) {
     const std::string from = path.source == "key_images" ? "key images' poses"
                              : path.source == "odometry" ? "odometry of " + path.recording
@@ -261,9 +327,13 @@ void register_map(CLI::App& app) {
   build->add_option("MAP", out, "map directory to write (replaced atomically)")->required();
   build->add_option("--config", config, "daemon config whose navigation section gives the key image criteria");
   build->add_flag("--no-images", no_images, "do not store the key image pixels");
+  static std::string from;
+  build->add_option("--from", from,
+                    "the teach started at a place of this map: localize its first frame there and remember it for "
+                    "`linenav map merge`");
   addJsonFlag(build, build_json);
   build->callback([] {
-    const int rc = buildMap(recording, out, config, no_images, build_json);
+    const int rc = buildMap(recording, out, config, no_images, build_json, from);
     if (rc != 0) exitWith(rc);
   });
 

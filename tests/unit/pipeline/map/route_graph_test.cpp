@@ -68,7 +68,7 @@ Map tee() {
   std::mt19937 rng(3);
   Map m(intrinsics(), MapParams{});
   for (int i = 0; i < 5; ++i) m.appendKeyImage(key(rng, i, 0, 0, i, 2.0 * i));
-  const int a = m.addKeyImage(key(rng, 0.5, 0, 0, 0.5, 3.0));        // arc from the arm's own start
+  const int a = m.addKeyImage(key(rng, 0.5, 0, 0, 0.5, 3.0));  // arc from the arm's own start
   const int b = m.addKeyImage(key(rng, 1.0, 1.0, M_PI / 2, 1.7, 9.0));
   Edge join(2, a, "arm");
   join.length_m = 0.5;
