@@ -349,9 +349,10 @@ class BlobReader {
     } catch (const YAML::Exception&) {
       version = 0;
     }
-    if (version >= 1 && version < kMapFormatVersion) {
+    if (version == 1) {  // the only unsealed format; 2 and 3 are sealed, so damaged here
       throw MapError(yaml_path + ": version: map format version " + std::to_string(version) +
-                     " has no checksum or manifest, so damage to it cannot be detected; this build reads version " +
+                     " has no checksum or manifest, so damage to it cannot be detected; this build reads versions 2 "
+                     "and " +
                      std::to_string(kMapFormatVersion) + ": " + rebuild +
                      (source.empty() ? std::string() : " (it was built from " + source + ")"));
     }
@@ -449,8 +450,8 @@ Map loadMap(const fs::path& dir, const LoadOptions& options) {
   // Version 2 is version 3 without route names on the edges, join figures or `start`: it
   // loads as the single route kDefaultRoute.
   if (version != kMapFormatVersion && version != 2) {
-    root.fail("version", "unknown map format version " + std::to_string(version) + ": this build reads version " +
-                             std::to_string(kMapFormatVersion));
+    root.fail("version", "unknown map format version " + std::to_string(version) +
+                             ": this build reads versions 2 and " + std::to_string(kMapFormatVersion));
   }
 
   std::size_t manifest_keys = 0;
@@ -603,7 +604,7 @@ Map loadMap(const fs::path& dir, const LoadOptions& options) {
       if (a && b && *b < *a) {
         r.fail("to", "key image " + std::to_string(e.to) + " has arc_m " + std::to_string(*b) + " < " +
                          std::to_string(*a) + " of key image " + std::to_string(e.from) +
-                         ": the taught distance must not decrease along a route");
+                         ": arc_m must never decrease along a route");
       }
     }
   }
@@ -618,7 +619,14 @@ Map loadMap(const fs::path& dir, const LoadOptions& options) {
   }
   blobs.finish();
   root.finish();
-  if (with_arc == 0 && version == 2) {
+  // A map without distances but with poses gets them from the poses along its chain (the
+  // polyline through the key images in id order): maps written before arc_m existed, and a
+  // single route built without them. A graph of several routes keeps none.
+  bool chain_in_id_order = map.edges().size() + 1 == map.size();
+  for (std::size_t i = 0; chain_in_id_order && i < map.edges().size(); ++i) {
+    chain_in_id_order = map.edges()[i].from == static_cast<int>(i) && map.edges()[i].to == static_cast<int>(i) + 1;
+  }
+  if (with_arc == 0 && chain_in_id_order) {
     const std::vector<double> arc = arcFromKeyPoses(map);
     for (std::size_t i = 0; i < arc.size(); ++i) map.key(static_cast<int>(i)).arc_m = arc[i];
   }

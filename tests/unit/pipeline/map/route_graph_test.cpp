@@ -269,7 +269,7 @@ TEST_F(RouteStoreTest, LoadRefusesADistanceThatDecreasesAlongARoute) {
     FAIL() << "accepted";
   } catch (const core::ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("edges[5]"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("must not decrease along a route"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("arc_m must never decrease along a route"), std::string::npos) << e.what();
   }
 }
 
