@@ -45,7 +45,7 @@ err_has "linenav demo: unknown option '--josn'; did you mean '--json'?"
 run 2 "$linenav" --log-levle debug demo
 err_has "linenav: unknown option '--log-levle'; did you mean '--log-level'?"
 run 2 "$linenav" map
-err_has "linenav map: a command is required: 'build' or 'show'"
+err_has "linenav map: a command is required: 'build', 'show', 'merge' or 'route'"
 run 2 "$linenav" map build
 err_has "linenav map build: RECORDING is required"
 run 2 "$linenav" demo --fps 500
