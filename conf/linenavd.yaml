@@ -147,6 +147,20 @@ status:
                                     # longest, so an estop always gets in
   idle_timeout_s: 10                # a connection silent this long is closed, 0.1..3600
 
+view:                               # live view while repeating: the camera frame with its segments,
+                                    # the lines matched to I_N (green) and I_NN (blue), the key
+                                    # images beside it; MJPEG over HTTP (a browser, `ffplay`,
+                                    # `linenavctl view`); drawn only while a viewer is connected
+  enabled: false                    # serve it at all
+  bind: 127.0.0.1                   # IPv4 address to listen on; anything but loopback shows the
+                                    # camera to the network, unauthenticated
+  port: 8090                        # http://BIND:PORT/ (stream), /frame.jpg (one frame); 0..65535,
+                                    # 0 = any free port (logged, and printed by `linenavctl view`)
+  max_fps: 10                       # frames drawn and encoded per second at most, (0, 60]
+  max_clients: 4                    # viewers at once, 1..64; one more is answered 503
+  jpeg_quality: 75                  # 1..100
+  client_timeout_s: 5               # a viewer that takes no byte for this long is dropped, 0.1..600
+
 access:                             # status, watch and estop: anyone who can open the socket
   operator_user: root               # this user (a name or a uid) may also release, idle, teach,
                                     # repeat and resume; "" = none

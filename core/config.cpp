@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -178,6 +179,25 @@ DaemonConfig readConfig(YamlReader& root) {
           }));
     r.get("max_clients", c.status.max_clients, inRange(1, 1024));
     r.get("idle_timeout_s", c.status.idle_timeout_s, inRange(0.1, 3600.0));
+    r.finish();
+  }
+  {
+    YamlReader r = root.section("view");
+    r.get("enabled", c.view.enabled);
+    r.get("bind", c.view.bind, Check<std::string>([](const std::string& a) {
+            int parts[4];
+            char tail = 0;
+            const bool dotted = std::sscanf(a.c_str(), "%d.%d.%d.%d%c", &parts[0], &parts[1], &parts[2], &parts[3],
+                                            &tail) == 4 &&
+                                std::all_of(parts, parts + 4, [](int p) { return p >= 0 && p <= 255; }) &&
+                                a.find_first_not_of("0123456789.") == std::string::npos;
+            return dotted ? std::string() : std::string("must be an IPv4 address such as 127.0.0.1");
+          }));
+    r.get("port", c.view.port, inRange(0, 65535));
+    r.get("max_fps", c.view.max_fps, aboveAndAtMost(0.0, 60.0));
+    r.get("max_clients", c.view.max_clients, inRange(1, 64));
+    r.get("jpeg_quality", c.view.jpeg_quality, inRange(1, 100));
+    r.get("client_timeout_s", c.view.client_timeout_s, inRange(0.1, 600.0));
     r.finish();
   }
   {

@@ -121,6 +121,19 @@ struct StatusConfig {
   double idle_timeout_s = 10.0;      // a connection silent this long is closed
 };
 
+// The live view (pipeline/runtime/live_view.hpp, view_server.hpp): the current frame with
+// its segments, the lines matched to I_N and I_NN and the key images, as an MJPEG stream
+// over HTTP while repeating. Off by default; bound to the loopback address unless told.
+struct ViewConfig {
+  bool enabled = false;
+  std::string bind = "127.0.0.1";  // IPv4 address to listen on
+  int port = 8090;                 // TCP port; 0 = any free port (logged, and in `linenavctl view`)
+  double max_fps = 10.0;           // frames drawn and encoded per second at most, while a viewer is connected
+  int max_clients = 4;             // viewers at once; one more is answered 503 and closed
+  int jpeg_quality = 75;           // 1..100
+  double client_timeout_s = 5.0;   // a viewer that takes no byte for this long is dropped
+};
+
 // Who may run the operator commands (release, idle, teach, repeat, resume; anyone who can
 // open the socket may use status, watch and estop) and where teach and repeat may write
 // and read.
@@ -165,6 +178,7 @@ struct DaemonConfig {
   ControlConfig control;
   PipelineConfig pipeline;
   StatusConfig status;
+  ViewConfig view;
   StateConfig state;
   AccessConfig access;
   TeachConfig teach;

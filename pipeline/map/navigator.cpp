@@ -433,6 +433,7 @@ void Navigator::control(const features::Features& I_a, const map::Placement& use
 
 double Navigator::follow(const features::Features& I_a, double dt, NavDiagnostics& d) {
   const map::SuccessiveResult r = localizer_.successive(I_a);
+  followed_ = true;
   d.counts = r.counts;
   d.decision = r.decision;
   d.reverted = r.reverted;
@@ -495,6 +496,7 @@ const NavStep& Navigator::feed(const features::Features& I_a, core::Timestamp ca
   double dt = 0.0;
   if (last_capture_) dt = core::toSeconds(capture_time - *last_capture_);
   last_capture_ = capture_time;
+  followed_ = false;
 
   NavDiagnostics d;
   d.frame = frames_++;

@@ -119,6 +119,7 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "linenav/control/ibvs_law.hpp"
@@ -233,6 +234,15 @@ struct NavStep {
   NavDiagnostics diag;
 };
 
+// The lines of a frame matched with the key images it was compared with: segment indices,
+// a into the frame's features and b into I_N's or I_NN's (two-view), and the lines matched in
+// both (three-view, what eq. 14 steers on). For the live view (pipeline/runtime/live_view).
+struct NavMatches {
+  std::span<const matching::Match> N;
+  std::span<const matching::Match> NN;
+  std::span<const map::ControlTriplet> triplets;
+};
+
 class Navigator {
  public:
   // Throws std::invalid_argument for a map with fewer than two key images or bad options.
@@ -259,6 +269,13 @@ class Navigator {
   [[nodiscard]] const map::Route& route() const noexcept { return route_; }
   [[nodiscard]] const NavStep& last() const noexcept { return step_; }
   [[nodiscard]] const NavigatorOptions& options() const noexcept { return options_; }
+  // Of the last feed(), valid until the next: its matches with I_N and I_NN (the diagnostic
+  // record's I_N, I_NN); empty when it was not compared with them (initial localization,
+  // a bridge).
+  [[nodiscard]] NavMatches lastMatches() const noexcept {
+    if (!followed_) return {};
+    return {localizer_.matchesN(), localizer_.matchesNN(), localizer_.triplets()};
+  }
 
  private:
   // The one transition function: entry actions of `next` (see the file comment).
@@ -294,6 +311,7 @@ class Navigator {
   control::SpeedProfile speed_;
   NavPhase phase_ = NavPhase::initializing;
   NavStep step_;
+  bool followed_ = false;  // the last feed() ran successive localization (lastMatches)
   std::uint64_t frames_ = 0;
   std::optional<core::Timestamp> last_capture_;
   // initializing, lost, bridging: placement agreement

@@ -216,6 +216,7 @@ ControlServerOptions controlServerOptions(const core::DaemonConfig& config, cons
   o.idle_timeout_s = config.status.idle_timeout_s;
   o.is_operator = [&access](const Peer& p) { return access.isOperator(p); };
   o.operator_description = access.operators();
+  o.inline_commands.insert("view");  // reads counters only: never blocks
   return o;
 }
 
@@ -226,6 +227,10 @@ Daemon::Daemon(core::DaemonConfig config, DaemonDevices devices)
       latch_(config_.state.dir),
       armed_(config_.state.dir) {
   if (!devices_.robot || !devices_.camera) throw std::invalid_argument("Daemon: a robot and a camera are needed");
+  if (config_.view.enabled) {
+    const core::Intrinsics& k = devices_.camera->intrinsics();
+    view_ = std::make_unique<LiveView>(config_.view, k.width, k.height);
+  }
   started_ = core::now();
   supervisor_wake_fd_ = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
   // Until the supervisor runs, this thread is the latch's only writer.
@@ -325,6 +330,10 @@ json Daemon::handle(const json& req, const Peer& peer) {
       return okReply(tripped ? "emergency stop latched"
                              : std::string("emergency stop latched already (") + toString(latch_.reason()) + ")");
     }
+    if (cmd == "view") {
+      if (!view_) return errorReply("the live view is off (view.enabled is false in the daemon's config)");
+      return {{"ok", true}, {"view", toJson(view_->stats())}};
+    }
     if (cmd == "release") {
       if (!release()) return okReply("no emergency stop is latched");
       return okReply("emergency stop released; the robot stays stopped until `linenavctl resume` or `repeat`");
@@ -349,7 +358,7 @@ json Daemon::handle(const json& req, const Peer& peer) {
   } catch (const std::exception& e) {
     return errorReply(e.what());
   }
-  return errorReply("unknown command '" + cmd + "' (status, watch, estop, release, idle, teach, repeat, resume)");
+  return errorReply("unknown command '" + cmd + "' (status, watch, view, estop, release, idle, teach, repeat, resume)");
 }
 
 bool Daemon::estop(const std::string& detail) noexcept {
@@ -402,6 +411,7 @@ void Daemon::startPipelineLocked(std::unique_ptr<Navigator> fresh, const std::st
   // Run log (run_log.hpp): the pipeline fills its trace, the log's own thread writes the files.
   std::shared_ptr<RunLog> run_log = startRunLog(config_, map_dir, navigator->map(), *devices_.robot, trace);
   pipeline->setTrace(run_log ? run_log->trace() : std::move(trace));
+  if (view_) pipeline->setLiveView(&view_->slot());
   // The marker first: a crash from here on comes back latched.
   armed_.arm("repeat " + map_dir);
   armed_now_.store(true, std::memory_order_release);

@@ -60,6 +60,7 @@
 #include "linenav/pipeline/map/navigator.hpp"
 #include "linenav/pipeline/runtime/control_socket.hpp"
 #include "linenav/pipeline/runtime/estop_latch.hpp"
+#include "linenav/pipeline/runtime/live_view.hpp"
 #include "linenav/pipeline/runtime/repeat_pipeline.hpp"
 #include "linenav/pipeline/runtime/run_log.hpp"
 #include "linenav/pipeline/runtime/status.hpp"
@@ -154,6 +155,8 @@ class Daemon {
   void injectStall(core::Duration d);
 
   [[nodiscard]] pioneer::Robot& robot() noexcept { return *devices_.robot; }
+  // The live view (view.enabled), or nullptr.
+  [[nodiscard]] const LiveView* liveView() const noexcept { return view_.get(); }
 
  private:
   enum class Mode : std::uint8_t { idle, paused, teach, repeat };
@@ -190,6 +193,7 @@ class Daemon {
   std::string recording_;
   std::string last_event_;
   std::function<ServerStatus()> server_stats_;
+  std::unique_ptr<LiveView> view_;  // view.enabled; outlives every pipeline (stopped in ~Daemon)
 
   // release() asks the supervisor (the latch's writer) and waits for its answer.
   std::mutex release_mutex_;

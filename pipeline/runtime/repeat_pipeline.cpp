@@ -42,6 +42,17 @@ RepeatPipeline::RepeatPipeline(const core::DaemonConfig& config, camera::Camera&
 
 RepeatPipeline::~RepeatPipeline() { stop(); }
 
+void RepeatPipeline::setLiveView(ViewSlot* view) {
+  const core::ImageFormat& f = pool_.format();
+  if (view != nullptr && (view->width() != f.width || view->height() != f.height)) {
+    throw std::invalid_argument("RepeatPipeline::setLiveView: the view is " + std::to_string(view->width()) + "x" +
+                                std::to_string(view->height()) + ", the camera " + std::to_string(f.width) + "x" +
+                                std::to_string(f.height));
+  }
+  view_ = view;
+  for (cv::Mat& m : view_images_) m = view == nullptr ? cv::Mat() : cv::Mat(f.height, f.width, CV_8UC1, cv::Scalar(0));
+}
+
 void RepeatPipeline::beat(Stage s) noexcept {
   heartbeat_ns_[static_cast<std::size_t>(s)].store(core::toNs(core::now()), std::memory_order_release);
 }
@@ -134,12 +145,15 @@ void RepeatPipeline::extractLoop(std::stop_token stop) {
     const core::Timestamp acquired = core::now();
     const cv::Mat image(ref->format.height, ref->format.width, CV_8UC1, ref->pixels);
     extractor.extract(image, feature_slots_[*slot]);
+    // The live view's copy of the frame, travelling with its features slot (only while wanted).
+    const bool view_image = view_ != nullptr && view_->wanted();
+    if (view_image) image.copyTo(view_images_[*slot]);
     const core::Timestamp capture = ref->capture_time;
     (void)pool_.release(ref);
     const core::Timestamp done = core::now();
     stage_latency_[static_cast<std::size_t>(Stage::extract)].record(core::toSeconds(done - acquired));
     const auto skipped = static_cast<std::uint32_t>(latest.skipped);
-    if (!features_ring_.tryPush(FeaturesItem{*slot, skipped, capture, acquired, done})) {
+    if (!features_ring_.tryPush(FeaturesItem{*slot, skipped, capture, acquired, done, view_image})) {
       // Cannot happen (kFeatureSlots items at most), but never lose a slot.
       while (!features_free_.tryPush(*slot)) {
       }
@@ -167,6 +181,11 @@ void RepeatPipeline::matchLoop(std::stop_token stop) {
     // than a deadline; only frames tracked while already navigating count as driving.
     const bool was_navigating = navigator_.state() == NavState::navigating;
     const NavStep& step = navigator_.feed(feature_slots_[item.slot], item.capture);
+    if (view_ != nullptr && view_->wanted()) {  // the live view: a buffer swap and a few copies, no wait
+      fillViewFrame(view_->buffer().back(), view_images_[item.slot], item.view_image, feature_slots_[item.slot],
+                    navigator_, step, item.capture, core::toSeconds(core::now() - item.capture) * 1e3);
+      view_->buffer().publish();
+    }
     while (!features_free_.tryPush(item.slot)) {
     }
     const core::Timestamp done = core::now();

@@ -48,6 +48,7 @@
 #include "linenav/pipeline/map/navigator.hpp"
 #include "linenav/pipeline/runtime/estop_latch.hpp"
 #include "linenav/pipeline/runtime/frame_trace.hpp"
+#include "linenav/pipeline/runtime/live_view.hpp"
 #include "linenav/pipeline/runtime/status.hpp"
 #include "linenav/pipeline/runtime/watchdog.hpp"
 
@@ -80,6 +81,10 @@ class RepeatPipeline {
   // Records every frame's way through the stages into `trace` (diagnostics); set before
   // start(). Empty: no trace.
   void setTrace(std::shared_ptr<FrameTrace> trace) noexcept { trace_ = std::move(trace); }
+  // Publishes every frame into `view` while it is wanted (live_view.hpp); set before start().
+  // The slot must be of the camera's size and outlive the pipeline. Throws std::invalid_argument
+  // for another size.
+  void setLiveView(ViewSlot* view);
 
   void start();
   // Stops every thread and leaves the robot at zero velocity.
@@ -118,6 +123,7 @@ class RepeatPipeline {
     core::Timestamp capture{};
     core::Timestamp acquired{};
     core::Timestamp extracted{};
+    bool view_image = false;  // view_images_[slot] holds this frame (a viewer wanted it)
   };
   struct CommandItem {
     core::VelocityCommand command;
@@ -173,6 +179,8 @@ class RepeatPipeline {
   std::atomic<NavState> nav_state_{NavState::initializing};
   core::Timestamp started_{};
   std::shared_ptr<FrameTrace> trace_;
+  ViewSlot* view_ = nullptr;  // the live view, when set
+  std::array<cv::Mat, kFeatureSlots> view_images_;  // per features slot: its frame, for the view
 
   std::jthread acquire_;
   std::jthread extract_;

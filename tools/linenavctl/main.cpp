@@ -3,6 +3,9 @@
 //   linenavctl watch [--interval]  live refresh in the terminal
 //   linenavctl estop               anyone who can open the socket
 //   linenavctl release | idle | resume | teach DIR | repeat MAP   operators only
+//   linenavctl view [--out DIR] [--frames N] [--json]   the live view's URLs and counters, or
+//                                  N frames of its MJPEG stream saved as DIR/frame_NNNNNN.jpg
+//                                  (JPEG bytes as the daemon drew them: no OpenCV here)
 // Every step (connect, send, reply) has a timeout, and a failure says which step it was.
 // DIR and MAP are resolved against the current directory before they are sent: the daemon
 // has its own working directory and refuses relative paths.
@@ -11,13 +14,16 @@
 
 #include <chrono>
 #include <csignal>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <thread>
 
 #include "linenav/pipeline/runtime/control_client.hpp"
 #include "linenav/pipeline/runtime/status.hpp"
+#include "linenav/pipeline/runtime/view_client.hpp"
 #include "linenav/tools/common/tool_docs.hpp"
 
 namespace {
@@ -46,6 +52,40 @@ struct Call {
     return reply;
   }
 };
+
+// N frames of the live view's stream into dir, each written to a temporary name and renamed,
+// so a reader of dir never sees half a JPEG.
+int saveFrames(const json& view, const std::string& dir, int frames, double timeout_s) {
+  namespace fs = std::filesystem;
+  fs::create_directories(dir);
+  const std::string url = view.value("stream", std::string());
+  linenav::pipeline::MjpegReader reader(linenav::pipeline::parseHttpUrl(url), timeout_s);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::size_t bytes = 0;
+  for (int i = 1; i <= frames; ++i) {
+    const std::string jpeg = reader.next();
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%06d.jpg", i);
+    const fs::path path = fs::path(dir) / name;
+    const fs::path tmp = fs::path(dir) / (std::string(".") + name + ".tmp");
+    {
+      std::FILE* f = std::fopen(tmp.c_str(), "wb");
+      if (f == nullptr) throw std::runtime_error(tmp.string() + ": " + std::strerror(errno));
+      const bool ok = std::fwrite(jpeg.data(), 1, jpeg.size(), f) == jpeg.size();
+      if (std::fclose(f) != 0 || !ok) throw std::runtime_error(tmp.string() + ": write failed");
+    }
+    fs::rename(tmp, path);
+    bytes += jpeg.size();
+    if (g_stop != 0) {
+      frames = i;
+      break;
+    }
+  }
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("%d frames from %s into %s in %.2f s (%.1f frames/s, %zu bytes)\n", frames, url.c_str(), dir.c_str(), s,
+              s > 0.0 ? frames / s : 0.0, bytes);
+  return 0;
+}
 
 std::string absolute(const std::string& path) {
   return std::filesystem::absolute(std::filesystem::path(path)).lexically_normal().string();
@@ -82,6 +122,14 @@ int main(int argc, char** argv) {
   app.add_subcommand("teach", "Start teach mode, recording into DIR (operator)")->add_option("DIR", dir)->required();
   std::string map;
   app.add_subcommand("repeat", "Load MAP and repeat its path (operator)")->add_option("MAP", map)->required();
+  std::string view_out;
+  int view_frames = 10;
+  auto* view = app.add_subcommand(
+      "view", "The live view: its URLs (open the stream in a browser or ffplay) and counters, or save frames");
+  view->add_option("--out", view_out, "save frames of the stream into this directory (frame_NNNNNN.jpg)");
+  view->add_option("--frames", view_frames, "how many frames --out saves")->capture_default_str()->check(
+      CLI::Range(1, 1000000));
+  view->add_flag("--json", as_json, "the daemon's view reply as one JSON object");
 
   // --version, exit codes in --help, "did you mean" (tools/common/cli.hpp).
   linenav::tools::finishCommandLine(app, linenav::tools::linenavctlDoc());
@@ -106,6 +154,23 @@ int main(int argc, char** argv) {
         std::cout << linenav::pipeline::toText(linenav::pipeline::fromJson(reply["status"])) << std::flush;
         if (!tty) std::cout << "\n";
         std::this_thread::sleep_for(std::chrono::duration<double>(interval));
+      }
+    } else if (cmd == "view") {
+      const json reply = call({{"cmd", "view"}});
+      const json& v = reply.at("view");
+      if (!view_out.empty()) {
+        std::signal(SIGINT, [](int) { g_stop = 1; });
+        return saveFrames(v, view_out, view_frames, timeouts.reply_s);
+      }
+      if (as_json) {
+        std::cout << v.dump() << "\n";
+      } else {
+        std::cout << "page   : " << v.value("url", "") << "\nstream : " << v.value("stream", "")
+                  << "   (ffplay -f mpjpeg URL, or a browser)\nframe  : " << v.value("frame", "") << "\n";
+        for (const char* k : {"viewers", "clients", "frames_published", "frames_drawn", "frames_sent", "frames_dropped",
+                              "slow_closed", "rejected", "bad_requests", "draw_ms_last", "draw_ms_max"}) {
+          if (v.contains(k)) std::cout << k << " : " << v[k].dump() << "\n";
+        }
       }
     } else if (cmd == "teach") {
       const json reply = call({{"cmd", "teach"}, {"dir", absolute(dir)}});

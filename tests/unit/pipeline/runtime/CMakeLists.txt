@@ -14,3 +14,13 @@ add_test(NAME pipeline.runtime.concurrency COMMAND pipeline_runtime_concurrency_
 set_tests_properties(pipeline.runtime.concurrency PROPERTIES LABELS concurrency TIMEOUT 300
                      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_property(GLOBAL APPEND PROPERTY LINENAV_TEST_TARGETS pipeline_runtime_concurrency_tests)
+
+# The live view (triple buffer, HTTP server, overlay, config): one ctest entry, about 3 s.
+add_executable(pipeline_live_view_tests live_view_test.cpp)
+target_link_libraries(pipeline_live_view_tests PRIVATE linenav::pipeline opencv_imgcodecs GTest::gtest GTest::gtest_main)
+linenav_target_warnings(pipeline_live_view_tests)
+linenav_apply_sanitizers(pipeline_live_view_tests)
+add_test(NAME pipeline.runtime.live_view COMMAND pipeline_live_view_tests)
+set_tests_properties(pipeline.runtime.live_view PROPERTIES LABELS pipeline TIMEOUT 120
+                     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_property(GLOBAL APPEND PROPERTY LINENAV_TEST_TARGETS pipeline_live_view_tests)
