@@ -94,6 +94,14 @@ nlohmann::json toJson(const ProfileReport& r) {
   j["latches"] = r.latches;
   j["latch_reasons"] = r.latch_reasons;
   j["load_average"] = r.load_average;
+  j["view"] = r.view;
+  if (r.view) {
+    j["view_frames_received"] = r.view_frames_received;
+    j["view_fps"] = r.view_fps;
+    j["view_frames_published"] = r.view_frames_published;
+    j["view_frames_dropped"] = r.view_frames_dropped;
+    j["view_draw_ms_max"] = r.view_draw_ms_max;
+  }
   return j;
 }
 
@@ -133,6 +141,15 @@ std::string toText(const ProfileReport& r) {
                   "  on the wire: %llu command(s) written after their deadline, %llu superseded before written\n",
                   static_cast<unsigned long long>(r.wire_deadline_misses),
                   static_cast<unsigned long long>(r.wire_unpaired));
+    out += buf;
+  }
+  if (r.view) {
+    std::snprintf(buf, sizeof buf,
+                  "  live view attached: one viewer received %llu frames (%.1f frames/s); the match stage published "
+                  "%llu, the server dropped %llu for the viewer; drawing + JPEG max %.1f ms\n",
+                  static_cast<unsigned long long>(r.view_frames_received), r.view_fps,
+                  static_cast<unsigned long long>(r.view_frames_published),
+                  static_cast<unsigned long long>(r.view_frames_dropped), r.view_draw_ms_max);
     out += buf;
   }
   if (r.latches > 0) {

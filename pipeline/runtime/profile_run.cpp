@@ -24,7 +24,9 @@
 #include "linenav/pipeline/map/map_store.hpp"
 #include "linenav/pipeline/map/sim_loop/closed_loop.hpp"
 #include "linenav/pipeline/runtime/daemon.hpp"
+#include "linenav/pipeline/runtime/live_view.hpp"
 #include "linenav/pipeline/runtime/repeat_pipeline.hpp"
+#include "linenav/pipeline/runtime/view_client.hpp"
 
 namespace linenav::pipeline {
 
@@ -419,6 +421,30 @@ ProfileReport runProfile(const ProfileSpec& spec) {
 
   RepeatPipeline pipeline(config, timed_camera, robot, *navigator);
   robot.attach(&pipeline);
+  // The live view with one viewer on its stream (--view): a real HTTP client on loopback.
+  std::unique_ptr<LiveView> view;
+  std::atomic<std::uint64_t> view_received{0};
+  std::jthread viewer;
+  if (spec.view) {
+    core::ViewConfig vc = config.view;
+    vc.enabled = true;
+    vc.bind = "127.0.0.1";
+    vc.port = 0;
+    view = std::make_unique<LiveView>(vc, timed_camera.intrinsics().width, timed_camera.intrinsics().height);
+    pipeline.setLiveView(&view->slot());
+    viewer = std::jthread([url = view->url() + "stream.mjpg", &view_received](std::stop_token stop) {
+      try {
+        MjpegReader reader(parseHttpUrl(url), 5.0);
+        while (!stop.stop_requested()) {
+          (void)reader.next();
+          view_received.fetch_add(1, std::memory_order_relaxed);
+        }
+      } catch (const std::exception&) {
+        // The server closed at the end of the profile (or failed: received stays low).
+      }
+    });
+    report.view = true;
+  }
   say("repeating for " + std::to_string(static_cast<int>(spec.seconds)) + " s");
   const core::Timestamp start = core::now();
   const core::Timestamp end = start + core::fromSeconds(spec.seconds);
@@ -451,6 +477,18 @@ ProfileReport runProfile(const ProfileSpec& spec) {
   }
   pipeline.stop();
   report.measured_s = core::toSeconds(core::now() - start);
+  if (view) {
+    const LiveViewStats vs = view->stats();
+    report.view_frames_received = view_received.load();
+    report.view_fps = static_cast<double>(report.view_frames_received) / report.measured_s;
+    report.view_frames_published = vs.frames_published;
+    report.view_frames_dropped = vs.server.frames_dropped;
+    report.view_draw_ms_max = vs.draw_ms_max;
+    report.view_draw_ms_last = vs.draw_ms_last;
+    viewer.request_stop();
+    view.reset();  // closes the viewer's connection: its thread ends
+    viewer = {};
+  }
   stress.reset();
   report.latch_reasons = reasons;
 

@@ -37,6 +37,9 @@ struct ProfileSpec {
   std::optional<double> lambda;  // IBVS gain; default sim_loop::repeatNavigatorOptions()
   std::optional<int> stress;     // busy threads at normal priority; 0 = one per core
   bool release_latches = true;   // release a latched stop and go on, counting it
+  // Attach the live view (config.view's rate, quality; on a free loopback port) with one
+  // viewer reading its MJPEG stream for the whole repeat: the profile with a viewer.
+  bool view = false;
   core::DaemonConfig config = defaultProfileConfig();
   std::function<void(const std::string&)> progress;  // one-line progress messages
   // Called about every 100 ms while the repeat runs (seconds elapsed of `seconds`, the

@@ -83,6 +83,8 @@ void register_profile(CLI::App& app) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--no-release", a.no_release,
                 "end the profile at the first latched emergency stop instead of releasing it");
+  cmd->add_flag("--view", a.spec.view,
+                "attach the live view and one viewer reading its MJPEG stream (the profile with a viewer)");
   cmd->add_flag("--json", a.json, "print the report as one JSON object");
   cmd->add_option("--png", a.png, "write the latency histograms to this PNG");
   cmd->callback([] {
