@@ -66,7 +66,7 @@ void drawKey(cv::Mat& canvas, cv::Rect panel, float scale, const std::vector<Vie
     line(canvas, key[i], origin, scale, m ? colour : kKey, m ? 2 : 1);
   }
   cv::rectangle(canvas, panel, cv::Scalar(90, 90, 90), 1);
-  text(canvas, title, {panel.x + 6, panel.y + 18});
+  text(canvas, title, {panel.x + 6, panel.y + panel.height - 8});  // below the text band
 }
 
 }  // namespace
@@ -172,7 +172,7 @@ cv::Mat drawView(const ViewFrame& f) {
   }
 
   // Text band: state, key images, command, counts.
-  cv::rectangle(canvas, cv::Rect(0, 0, w, 44), kBand, cv::FILLED);
+  cv::rectangle(canvas, cv::Rect(0, 0, canvas.cols, 44), kBand, cv::FILLED);
   char l1[160];
   std::snprintf(l1, sizeof l1, "%s (%s)  I_P %d  I_N %d  I_NN %d  of %d   v %.3f m/s  omega %+.3f rad/s",
                 toString(f.state), toString(f.phase), f.I_P, f.I_N, f.I_NN, f.key_images, f.v, f.omega);
