@@ -58,6 +58,7 @@
 #include "linenav/pipeline/map/navigator.hpp"
 #include "linenav/pipeline/runtime/control_socket.hpp"
 #include "linenav/pipeline/runtime/estop_latch.hpp"
+#include "linenav/pipeline/runtime/live_view.hpp"
 #include "linenav/pipeline/runtime/repeat_pipeline.hpp"
 #include "linenav/pipeline/runtime/run_log.hpp"
 #include "linenav/pipeline/runtime/status.hpp"
@@ -138,6 +139,8 @@ class Daemon {
   void injectStall(core::Duration d);
 
   [[nodiscard]] pioneer::Robot& robot() noexcept { return *devices_.robot; }
+  // The live view (view.enabled), or nullptr.
+  [[nodiscard]] const LiveView* liveView() const noexcept { return view_.get(); }
 
  private:
   void supervise(std::stop_token stop);
@@ -171,6 +174,7 @@ class Daemon {
   std::string recording_;
   std::string last_event_;
   std::function<ServerStatus()> server_stats_;
+  std::unique_ptr<LiveView> view_;  // view.enabled; outlives every pipeline (stopped in ~Daemon)
 
   // release() asks the supervisor (the latch's writer) and waits for its answer.
   std::mutex release_mutex_;

@@ -40,6 +40,17 @@ RepeatPipeline::RepeatPipeline(const core::DaemonConfig& config, camera::Camera&
 
 RepeatPipeline::~RepeatPipeline() { stop(); }
 
+void RepeatPipeline::setLiveView(ViewSlot* view) {
+  const core::ImageFormat& f = pool_.format();
+  if (view != nullptr && (view->width() != f.width || view->height() != f.height)) {
+    throw std::invalid_argument("RepeatPipeline::setLiveView: the view is " + std::to_string(view->width()) + "x" +
+                                std::to_string(view->height()) + ", the camera " + std::to_string(f.width) + "x" +
+                                std::to_string(f.height));
+  }
+  view_ = view;
+  for (cv::Mat& m : view_images_) m = view == nullptr ? cv::Mat() : cv::Mat(f.height, f.width, CV_8UC1, cv::Scalar(0));
+}
+
 void RepeatPipeline::beat(Stage s) noexcept {
   heartbeat_ns_[static_cast<std::size_t>(s)].store(core::toNs(core::now()), std::memory_order_release);
 }
@@ -132,11 +143,15 @@ void RepeatPipeline::extractLoop(std::stop_token stop) {
     const core::Timestamp acquired = core::now();
     const cv::Mat image(ref->format.height, ref->format.width, CV_8UC1, ref->pixels);
     extractor.extract(image, features_.payload(*slot));
+    // The live view's copy of the frame, travelling with its features slot (only while wanted).
+    const bool view_image = view_ != nullptr && view_->wanted();
+    if (view_image) image.copyTo(view_images_[*slot]);
     const core::Timestamp capture = ref->capture_time;
     (void)pool_.release(ref);
     const core::Timestamp done = core::now();
     stage_latency_[static_cast<std::size_t>(Stage::extract)].record(core::toSeconds(done - acquired));
-    features_.publish(*slot, FeaturesMeta{static_cast<std::uint32_t>(latest.skipped), capture, acquired, done});
+    features_.publish(*slot,
+                      FeaturesMeta{static_cast<std::uint32_t>(latest.skipped), capture, acquired, done, view_image});
   }
 }
 
@@ -157,6 +172,13 @@ void RepeatPipeline::matchLoop(std::stop_token stop) {
     // than a deadline; only frames tracked while already navigating count as driving.
     const bool was_navigating = navigator_.state() == NavState::navigating;
     const NavStep& step = navigator_.feed(features_.payload(latest->slot), item.capture);
+    // The live view reads the slot's frame and features before the slot goes back to extract.
+    if (view_ != nullptr && view_->wanted()) {  // a buffer swap and a few copies, no wait
+      fillViewFrame(view_->buffer().back(), view_images_[latest->slot], item.view_image,
+                    features_.payload(latest->slot), navigator_, step, item.capture,
+                    core::toSeconds(core::now() - item.capture) * 1e3);
+      view_->buffer().publish();
+    }
     features_.giveBack(latest->slot);
     const core::Timestamp done = core::now();
     stage_latency_[static_cast<std::size_t>(Stage::match)].record(core::toSeconds(done - item.extracted));
