@@ -3,7 +3,7 @@
 # --out` saving them. One ctest entry, about 10 s (most of it the bench's start and the
 # repeat's initial localization).
 add_executable(view_hil_test view_test.cpp)
-target_link_libraries(view_hil_test PRIVATE linenav::pipeline linenav::sim_loop opencv_imgcodecs GTest::gtest
+target_link_libraries(view_hil_test PRIVATE linenav::pipeline linenav::devices_sim linenav::sim_loop opencv_imgcodecs GTest::gtest
                       GTest::gtest_main)
 target_compile_definitions(view_hil_test PRIVATE LINENAVCTL="$<TARGET_FILE:linenavctl>"
                            LINENAV_HIL_ROOM_MAP="${PROJECT_BINARY_DIR}/tests/hil/maps/room")
