@@ -8,7 +8,10 @@
 // best-conditioned (dropping the row of l1's largest component), because always keeping the
 // same two degenerates for image lines with that component dominant (horizontal lines, whose
 // normal is (0, +-1), fill corridors). ransacTrifocal wraps it with an adaptive number of
-// iterations, a line-transfer residual and a final re-estimate on the inliers.
+// iterations, a line-transfer residual and a final re-estimate on the inliers, then (by
+// default) a Levenberg-Marquardt refinement of that estimate on the geometric transfer error of
+// its inliers (trifocal.cpp, "Nonlinear refinement"), since the linear fits minimise an
+// algebraic error that under endpoint noise keeps a tensor rejecting many true triplets.
 #pragma once
 
 #include <Eigen/Core>
@@ -65,11 +68,20 @@ struct LineTriplet {
 [[nodiscard]] std::array<double, 3> transferErrors(const TrifocalTensor& T, const LineTriplet& t);
 
 struct RansacOptions {
-  double threshold = 2.0 / 500.0;  // max transfer error of an inlier, normalized units (~2 px)
-  double confidence = 0.99;        // probability of drawing at least one all-inlier sample
+  // Max transfer error of an inlier, in pixels of the camera whose focal length (fx) the lines
+  // were normalized with: threshold_px / focal_px in the lines' normalized units, so the
+  // threshold means the same in the image of a 210 px wide-angle camera as in a 500 px one.
+  double threshold_px = 2.0;
+  double focal_px = 500.0;
+  double confidence = 0.99;  // probability of drawing at least one all-inlier sample
   int max_iterations = 2000;
   int min_iterations = 10;
-  std::uint64_t seed = 1;          // same seed and input give the same result
+  std::uint64_t seed = 1;  // same seed and input give the same result
+  // Refine the final estimate on its inliers by Levenberg-Marquardt on the geometric transfer
+  // error (see the file comment); false = the linear refits alone.
+  bool refine = true;
+
+  [[nodiscard]] double threshold() const noexcept { return threshold_px / focal_px; }
 };
 
 struct RansacResult {
@@ -81,6 +93,7 @@ struct RansacResult {
 };
 
 // std::nullopt with fewer than 13 triplets or when no sample gave a tensor with >= 13 inliers.
+// Throws std::invalid_argument for a threshold_px or focal_px that is not > 0.
 [[nodiscard]] std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets,
                                                          const RansacOptions& options = {});
 

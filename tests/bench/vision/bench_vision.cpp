@@ -111,7 +111,8 @@ BENCHMARK(BM_Match3)->Unit(benchmark::kMillisecond);
 
 matching::RansacOptions navigationRansac() {
   matching::RansacOptions o;
-  o.threshold = 2.0 / testing::corridorIntrinsics().fx;
+  o.threshold_px = 2.0;
+  o.focal_px = testing::corridorIntrinsics().fx;
   return o;
 }
 

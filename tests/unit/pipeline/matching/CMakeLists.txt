@@ -1,3 +1,3 @@
 linenav_add_gtest(NAME matching_tests LABELS matching
-  SOURCES trifocal_test.cpp match_test.cpp visp_smoke_test.cpp
+  SOURCES trifocal_test.cpp trifocal_ground_truth_test.cpp match_test.cpp visp_smoke_test.cpp
   DEPS linenav::matching)

@@ -43,14 +43,37 @@ inline std::array<Camera, 3> randomCameras(std::mt19937_64& rng, double max_angl
   return cams;
 }
 
-// Projected endpoints of a 3D segment in one camera; false when behind it.
-inline bool project(const Camera& c, const Segment3& s, Eigen::Vector2d& a, Eigen::Vector2d& b) {
+// The part of the normalized image plane a camera sees: |x| < half_width, |y| < half_height.
+// The default is a 640x480 image at a focal length of about 460 px.
+struct ViewBox {
+  double half_width = 0.7;
+  double half_height = 0.55;
+  double min_length = 0.05;  // shorter segments in view 1 are not detected
+};
+
+// Projected endpoints of a 3D segment in one camera; false when behind it or out of view.
+inline bool project(const Camera& c, const Segment3& s, Eigen::Vector2d& a, Eigen::Vector2d& b,
+                    const ViewBox& box = {}) {
   const Eigen::Vector3d A = c.toCamera(s.A);
   const Eigen::Vector3d B = c.toCamera(s.B);
   if (A.z() < 0.2 || B.z() < 0.2) return false;
   a = A.head<2>() / A.z();
   b = B.head<2>() / B.z();
-  return std::abs(a.x()) < 0.7 && std::abs(a.y()) < 0.55 && std::abs(b.x()) < 0.7 && std::abs(b.y()) < 0.55;
+  return std::abs(a.x()) < box.half_width && std::abs(a.y()) < box.half_height && std::abs(b.x()) < box.half_width &&
+         std::abs(b.y()) < box.half_height;
+}
+
+// The exact tensor of three cameras, P1 = [I | 0] (camera 0 must be the identity), P2 = [A | a4],
+// P3 = [B | b4]: T_i = a_i b4^T - a4 b_i^T (Hartley and Zisserman, eq. 15.1), unit Frobenius norm.
+inline matching::TrifocalTensor trueTensor(const std::array<Camera, 3>& cams) {
+  matching::TrifocalTensor T;
+  double norm2 = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    T.T[i] = cams[1].R.col(i) * cams[2].t.transpose() - cams[1].t * cams[2].R.col(i).transpose();
+    norm2 += T.T[i].squaredNorm();
+  }
+  for (auto& m : T.T) m /= std::sqrt(norm2);
+  return T;
 }
 
 inline Eigen::Vector3d lineThrough(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
@@ -67,7 +90,7 @@ struct TripletTruth {
 // of `noise` (normalized units) added independently in every view.
 template <typename MakeSegment>
 std::vector<TripletTruth> visibleTriplets(std::mt19937_64& rng, const std::array<Camera, 3>& cams, int count,
-                                          double noise, MakeSegment make_segment) {
+                                          double noise, MakeSegment make_segment, const ViewBox& box = {}) {
   std::normal_distribution<double> n(0.0, 1.0);
   std::vector<TripletTruth> out;
   int guard = 0;
@@ -75,9 +98,9 @@ std::vector<TripletTruth> visibleTriplets(std::mt19937_64& rng, const std::array
     const Segment3 s = make_segment(rng);
     TripletTruth t;
     bool ok = true;
-    for (int k = 0; k < 3 && ok; ++k) ok = project(cams[k], s, t.endpoints[2 * k], t.endpoints[2 * k + 1]);
+    for (int k = 0; k < 3 && ok; ++k) ok = project(cams[k], s, t.endpoints[2 * k], t.endpoints[2 * k + 1], box);
     if (!ok) continue;
-    if ((t.endpoints[0] - t.endpoints[1]).norm() < 0.05) continue;
+    if ((t.endpoints[0] - t.endpoints[1]).norm() < box.min_length) continue;
     std::array<Eigen::Vector2d, 6> noisy = t.endpoints;
     for (auto& p : noisy) p += noise * Eigen::Vector2d(n(rng), n(rng));
     t.line.l1 = lineThrough(noisy[0], noisy[1]);

@@ -11,10 +11,12 @@
 namespace linenav::matching {
 namespace {
 
-constexpr double kPx = 1.0 / 500.0;
+constexpr double kFocalPx = 500.0;
+constexpr double kPx = 1.0 / kFocalPx;
 constexpr double kDeg = std::numbers::pi / 180.0;
 // 4 px: the median transfer error of true triplets stays below 2 px at 0.5 px endpoint noise.
-constexpr double kThreshold = 4.0 * kPx;
+constexpr double kThresholdPx = 4.0;
+constexpr double kThreshold = kThresholdPx * kPx;
 
 std::vector<LineTriplet> linesOf(const std::vector<testing::TripletTruth>& t) {
   std::vector<LineTriplet> out;
@@ -168,7 +170,7 @@ Outcome runWithOutliers(std::uint64_t seed, std::vector<LineTriplet>* lines_out 
     lines[i] = wrong;
     is_outlier[i] = 1;
   }
-  const auto r = ransacTrifocal(lines, {.threshold = kThreshold, .seed = seed});
+  const auto r = ransacTrifocal(lines, {.threshold_px = kThresholdPx, .focal_px = kFocalPx, .seed = seed});
   Outcome o;
   if (!r) return o;
   for (int i = 0; i < kTotal; ++i) {
@@ -228,7 +230,7 @@ TEST(RansacTrifocal, ReportsInlierRatioAndIsDeterministicForASeed) {
   ASSERT_TRUE(first.has_value());
   EXPECT_NEAR(first->inlier_ratio, static_cast<double>(first->inlier_count) / static_cast<double>(lines.size()), 1e-12);
   EXPECT_NEAR(first->inlier_ratio, 0.7, 0.05);
-  const auto again = ransacTrifocal(lines, {.threshold = kThreshold, .seed = 3});
+  const auto again = ransacTrifocal(lines, {.threshold_px = kThresholdPx, .focal_px = kFocalPx, .seed = 3});
   ASSERT_TRUE(again.has_value());
   EXPECT_EQ(again->inliers, first->inliers);
   EXPECT_EQ(again->iterations, first->iterations);
@@ -239,7 +241,7 @@ TEST(RansacTrifocal, AdaptiveIterationCountStopsEarlyWithoutOutliers) {
   std::mt19937_64 rng(11);
   const auto cams = testing::randomCameras(rng, 5.0 * kDeg, 0.3);
   const auto lines = linesOf(testing::visibleTriplets(rng, cams, 80, 0.5 * kPx, testing::randomSegment));
-  const auto r = ransacTrifocal(lines, {.threshold = kThreshold, .seed = 1});
+  const auto r = ransacTrifocal(lines, {.threshold_px = kThresholdPx, .focal_px = kFocalPx, .seed = 1});
   ASSERT_TRUE(r.has_value());
   EXPECT_GE(r->inlier_ratio, 0.95);
   EXPECT_LT(r->iterations, 100);
