@@ -2,6 +2,13 @@
 # comment says otherwise. Unknown keys and out-of-range values stop the daemon with a
 # message naming the key. Units are SI (m, rad, s) unless the name says otherwise.
 
+# The values the sections start from: default, or paper (every departure from Bista et al.
+# 2016 set back to the paper's value; README "Where linenav departs from the paper" lists them
+# with the paper's value and why the default differs; core/profile.hpp). A key written in a
+# section wins over the profile, so the departures are written commented out below with their
+# default: uncomment one to set it whatever the profile.
+profile: default
+
 camera:
   # Device address: aravis:ID-OR-IP, v4l2:/dev/videoN, replay:RECORDING-DIR, sim:WORLD.
   uri: "aravis:192.168.1.10"        # this file targets the robot; default sim:corridor
@@ -26,15 +33,27 @@ gamepad:
 
 navigation:
   map: ""                           # map directory to load at start (repeat mode); empty = idle
-  min_three_view_matches: 30        # key image criterion of Sec. II-C, >= 13. The paper's 20 with
+  # min_three_view_matches: 30      # key image criterion of Sec. II-C, >= 13. The paper's 20 with
                                     # the smoothed descriptors below tracks lines further and gives
                                     # sparser key images (simulated corridor: 55 over 33.5 m, against
                                     # 72 with 30); under motion blur the repeat then sees too few
                                     # matches with I_N at the second corner and is lost
   min_inlier_ratio: 0.5             # trifocal RANSAC inlier ratio criterion, 0..1
+  # min_three_view_fraction: 0.6    # 0..1: below min_three_view_matches a frame is a key image only
+                                    # once its triplets also fell below this fraction of the lines
+                                    # I_k shared with its first successor (a bare wall in a turn would
+                                    # make every frame a key image); 0 = the absolute criterion (paper)
+  # min_motion_px: 4.0              # px, 0..100: tracked segments that moved less than this (median)
+                                    # skip RANSAC, their tensor being ill-conditioned; 0 = always run
+                                    # it (paper)
+  # rematch_key_lines: true         # match I_k with every frame in full; false = only the lines
+                                    # tracked so far ({M_kcc} becomes {M_kcp}, the paper), which loses
+                                    # for good a line missed once
+  trifocal_threshold_px: 2.0        # px, 0.1..20: RANSAC inlier threshold on the line transfer
+                                    # error, in pixels of the map's camera (converted with its fx)
   lost_after_frames: 10             # this many poor frames in a row = localization lost, >= 1
   min_matches: 8                    # a frame with fewer matches counts as poor, >= 1
-  bridge_rad: 0.8                   # rad, 0..3.2: a loss of localization while turning first
+  # bridge_rad: 0.8                 # rad, 0..3.2: a loss of localization while turning first
                                     # rotates in place (v = 0) on the turn's omega for at most this
                                     # angle and bridge_s, re-localizing near the lost place; then
                                     # the loss stands and the robot stops. 0 = stop at once (the
@@ -42,9 +61,18 @@ navigation:
                                     # loses every match for a second (pipeline/map/navigator.hpp)
   bridge_s: 12.0                    # s, 0..60: time bound of that rotation
   bridge_keys: 12                   # key images from I_P on searched while rotating, >= 1
+  # segment_check: true             # initial localization takes the side of the best key image whose
+                                    # segment shares more of the frame's lines; false = the neighbour
+                                    # with the second-most matches (the paper)
+  # initial_agreement: 2            # 1..100 frames in a row initial localization must agree before the
+                                    # robot moves; 1 = one frame (the paper)
+  # degenerate_hold_s: 2.0          # s, 0..10: a view that cannot steer (degenerate J_a) is driven
+                                    # through on the last usable omega this long; 0 = slow down at once
+                                    # (the paper has no such case: see control.j_a_min)
+  # degenerate_decay_s: 0.5         # s, 0..10: time constant that held omega decays with; 0 = held
 
 features:
-  describe_smoothing_px: 3.0        # Gaussian sigma (px), 0..10, of the image the line band descriptors
+  # describe_smoothing_px: 3.0      # Gaussian sigma (px), 0..10, of the image the line band descriptors
                                     # are computed on; 0 = the detected image as is (the paper).
                                     # Blurred or noisy frames then still match sharp key images: in the
                                     # simulated corridor's first corner under blur 0.04 s + noise 2 the
@@ -53,7 +81,7 @@ features:
                                     # describes its frames with that one (older maps: 0)
 
 matching:
-  three_view_nearest: true          # a three-view match (a, b, c) also needs c to be b's nearest line
+  # three_view_nearest: true        # a three-view match (a, b, c) also needs c to be b's nearest line
                                     # in descriptor distance; false = chained through a alone (the
                                     # paper's Fig. 1). Halves the wrong three-view matches measured on
                                     # the synthetic corridor
@@ -61,34 +89,42 @@ matching:
 control:
   lambda: 1.5                       # IBVS gain of eq. (13)/(14), > 0 (0.5 lags so far in the
                                     # simulated room's turns that it loses the key images)
-  h1: 1.0                           # weight of (X_a - X_N) in eq. (14), 0..1 (the paper leaves it
+  # h1: 1.0                         # weight of (X_a - X_N) in eq. (14), 0..1 (the paper leaves it
                                     # open; 0.6 with h2 0.4 leads the turns by a key image more:
                                     # the simulated repeats cut the corners 2-4 cm further)
-  h2: 0.0                           # weight of (X_a - X_NN); h1 + h2 must be 1
+  # h2: 0.0                         # weight of (X_a - X_NN); h1 + h2 must be 1
   epsilon: 0.001                    # keeps J_a +- epsilon away from zero, > 0
-  lateral_gain: 4.0                 # 1/s, 0..20: omega += -lateral_gain * e_lat, the tilt of the
+  # lateral_gain: 4.0               # 1/s, 0..20: omega += -lateral_gain * e_lat, the tilt of the
                                     # lines along the path (floor-wall edges, rails, tile joints)
                                     # against I_N's; beyond eq. (14), which barely sees a lateral
                                     # offset in a long corridor (control/ibvs_law.hpp). 0 = the
                                     # paper's law exactly
-  outlier_k: 3.0                    # 0..100: lines whose error is more than this many robust
+  # outlier_k: 3.0                  # 0..100: lines whose error is more than this many robust
                                     # scales from the rotation of the majority are left out of
                                     # the law (moved furniture, mismatches; control/ibvs_law.hpp).
                                     # 0 = every matched line (the paper)
-  min_three_view_lines: 8           # 3..1000: eq. (14) over the lines matched in I_a, I_N and I_NN
+  # min_three_view_lines: 8         # 3..1000: eq. (14) over the lines matched in I_a, I_N and I_NN
                                     # needs this many; fewer: eq. (13) on I_N's matches. In the
                                     # simulated room's turns with furniture moved a handful of
                                     # three-view lines, one of them on the moved cabinet, turned
                                     # the robot the wrong way. 3 = the paper (any usable set)
-  two_view_h2: 0.25                 # 0..1: in that fallback, weight of I_NN's own eq. (13) (its
+  # two_view_h2: 0.25               # 0..1: in that fallback, weight of I_NN's own eq. (13) (its
                                     # two-view matches) against I_N's: the look-ahead of eq. (14)
                                     # kept when three views share too few lines (without it the
                                     # robot lags a key image in the room's turns; 0.5 leads so far
                                     # that it overshoots the room's first turn by 5 cm and spins on
                                     # a key switch in the corridor under blur). 0 = I_N alone
+  # j_a_min: 0.1                    # 0..10: |J_a| below this recomputes the law on the lines whose
+                                    # error is nearest the median, then on the near-vertical lines,
+                                    # before declaring the view degenerate; 0 = eq. (13)/(14) with
+                                    # epsilon alone (the paper)
   v_straight: 0.15                  # m/s on straight parts (the paper's corridor speed)
   v_turn: 0.075                     # m/s while turning, <= v_straight
   turn_omega: 0.12                  # |omega| above this (rad/s) means turning, > 0
+  # turn_exit_fraction: 0.5         # 0..1: the turn ends when |omega| falls below this fraction of
+                                    # turn_omega (hysteresis); 1 = one threshold (the paper)
+  # turn_hold_s: 3.0                # s, 0..60: a turn lasts at least this long after |omega| last
+                                    # exceeded turn_omega (noisy omega in bare corners); 0 = the paper
   max_v: 1.2                        # m/s, Pioneer 3DX limit
   max_omega: 5.23                   # rad/s (300 deg/s), Pioneer 3DX limit
   accel: 0.3                        # m/s^2 ramp on v, > 0

@@ -40,6 +40,7 @@ IbvsParams IbvsParams::fromConfig(const core::ControlConfig& c) noexcept {
   p.epsilon = c.epsilon;
   p.lateral_gain = c.lateral_gain;
   p.outlier_k = c.outlier_k;
+  p.j_a_min = c.j_a_min;
   return p;
 }
 

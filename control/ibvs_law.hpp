@@ -90,8 +90,8 @@ struct IbvsParams {
   std::size_t min_lines = 3;     // fewer matched lines: no command (too_few_lines)
   std::size_t max_lines = 1024;  // scratch capacity; more lines still work but allocate
 
-  // lambda, h1, h2, epsilon, lateral_gain, outlier_k from the config; the guard and
-  // outlier_floor keep the defaults above.
+  // lambda, h1, h2, epsilon, lateral_gain, outlier_k and j_a_min from the config;
+  // outlier_floor keeps the default above.
   [[nodiscard]] static IbvsParams fromConfig(const core::ControlConfig& c) noexcept;
 };
 

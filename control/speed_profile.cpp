@@ -23,7 +23,8 @@ SpeedProfileParams SpeedProfileParams::fromConfig(const core::ControlConfig& c) 
   p.v_straight = c.v_straight;
   p.v_turn = c.v_turn;
   p.turn_omega = c.turn_omega;
-  p.turn_omega_exit = 0.5 * c.turn_omega;
+  p.turn_omega_exit = c.turn_exit_fraction * c.turn_omega;
+  p.turn_hold_s = c.turn_hold_s;
   p.accel = c.accel;
   p.max_v = c.max_v;
   p.max_omega = c.max_omega;
@@ -37,8 +38,8 @@ SpeedProfile::SpeedProfile(SpeedProfileParams params) : params_(params) {
   require(p.v_straight >= 0.0 && p.v_straight <= p.max_v, "v_straight", p.v_straight, "must be in [0, max_v]");
   require(p.v_turn >= 0.0 && p.v_turn <= p.v_straight, "v_turn", p.v_turn, "must be in [0, v_straight]");
   require(std::isfinite(p.turn_omega) && p.turn_omega > 0.0, "turn_omega", p.turn_omega, "must be > 0");
-  require(p.turn_omega_exit >= 0.0 && p.turn_omega_exit < p.turn_omega, "turn_omega_exit", p.turn_omega_exit,
-          "must be in [0, turn_omega)");
+  require(p.turn_omega_exit >= 0.0 && p.turn_omega_exit <= p.turn_omega, "turn_omega_exit", p.turn_omega_exit,
+          "must be in [0, turn_omega]");
   require(std::isfinite(p.accel) && p.accel > 0.0, "accel", p.accel, "must be > 0");
   require(std::isfinite(p.turn_hold_s) && p.turn_hold_s >= 0.0, "turn_hold_s", p.turn_hold_s, "must be >= 0");
   require(std::isfinite(p.max_dt) && p.max_dt > 0.0, "max_dt", p.max_dt, "must be > 0");

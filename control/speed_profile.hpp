@@ -29,14 +29,14 @@ struct SpeedProfileParams {
   double v_straight = 0.15;       // m/s
   double v_turn = 0.075;          // m/s, <= v_straight
   double turn_omega = 0.12;       // rad/s, |omega| above this starts a turn
-  double turn_omega_exit = 0.06;  // rad/s, |omega| below this ends it; < turn_omega
+  double turn_omega_exit = 0.06;  // rad/s, |omega| below this ends it; <= turn_omega (= : no hysteresis)
   double turn_hold_s = 3.0;       // s, a turn lasts at least this long after |omega| > turn_omega
   double accel = 0.3;             // m/s^2, both ways
   double max_v = 1.2;             // m/s
   double max_omega = 5.23;        // rad/s
   double max_dt = 0.5;            // s; a longer gap between updates counts as this long
 
-  // From the config; turn_omega_exit = turn_omega / 2.
+  // From the config; turn_omega_exit = turn_exit_fraction * turn_omega.
   [[nodiscard]] static SpeedProfileParams fromConfig(const core::ControlConfig& c) noexcept;
 };
 

@@ -1,4 +1,4 @@
 linenav_add_library(
   NAME core FOLDER core
-  SOURCES clock.cpp config.cpp durable_file.cpp frame_pool.cpp log.cpp thread.cpp yaml_reader.cpp
+  SOURCES clock.cpp config.cpp profile.cpp durable_file.cpp frame_pool.cpp log.cpp thread.cpp yaml_reader.cpp
   PUBLIC_DEPS spdlog::spdlog fmt::fmt yaml-cpp Threads::Threads)

@@ -3,6 +3,8 @@
 
 #include <cmath>
 
+#include "linenav/core/profile.hpp"
+
 namespace linenav::core {
 
 namespace {
@@ -16,8 +18,9 @@ void readThread(YamlReader& parent, const std::string& key, StageThreadConfig& o
 
 }  // namespace
 
-DaemonConfig readConfig(YamlReader& root) {
-  DaemonConfig c;
+DaemonConfig readConfig(YamlReader& root) { return readConfig(root, readProfile(root)); }
+
+DaemonConfig readConfig(YamlReader& root, DaemonConfig c) {
   {
     YamlReader r = root.section("camera");
     r.get("uri", c.camera.uri, nonEmpty());
@@ -55,11 +58,19 @@ DaemonConfig readConfig(YamlReader& root) {
     r.get("map", c.navigation.map);
     r.get("min_three_view_matches", c.navigation.min_three_view_matches, atLeast(13));
     r.get("min_inlier_ratio", c.navigation.min_inlier_ratio, inRange(0.0, 1.0));
+    r.get("min_three_view_fraction", c.navigation.min_three_view_fraction, inRange(0.0, 1.0));
+    r.get("min_motion_px", c.navigation.min_motion_px, inRange(0.0, 100.0));
+    r.get("rematch_key_lines", c.navigation.rematch_key_lines);
+    r.get("trifocal_threshold_px", c.navigation.trifocal_threshold_px, inRange(0.1, 20.0));
     r.get("lost_after_frames", c.navigation.lost_after_frames, atLeast(1));
     r.get("min_matches", c.navigation.min_matches, atLeast(1));
     r.get("bridge_rad", c.navigation.bridge_rad, inRange(0.0, 3.2));
     r.get("bridge_s", c.navigation.bridge_s, inRange(0.0, 60.0));
     r.get("bridge_keys", c.navigation.bridge_keys, inRange(1, 1000));
+    r.get("segment_check", c.navigation.segment_check);
+    r.get("initial_agreement", c.navigation.initial_agreement, inRange(1, 100));
+    r.get("degenerate_hold_s", c.navigation.degenerate_hold_s, inRange(0.0, 10.0));
+    r.get("degenerate_decay_s", c.navigation.degenerate_decay_s, inRange(0.0, 10.0));
     r.finish();
   }
   {
@@ -82,9 +93,12 @@ DaemonConfig readConfig(YamlReader& root) {
     r.get("outlier_k", c.control.outlier_k, inRange(0.0, 100.0));
     r.get("min_three_view_lines", c.control.min_three_view_lines, inRange(3, 1000));
     r.get("two_view_h2", c.control.two_view_h2, inRange(0.0, 1.0));
+    r.get("j_a_min", c.control.j_a_min, inRange(0.0, 10.0));
     r.get("v_straight", c.control.v_straight, inRange(0.0, 1.2));
     r.get("v_turn", c.control.v_turn, inRange(0.0, 1.2));
     r.get("turn_omega", c.control.turn_omega, greaterThan(0.0));
+    r.get("turn_exit_fraction", c.control.turn_exit_fraction, inRange(0.0, 1.0));
+    r.get("turn_hold_s", c.control.turn_hold_s, inRange(0.0, 60.0));
     r.get("max_v", c.control.max_v, inRange(0.0, 1.2));
     r.get("max_omega", c.control.max_omega, inRange(0.0, 5.24));
     r.get("accel", c.control.accel, greaterThan(0.0));

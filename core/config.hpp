@@ -44,6 +44,14 @@ struct NavigationConfig {
   std::string map;  // map directory loaded at start in repeat mode; empty = idle
   int min_three_view_matches = 30;   // Sec. II-C key image criterion (20 there; map::SelectorParams)
   double min_inlier_ratio = 0.5;     // Sec. II-C key image criterion
+  // Key image selection beyond Sec. II-C (map::SelectorParams says why): the fraction of
+  // I_k's first shared lines below which few triplets make a key image (0 = the absolute
+  // criterion alone), the motion below which RANSAC is skipped (px; 0 = always run), and the
+  // full rematch of I_k with every frame (false = {M_kcc} becomes {M_kcp}).
+  double min_three_view_fraction = 0.6;
+  double min_motion_px = 4.0;
+  bool rematch_key_lines = true;
+  double trifocal_threshold_px = 2.0;  // RANSAC inlier threshold, pixels of the map's camera
   int lost_after_frames = 10;        // too few matches this many frames = localization lost
   int min_matches = 8;               // fewer than this in a frame counts towards "lost"
   // A loss of localization while turning first rotates in place on the turn's omega for at
@@ -52,6 +60,15 @@ struct NavigationConfig {
   double bridge_rad = 0.8;
   double bridge_s = 12.0;
   int bridge_keys = 12;
+  // Initial localization (map::LocalizerParams, NavigatorOptions): the side of I_k from the
+  // segments' shared lines (false = the neighbour with the second-most matches), and the frames
+  // in a row that must agree before the robot moves (1 = trust one frame).
+  bool segment_check = true;
+  int initial_agreement = 2;
+  // A degenerate J_a is driven through on the last usable omega for degenerate_hold_s,
+  // decaying with degenerate_decay_s (NavigatorOptions; 0 = slow down at once / held as is).
+  double degenerate_hold_s = 2.0;
+  double degenerate_decay_s = 0.5;
 };
 
 // Line features (pipeline/features): what the map is built with and the repeat matches.
@@ -73,9 +90,12 @@ struct ControlConfig {
   double outlier_k = 3.0;     // lines inconsistent with the majority left out (control/ibvs_law.hpp); 0 = paper
   int min_three_view_lines = 8;  // fewer lines in I_a, I_N and I_NN: eq. (13) on I_N's matches; 3 = paper
   double two_view_h2 = 0.25;     // weight of I_NN's own eq. (13) in that fallback; 0 = I_N alone
+  double j_a_min = 0.1;          // |J_a| below this: median subset, then near-vertical lines; 0 = never
   double v_straight = 0.15;  // m/s, corridor speed of the paper
   double v_turn = 0.075;     // m/s in turns
   double turn_omega = 0.12;  // |omega| above this (rad/s) means "turning"
+  double turn_exit_fraction = 0.5;  // the turn ends below this fraction of turn_omega; 1 = one threshold
+  double turn_hold_s = 3.0;         // a turn lasts at least this long after |omega| > turn_omega
   double max_v = 1.2;        // Pioneer 3DX limits
   double max_omega = 5.23;   // 300 deg/s
   double accel = 0.3;        // m/s^2 ramp for v
@@ -123,6 +143,7 @@ struct LogConfig {
 };
 
 struct DaemonConfig {
+  std::string profile = "default";  // the top-level `profile` it started from (core/profile.hpp)
   CameraConfig camera;
   RobotConfig robot;
   GamepadConfig gamepad;
@@ -140,7 +161,10 @@ struct DaemonConfig {
 // Throws ConfigError.
 [[nodiscard]] DaemonConfig loadConfig(const std::string& path);
 [[nodiscard]] DaemonConfig parseConfig(const std::string& yaml_text, const std::string& name);
-// Reads every section from a reader; exposed for tools that embed the config in a file.
+// Reads the top-level `profile` and every section from a reader; exposed for tools that embed
+// the config in a file.
 [[nodiscard]] DaemonConfig readConfig(YamlReader& root);
+// Reads every section over `base` (a key absent from the YAML keeps base's value); no profile.
+[[nodiscard]] DaemonConfig readConfig(YamlReader& root, DaemonConfig base);
 
 }  // namespace linenav::core

@@ -7,6 +7,10 @@ MapBuilderOptions MapBuilderOptions::fromConfig(const core::DaemonConfig& c) {
   MapBuilderOptions o;
   o.selector.min_three_view_matches = c.navigation.min_three_view_matches;
   o.selector.min_inlier_ratio = c.navigation.min_inlier_ratio;
+  o.selector.min_three_view_fraction = c.navigation.min_three_view_fraction;
+  o.selector.min_motion_px = c.navigation.min_motion_px;
+  o.selector.rematch_key_lines = c.navigation.rematch_key_lines;
+  o.selector.ransac.threshold_px = c.navigation.trifocal_threshold_px;
   o.selector.match = matching::Match2Options::fromConfig(c.matching);
   o.extractor = features::ExtractorOptions::fromConfig(c.features);
   return o;
@@ -25,12 +29,18 @@ MapParams paramsOf(const MapBuilderOptions& o) {
   return p;
 }
 
+// The RANSAC threshold is in pixels of this camera (matching::RansacOptions).
+SelectorParams selectorFor(SelectorParams s, const core::Intrinsics& K) {
+  s.ransac.focal_px = K.fx;
+  return s;
+}
+
 }  // namespace
 
 MapBuilder::MapBuilder(const core::Intrinsics& K, MapBuilderOptions options)
     : options_(std::move(options)),
       extractor_(K, options_.extractor),
-      selector_(options_.selector),
+      selector_(selectorFor(options_.selector, K)),
       map_(K, paramsOf(options_)) {}
 
 std::optional<int> MapBuilder::addFrame(const cv::Mat& gray, double time_s, std::optional<core::Pose2> pose) {

@@ -21,8 +21,9 @@ struct MapBuilderOptions {
   bool keep_images = true;  // store key image pixels in the map (for `map show` and people)
   std::string source;       // recorded in map.yaml
 
-  // Key image criteria from the navigation section, the extractor from the features section
-  // and the matcher from the matching section; everything else default.
+  // Key image criteria (and the trifocal threshold, in pixels of the map's camera: the builder
+  // converts it with the intrinsics' fx) from the navigation section, the extractor from the
+  // features section and the matcher from the matching section; everything else default.
   [[nodiscard]] static MapBuilderOptions fromConfig(const core::DaemonConfig& c);
 };
 

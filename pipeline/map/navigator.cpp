@@ -27,6 +27,9 @@ NavigatorOptions NavigatorOptions::fromConfig(const core::DaemonConfig& c) {
   o.control = c.control;
   o.extractor = features::ExtractorOptions::fromConfig(c.features);
   o.match = matching::Match2Options::fromConfig(c.matching);
+  o.initial_agreement = c.navigation.initial_agreement;
+  o.degenerate_hold_s = c.navigation.degenerate_hold_s;
+  o.degenerate_decay_s = c.navigation.degenerate_decay_s;
   return o;
 }
 
@@ -56,6 +59,7 @@ map::LocalizerParams localizerParams(const NavigatorOptions& o) {
   p.match = o.match;
   p.switching = map::SwitchingParams::fromConfig(o.navigation);
   p.min_matches = o.navigation.min_matches;
+  p.segment_check = o.navigation.segment_check;
   return p;
 }
 

@@ -89,6 +89,9 @@ struct NavigatorOptions {
   // the path in the simulated corridor under blur, where the next views no longer matched.
   double degenerate_decay_s = 0.5;
 
+  // The sections as they are, and initial_agreement, degenerate_hold_s and degenerate_decay_s
+  // from the navigation section's keys of the same names (the Navigator reads the fields
+  // here, not navigation's copies).
   [[nodiscard]] static NavigatorOptions fromConfig(const core::DaemonConfig& c);
 };
 

@@ -15,6 +15,7 @@
 #include <string>
 
 #include "command.hpp"
+#include "linenav/core/profile.hpp"
 #include "linenav/drivers/camera/recording.hpp"
 #include "linenav/pipeline/map/map_store.hpp"
 #include "linenav/pipeline/map/sim_loop/closed_loop.hpp"
@@ -24,6 +25,18 @@ namespace linenav::tools {
 namespace {
 
 namespace fs = std::filesystem;
+
+// What the teach's map builder and the repeat's Navigator start from: the built-in defaults,
+// or with --paper the paper profile's (core/profile.hpp). The options below that mirror one of
+// their values take it as their default.
+struct DemoBase {
+  NavigatorOptions navigator = sim_loop::repeatNavigatorOptions();
+  map::MapBuilderOptions builder = sim_loop::TeachOptions{}.builder;
+};
+DemoBase& base() {
+  static DemoBase b;
+  return b;
+}
 
 struct DemoArgs {
   std::string world = "corridor";
@@ -42,21 +55,22 @@ struct DemoArgs {
   double start_along = 2.0;
   std::string perturb;  // sim::parsePerturbations list, applied to the repeat only
   std::uint64_t seed = 1;  // of the perturbations' random draws (people, noise)
-  double lambda = sim_loop::repeatNavigatorOptions().control.lambda;
-  int min_three_view = sim_loop::TeachOptions{}.builder.selector.min_three_view_matches;
-  double turn_omega = sim_loop::repeatNavigatorOptions().control.turn_omega;
-  double v_turn = sim_loop::repeatNavigatorOptions().control.v_turn;
-  double h1 = sim_loop::repeatNavigatorOptions().control.h1;
-  double lateral_gain = sim_loop::repeatNavigatorOptions().control.lateral_gain;
-  double degenerate_decay_s = sim_loop::repeatNavigatorOptions().degenerate_decay_s;
-  double outlier_k = sim_loop::repeatNavigatorOptions().control.outlier_k;
-  int min_three_view_lines = sim_loop::repeatNavigatorOptions().control.min_three_view_lines;
-  double two_view_h2 = sim_loop::repeatNavigatorOptions().control.two_view_h2;
-  double bridge_rad = sim_loop::repeatNavigatorOptions().navigation.bridge_rad;
+  double lambda = base().navigator.control.lambda;
+  int min_three_view = base().builder.selector.min_three_view_matches;
+  double turn_omega = base().navigator.control.turn_omega;
+  double v_turn = base().navigator.control.v_turn;
+  double h1 = base().navigator.control.h1;
+  double lateral_gain = base().navigator.control.lateral_gain;
+  double degenerate_decay_s = base().navigator.degenerate_decay_s;
+  double outlier_k = base().navigator.control.outlier_k;
+  int min_three_view_lines = base().navigator.control.min_three_view_lines;
+  double two_view_h2 = base().navigator.control.two_view_h2;
+  double bridge_rad = base().navigator.navigation.bridge_rad;
+  bool paper = false;  // --paper
 };
 
 NavigatorOptions navigatorOptions(const DemoArgs& a) {
-  NavigatorOptions o = sim_loop::repeatNavigatorOptions();
+  NavigatorOptions o = base().navigator;
   o.control.lambda = a.lambda;
   o.control.turn_omega = a.turn_omega;
   o.control.v_turn = a.v_turn;
@@ -182,6 +196,7 @@ int runDemo(const DemoArgs& a) {
 
   sim_loop::TeachOptions teach;
   teach.fps = a.teach_fps;
+  teach.builder = base().builder;
   teach.builder.source = "sim:" + a.world;
   teach.builder.selector.min_three_view_matches = a.min_three_view;
   std::optional<camera::RecordingWriter> recording;
@@ -198,7 +213,8 @@ int runDemo(const DemoArgs& a) {
     };
   }
   if (!quiet) {
-    std::printf("linenav demo: %s (%s)\n", world.name.c_str(), world.description.c_str());
+    std::printf("linenav demo: %s (%s)%s\n", world.name.c_str(), world.description.c_str(),
+                a.paper ? ", the paper's method (profile: paper)" : "");
     teach.on_progress = [](int frame, double t) {
       if (frame % 50 == 0) {
         std::fprintf(stderr, "\r  teach: t %6.1f s, %d frames", t, frame);
@@ -288,6 +304,7 @@ int runDemo(const DemoArgs& a) {
   if (a.json) {
     nlohmann::json j;
     j["world"] = a.world;
+    j["profile"] = a.paper ? "paper" : "default";
     j["frames"] = r.frames;
     j["teach_frames"] = taught.frames;
     j["key_images"] = taught.map.size();
@@ -328,11 +345,27 @@ int runDemo(const DemoArgs& a) {
 
 }  // namespace
 
+// --paper: the teach and the repeat start from the paper profile, and so do the defaults of the
+// options that mirror its values; the command line is then applied again, so an option given
+// with --paper still wins (as a key in a config section wins over `profile: paper`).
+void usePaperProfile(DemoArgs& a, CLI::App& cmd) {
+  const core::DaemonConfig paper = core::profileBase("paper");
+  base().navigator = NavigatorOptions::fromConfig(paper);
+  base().builder = map::MapBuilderOptions::fromConfig(paper);
+  a = DemoArgs{};
+  for (CLI::Option* opt : cmd.get_options()) {
+    if (opt->count() > 0) opt->run_callback();
+  }
+}
+
 void register_demo(CLI::App& app) {
   auto* cmd = app.add_subcommand("demo", "Teach, map and repeat a path in the simulated world");
   static DemoArgs a;
   cmd->add_option("--world", a.world, "world name or file (corridor, room)")->capture_default_str();
   cmd->add_flag("--json", a.json, "print the figures as one JSON object");
+  cmd->add_flag("--paper", a.paper,
+                "the paper's method: every departure at the paper's value (profile: paper, README); options given "
+                "with it still apply");
   cmd->add_option("--keep", a.keep, "keep the teach run as a recording in this directory");
   cmd->add_option("--plot", a.plot, "top-view PNG (default demo_WORLD.png)");
   cmd->add_option("--save-map", a.save_map, "also save the map to this directory");
@@ -383,7 +416,8 @@ void register_demo(CLI::App& app) {
   cmd->add_option("--seed", a.seed, "seed of the perturbations (the integration tests use 7)")->capture_default_str();
   cmd->add_option("--perturb", a.perturb,
                   "perturbations of the repeat, e.g. people=3,exposure=1.3,blur=0.03,move=table:0.3:0.2");
-  cmd->callback([] {
+  cmd->callback([cmd] {
+    if (a.paper) usePaperProfile(a, *cmd);
     const int rc = runDemo(a);
     if (rc != 0) exitWith(rc);
   });

@@ -166,7 +166,7 @@ TEST(SpeedProfile, RejectsInconsistentParametersNamingThem) {
     EXPECT_NE(std::string(e.what()).find("v_turn"), std::string::npos) << e.what();
   }
   p = {};
-  p.turn_omega_exit = 0.2;  // not below turn_omega: no hysteresis
+  p.turn_omega_exit = 0.2;  // above turn_omega: a turn would end before it starts
   EXPECT_THROW(SpeedProfile{p}, std::invalid_argument);
   p = {};
   p.accel = 0.0;

@@ -1,5 +1,5 @@
 linenav_add_gtest(NAME map_tests LABELS map
-  SOURCES switching_test.cpp navigator_degenerate_test.cpp navigator_bridge_test.cpp
+  SOURCES switching_test.cpp navigator_degenerate_test.cpp navigator_bridge_test.cpp paper_profile_test.cpp
   DEPS linenav::map)
 # Map store, key image selection, localization and the Navigator (issue #5).
 linenav_add_gtest(NAME navigation_tests LABELS map
