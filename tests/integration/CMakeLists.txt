@@ -43,3 +43,20 @@ foreach(world corridor room)
                        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_property(GLOBAL APPEND PROPERTY LINENAV_TEST_TARGETS ${target})
 endforeach()
+
+# The paper's method end to end (issue 19, point 8): `profile: paper` for the teach's map and
+# the repeat from the offset start, one binary per world, each sharing one teach and repeat
+# between its tests. It runs in `make test` (label integration); its figures are printed beside
+# the default's of the closed-loop binaries above.
+foreach(world corridor room)
+  set(target paper_mode_${world}_test)
+  add_executable(${target} paper_mode_test.cpp)
+  target_link_libraries(${target} PRIVATE linenav::sim_loop GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${target} PRIVATE LINENAV_WORLD="${world}")
+  linenav_target_warnings(${target})
+  linenav_apply_sanitizers(${target})
+  add_test(NAME integration.paper_mode.${world} COMMAND ${target})
+  set_tests_properties(integration.paper_mode.${world} PROPERTIES LABELS integration TIMEOUT 900
+                       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_property(GLOBAL APPEND PROPERTY LINENAV_TEST_TARGETS ${target})
+endforeach()
