@@ -1,5 +1,5 @@
 # linenav: line-segment visual navigation for a Pioneer 3DX (Bista et al. 2016).
-# One library per top-level folder (see DESIGN.md), each exported as linenav::<name>,
+# One library per top-level folder (docs/architecture.md), each exported as linenav::<name>,
 # plus the umbrella linenav::linenav.
 cmake_minimum_required(VERSION 3.25)
 project(linenav VERSION 0.1.0 DESCRIPTION "Line-segment IBVS navigation daemon" LANGUAGES C CXX)
@@ -15,7 +15,9 @@ endif()
 
 option(LINENAV_BUILD_TESTS "Build the tests" ON)
 option(LINENAV_BUILD_BENCH "Build the Google Benchmark binaries" ON)
-option(LINENAV_WERROR "Treat warnings in linenav's own code as errors" ON)
+# Warnings are errors for developers and CI (CMakePresets.json: dev, ci, ci-release), not for
+# users: a new compiler's new warning must not stop someone building a release.
+option(LINENAV_WERROR "Treat warnings in linenav's own code as errors" OFF)
 set(LINENAV_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address,undefined' or 'thread'")
 option(LINENAV_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 
@@ -34,7 +36,7 @@ include(LinenavHelpers)
 include(LinenavDependencies)
 
 # Left to right in the data path; a library never depends on one further right.
-foreach(folder core control drivers pipeline tools conf systemd)
+foreach(folder core control drivers pipeline tools conf systemd packaging)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${folder}/CMakeLists.txt)
     add_subdirectory(${folder})
   endif()
@@ -42,6 +44,7 @@ endforeach()
 
 linenav_add_umbrella()
 linenav_install_package()
+include(LinenavPackaging)
 
 if(LINENAV_BUILD_TESTS)
   enable_testing()

@@ -1,6 +1,8 @@
 # linenavd configuration. Every key is optional; the value shown is the default unless a
-# comment says otherwise. Unknown keys and out-of-range values stop the daemon with a
-# message naming the key. Units are SI (m, rad, s) unless the name says otherwise.
+# comment says otherwise. Unknown keys, keys given twice, unclosed quotes, non-finite numbers
+# (.inf, .nan) and out-of-range values stop the daemon with a message naming the file, the
+# line and the key. Units are SI (m, rad, s) unless the name says otherwise. `linenavd --check`
+# also checks the device addresses' form without opening anything.
 
 # The values the sections start from: default, or paper (every departure from Bista et al.
 # 2016 set back to the paper's value; README "Where linenav departs from the paper" lists them
@@ -14,17 +16,22 @@ camera:
   uri: "aravis:192.168.1.10"        # this file targets the robot; default sim:corridor
   width: 640                        # pixels, 16..8192
   height: 480                       # pixels, 16..8192
-  fps: 30                           # frames per second requested from the camera, > 0
+  fps: 30                           # frames per second requested from the camera, (0, 1000]
   calibration: ""                   # OpenCV calibration YAML; empty = the map's intrinsics
   undistort: true                   # remap frames with the calibration's distortion
-  lost_after_s: 1.0                 # no frame for this long = camera lost (E_STOP), > 0
+  lost_after_s: 1.0                 # no frame for this long = camera lost (E_STOP), (0, 10]
 
 robot:
   port: "/dev/ttyS0"                # /dev/ttyS0, /dev/ttyUSB0, tcp:HOST:PORT, sim:; default sim:
   baud: 9600                        # 9600 19200 38400 57600 115200
   command_period_s: 0.1             # resend the latest velocity at least this often, 0.01..0.5
-  link_timeout_s: 0.5               # no SIP for this long = robot link lost, > 0
+  link_timeout_s: 0.5               # no SIP for this long = robot link lost, (0, 2] and longer than
+                                    # command_period_s (the controller stops by itself after ~2 s)
   reconnect: never                  # never | always
+  io_thread: {cpu: 1, priority: 85} # the driver's thread that writes to the robot: pinned, and
+                                    # SCHED_FIFO above every pipeline stage (and the watchdog's 80)
+                                    # so that no stage can keep the port from being served
+                                    # (priority left out: one above the highest stage's)
 
 gamepad:
   device: ""                        # usb:VID:PID, usb:auto, or empty for no gamepad
@@ -32,8 +39,9 @@ gamepad:
   max_omega: 0.8                    # rad/s at full stick, 0..5.23
 
 navigation:
-  map: ""                           # map directory to load at start (repeat mode); empty = idle
-  # min_three_view_matches: 30      # key image criterion of Sec. II-C, >= 13. The paper's 20 with
+  map: ""                           # map directory loaded at start; the daemon waits (paused) for
+                                    # `linenavctl resume`; empty = idle
+  # min_three_view_matches: 30      # key image criterion of Sec. II-C, 13..10000. The paper's 20 with
                                     # the smoothed descriptors below tracks lines further and gives
                                     # sparser key images (simulated corridor: 55 over 33.5 m, against
                                     # 72 with 30); under motion blur the repeat then sees too few
@@ -51,8 +59,8 @@ navigation:
                                     # for good a line missed once
   trifocal_threshold_px: 2.0        # px, 0.1..20: RANSAC inlier threshold on the line transfer
                                     # error, in pixels of the map's camera (converted with its fx)
-  lost_after_frames: 10             # this many poor frames in a row = localization lost, >= 1
-  min_matches: 8                    # a frame with fewer matches counts as poor, >= 1
+  lost_after_frames: 10             # this many poor frames in a row = localization lost, 1..1000
+  min_matches: 8                    # a frame with fewer matches counts as poor, 1..10000
   # bridge_rad: 0.8                 # rad, 0..3.2: a loss of localization while turning first
                                     # rotates in place (v = 0) on the turn's omega for at most this
                                     # angle and bridge_s, re-localizing near the lost place; then
@@ -60,7 +68,10 @@ navigation:
                                     # paper). The simulated corridor's bare first corner with blur
                                     # loses every match for a second (pipeline/map/navigator.hpp)
   bridge_s: 12.0                    # s, 0..60: time bound of that rotation
-  bridge_keys: 12                   # key images from I_P on searched while rotating, >= 1
+  bridge_keys: 12                   # key images from I_P on searched while rotating, >= 1;
+                                    # the rotation goes the way the map turns over them
+                                    # (teach odometry) and stops the robot if the commands
+                                    # turned the other way
   # segment_check: true             # initial localization takes the side of the best key image whose
                                     # segment shares more of the frame's lines; false = the neighbour
                                     # with the second-most matches (the paper)
@@ -70,6 +81,21 @@ navigation:
                                     # through on the last usable omega this long; 0 = slow down at once
                                     # (the paper has no such case: see control.j_a_min)
   # degenerate_decay_s: 0.5         # s, 0..10: time constant that held omega decays with; 0 = held
+  # end_approach: true              # drive on to the last key image's view and stop there
+                                    # (false: stop once I_N is the last key image, the paper,
+                                    # which leaves the robot up to a key image spacing short)
+  # end_slow_m: 1.0                 # m, 0..10: over this much taught distance before the end
+                                    # the speed falls linearly to end_speed (0 = the paper's end)
+  end_speed: 0.05                   # m/s, 0.005..1.2: speed of the last centimetres
+  # ambiguity_ratio: 0.0            # 0..1: a line whose best match has a look-alike elsewhere in
+                                    # the image (as plausible in position, descriptor distance
+                                    # within 1/ratio of the best) does not vote: rows of lockers,
+                                    # identical doors. 0 = every match (the paper). Off by default:
+                                    # 0.8 cost the room's offset repeat 1.1 cm of max deviation
+                                    # (0.054 against 0.043 m); integration.lockers repeats once
+                                    # with 0.8 and once without
+  # switch_trial_frames: 6          # >= 0: images a key image switch stays provisional; one whose
+                                    # new I_N's matches collapse is taken back. 0 = the paper
 
 features:
   # describe_smoothing_px: 3.0      # Gaussian sigma (px), 0..10, of the image the line band descriptors
@@ -87,13 +113,13 @@ matching:
                                     # the synthetic corridor
 
 control:
-  lambda: 1.5                       # IBVS gain of eq. (13)/(14), > 0 (0.5 lags so far in the
+  lambda: 1.5                       # IBVS gain of eq. (13)/(14), (0, 100] (0.5 lags so far in the
                                     # simulated room's turns that it loses the key images)
   # h1: 1.0                         # weight of (X_a - X_N) in eq. (14), 0..1 (the paper leaves it
                                     # open; 0.6 with h2 0.4 leads the turns by a key image more:
                                     # the simulated repeats cut the corners 2-4 cm further)
   # h2: 0.0                         # weight of (X_a - X_NN); h1 + h2 must be 1
-  epsilon: 0.001                    # keeps J_a +- epsilon away from zero, > 0
+  epsilon: 0.001                    # keeps J_a +- epsilon away from zero, (0, 1]
   # lateral_gain: 4.0               # 1/s, 0..20: omega += -lateral_gain * e_lat, the tilt of the
                                     # lines along the path (floor-wall edges, rails, tile joints)
                                     # against I_N's; beyond eq. (14), which barely sees a lateral
@@ -120,20 +146,20 @@ control:
                                     # epsilon alone (the paper)
   v_straight: 0.15                  # m/s on straight parts (the paper's corridor speed)
   v_turn: 0.075                     # m/s while turning, <= v_straight
-  turn_omega: 0.12                  # |omega| above this (rad/s) means turning, > 0
+  turn_omega: 0.12                  # |omega| above this (rad/s) means turning, (0, 5.24]
   # turn_exit_fraction: 0.5         # 0..1: the turn ends when |omega| falls below this fraction of
                                     # turn_omega (hysteresis); 1 = one threshold (the paper)
   # turn_hold_s: 3.0                # s, 0..60: a turn lasts at least this long after |omega| last
                                     # exceeded turn_omega (noisy omega in bare corners); 0 = the paper
   max_v: 1.2                        # m/s, Pioneer 3DX limit
   max_omega: 5.23                   # rad/s (300 deg/s), Pioneer 3DX limit
-  accel: 0.3                        # m/s^2 ramp on v, > 0
+  accel: 0.3                        # m/s^2 ramp on v, (0, 10]
   camera_offset: 0.13               # delta of Fig. 4: camera ahead of the rotation centre, m
 
 pipeline:
-  deadline_s: 0.1666667             # capture time + this = deadline of a command (6 Hz)
-  stall_s: 0.5                      # a stage silent this long latches E_STOP, > 0
-  max_consecutive_misses: 3         # this many missed deadlines in a row latch E_STOP, >= 1
+  deadline_s: 0.1666667             # capture time + this = deadline of a command (6 Hz), 0.01..2
+  stall_s: 0.5                      # a stage silent this long latches E_STOP, (0, 5]
+  max_consecutive_misses: 3         # this many missed deadlines in a row latch E_STOP, 1..1000
   lost_latch_s: 1.0                 # localization lost this long latches E_STOP, 0..10 s; a loss that
                                     # initial localization regains sooner only stops the robot (zero
                                     # velocity at once) and is counted in status (0 = latch at once)
@@ -141,7 +167,8 @@ pipeline:
   frame_pool_slots: 16              # preallocated image buffers, 2..256
   lock_memory: true                 # mlockall at start (falls back with a warning)
   watchdog_hz: 100                  # watchdog wake-up rate, 10..1000
-  threads:                          # per stage: cpu to pin to, SCHED_FIFO priority 1..99
+  threads:                          # per stage: cpu to pin to (one this machine has: 0..N-1),
+                                    # SCHED_FIFO priority 1..99
     acquire:  {cpu: 0, priority: 60}
     extract:  {cpu: 0, priority: 50}
     match:    {cpu: 1, priority: 50}
@@ -150,14 +177,36 @@ pipeline:
 
 status:
   socket: /run/linenav/linenavd.sock  # Unix socket for linenavctl (JSON lines)
+  socket_mode: "0666"               # octal: who can open the socket may read the status and stop
+                                    # the robot (estop); moving it needs an operator (access:)
+  max_clients: 32                   # connections at once, 1..1024; a new one closes the one idle
+                                    # longest, so an estop always gets in
+  idle_timeout_s: 10                # a connection silent this long is closed, 0.1..3600
+
+access:                             # status, watch and estop: anyone who can open the socket
+  operator_user: root               # this user (a name or a uid) may also release, idle, teach,
+                                    # repeat and resume; "" = none
+  operator_group: linenav           # and so may the members of this group; "" = none
+  owner_is_operator: true           # and the daemon's own user (who could stop it anyway)
+  path_roots: ""                    # teach DIR and repeat MAP must lie inside one of these
+                                    # directories (colon-separated, symbolic links resolved);
+                                    # "" = state.dir
 
 state:
-  dir: /var/lib/linenav             # a latched e-stop is kept here (estop.json) across restarts;
+  dir: /var/lib/linenav             # a latched e-stop is kept here (estop.json) across restarts,
+                                    # and armed.json exists while the robot is commanded to move
+                                    # (a daemon that finds it starts latched: unclean_restart);
                                     # empty = not kept
+  runs_kept: 20                     # every repeat leaves dir/runs/<date-time>/ (frame trace,
+                                    # odometry, latches, config, map id; `linenav run show`);
+                                    # the newest this many are kept, 0 = none
+  run_max_frames: 54000             # frames traced per run (30 min at 30 fps: 19 MB reserved
+                                    # while repeating, about 13 MB on disk); further frames
+                                    # are counted only
 
 teach:
   driver: gamepad                   # gamepad | path (scripted: follows the simulated world's path)
-  record_hz: 10                     # frames written per second while teaching, <= camera.fps
+  record_hz: 10                     # frames written per second while teaching, (0, camera.fps]
 
 log:
   level: info                       # trace debug info warn error critical off

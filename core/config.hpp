@@ -32,6 +32,11 @@ struct RobotConfig {
   double command_period_s = 0.1;  // resend the latest command at least this often
   double link_timeout_s = 0.5;    // no SIP for this long = link lost
   std::string reconnect = "never";  // never | always
+  // The driver's I/O thread (the one that writes to the robot): pinned and SCHED_FIFO above
+  // every pipeline stage, so the port is served whatever the stages do. Without a priority
+  // it takes one above the highest pipeline.threads priority (normal scheduling when no
+  // stage has one).
+  StageThreadConfig io_thread;
 };
 
 struct GamepadConfig {
@@ -69,6 +74,17 @@ struct NavigationConfig {
   // decaying with degenerate_decay_s (NavigatorOptions; 0 = slow down at once / held as is).
   double degenerate_hold_s = 2.0;
   double degenerate_decay_s = 0.5;
+  // The end of the route (pipeline/map/navigator.hpp): drive on to the last key image's view
+  // and stop there, slowing down over the last end_slow_m of taught distance to end_speed.
+  // end_approach = false, end_slow_m = 0: stop once I_N is the last key image (the paper).
+  bool end_approach = true;
+  double end_slow_m = 1.0;  // m, 0..10
+  double end_speed = 0.05;  // m/s, > 0
+  // Repeated textures (pipeline/matching/match.hpp dropAmbiguous, map/switching.hpp): a line
+  // with a look-alike as plausible in position does not vote (0 = every match, the paper),
+  // and a switch stays provisional this many images (0 = trusted at once, the paper).
+  double ambiguity_ratio = 0.0;  // 0..1; 0 = every match votes (the paper)
+  int switch_trial_frames = 6;   // >= 0
 };
 
 // Line features (pipeline/features): what the map is built with and the repeat matches.
@@ -120,11 +136,28 @@ struct PipelineConfig {
 
 struct StatusConfig {
   std::string socket = "/run/linenav/linenavd.sock";
+  std::string socket_mode = "0666";  // octal; who can open the socket may view and e-stop
+  int max_clients = 32;              // connections at once; a new one closes the one idle longest
+  double idle_timeout_s = 10.0;      // a connection silent this long is closed
+};
+
+// Who may run the operator commands (release, idle, teach, repeat, resume; anyone who can
+// open the socket may use status, watch and estop) and where teach and repeat may write
+// and read.
+struct AccessConfig {
+  std::string operator_user = "root";      // a user name or uid; empty: no user by itself
+  std::string operator_group = "linenav";  // members are operators; empty: none
+  bool owner_is_operator = true;           // the daemon's own uid is an operator too
+  std::string path_roots;                  // colon-separated directories; empty: state.dir
 };
 
 // Where the daemon keeps state that must survive a restart (the latched emergency stop).
 struct StateConfig {
   std::string dir = "/var/lib/linenav";  // empty = nothing persists
+  // Every repeat leaves dir/runs/<date-time>/ (pipeline/runtime/run_log.hpp): the newest
+  // runs_kept are kept (0 = no run directories), each with at most run_max_frames frames.
+  int runs_kept = 20;
+  int run_max_frames = 54000;  // 30 min at 30 fps; 360 bytes a frame, 19 MB reserved while repeating
 };
 
 // Teach mode: who drives and how often a frame is recorded.
@@ -154,8 +187,13 @@ struct DaemonConfig {
   PipelineConfig pipeline;
   StatusConfig status;
   StateConfig state;
+  AccessConfig access;
   TeachConfig teach;
   LogConfig log;
+  // Where the config came from and its text (loadConfig, parseConfig): what a run directory
+  // records as the config used.
+  std::string source_name;
+  std::string source_text;
 };
 
 // Throws ConfigError.

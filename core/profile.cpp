@@ -26,6 +26,11 @@ constexpr std::array kPaperDepartures{
     Departure{"navigation.bridge_rad", "0"},
     Departure{"navigation.degenerate_hold_s", "0"},
     Departure{"navigation.degenerate_decay_s", "0"},
+    // The end of the route and key image switching (Sec. II-D).
+    Departure{"navigation.end_approach", "false"},
+    Departure{"navigation.end_slow_m", "0"},
+    Departure{"navigation.switch_trial_frames", "0"},
+    Departure{"navigation.ambiguity_ratio", "0"},
     // The control law (Sec. II-E, eq. 13/14).
     Departure{"control.h1", "0.6"},
     Departure{"control.h2", "0.4"},

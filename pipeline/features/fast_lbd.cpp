@@ -27,8 +27,10 @@ template <bool Checked>
   for (int r = 0; r < rows; ++r) {
     const float x = xs[r];
     const float y = ys[r];
-    int ix = static_cast<int>(x + 0.5F);
-    int iy = static_cast<int>(y + 0.5F);
+    // x, y >= -0.5 on both paths (checked, or inside the image), where truncating x + 0.5
+    // rounds to nearest; lround would put a libm call in the per-sample loop.
+    int ix = static_cast<int>(x + 0.5F);  // NOLINT(bugprone-incorrect-roundings)
+    int iy = static_cast<int>(y + 0.5F);  // NOLINT(bugprone-incorrect-roundings)
     std::uint32_t v = 0;
     if constexpr (Checked) {
       const bool ok = x >= -0.5F && y >= -0.5F && x < max_x && y < max_y;
@@ -111,7 +113,9 @@ void FastLbd::compute(const cv::Mat& gray, std::span<const Segment> segments, cv
 // AVX2 does not bring FMA, so no multiply-add is contracted and every lane performs the same
 // float operations in the same order as the baseline build: the descriptors are bit-identical
 // (checked on the benchmark images and the ViSP sequence, 4816 descriptors).
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+// Not under ThreadSanitizer: the clones' ifunc resolver runs before TSan's runtime is up
+// and the test binaries crash before main.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_THREAD__)
 __attribute__((target_clones("avx2", "default")))
 #endif
 void FastLbd::describe(const Segment& s, std::uint8_t* out) {

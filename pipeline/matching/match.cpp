@@ -298,6 +298,103 @@ std::vector<TripletMatch> match3(const features::Features& a, const features::Fe
   return out;
 }
 
+namespace {
+
+constexpr double kSamePlacePx = 3.0;  // a rival this close to the chosen line is the same line
+
+// match2's geometric tests for sb (second view) as the match of sa (first view).
+bool plausiblePair(const features::Segment& sa, const features::Segment& sb, double dominant, const Match2Options& o) {
+  if (std::abs(wrap(wrap(angleOf(sb) - angleOf(sa)) - dominant)) > o.rotation_tolerance) return false;
+  if (std::min(sa.length, sb.length) < o.min_length_ratio * std::max(sa.length, sb.length)) return false;
+  const cv::Point2f da = sa.direction;
+  const cv::Point2f na(da.y, -da.x);
+  const double t0 = (sb.a - sa.a).dot(da);
+  const double t1 = (sb.b - sa.a).dot(da);
+  const double overlap = std::min<double>(sa.length, std::max(t0, t1)) - std::max(0.0, std::min(t0, t1));
+  if (-overlap > o.max_gap_px) return false;
+  const cv::Point2f mid = (sb.a + sb.b) * 0.5F;
+  return std::abs((mid - sa.a).dot(na)) <= o.max_offset_px;
+}
+
+// s lies on t's line (midpoint within kSamePlacePx) and runs along it.
+bool samePlace(const features::Segment& s, const features::Segment& t, double angle_tolerance) {
+  if (std::abs(wrap(angleOf(s) - angleOf(t))) > angle_tolerance) return false;
+  const cv::Point2f n(t.direction.y, -t.direction.x);
+  const cv::Point2f mid = (s.a + s.b) * 0.5F;
+  return std::abs((mid - t.a).dot(n)) <= kSamePlacePx;
+}
+
+// The pair (sa, sb) agrees with match2's pairwise (topological) test against the other
+// matches `context` (all but `skip`): the angle between two lines and the side of one with
+// respect to the other are kept for at least min_consistency of them.
+bool consistentWith(const features::Features& a, const features::Features& b, const features::Segment& sa,
+                    const features::Segment& sb, std::span<const Match> context, std::size_t skip,
+                    const Match2Options& o) {
+  if (!o.topological) return true;
+  int bad = 0;
+  int pairs = 0;
+  const double angle_a = angleOf(sa);
+  const double angle_b = angleOf(sb);
+  for (std::size_t i = 0; i < context.size(); ++i) {
+    if (i == skip) continue;
+    const features::Segment& ao = a.segments[static_cast<std::size_t>(context[i].a)];
+    const features::Segment& bo = b.segments[static_cast<std::size_t>(context[i].b)];
+    ++pairs;
+    bool conflict = std::abs(wrap((angle_a - angleOf(ao)) - (angle_b - angleOf(bo)))) > o.pair_angle_tolerance;
+    if (!conflict) {
+      conflict = sideOf(ao, sa, o.side_margin_px) * sideOf(bo, sb, o.side_margin_px) < 0 ||
+                 sideOf(sa, ao, o.side_margin_px) * sideOf(sb, bo, o.side_margin_px) < 0;
+    }
+    bad += conflict ? 1 : 0;
+  }
+  return pairs == 0 || 1.0 - static_cast<double>(bad) / pairs >= o.min_consistency;
+}
+
+}  // namespace
+
+int dropAmbiguous(const features::Features& a, const features::Features& b, std::vector<Match>& matches,
+                  double dominant_rotation, const Match2Options& options, double ratio) {
+  if (!(ratio > 0.0) || matches.empty()) return 0;
+  if (a.kind != b.kind || a.descriptors.cols != b.descriptors.cols) {
+    throw std::invalid_argument("matching::dropAmbiguous: the two views carry different descriptor kinds");
+  }
+  const int bytes = a.descriptors.cols;
+  const double same_angle = 0.5 * options.rotation_tolerance;
+  // Decided on the whole list before any is removed: the others are each one's context.
+  thread_local std::vector<std::uint8_t> ambiguous;
+  ambiguous.assign(matches.size(), 0);
+  for (std::size_t i = 0; i < matches.size(); ++i) {
+    const Match& m = matches[i];
+    const features::Segment& sa = a.segments.at(static_cast<std::size_t>(m.a));
+    const features::Segment& sb = b.segments.at(static_cast<std::size_t>(m.b));
+    const std::uint8_t* xa = a.descriptors.ptr<std::uint8_t>(m.a);
+    const std::uint8_t* xb = b.descriptors.ptr<std::uint8_t>(m.b);
+    // A rival's distance d' must satisfy d >= ratio * d', i.e. d' <= d / ratio.
+    const double cap = static_cast<double>(m.distance) / ratio;
+    bool rival = false;
+    for (int k = 0; k < static_cast<int>(b.size()) && !rival; ++k) {
+      if (k == m.b || hamming(xa, b.descriptors.ptr<std::uint8_t>(k), bytes) > cap) continue;
+      const features::Segment& sk = b.segments[static_cast<std::size_t>(k)];
+      rival = plausiblePair(sa, sk, dominant_rotation, options) && !samePlace(sk, sb, same_angle) &&
+              consistentWith(a, b, sa, sk, matches, i, options);
+    }
+    for (int k = 0; k < static_cast<int>(a.size()) && !rival; ++k) {
+      if (k == m.a || hamming(a.descriptors.ptr<std::uint8_t>(k), xb, bytes) > cap) continue;
+      const features::Segment& sk = a.segments[static_cast<std::size_t>(k)];
+      rival = plausiblePair(sk, sb, dominant_rotation, options) && !samePlace(sk, sa, same_angle) &&
+              consistentWith(a, b, sk, sb, matches, i, options);
+    }
+    ambiguous[i] = rival ? 1 : 0;
+  }
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < matches.size(); ++i) {
+    if (!ambiguous[i]) matches[kept++] = matches[i];
+  }
+  const int dropped = static_cast<int>(matches.size() - kept);
+  matches.resize(kept);
+  return dropped;
+}
+
 std::vector<LineTriplet> lineTriplets(const features::Features& v1, const features::Features& v2,
                                       const features::Features& v3, std::span<const TripletMatch> triplets) {
   std::vector<LineTriplet> out;

@@ -66,6 +66,11 @@ struct DemoArgs {
   int min_three_view_lines = base().navigator.control.min_three_view_lines;
   double two_view_h2 = base().navigator.control.two_view_h2;
   double bridge_rad = base().navigator.navigation.bridge_rad;
+  bool end_approach = base().navigator.navigation.end_approach;
+  double end_slow_m = base().navigator.navigation.end_slow_m;
+  double end_speed = base().navigator.navigation.end_speed;
+  double ambiguity_ratio = base().navigator.navigation.ambiguity_ratio;
+  int switch_trial_frames = base().navigator.navigation.switch_trial_frames;
   bool paper = false;  // --paper
 };
 
@@ -82,8 +87,52 @@ NavigatorOptions navigatorOptions(const DemoArgs& a) {
   o.control.min_three_view_lines = a.min_three_view_lines;
   o.control.two_view_h2 = a.two_view_h2;
   o.navigation.bridge_rad = a.bridge_rad;
+  o.navigation.end_approach = a.end_approach;
+  o.navigation.end_slow_m = a.end_slow_m;
+  o.navigation.end_speed = a.end_speed;
+  o.navigation.ambiguity_ratio = a.ambiguity_ratio;
+  o.navigation.switch_trial_frames = a.switch_trial_frames;
   return o;
 }
+
+// Where the taught path turns, per teach frame: its along-path position and its curvature
+// d theta / d s over +-0.1 m of arc (> 0 turning left).
+struct TaughtTurns {
+  std::vector<double> along;
+  std::vector<double> curvature;
+
+  TaughtTurns(const std::vector<core::Pose2>& taught, const sim::Path& reference) {
+    std::vector<double> s(taught.size(), 0.0);
+    for (std::size_t i = 1; i < taught.size(); ++i) {
+      s[i] = s[i - 1] + std::hypot(taught[i].x - taught[i - 1].x, taught[i].y - taught[i - 1].y);
+    }
+    for (std::size_t i = 0; i < taught.size(); ++i) {
+      along.push_back(reference.project({taught[i].x, taught[i].y}).along);
+      std::size_t a = i;
+      std::size_t b = i;
+      while (a > 0 && s[i] - s[a] < 0.1) --a;
+      while (b + 1 < taught.size() && s[b] - s[i] < 0.1) ++b;
+      const double ds = s[b] - s[a];
+      curvature.push_back(ds > 0.05 ? core::wrapAngle(taught[b].theta - taught[a].theta) / ds : 0.0);
+    }
+  }
+  // The teach frame nearest `s` along the reference.
+  [[nodiscard]] std::size_t nearest(double s) const {
+    std::size_t best = 0;
+    for (std::size_t i = 1; i < along.size(); ++i) {
+      if (std::abs(along[i] - s) < std::abs(along[best] - s)) best = i;
+    }
+    return best;
+  }
+};
+
+// Turning against the taught turn: where the taught path turns by more than 0.2 rad/m, a
+// command of more than 0.02 rad/s the other way (beyond noise), while the robot has not
+// turned more than 0.05 rad further than the taught heading there (then turning back is the
+// right command; "opposite" counts those frames too).
+constexpr double kTurningRadPerM = 0.2;
+constexpr double kWrongOmega = 0.02;
+constexpr double kAheadRad = 0.05;
 
 // The open-loop probe (sim_loop::probeTaught): the law along the taught path, and shifted by
 // probe_lateral and turned by probe_heading_deg, one CSV row per teach frame and a summary
@@ -215,12 +264,7 @@ int runDemo(const DemoArgs& a) {
   if (!quiet) {
     std::printf("linenav demo: %s (%s)%s\n", world.name.c_str(), world.description.c_str(),
                 a.paper ? ", the paper's method (profile: paper)" : "");
-    teach.on_progress = [](int frame, double t) {
-      if (frame % 50 == 0) {
-        std::fprintf(stderr, "\r  teach: t %6.1f s, %d frames", t, frame);
-        std::fflush(stderr);
-      }
-    };
+    std::fflush(stdout);
   }
   std::ofstream teach_trace;
   if (!a.trace.empty()) {
@@ -231,6 +275,18 @@ int runDemo(const DemoArgs& a) {
       teach_trace << s.time_s << ',' << s.pose.x << ',' << s.pose.y << ',' << s.pose.theta << ',' << st.checked << ','
                   << st.tracked << ',' << st.three_view << ',' << st.inliers << ',' << st.inlier_ratio << ','
                   << st.motion_px << ',' << (key ? *key : -1) << '\n';
+    };
+  }
+  // Teach progress: metres along the world's path, and the key images so far.
+  const sim::Path teach_path = sim::buildScene(world).path;
+  Progress teach_progress("demo teach", teach_path.length(), "m", !quiet);
+  if (!quiet) {
+    teach.on_mapped = [&teach_progress, &teach_path, traced = teach.on_mapped, keys = 0](
+                          const sim::PoseSample& s, const map::TrackStats& st, std::optional<int> key) mutable {
+      if (traced) traced(s, st, key);
+      if (key) ++keys;
+      teach_progress.update(std::max(0.0, teach_path.project({s.pose.x, s.pose.y}).along),
+                            std::to_string(keys) + " key images");
     };
   }
   const sim_loop::TeachResult taught = sim_loop::teach(world, K, mount, teach);
@@ -250,9 +306,9 @@ int runDemo(const DemoArgs& a) {
                  taught.collision ? ": touched " : "", taught.collision ? taught.collision->what.c_str() : "");
     return 1;
   }
+  teach_progress.finish(std::to_string(taught.map.size()) + " key images");
   if (!a.save_map.empty()) map::saveMap(taught.map, a.save_map);
   if (!quiet) {
-    std::fprintf(stderr, "\n");
     std::printf("teach: %d frames at %.0f fps over %.1f m -> %zu key images (%.1f s incl. mapping)\n", taught.frames,
                 a.teach_fps, taught.length_m, taught.map.size(), taught.seconds);
     if (!a.keep.empty()) std::printf("       recording kept in %s\n", a.keep.c_str());
@@ -270,12 +326,36 @@ int runDemo(const DemoArgs& a) {
   if (!a.trace.empty()) {
     repeat_trace.open(a.trace + "_repeat.csv");
     if (!repeat_trace) throw std::runtime_error(a.trace + "_repeat.csv: cannot write the repeat trace");
-    repeat_trace << "t,x,y,theta,lateral,along,state,I_P,I_N,I_NN,lines,n_P_a,n_a_N,n_a_NN,n_a_N_NN,n_P_a_N,decision,"
-                    "ibvs,control_lines,three_view,X_a,X_N,X_NN,J_a,error,e_lat,lateral_lines,omega_law,v,omega,rejected,two_view_NN,omega_NN,bridging,bridge_rad,initial_best,initial_matches\n";
+    repeat_trace
+        << "t,x,y,theta,lateral,along,state,I_P,I_N,I_NN,lines,n_P_a,n_a_N,n_a_NN,n_a_N_NN,n_P_a_N,decision,"
+           "ibvs,control_lines,three_view,X_a,X_N,X_NN,J_a,error,e_lat,lateral_lines,omega_law,v,omega,rejected,two_"
+           "view_NN,omega_NN,bridging,bridge_rad,initial_best,initial_matches,phase,reverted,ambiguous,"
+           "end_remaining,end_scale,speed_limit\n";
   }
   const bool tracing = !a.trace.empty();
-  if (!quiet || tracing) {
+  Progress repeat_progress("demo repeat", reference.length(), "m", !quiet);
+  const TaughtTurns turns(taught.trajectory, reference);
+  double wrong_run_s = 0.0;
+  double wrong_turn_s = 0.0;  // the longest run of frames turning against the taught turn
+  double opposite_run_s = 0.0;
+  double opposite_turn_s = 0.0;  // the same, corrections of an over-rotation included
+  int reverts = 0;
+  int bridges_wrong_way = 0;
+  EndReason end_reason = EndReason::none;
+  {
     rep.on_step = [&, quiet, tracing](const NavStep& s, const core::Pose2& p, double t) {
+      const std::size_t i = turns.nearest(reference.project({p.x, p.y}).along);
+      const double k = turns.curvature[i];
+      const bool opposite =
+          std::abs(k) > kTurningRadPerM && s.command.omega * k < 0.0 && std::abs(s.command.omega) > kWrongOmega;
+      const bool ahead = core::wrapAngle(p.theta - taught.trajectory[i].theta) * k > kAheadRad * std::abs(k);
+      opposite_run_s = opposite ? opposite_run_s + 1.0 / a.fps : 0.0;
+      wrong_run_s = opposite && !ahead ? wrong_run_s + 1.0 / a.fps : 0.0;
+      opposite_turn_s = std::max(opposite_turn_s, opposite_run_s);
+      wrong_turn_s = std::max(wrong_turn_s, wrong_run_s);
+      if (s.diag.reverted) ++reverts;
+      if (s.diag.bridging && s.diag.bridge_s == 0.0 && s.command.omega * k < 0.0) ++bridges_wrong_way;
+      end_reason = s.diag.end_reason;
       if (tracing) {
         const sim::Path::Projection pr = reference.project({p.x, p.y});
         const NavDiagnostics& d = s.diag;
@@ -285,18 +365,27 @@ int runDemo(const DemoArgs& a) {
                      << ',' << d.counts.n_P_a_N << ',' << map::toString(d.decision) << ',' << control::toString(d.ibvs)
                      << ',' << d.control_lines << ',' << d.three_view << ',' << d.X_a << ',' << d.X_N << ',' << d.X_NN
                      << ',' << d.J_a << ',' << d.error << ',' << d.e_lat << ',' << d.lateral_lines << ',' << d.omega_law
-                     << ',' << s.command.v << ',' << s.command.omega << ',' << d.rejected_lines << ',' << d.two_view_NN << ','
-                     << d.omega_NN << ',' << d.bridging << ',' << d.bridge_rad << ',' << d.initial_best << ','
-                     << d.initial_matches << '\n';
+                     << ',' << s.command.v << ',' << s.command.omega << ',' << d.rejected_lines << ',' << d.two_view_NN
+                     << ',' << d.omega_NN << ',' << d.bridging << ',' << d.bridge_rad << ',' << d.initial_best << ','
+                     << d.initial_matches << ',' << toString(d.phase) << ',' << d.reverted << ',' << d.ambiguous << ','
+                     << d.end_remaining << ',' << d.end_scale << ',' << d.speed_limit << '\n';
       }
-      if (!quiet && s.diag.frame % 20 == 0) {
-        std::fprintf(stderr, "\r  repeat: t %6.1f s, %-12s I_N %3d, v %.3f, omega %+.3f", t, toString(s.diag.state),
-                     s.diag.I_N, s.command.v, s.command.omega);
-        std::fflush(stderr);
+      if (!quiet) {
+        char detail[96];
+        std::snprintf(detail, sizeof detail, "t %.1f s, %s, I_N %d, v %.3f, omega %+.3f", t, toString(s.diag.state),
+                      s.diag.I_N, s.command.v, s.command.omega);
+        repeat_progress.update(std::max(0.0, reference.project({p.x, p.y}).along), detail);
       }
     };
   }
   const sim_loop::RepeatResult r = sim_loop::repeat(world, K, mount, taught.map, reference, rep);
+  repeat_progress.finish();
+  // Where the robot stopped against the taught end, on ground truth.
+  const core::Pose2& taught_end = taught.trajectory.back();
+  const core::Pose2& stop = r.trajectory.back();
+  const double end_error_m = std::hypot(stop.x - taught_end.x, stop.y - taught_end.y);
+  const double end_along_m =
+      (stop.x - taught_end.x) * std::cos(taught_end.theta) + (stop.y - taught_end.y) * std::sin(taught_end.theta);
   const sim::Scene repeat_scene = sim::buildScene(sim::applyWorldEdits(world, perturb));
   const std::string plot = a.plot.empty() ? "demo_" + a.world + ".png" : a.plot;
   sim_loop::plotTopView(repeat_scene, taught.map, taught.trajectory, r.trajectory, plot);
@@ -315,12 +404,20 @@ int runDemo(const DemoArgs& a) {
     j["lateral_dev_rms_m"] = r.lateral_rms_m;
     j["lateral_dev_max_m"] = r.lateral_max_m;
     j["remaining_m"] = r.remaining_m;
+    j["end_error_m"] = end_error_m;
+    j["end_along_m"] = end_along_m;
+    j["end_state"] = r.end_state;
+    j["end_reason"] = toString(end_reason);
+    j["wrong_turn_s"] = wrong_turn_s;
+    j["opposite_turn_s"] = opposite_turn_s;
+    j["reverts"] = reverts;
+    j["lost"] = r.lost_events;
+    j["bridges_wrong_way"] = bridges_wrong_way;
     j["rate_hz"] = r.rate_hz;
     j["perturb"] = a.perturb;
     j["plot"] = plot;
     std::printf("%s\n", j.dump().c_str());
   } else {
-    std::fprintf(stderr, "\n");
     std::printf("repeat: start %.2f m lateral, %.0f deg heading, %.1f m along; %d frames at %.0f fps%s%s\n", a.lateral,
                 a.heading_deg, a.start_along, r.frames, a.fps, a.perturb.empty() ? "" : "; perturbed: ",
                 a.perturb.c_str());
@@ -335,6 +432,12 @@ int runDemo(const DemoArgs& a) {
                 r.lateral_rms_m, r.lateral_max_m);
     std::printf("  completed: %s (stopped %.2f m before the end of the taught path, drove %.1f m)\n",
                 r.completed ? "yes" : "no", r.remaining_m, r.distance_m);
+    std::printf("  end: %s (%s), %.3f m from the taught end (%+.3f m along its heading)\n", r.end_state.c_str(),
+                toString(end_reason), end_error_m, end_along_m);
+    std::printf(
+        "  longest run turning against the taught turn: %.2f s (%.2f s with corrections of an over-rotation); "
+        "switches taken back %d\n",
+        wrong_turn_s, opposite_turn_s, reverts);
     std::printf("  collision: %s\n", r.collision ? r.collision->what.c_str() : "none");
     std::printf("  processing rate: %.1f frames/s (Navigator incl. line extraction; rendering %.1f ms/frame)\n",
                 r.rate_hz, r.frames > 0 ? 1e3 * r.render_seconds / r.frames : 0.0);
@@ -406,6 +509,24 @@ void register_demo(CLI::App& app) {
                   "a loss while turning first rotates in place up to this angle, re-localizing; 0 = stop at once")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 3.2));
+  cmd->add_flag("--end-approach,!--no-end-approach", a.end_approach,
+                "drive on to the last key image's view and stop there; --no-end-approach = the paper "
+                "(stop once I_N is the last key image)");
+  cmd->add_option("--end-slow", a.end_slow_m,
+                  "slow down over this much taught distance before the end, m; 0 = the paper")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 10.0));
+  cmd->add_option("--end-speed", a.end_speed, "speed of the last centimetres, m/s")
+      ->capture_default_str()
+      ->check(CLI::Range(0.005, 1.2));
+  cmd->add_option("--ambiguity", a.ambiguity_ratio,
+                  "a match with a look-alike within 1/RATIO of its descriptor distance does not vote; 0 = the paper")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--switch-trial", a.switch_trial_frames,
+                  "frames a key image switch stays provisional (taken back if I_N's matches collapse); 0 = the paper")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 100));
   cmd->add_option("--h1", a.h1, "weight of X_a - X_N in eq. (14); h2 = 1 - h1")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));

@@ -1,7 +1,11 @@
-// `linenav sim view|plot|record`: look at the simulated world and record teach runs in it.
+// `linenav sim view|plot|record|generate`: look at the simulated world, record teach runs in
+// it, and write generated worlds.
 //   linenav sim view --world corridor --pose X,Y,THETA --out view.png
 //   linenav sim plot --world corridor --out top.png [--recording DIR]
 //   linenav sim record --world corridor --out DIR [--seed N] [--frames N] [--rate HZ] [--perturb LIST]
+//                      [--person [--person-seed N]]
+//   linenav sim generate --seed N [--short] --out world.yaml [--plot top.png]
+// Every --world also takes a generated world's address, gen:SEED or gen:SEED:short.
 #include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -9,6 +13,7 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <numbers>
 #include <sstream>
@@ -17,12 +22,13 @@
 
 #include "command.hpp"
 #include "linenav/drivers/camera/recording.hpp"
-#include "linenav/drivers/camera/sim_camera.hpp"
+#include "linenav/drivers/sim/camera/sim_camera.hpp"
 #include "linenav/drivers/sim/perturb.hpp"
 #include "linenav/drivers/sim/plot.hpp"
 #include "linenav/drivers/sim/renderer.hpp"
 #include "linenav/drivers/sim/teach.hpp"
 #include "linenav/drivers/sim/world.hpp"
+#include "linenav/drivers/sim/world_gen.hpp"
 
 namespace linenav::tools {
 
@@ -58,6 +64,7 @@ struct ViewArgs {
   std::uint64_t seed = 1;
   double time_s = 0.0;
   bool colour = false;
+  bool json = false;
   CameraArgs camera;
 };
 
@@ -66,6 +73,7 @@ struct PlotArgs {
   std::string out = "top.png";
   std::string recording;
   double scale = 40.0;
+  bool json = false;
 };
 
 struct RecordArgs {
@@ -79,7 +87,17 @@ struct RecordArgs {
   double slip_omega = 0.0;
   double sigma_v = 0.0;
   double sigma_omega = 0.0;
+  bool json = false;
+  bool person = false;
+  std::uint64_t person_seed = 1;
   CameraArgs camera;
+};
+
+struct GenerateArgs {
+  std::uint64_t seed = 1;
+  bool short_world = false;
+  std::string out;
+  std::string plot;
 };
 
 core::Pose2 parsePose(const std::string& text) {
@@ -114,17 +132,27 @@ int runView(const ViewArgs& args) {
     std::fprintf(stderr, "linenav sim view: cannot write %s\n", args.out.c_str());
     return 1;
   }
+  const auto hit = sim::checkCollision(view.scene(), pose);
+  if (args.json) {
+    printJson({{"out", args.out},
+               {"width", image.cols},
+               {"height", image.rows},
+               {"colour", args.colour},
+               {"world", world.name},
+               {"pose", toJson(pose)},
+               {"collision", hit ? nlohmann::json(hit->what) : nlohmann::json(nullptr)}});
+    return 0;
+  }
   std::printf("wrote %s (%dx%d %s, world %s, pose %.3f,%.3f,%.3f)\n", args.out.c_str(), image.cols, image.rows,
               args.colour ? "colour" : "gray", world.name.c_str(), pose.x, pose.y, pose.theta);
-  if (const auto hit = sim::checkCollision(view.scene(), pose)) {
-    std::printf("note: a robot at this pose would touch %s\n", hit->what.c_str());
-  }
+  if (hit) std::printf("note: a robot at this pose would touch %s\n", hit->what.c_str());
   return 0;
 }
 
 int runPlot(const PlotArgs& args) {
   const sim::Scene scene = sim::buildScene(sim::loadWorld(sim::findWorld(args.world)));
   sim::TopView top(scene, args.scale);
+  std::size_t recorded = 0;
   if (!args.recording.empty()) {
     const camera::RecordingReader rec(args.recording);
     std::vector<core::Pose2> truth, odom;
@@ -132,6 +160,7 @@ int runPlot(const PlotArgs& args) {
       odom.push_back(r.odometry);
       if (r.ground_truth) truth.push_back(*r.ground_truth);
     }
+    recorded = rec.size();
     top.drawPath(odom, cv::Scalar(0, 0, 220), 1);
     top.drawPath(truth, cv::Scalar(0, 160, 0), 2);
     top.label("recording " + args.recording + ": green ground truth, red odometry (" + std::to_string(rec.size()) +
@@ -141,6 +170,16 @@ int runPlot(const PlotArgs& args) {
   if (!cv::imwrite(args.out, top.image())) {
     std::fprintf(stderr, "linenav sim plot: cannot write %s\n", args.out.c_str());
     return 1;
+  }
+  if (args.json) {
+    printJson({{"out", args.out},
+               {"width", top.image().cols},
+               {"height", top.image().rows},
+               {"world", scene.name},
+               {"path_m", scene.path.length()},
+               {"recording", args.recording.empty() ? nlohmann::json(nullptr) : nlohmann::json(args.recording)},
+               {"recording_frames", recorded}});
+    return 0;
   }
   std::printf("wrote %s (%dx%d, world %s, centre line %.1f m)\n", args.out.c_str(), top.image().cols,
               top.image().rows, scene.name.c_str(), scene.path.length());
@@ -160,13 +199,17 @@ int runRecord(const RecordArgs& args) {
   spec.teach.seed = args.seed;
   spec.teach.max_frames = args.frames;
   spec.teach.odometry = {args.slip_v, args.slip_omega, args.sigma_v, args.sigma_omega};
-  spec.progress = [](std::int64_t frames, double t) {
-    if (frames % 100 == 0) {
-      std::printf("  %lld frames, %.1f s simulated\n", static_cast<long long>(frames), t);
-      std::fflush(stdout);
-    }
+  if (args.person) {
+    sim::PersonTeach person;
+    person.seed = args.person_seed;
+    spec.teach.person = person;
+  }
+  Progress progress("sim record", args.frames > 0 ? args.frames : 0, "frames");
+  spec.progress = [&progress](std::int64_t frames, double t) {
+    progress.update(static_cast<double>(frames), std::to_string(static_cast<long long>(t)) + " s simulated");
   };
   const sim::TeachRecordingResult r = sim::recordTeachRun(spec);
+  progress.finish();
   const sim::TeachResult& result = r.run;
   if (result.collision) {
     std::fprintf(stderr,
@@ -174,19 +217,66 @@ int runRecord(const RecordArgs& args) {
                  "(no recording.yaml)\n",
                  result.collision->what.c_str(), result.final_pose.x, result.final_pose.y, result.time_s,
                  args.out.c_str());
-    return 2;
+    return kExitFailure;
   }
   if (result.timed_out) {
     std::fprintf(stderr, "linenav sim record: FAILED: did not reach the end of the path in %.0f s; %s left incomplete\n",
                  result.time_s, args.out.c_str());
-    return 2;
+    return kExitFailure;
   }
   const double drift = std::hypot(result.final_odometry.x - result.final_pose.x, result.final_odometry.y - result.final_pose.y);
+  if (args.json) {
+    printJson({{"recording", args.out},
+               {"frames", r.frames},
+               {"completed", result.completed},
+               {"simulated_s", result.time_s},
+               {"distance_m", result.distance},
+               {"max_lateral_m", result.max_lateral},
+               {"odometry_drift_m", drift}});
+    return 0;
+  }
   std::printf(
       "recorded %lld frames to %s: %s, %.1f s simulated, %.2f m driven, max %.3f m off the centre line, odometry drift "
       "%.3f m\n",
       static_cast<long long>(r.frames), args.out.c_str(), result.completed ? "path completed" : "stopped early",
       result.time_s, result.distance, result.max_lateral, drift);
+  return 0;
+}
+
+int runGenerate(const GenerateArgs& args) {
+  if (args.out.empty()) throw std::invalid_argument("--out FILE is required");
+  sim::GenOptions g;
+  g.seed = args.seed;
+  g.short_world = args.short_world;
+  const sim::WorldDesc world = sim::generateWorld(g);
+  const std::string yaml = "# " + world.description + "; " + world.features +
+                           "\n# Written by `linenav sim generate --seed " + std::to_string(args.seed) +
+                           (args.short_world ? " --short" : "") + "`; the same world is " + sim::genAddress(g) + ".\n" +
+                           sim::worldToYaml(world);
+  // Whole or not at all: a temporary file renamed into place.
+  const std::string tmp = args.out + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    f << yaml;
+    f.flush();
+    if (!f) throw std::runtime_error(tmp + ": cannot write the world file");
+  }
+  std::filesystem::rename(tmp, args.out);
+  const sim::Scene scene = sim::buildScene(world);
+  std::printf(
+      "wrote %s: %s (%s)\n  features: %s\n  centre line %.1f m, %zu walls, %zu boxes, %zu lights, %zu lighting zones\n",
+      args.out.c_str(), sim::genAddress(g).c_str(), world.description.c_str(), world.features.c_str(),
+      scene.path.length(), world.walls.size(), world.boxes.size(), world.lights.size(), world.lighting.size());
+  for (const sim::RouteDesc& r : world.routes) {
+    std::printf("  route %s: %zu waypoints, %.1f m\n", r.name.c_str(), r.waypoints.size(),
+                sim::Path(r.waypoints).length());
+  }
+  if (!args.plot.empty()) {
+    sim::TopView top(scene, 40.0);
+    top.label(sim::genAddress(g) + ": " + world.features, 1, cv::Scalar(0, 0, 0));
+    if (!cv::imwrite(args.plot, top.image())) throw std::runtime_error(args.plot + ": cannot write the PNG");
+    std::printf("  top view: %s\n", args.plot.c_str());
+  }
   return 0;
 }
 
@@ -209,13 +299,15 @@ void register_sim(CLI::App& app) {
 
   static ViewArgs view;
   CLI::App* v = group.add_subcommand("view", "Render the camera view at one robot pose to a PNG");
-  v->add_option("--world", view.world, "world name (conf/worlds/NAME.yaml) or file")->capture_default_str();
+  v->add_option("--world", view.world, "world name (conf/worlds/NAME.yaml), file or gen:SEED[:short]")
+      ->capture_default_str();
   v->add_option("--pose", view.pose, "robot pose X,Y,THETA (m, m, rad)")->capture_default_str();
   v->add_option("--out", view.out, "output PNG")->capture_default_str();
   v->add_option("--perturb", view.perturb, "perturbations, e.g. noise=3,dead_light=2,people=2 (see perturb.hpp)");
   v->add_option("--seed", view.seed, "seed of the perturbations")->capture_default_str();
   v->add_option("--time", view.time_s, "simulated time, s (moves people, exposure drift)")->capture_default_str();
   v->add_flag("--colour", view.colour, "colour (BGR) instead of gray");
+  addJsonFlag(v, view.json);
   addCameraOptions(v, view.camera);
   v->callback([] { guarded(runView, view); });
 
@@ -225,6 +317,7 @@ void register_sim(CLI::App& app) {
   p->add_option("--out", plot.out, "output PNG")->capture_default_str();
   p->add_option("--recording", plot.recording, "overlay this recording's ground truth and odometry");
   p->add_option("--scale", plot.scale, "pixels per metre")->capture_default_str();
+  addJsonFlag(p, plot.json);
   p->callback([] { guarded(runPlot, plot); });
 
   static RecordArgs rec;
@@ -239,8 +332,21 @@ void register_sim(CLI::App& app) {
   r->add_option("--slip-omega", rec.slip_omega, "odometry: fractional error of measured yaw rate")->capture_default_str();
   r->add_option("--noise-v", rec.sigma_v, "odometry: white noise on speed, m/s")->capture_default_str();
   r->add_option("--noise-omega", rec.sigma_omega, "odometry: white noise on yaw rate, rad/s")->capture_default_str();
+  addJsonFlag(r, rec.json);
+  r->add_flag("--person", rec.person,
+              "drive like a person: slow-downs to 0.02 m/s, stops, pauses and back-and-forth in turns and at the end");
+  r->add_option("--person-seed", rec.person_seed, "seed of the person's slow-downs, stops and jiggles")
+      ->capture_default_str();
   addCameraOptions(r, rec.camera);
   r->callback([] { guarded(runRecord, rec); });
+
+  static GenerateArgs gen;
+  CLI::App* g = group.add_subcommand("generate", "Write a generated world (the world gen:SEED) as a world file");
+  g->add_option("--seed", gen.seed, "seed of the world")->capture_default_str();
+  g->add_flag("--short", gen.short_world, "a short world (9-16 m of path; gen:SEED:short)");
+  g->add_option("--out", gen.out, "world file to write (YAML)")->required();
+  g->add_option("--plot", gen.plot, "also draw its top view to this PNG");
+  g->callback([] { guarded(runGenerate, gen); });
 }
 
 }  // namespace linenav::tools

@@ -16,15 +16,17 @@
 
 #include "linenav/core/clock.hpp"
 #include "linenav/drivers/camera/camera.hpp"
-#include "linenav/drivers/camera/sim_camera.hpp"
 #include "linenav/drivers/pioneer/arcos_robot.hpp"
 #include "linenav/drivers/pioneer/transport.hpp"
+#include "linenav/drivers/sim/camera/sim_camera.hpp"
 #include "linenav/drivers/sim/pioneer/open_robot.hpp"
 #include "linenav/drivers/sim/world.hpp"
 
 namespace linenav::sim {
 
-// Simulated Pioneer options for a robot standing where the world's taught path starts.
+// Simulated Pioneer options for a robot standing where the world's taught path starts,
+// its sonar hearing the world's walls, furniture and people (unless options.obstacles
+// already holds some).
 [[nodiscard]] SimPioneerOptions pioneerAtPathStart(const WorldDesc& world, SimPioneerOptions options = {});
 
 // A simulated camera that renders `world` from `robot`'s ground truth (the robot must
@@ -90,9 +92,9 @@ struct SimBenchOptions {
 class SimBench {
  public:
   // Robot at the world's path start (unless keep_start) and a camera following it.
-  SimBench(const WorldDesc& world, SimBenchOptions options = {});
+  SimBench(const WorldDesc& world, const SimBenchOptions& options = {});
   // Robot only, at options.pioneer.start (e.g. behind a recording's replay).
-  explicit SimBench(SimBenchOptions options);
+  explicit SimBench(const SimBenchOptions& options);
   ~SimBench();
   SimBench(const SimBench&) = delete;
   SimBench& operator=(const SimBench&) = delete;

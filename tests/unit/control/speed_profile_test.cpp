@@ -5,7 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
+#include <tuple>
+
+#include "linenav/core/config.hpp"
+#include "linenav/tests/support/configs.hpp"
 
 namespace linenav::control {
 namespace {
@@ -171,6 +176,67 @@ TEST(SpeedProfile, RejectsInconsistentParametersNamingThem) {
   p = {};
   p.accel = 0.0;
   EXPECT_THROW(SpeedProfile{p}, std::invalid_argument);
+}
+
+// The config's control section shapes the speed: read from YAML, v ramps at its accel to its
+// v_straight, a turn (|omega| above its turn_omega) brings v down to its v_turn, and the
+// output is clamped to its max_v and max_omega.
+TEST(SpeedProfile, TheConfigsSpeedsAreTheOnesItDrives) {
+  const core::DaemonConfig c = core::parseConfig(
+      "control: {v_straight: 0.2, v_turn: 0.1, turn_omega: 0.2, accel: 0.5, max_v: 0.8, max_omega: 0.25}\n", "t.yaml");
+  SpeedProfileParams p = SpeedProfileParams::fromConfig(c.control);
+  p.turn_hold_s = 0.0;
+  SpeedProfile sp(p);
+  EXPECT_NEAR(sp.update(0.0, 0.1).v, 0.05, 1e-12);  // 0.5 m/s^2 for 0.1 s
+  for (int k = 0; k < 10; ++k) (void)sp.update(0.0, 0.1);
+  EXPECT_NEAR(sp.update(0.0, 0.1).v, 0.2, 1e-12);
+  // 0.15 rad/s is below this turn_omega (0.2) though above the default's 0.12: no turn.
+  EXPECT_NEAR(sp.update(0.15, 0.1).v, 0.2, 1e-12);
+  EXPECT_FALSE(sp.turning());
+  core::VelocityCommand turn{};
+  for (int k = 0; k < 10; ++k) turn = sp.update(0.3, 0.1);
+  EXPECT_TRUE(sp.turning());
+  EXPECT_NEAR(turn.v, 0.1, 1e-12);
+  EXPECT_DOUBLE_EQ(turn.omega, 0.25);  // clamped to this max_omega
+  // Out of the turn below turn_omega_exit = turn_omega / 2 = 0.1.
+  (void)sp.update(0.09, 0.1);
+  EXPECT_FALSE(sp.turning());
+}
+
+// One set of defaults: a default-built profile is the shipped config's.
+TEST(SpeedProfile, DefaultsAreTheShippedConfigs) {
+  const auto speeds = [](const SpeedProfileParams& p) {
+    return std::tuple(p.v_straight, p.v_turn, p.turn_omega, p.turn_omega_exit, p.accel, p.max_v, p.max_omega);
+  };
+  for (const core::DaemonConfig& c : test::shippedAndEmptyConfigs()) {
+    EXPECT_EQ(speeds(SpeedProfileParams{}), speeds(SpeedProfileParams::fromConfig(c.control)));
+  }
+}
+
+// The end of the route's limit (Navigator, navigation.end_slow_m): v ramps down to it at
+// accel and stays there, above it again only once it is lifted; 0 stops, NaN counts as 0.
+TEST(SpeedProfile, ASpeedLimitCapsTheTargetAndIsReachedByARamp) {
+  SpeedProfileParams p;
+  p.v_straight = 0.15;
+  p.accel = 0.3;
+  SpeedProfile s(p);
+  EXPECT_TRUE(std::isinf(s.speedLimit()));
+  for (int i = 0; i < 40; ++i) (void)s.update(0.0, 0.05);
+  ASSERT_DOUBLE_EQ(s.v(), 0.15);
+  s.limitSpeed(0.05);
+  const core::VelocityCommand first = s.update(0.0, 0.05);
+  EXPECT_NEAR(first.v, 0.15 - 0.3 * 0.05, 1e-12);  // a ramp, not a step
+  for (int i = 0; i < 40; ++i) (void)s.update(0.0, 0.05);
+  EXPECT_NEAR(s.v(), 0.05, 1e-12);
+  s.limitSpeed(std::numeric_limits<double>::infinity());
+  for (int i = 0; i < 40; ++i) (void)s.update(0.0, 0.05);
+  EXPECT_NEAR(s.v(), 0.15, 1e-12);
+  s.limitSpeed(std::numeric_limits<double>::quiet_NaN());
+  EXPECT_EQ(s.speedLimit(), 0.0);
+  s.limitSpeed(-1.0);
+  EXPECT_EQ(s.speedLimit(), 0.0);
+  for (int i = 0; i < 40; ++i) (void)s.update(0.0, 0.05);
+  EXPECT_EQ(s.v(), 0.0);
 }
 
 TEST(SpeedProfile, TakesItsParametersFromTheConfig) {

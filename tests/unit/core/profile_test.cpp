@@ -48,6 +48,10 @@ TEST(Profile, PaperProfileSetsEveryDepartureToThePapersValue) {
   EXPECT_DOUBLE_EQ(c.navigation.bridge_rad, 0.0);
   EXPECT_DOUBLE_EQ(c.navigation.degenerate_hold_s, 0.0);
   EXPECT_DOUBLE_EQ(c.navigation.degenerate_decay_s, 0.0);
+  EXPECT_FALSE(c.navigation.end_approach);
+  EXPECT_DOUBLE_EQ(c.navigation.end_slow_m, 0.0);
+  EXPECT_EQ(c.navigation.switch_trial_frames, 0);
+  EXPECT_DOUBLE_EQ(c.navigation.ambiguity_ratio, 0.0);
   // Sec. II-E.
   EXPECT_DOUBLE_EQ(c.control.h1, 0.6);
   EXPECT_DOUBLE_EQ(c.control.h2, 0.4);

@@ -8,6 +8,7 @@
 #include "linenav/core/profile.hpp"
 #include "linenav/pipeline/map/map_builder.hpp"
 #include "linenav/pipeline/map/navigator.hpp"
+#include "linenav/pipeline/map/switching.hpp"
 
 namespace linenav {
 namespace {
@@ -28,6 +29,10 @@ TEST(PaperProfile, OptionStructsCarryThePapersValues) {
   EXPECT_DOUBLE_EQ(n.degenerate_decay_s, 0.0);
   EXPECT_FALSE(n.navigation.segment_check);
   EXPECT_DOUBLE_EQ(n.navigation.bridge_rad, 0.0);
+  EXPECT_DOUBLE_EQ(n.navigation.ambiguity_ratio, 0.0);
+  const map::SwitchingParams sw = map::SwitchingParams::fromConfig(n.navigation);
+  EXPECT_TRUE(sw.end_at_last_key);  // the end is I_N = the last key image
+  EXPECT_EQ(sw.trial_frames, 0);    // every switch trusted at once
   EXPECT_FALSE(n.match.three_view_nearest);
   EXPECT_DOUBLE_EQ(n.extractor.describe_smoothing, 0.0);
 
