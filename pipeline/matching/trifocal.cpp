@@ -439,17 +439,19 @@ struct RefineStep {
   double c;
   int iterations;
 };
-// A wide first pass at twice the threshold (a true triplet may lie beyond the threshold of the
-// rough linear tensor; the loss keeps the wrong ones among them from pulling), then passes on
-// the inliers of the estimate so far. From the second pass on, the worst view of each triplet
-// is left out, as the score's median does: the transfer into one view of a line whose 3D line
-// nearly contains the two other cameras' centres is ill-conditioned, and a least-squares fit
-// over all three views bends the tensor towards such views.
-constexpr std::array<RefineStep, 5> kRefineSteps{{{2.0, false, 2.0, 30},
-                                                  {1.5, false, 1.0, 30},
-                                                  {1.0, true, 1.0, 30},
-                                                  {1.0, true, 1.0, 30},
-                                                  {1.0, true, 1.0, 30}}};
+// The final refinement: a wide first pass at twice the threshold (a true triplet may lie beyond
+// the threshold of the rough linear tensor; the loss keeps the wrong ones among them from
+// pulling), then passes on the inliers of the estimate so far. From the second pass on, the
+// worst view of each triplet is left out, as the score's median does: the transfer into one
+// view of a line whose 3D line nearly contains the two other cameras' centres is
+// ill-conditioned, and a least-squares fit over all three views bends the tensor towards such
+// views. After these, kStablePass repeats (refine on the inliers, collect them again) until the
+// inlier set no longer changes, at most kMaxStablePasses times.
+constexpr std::array<RefineStep, 3> kRefineSteps{{{2.0, false, 2.0, 30}, {1.5, false, 1.0, 30}, {1.0, true, 1.0, 30}}};
+constexpr RefineStep kStablePass{1.0, true, 1.0, 30};
+constexpr int kMaxStablePasses = 6;
+// The candidates refined with local_optimization (RansacOptions).
+constexpr std::size_t kCandidates = 8;
 
 // The refinement's buffers, kept across calls by the caller.
 struct RefineScratch {
@@ -822,26 +824,33 @@ std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets
     }
   }
   const double unit[3] = {1.0, 1.0, 1.0};
-  auto polish = [&](TrifocalTensor& Tn, Score& sc, std::vector<double>& med) {
+  // One pass: refine from Tn on the triplets whose errors (med_polish, those of the tensor the
+  // pass starts from) are below st.wide thresholds; the result replaces (Tn, sc, med) when it
+  // scores better. Returns false when the pass found no tensor.
+  auto pass = [&](TrifocalTensor& T, const RefineStep& st, TrifocalTensor& Tn, Score& sc, std::vector<double>& med) {
+    use.clear();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (med_polish[i] < st.wide * threshold) use.push_back(i);
+    }
+    const auto refined = refineTransfer(T, m0, use, unit, st.c * threshold, st.best2, scratch, st.iterations);
+    if (!refined) return false;
+    T = *refined;
+    const TrifocalTensor Tr = normalize(T, nv[0], nv[1], nv[2]);
+    const Score sr = score(Tr, true, med_polish);
+    if (better(sr, sc)) {
+      sc = sr;
+      Tn = Tr;
+      med = med_polish;
+    }
+    return true;
+  };
+  auto polish = [&](TrifocalTensor& Tn, Score& sc, std::vector<double>& med, std::span<const RefineStep> steps) {
+    med_polish = med;
     TrifocalTensor T = denormalize(Tn, nv[0], nv[1], nv[2]);
-    for (const RefineStep& st : kRefineSteps) {
-      use.clear();
-      for (std::size_t i = 0; i < n; ++i) {
-        if (med_polish[i] < st.wide * threshold) use.push_back(i);
-      }
-      const auto refined = refineTransfer(T, m0, use, unit, st.c * threshold, st.best2, scratch, st.iterations);
-      if (!refined) break;
-      T = *refined;
-      const TrifocalTensor Tr = normalize(T, nv[0], nv[1], nv[2]);
-      const Score sr = score(Tr, true, med_polish);
-      if (better(sr, sc)) {
-        sc = sr;
-        Tn = Tr;
-        med = med_polish;
-      }
+    for (const RefineStep& st : steps) {
+      if (!pass(T, st, Tn, sc, med)) return;
     }
   };
-
   SplitMix64 rng{options.seed};
   std::array<std::size_t, kTrifocalMinLines> sample{};
   Eigen::Matrix<double, 27, 26> At;
@@ -851,6 +860,13 @@ std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets
   std::vector<double> median_try(n);   // errors of its refit
   std::vector<double> median_best(n);  // errors of best_normalized
   int iterations = 0;
+  int local_optimizations = 0;
+  struct Candidate {
+    Score score;
+    TrifocalTensor tensor;
+    std::vector<double> median;
+  };
+  std::vector<Candidate> pool;  // sorted, best first
   double needed = options.max_iterations;
   const double log_fail = std::log(1.0 - std::clamp(options.confidence, 0.0, 1.0 - 1e-12));
 
@@ -893,7 +909,19 @@ std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets
         break;  // no gain at this threshold, none to expect at a tighter one
       }
     }
-    if (!sc.valid || !better(sc, best)) continue;
+    if (!sc.valid) continue;
+    // The candidates for the geometric refinement: the kCandidates best distinct hypotheses.
+    if (options.refine && options.local_optimization) {
+      const bool duplicate = std::any_of(pool.begin(), pool.end(), [&](const Candidate& c) {
+        return c.score.count == sc.count && std::abs(c.score.cost - sc.cost) <= 1e-12 * (1.0 + c.score.cost);
+      });
+      if (!duplicate && (pool.size() < kCandidates || better(sc, pool.back().score))) {
+        if (pool.size() == kCandidates) pool.pop_back();
+        const auto at = std::find_if(pool.begin(), pool.end(), [&](const Candidate& c) { return better(sc, c.score); });
+        pool.insert(at, Candidate{sc, Tn, median});
+      }
+    }
+    if (!better(sc, best)) continue;
     best = sc;
     best_normalized = Tn;
     median_best = median;
@@ -906,25 +934,49 @@ std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets
     }
   }
   if (best.count < kTrifocalMinLines) return std::nullopt;
+  if (pool.empty()) pool.push_back(Candidate{best, best_normalized, median_best});
 
-  // Final estimate: linear least squares plus the epipolar constraint on the final inliers,
-  // kept when it does not lose any.
-  if (const auto final_fit = refit(best_normalized, median_best, threshold)) {
-    Score sf = score(*final_fit, true, median_try);
-    if (!better(best, sf)) {
-      best = sf;
-      best_normalized = *final_fit;
-      median_best.swap(median_try);
+  // Each candidate's final estimate: linear least squares plus the epipolar constraint on its
+  // inliers, kept when it does not lose any; then the geometric refinement (refineTransfer,
+  // passes of kRefineSteps): the algebraic fits above weigh triplets by their line coordinates,
+  // not by their image errors, and under noise keep a tensor that rejects many true triplets.
+  // A refined tensor is kept only when it scores better. Then refine on the inliers and
+  // collect them again until the set is stable (without local_optimization: two such passes,
+  // whatever the set does). The best refined candidate wins.
+  auto finish = [&](Candidate& c) {
+    if (const auto final_fit = refit(c.tensor, c.median, threshold)) {
+      Score sf = score(*final_fit, true, median_try);
+      if (!better(c.score, sf)) {
+        c.score = sf;
+        c.tensor = *final_fit;
+        c.median.swap(median_try);
+      }
     }
+    if (!options.refine) return;
+    polish(c.tensor, c.score, c.median, kRefineSteps);
+    const int passes = options.local_optimization ? kMaxStablePasses : 2;
+    for (int k = 0; k < passes; ++k) {
+      const std::vector<double> before = c.median;
+      med_polish = c.median;
+      TrifocalTensor T = denormalize(c.tensor, nv[0], nv[1], nv[2]);
+      const Score was = c.score;
+      if (!pass(T, kStablePass, c.tensor, c.score, c.median)) break;
+      if (!options.local_optimization) continue;
+      if (!better(c.score, was)) break;
+      bool same = true;
+      for (std::size_t i = 0; i < n && same; ++i) same = (before[i] < threshold) == (c.median[i] < threshold);
+      if (same) break;
+    }
+  };
+  if (!options.local_optimization || !options.refine) pool.assign(1, Candidate{best, best_normalized, median_best});
+  for (Candidate& c : pool) {
+    finish(c);
+    ++local_optimizations;
   }
-  // Then the geometric refinement (refineTransfer, passes of kRefineSteps): the algebraic fits
-  // above weigh triplets by their line coordinates, not by their image errors, and under noise
-  // keep a tensor that rejects many true triplets. A refined tensor is kept only when it
-  // scores better.
-  if (options.refine) {
-    med_polish = median_best;
-    polish(best_normalized, best, median_best);
-  }
+  const auto winner =
+      std::min_element(pool.begin(), pool.end(), [&](const Candidate& x, const Candidate& y) { return better(x.score, y.score); });
+  best = winner->score;
+  best_normalized = winner->tensor;
   RansacResult result;
   result.tensor = denormalize(best_normalized, nv[0], nv[1], nv[2]);
   std::size_t count = 0;
@@ -939,6 +991,7 @@ std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets
   result.inlier_count = count;
   result.inlier_ratio = static_cast<double>(count) / static_cast<double>(n);
   result.iterations = iterations;
+  result.local_optimizations = local_optimizations;
   return result;
 }
 

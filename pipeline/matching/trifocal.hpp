@@ -80,6 +80,15 @@ struct RansacOptions {
   // Refine the final estimate on its inliers by Levenberg-Marquardt on the geometric transfer
   // error (see the file comment); false = the linear refits alone.
   bool refine = true;
+  // With refine: keep the kCandidates (8) best distinct hypotheses of the loop and give each
+  // the whole geometric refinement, iterated (refine, collect the inliers again) until its
+  // inlier set is stable; the best refined one wins (LO-RANSAC on the geometric error, applied
+  // to the candidates rather than to the best linear one alone). Under noise the best linear
+  // hypothesis is often not the one that refines furthest. It costs one refinement per
+  // candidate (corridor frame, 60 triplets: 33 ms against 5.7 ms), too much for the 6 Hz
+  // navigation frame, so it is off by default; false = only the final refinement of the best
+  // linear hypothesis, with two passes on its inliers.
+  bool local_optimization = false;
 
   [[nodiscard]] double threshold() const noexcept { return threshold_px / focal_px; }
 };
@@ -90,6 +99,7 @@ struct RansacResult {
   std::size_t inlier_count = 0;
   double inlier_ratio = 0.0;          // inlier_count / triplets
   int iterations = 0;
+  int local_optimizations = 0;  // hypotheses refined on the geometric error inside the loop
 };
 
 // std::nullopt with fewer than 13 triplets or when no sample gave a tensor with >= 13 inliers.

@@ -116,28 +116,37 @@ matching::RansacOptions navigationRansac() {
   return o;
 }
 
+// The navigation's RANSAC on the corridor frames' triplets; the argument says how far it
+// refines: 0 linear refits only, 1 the final geometric refinement of the best hypothesis, 2
+// (the default) the geometric refinement of the best candidates (RansacOptions).
 void BM_TrifocalRansac(benchmark::State& state) {
   const Fixture& fx = fixture();
   matching::Matcher m;
   std::vector<matching::TripletMatch> t;
   m.match3(fx.f[3], fx.f[1], fx.f[2], t);
   const auto lines = matching::lineTriplets(fx.f[3], fx.f[1], fx.f[2], t);
+  matching::RansacOptions options = navigationRansac();
+  options.refine = state.range(0) >= 1;
+  options.local_optimization = state.range(0) >= 2;
   double ratio = 0.0;
   int iterations = 0;
+  int refined = 0;
   for (auto _ : state) {
-    const auto r = matching::ransacTrifocal(lines, navigationRansac());
+    const auto r = matching::ransacTrifocal(lines, options);
     if (!r) {
       state.SkipWithError("RANSAC found no tensor");
       return;
     }
     ratio = r->inlier_ratio;
     iterations = r->iterations;
+    refined = r->local_optimizations;
   }
   state.counters["triplets"] = static_cast<double>(lines.size());
   state.counters["inlier_ratio"] = ratio;
   state.counters["iterations"] = iterations;
+  state.counters["refined"] = refined;
 }
-BENCHMARK(BM_TrifocalRansac)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TrifocalRansac)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 // One navigation frame: features of I_a, its matches with I_P, I_N and I_NN (the I_N / I_NN
 // pair through the three-view chain), and the trifocal check of the three-view matches.
