@@ -1,3 +1,30 @@
+# One teach per world for every closed-loop entry below (make test's budget): the fixture
+# teach.<world> teaches once, maps the frames with the defaults' builder and with
+# `profile: paper`'s, and writes both maps and the taught trajectory into
+# ${CMAKE_BINARY_DIR}/teach/<world> (shared_teach.hpp); the entries that require it load them
+# (LINENAV_TEACH_DIR in their environment) instead of teaching again. CTest runs the fixture
+# first, also when only one of them is selected (ctest -R, ctest -L targets). Run by hand, a
+# binary teaches for itself as before.
+set(LINENAV_TEACH_DIR ${CMAKE_BINARY_DIR}/teach)
+foreach(world corridor room)
+  set(target teach_fixture_${world}_test)
+  add_executable(${target} teach_fixture_test.cpp)
+  target_link_libraries(${target} PRIVATE linenav::sim_loop GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${target} PRIVATE LINENAV_WORLD="${world}")
+  linenav_target_warnings(${target})
+  linenav_apply_sanitizers(${target})
+  add_test(NAME integration.teach.${world} COMMAND ${target})
+  set_tests_properties(integration.teach.${world} PROPERTIES LABELS integration TIMEOUT 900
+                       FIXTURES_SETUP teach_${world} ENVIRONMENT LINENAV_TEACH_DIR=${LINENAV_TEACH_DIR}
+                       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_property(GLOBAL APPEND PROPERTY LINENAV_TEST_TARGETS ${target})
+endforeach()
+# The entries of `world` that use its shared teach.
+function(linenav_use_shared_teach world)
+  set_tests_properties(${ARGN} PROPERTIES FIXTURES_REQUIRED teach_${world}
+                       ENVIRONMENT LINENAV_TEACH_DIR=${LINENAV_TEACH_DIR})
+endfunction()
+
 # Closed-loop teach and repeat in the simulated world, one binary per world. Each binary is
 # one ctest entry (label "integration") so its tests share a single teach run and map.
 foreach(world corridor room)
@@ -18,6 +45,7 @@ foreach(world corridor room)
   add_test(NAME integration.closed_loop.${world} COMMAND ${target} --gtest_filter=${filter})
   set_tests_properties(integration.closed_loop.${world} PROPERTIES LABELS integration TIMEOUT 900
                        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  linenav_use_shared_teach(${world} integration.closed_loop.${world})
   # The room's five perturbed repeats (~25 s CPU each) run in make test too, as their own
   # entry. Of the corridor's (~85 s CPU each, plus a 28 s teach per ctest entry) only motion
   # blur does, the one that came closest to failing (lost for good at the second leg until
@@ -29,11 +57,13 @@ foreach(world corridor room)
              --gtest_filter=ClosedLoop.PerturbedRepeat*)
     set_tests_properties(integration.closed_loop.room.perturbed PROPERTIES LABELS integration TIMEOUT 900
                          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    linenav_use_shared_teach(room integration.closed_loop.room.perturbed)
   else()
     add_test(NAME integration.closed_loop.corridor.blur COMMAND ${target}
              --gtest_filter=ClosedLoop.PerturbedRepeatCompletesWithMotionBlur)
     set_tests_properties(integration.closed_loop.corridor.blur PROPERTIES LABELS integration TIMEOUT 900
                          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    linenav_use_shared_teach(corridor integration.closed_loop.corridor.blur)
   endif()
   # The whole binary holds the issue's bounds, the perturbed repeats included. It runs with
   # `make targets`, never silently: label "targets" is only excluded from `make test`. The
@@ -41,13 +71,15 @@ foreach(world corridor room)
   add_test(NAME targets.closed_loop.${world} COMMAND ${target})
   set_tests_properties(targets.closed_loop.${world} PROPERTIES LABELS targets TIMEOUT 2400
                        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  linenav_use_shared_teach(${world} targets.closed_loop.${world})
   set_property(GLOBAL APPEND PROPERTY LINENAV_TEST_TARGETS ${target})
 endforeach()
 
 # The paper's method end to end (issue 19, point 8): `profile: paper` for the teach's map and
-# the repeat from the offset start, one binary per world, each sharing one teach and repeat
-# between its tests. It runs in `make test` (label integration); its figures are printed beside
-# the default's of the closed-loop binaries above.
+# the repeat from the offset start, one binary per world; the map is the paper builder's of the
+# world's shared teach (fixture teach.<world> above), and one repeat is shared between its
+# tests. It runs in `make test` (label integration); its figures are printed beside the
+# default's of the closed-loop binaries above.
 foreach(world corridor room)
   set(target paper_mode_${world}_test)
   add_executable(${target} paper_mode_test.cpp)
@@ -58,6 +90,7 @@ foreach(world corridor room)
   add_test(NAME integration.paper_mode.${world} COMMAND ${target})
   set_tests_properties(integration.paper_mode.${world} PROPERTIES LABELS integration TIMEOUT 900
                        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  linenav_use_shared_teach(${world} integration.paper_mode.${world})
   set_property(GLOBAL APPEND PROPERTY LINENAV_TEST_TARGETS ${target})
 endforeach()
 

@@ -10,6 +10,7 @@
 
 #include "linenav/pipeline/map/localizer.hpp"
 #include "linenav/pipeline/map/sim_loop/closed_loop.hpp"
+#include "shared_teach.hpp"
 
 namespace linenav::sim_loop {
 namespace {
@@ -41,15 +42,14 @@ const Taught& taught() {
     r.world = sim::loadWorld(sim::findWorld(kWorld));
     r.scene = sim::buildScene(r.world);
     r.K = sim::defaultIntrinsics();
-    TeachOptions o;
-    o.builder.keep_images = false;
-    r.teach = teach(r.world, r.K, r.mount, o);
+    std::string source;
+    r.teach = testing::sharedTeach(kWorld, r.world, r.K, r.mount, "default", &source);
     r.reference = referencePath(r.teach.trajectory);
     for (const map::KeyImage& k : r.teach.map.keyImages()) {
       r.key_along.push_back(r.reference.project({k.pose->x, k.pose->y}).along);
     }
-    std::printf("[%s] teach: %d frames over %.1f m -> %zu key images (%.1f s)\n", kWorld.c_str(), r.teach.frames,
-                r.teach.length_m, r.teach.map.size(), r.teach.seconds);
+    std::printf("[%s] teach: %d frames over %.1f m -> %zu key images (%s)\n", kWorld.c_str(), r.teach.frames,
+                r.teach.length_m, r.teach.map.size(), source.c_str());
     return r;
   }();
   return t;

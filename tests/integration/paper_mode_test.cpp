@@ -12,6 +12,7 @@
 
 #include "linenav/core/profile.hpp"
 #include "linenav/pipeline/map/sim_loop/closed_loop.hpp"
+#include "shared_teach.hpp"
 
 namespace linenav::sim_loop {
 namespace {
@@ -31,18 +32,16 @@ const PaperRun& paperRun() {
     const sim::WorldDesc world = sim::loadWorld(sim::findWorld(kWorld));
     const core::Intrinsics K = sim::defaultIntrinsics();
     const sim::CameraMount mount;
-    TeachOptions teach;
-    teach.builder = map::MapBuilderOptions::fromConfig(paper);
-    teach.builder.keep_images = false;
-    out.teach = sim_loop::teach(world, K, mount, teach);
+    std::string source;
+    out.teach = testing::sharedTeach(kWorld, world, K, mount, "paper", &source);
     const sim::Path reference = referencePath(out.teach.trajectory);
     RepeatOptions o;
     o.start = offsetStart(reference, 2.0, 0.25, 8.0 * kDeg);
     o.navigator = NavigatorOptions::fromConfig(paper);
     out.repeat = repeat(world, K, mount, out.teach.map, reference, o);
     const RepeatResult& p = out.repeat;
-    std::printf("[%s] paper: teach %d frames over %.1f m -> %zu key images\n", kWorld.c_str(), out.teach.frames,
-                out.teach.length_m, out.teach.map.size());
+    std::printf("[%s] paper: teach %d frames over %.1f m -> %zu key images (%s)\n", kWorld.c_str(),
+                out.teach.frames, out.teach.length_m, out.teach.map.size(), source.c_str());
     std::printf(
         "[%s] paper: offset start frames %d completed %d collision %s converge %s m | after 3 m: mean %.3f rms %.3f "
         "max %.3f m | stopped %.2f m before the end (state %s) | drove %.1f m | lost %d | switches %d\n",
