@@ -449,6 +449,13 @@ struct RefineStep {
 // inlier set no longer changes, at most kMaxStablePasses times.
 constexpr std::array<RefineStep, 3> kRefineSteps{{{2.0, false, 2.0, 30}, {1.5, false, 1.0, 30}, {1.0, true, 1.0, 30}}};
 constexpr RefineStep kStablePass{1.0, true, 1.0, 30};
+// Without local_optimization: the same first passes and two more on the inliers, each pass
+// going on from the previous one's tensor (the refinement as it was before the candidates).
+constexpr std::array<RefineStep, 5> kFixedSteps{{{2.0, false, 2.0, 30},
+                                                 {1.5, false, 1.0, 30},
+                                                 {1.0, true, 1.0, 30},
+                                                 {1.0, true, 1.0, 30},
+                                                 {1.0, true, 1.0, 30}}};
 constexpr int kMaxStablePasses = 6;
 // The candidates refined with local_optimization (RansacOptions).
 constexpr std::size_t kCandidates = 8;
@@ -941,8 +948,8 @@ std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets
   // passes of kRefineSteps): the algebraic fits above weigh triplets by their line coordinates,
   // not by their image errors, and under noise keep a tensor that rejects many true triplets.
   // A refined tensor is kept only when it scores better. Then refine on the inliers and
-  // collect them again until the set is stable (without local_optimization: two such passes,
-  // whatever the set does). The best refined candidate wins.
+  // collect them again until the set is stable (without local_optimization: kFixedSteps). The
+  // best refined candidate wins.
   auto finish = [&](Candidate& c) {
     if (const auto final_fit = refit(c.tensor, c.median, threshold)) {
       Score sf = score(*final_fit, true, median_try);
@@ -953,15 +960,17 @@ std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets
       }
     }
     if (!options.refine) return;
+    if (!options.local_optimization) {
+      polish(c.tensor, c.score, c.median, kFixedSteps);
+      return;
+    }
     polish(c.tensor, c.score, c.median, kRefineSteps);
-    const int passes = options.local_optimization ? kMaxStablePasses : 2;
-    for (int k = 0; k < passes; ++k) {
+    for (int k = 0; k < kMaxStablePasses; ++k) {
       const std::vector<double> before = c.median;
       med_polish = c.median;
       TrifocalTensor T = denormalize(c.tensor, nv[0], nv[1], nv[2]);
       const Score was = c.score;
       if (!pass(T, kStablePass, c.tensor, c.score, c.median)) break;
-      if (!options.local_optimization) continue;
       if (!better(c.score, was)) break;
       bool same = true;
       for (std::size_t i = 0; i < n && same; ++i) same = (before[i] < threshold) == (c.median[i] < threshold);

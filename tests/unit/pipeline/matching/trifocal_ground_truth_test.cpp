@@ -10,8 +10,8 @@
 // triplets. Neither refinement reaches it at every sigma yet. Measured over these ten scenes
 // (% of the truth's recall, linear -> final refinement (the default) -> the 8 best candidates
 // refined (RansacOptions::local_optimization); % of wrong triplets rejected by the last),
-// f 500: sigma 0.25 88 -> 93 -> 95 / 97, sigma 0.5 69 -> 81 -> 89 / 96, sigma 1 57 -> 66 -> 76
-// / 96; f 210: 86 -> 94 -> 98 / 98, 70 -> 88 -> 92 / 98, 54 -> 70 -> 76 / 95. Refined from the
+// f 500: sigma 0.25 88 -> 93 -> 95 / 97, sigma 0.5 69 -> 84 -> 89 / 96, sigma 1 57 -> 66 -> 76
+// / 96; f 210: 86 -> 94 -> 98 / 98, 70 -> 88 -> 92 / 98, 54 -> 71 -> 76 / 95. Refined from the
 // true tensor the same cost accepts 100-110% of what the truth does, so the shortfall is
 // RANSAC's: in some scenes (seed 4007 at every sigma) no 13-line sample among the 2000 gives a
 // hypothesis inside the true tensor's basin. The bounds below are what the refinements hold
@@ -177,7 +177,7 @@ TEST_P(TrifocalNoise, RefinedEstimateKeepsItsRecallAndRejectionAndGainsOnTheLine
 }
 
 INSTANTIATE_TEST_SUITE_P(FocalAndSigma, TrifocalNoise,
-                         ::testing::Values(Case{500.0, 0.25, 0.90, 0.94, 0.02}, Case{500.0, 0.5, 0.77, 0.92, 0.08},
+                         ::testing::Values(Case{500.0, 0.25, 0.90, 0.94, 0.02}, Case{500.0, 0.5, 0.81, 0.92, 0.08},
                                            Case{500.0, 1.0, 0.63, 0.89, 0.08}, Case{210.0, 0.25, 0.91, 0.95, 0.02},
                                            Case{210.0, 0.5, 0.85, 0.95, 0.08}, Case{210.0, 1.0, 0.67, 0.92, 0.08}),
                          [](const ::testing::TestParamInfo<Case>& p) {
