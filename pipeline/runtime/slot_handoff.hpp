@@ -62,8 +62,14 @@ class SlotHandoff {
   }
 
   // Consumer: the freshest published slot, or nothing. Skipped slots are given back.
+  // The skipped slots go back only after popLatest has advanced the ready ring's head: given
+  // back from inside it, the producer could claim one, refill it and find the ready ring
+  // still full of the items being popped, and that publish would be lost with its slot.
   [[nodiscard]] std::optional<Taken> takeLatest() noexcept {
-    auto latest = ready_.popLatest([this](Item&& stale) noexcept { giveBack(stale.slot); });
+    std::array<std::uint32_t, N> stale{};
+    std::size_t stale_count = 0;
+    auto latest = ready_.popLatest([&](Item&& item) noexcept { stale[stale_count++] = item.slot; });
+    for (std::size_t i = 0; i < stale_count; ++i) giveBack(stale[i]);
     if (!latest.item) return std::nullopt;
     return Taken{latest.item->slot, latest.item->meta, latest.skipped};
   }

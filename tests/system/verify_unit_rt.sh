@@ -91,7 +91,10 @@ echo "filter: ${#allowed[@]} system calls allowed, the real-time ones among them
 # --- the daemon under the unit's user, limits and capabilities --------------------------------
 work=$(mktemp -d)
 pid=""
+daemon=""
 cleanup() {
+  # The daemon first: killing strace alone would leave its traced child running.
+  if [ -n "$daemon" ]; then kill -9 "$daemon" 2>/dev/null || true; fi
   if [ -n "$pid" ]; then kill -9 "$pid" 2>/dev/null || true; fi
   rm -rf "$work"
 }
@@ -130,7 +133,9 @@ pid=$!
 ctl="$linenavctl --socket $work/run/ctl.sock"
 for _ in $(seq 200); do $ctl status > /dev/null 2>&1 && break; sleep 0.05; done
 $ctl status > /dev/null 2>&1 || fail "linenavd did not answer"
-daemon=$(pgrep -u 65534 -x linenavd | head -1)
+# This test's own daemon: prlimit and setpriv exec it in place, so it is $pid itself, or
+# strace's child when traced. Any other linenavd of uid 65534 (another test's) is not ours.
+if [ "$(cat /proc/$pid/comm 2>/dev/null)" = linenavd ]; then daemon=$pid; else daemon=$(pgrep -P "$pid" -x linenavd | head -1 || true); fi
 [ -n "$daemon" ] || fail "no linenavd running as uid 65534"
 $ctl teach "$work/rec-root/rec" > /dev/null || fail "teach refused"
 sleep 1.5
@@ -183,6 +188,7 @@ fi
 kill -TERM "$daemon"
 wait "$pid" 2>/dev/null || true
 pid=""
+daemon=""
 
 if [ -f "$work/trace" ]; then
   calls=$(awk 'NR > 2 && $1 ~ /^[a-z0-9_]+$/ && $1 != "total" { print $1 }' "$work/trace" | sort -u)
