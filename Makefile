@@ -7,7 +7,7 @@ GENERATOR  ?= Ninja
 CMAKE_ARGS ?=
 CTEST_ARGS ?=
 
-.PHONY: all deps configure build test demo targets bench sanitize sanitize-core fuzz release package format format-check tidy tidy-changed lint clean
+.PHONY: all deps configure build test demo targets long bench sanitize sanitize-core fuzz release package format format-check tidy tidy-changed lint clean
 
 all: build
 
@@ -22,9 +22,14 @@ configure: deps
 build: configure
 	@cmake --build $(BUILD) -j $(JOBS)
 
-# Label "targets" marks tests of goals the code does not meet yet (see `make targets`).
+# Label "targets" marks tests of goals the code does not meet yet (see `make targets`);
+# label "long" the real-time runs too long for the suite's 20 minutes (see `make long`).
 test: build
-	@ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS) -LE targets $(CTEST_ARGS)
+	@ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS) -LE 'targets|long' $(CTEST_ARGS)
+
+# Long real-time runs (the daemon repeating the corridor, about 5 minutes), one at a time.
+long: build
+	@ctest --test-dir $(BUILD) --output-on-failure -L long $(CTEST_ARGS)
 
 # Teach, map and repeat in the simulated corridor (both turns) from an offset start; prints
 # the figures and writes the top view. `--world room` runs the room. Installs only the build

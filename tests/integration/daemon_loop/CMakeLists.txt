@@ -1,8 +1,10 @@
 # The threaded daemon repeating a taught path in real time (tests/hil/daemon/bench.hpp).
 # LINENAV_TRACE=PREFIX writes PREFIX_repeat.csv, the navigator's diagnostics frame by frame
 # in the columns of `linenav demo --trace` plus the pipeline's latencies.
-# Both worlds run in `make test` (label "integration"), one at a time (RUN_SERIAL: they run
-# in real time at 30 fps and share the 2 cores with nothing else):
+# The room runs in `make test` (label "integration"); the corridor, 290 s of real time, is a
+# long run (label "long": `make long`), out of `make test` since the suite reached 1142 s of
+# its 20 minutes on 2 cores. Both run one at a time (RUN_SERIAL: they run in real time at
+# 30 fps and share the 2 cores with nothing else):
 # - the corridor holds the issue's bounds (converged within 3 m, max 0.10 m after 3 m).
 #   Measured on main: converge 2.44 m, after 3 m mean 0.011 / rms 0.016 / max 0.059 m,
 #   7749 frames, 1 deadline miss, e2e p99 23.7 ms; about 290 s wall, 140 s CPU.
@@ -33,5 +35,5 @@ set_tests_properties(integration.daemon_loop.room PROPERTIES LABELS integration 
 target_compile_definitions(daemon_loop_corridor_test PRIVATE LINENAV_WORLD="corridor" LINENAV_MAX_DEVIATION_M=0.10
                                                              LINENAV_CONVERGE_M=3.0)
 add_test(NAME integration.daemon_loop.corridor COMMAND daemon_loop_corridor_test)
-set_tests_properties(integration.daemon_loop.corridor PROPERTIES LABELS integration TIMEOUT 900 RUN_SERIAL TRUE
+set_tests_properties(integration.daemon_loop.corridor PROPERTIES LABELS "integration;long" TIMEOUT 900 RUN_SERIAL TRUE
                      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

@@ -201,7 +201,9 @@ TEST(ObstacleDaemon, StopsForAPersonWaitsResumesAndSurvivesBadSonar) {
   ASSERT_TRUE(
       runUntil([](const Sample& s) { return std::abs(s.truth.velocity.v) < 1e-3; }, 3.0, "stopping for silent sonar"));
   const double silent_stop_s = seconds(silenced);
-  EXPECT_GE(silent_block_s, oc.silent_timeout_s) << "not before the timeout";
+  // Silence is counted from the last reading received, which came with a SIP up to one SIP
+  // cycle (100 ms) before the fault was set here (measured once: 0.983 s for a 1 s timeout).
+  EXPECT_GE(silent_block_s, oc.silent_timeout_s - 0.1) << "not before the timeout";
   std::this_thread::sleep_for(1s);
   refresh();
   EXPECT_EQ(last.status.obstacle.reason, "sonar_silent");
