@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # linenav: line-segment visual navigation for a Pioneer 3DX (Bista et al. 2016).
 # One library per top-level folder (docs/architecture.md), each exported as linenav::<name>,
 # plus the umbrella linenav::linenav.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Entry points for people and CI. `make demo` and `make test` work on a fresh Debian 12
 # machine: both install what is missing first (tools/install-deps, one list per purpose),
 # then configure and build only what they need.

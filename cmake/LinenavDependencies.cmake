@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Third-party dependencies, all from Debian 12 packages (tools/install-deps installs them).
 # Each is found once here; libraries link the imported targets.
 find_package(Threads REQUIRED)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Helpers that give every linenav library, test and benchmark the same shape.
 #
 # Headers live next to their sources and are included as "linenav/<folder>/<file>.hpp".

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Example configuration, worlds and intrinsics, installed as data.
 install(FILES linenavd.yaml DESTINATION ${CMAKE_INSTALL_DATADIR}/linenav/conf)
 foreach(dir worlds)

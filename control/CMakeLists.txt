@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # The control law and what shapes its output (linenav::control): line interaction matrix
 # (eq. 8), IBVS law (eq. 9-14), speed profile, obstacle governor (sonar ranges), safety
 # gate. Knows nothing of cameras or images: it works on (rho, theta) in normalized

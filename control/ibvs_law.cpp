@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // eq. (9)-(14) and the median guard; see ibvs_law.hpp for the rule.
 #include "linenav/control/ibvs_law.hpp"
 

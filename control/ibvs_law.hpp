@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The rotational velocity of the robot from lines matched in I_a, I_N and I_NN (eq. 9-14).
 //
 //   X_a = mean(rho_ai cos theta_ai), X_N, X_NN alike                      eq. (9)

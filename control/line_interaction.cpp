@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // eq. (3), (8), (10)-(12). The derivation of (8) from the point interaction matrix is short:
 // a point of the image line is x = rho c - t s, y = rho s + t c; on the plane,
 // 1/Z = -lambda_rho + t lambda_theta; differentiating x c + y s = rho gives

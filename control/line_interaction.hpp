@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The interaction matrix of an image line (eq. 8) and the robot Jacobians built on it
 // (eq. 3, 10-12).
 //

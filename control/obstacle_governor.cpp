@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The obstacle governor's state machine and corridor geometry; see obstacle_governor.hpp.
 #include "linenav/control/obstacle_governor.hpp"
 

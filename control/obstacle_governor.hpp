@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The obstacle governor: lowers the command of the control law (never raises it) when the
 // sonar ranges (or the front bumpers) say something is in the way, stops the robot before
 // it, waits, and resumes with a ramp once the way has been clear for a while.

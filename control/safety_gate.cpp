@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See safety_gate.hpp.
 #include "linenav/control/safety_gate.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The last check before a command leaves the control stage: a command computed after its
 // deadline (capture time of its frame + budget) is refused, and so is every command while a
 // stop is latched or a command that is not finite. A refused command becomes (0, 0); every

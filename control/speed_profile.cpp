@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See speed_profile.hpp.
 #include "linenav/control/speed_profile.hpp"
 

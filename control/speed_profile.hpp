@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The forward speed of the repeat phase and the final saturation of (v, omega).
 //
 // The paper keeps v constant and lowers it to a smaller constant while turning, turns being

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Absolute sleeps on CLOCK_MONOTONIC; see clock.hpp.
 #include "linenav/core/clock.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Monotonic time for the whole pipeline: nanosecond timestamps from the steady clock,
 // absolute-deadline periodic sleeps that do not drift, and deadline arithmetic.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Reading and validating DaemonConfig; see config.hpp. Keep conf/linenavd.yaml in step.
 #include "linenav/core/config.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The daemon's configuration (conf/linenavd.yaml) as typed structs with defaults.
 // loadConfig() validates everything up front: an unknown key, a wrong type or an
 // out-of-range value is a ConfigError naming the file, the key and what was expected, so

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Durable writes and checked reads; see durable_file.hpp.
 #include "linenav/core/durable_file.hpp"
 

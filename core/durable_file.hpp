@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Durable writes to the filesystem, and checked reads of what was written: what the project
 // writes so that a crash loses nothing it has reported written (maps, recordings, the e-stop
 // latch), and reads so that nothing damaged, truncated, edited or swapped is ever misread.

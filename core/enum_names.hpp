@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The names of an enum's values as one table: the name of a value and the value of a name,
 // for enums whose values run 0..N-1 in declaration order. Header-only and constexpr, so a
 // library that links nothing of ours (the control client) prints and parses exactly the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // FramePool: see frame_pool.hpp for the invariants.
 #include "linenav/core/frame_pool.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Preallocated image slots shared by the acquisition stage and the stage that finishes
 // with a frame, so the steady state copies and allocates no image buffers.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The intrinsics block of linenav's files; see intrinsics_yaml.hpp.
 #include "linenav/core/intrinsics_yaml.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The camera intrinsics as linenav's own files hold them (map.yaml, recording.yaml,
 // recording.partial.yaml): one YAML map
 //   {width, height, fx, fy, cx, cy, distortion: {k1, k2, p1, p2, k3}}

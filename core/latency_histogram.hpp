@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // A fixed-size latency histogram that one thread records into and any thread reads:
 // log-spaced buckets from 1 us to ~100 s (24 per decade, so a percentile is within ~5% of
 // the true value), plus exact last/max/count. No allocation, no locks; recording is a few

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // spdlog sinks for console, journald and rotating file; see log.hpp.
 #include "linenav/core/log.hpp"
 

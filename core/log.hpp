@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Logging setup for every linenav binary. Three shapes:
 // - console: coloured, with time, for people at a terminal;
 // - journal: plain "<level> message" lines with sd-daemon priority prefixes and no colour

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The navigator's public state: what the repeat pipeline acts on and the status reports.
 // Shared by the navigator (pipeline/map), the daemon and the control client, with its names
 // in one table; header-only, so the client library needs nothing linked for it.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Configuration profiles and the table of departures from the paper; see profile.hpp.
 #include "linenav/core/profile.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Configuration profiles: `profile: paper` at the top of the config sets every departure of
 // linenav's defaults from Bista et al. 2016 back to the paper's value.
 //

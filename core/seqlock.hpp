@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // A single-writer seqlock for publishing a trivially copyable snapshot (robot state,
 // ground truth) to any number of readers without a mutex.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Bounded wait-free single-producer / single-consumer ring: the only way pipeline stages
 // hand items to each other.
 //

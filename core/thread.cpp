@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Thread pinning, SCHED_FIFO and mlockall with graceful fallback; see thread.hpp.
 #include "linenav/core/thread.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Starting pipeline threads the way a real-time stage needs them: named, pinned to a CPU,
 // optionally SCHED_FIFO. When the OS refuses real-time scheduling (no CAP_SYS_NICE,
 // RLIMIT_RTPRIO of 0, a cgroup without an RT budget) or the CPU does not exist, the thread

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // A wait-free triple buffer: one writer hands the newest of a stream of large values (an
 // image and its overlay) to one reader, and neither ever waits for the other.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Small value types shared across libraries. Everything is SI: metres, radians, seconds.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // YamlReader: strict typed reading with errors that name file, line and key path.
 #include "linenav/core/yaml_reader.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Strict YAML reading shared by every file linenav loads (daemon config, world files, map
 // metadata): each value is read into a typed field that already holds its default, and
 // every problem is a ConfigError whose message names the file, the line, the key path,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The checks yaml-cpp 0.7 does not make; see yaml_scan.hpp.
 #include "linenav/core/yaml_scan.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // What yaml-cpp 0.7 accepts but a person never means, found before the text is parsed or
 // in the parsed tree: a quoted value that is never closed (yaml-cpp reads everything up to
 // the next quote, or the end of the file, into it, so the keys after it vanish silently)

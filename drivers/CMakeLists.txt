@@ -1,1 +1,2 @@
+# SPDX-License-Identifier: MIT
 linenav_add_subdirectories()

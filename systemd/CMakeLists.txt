@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # The systemd unit, the service user and group, its directories and the gamepad's udev rule.
 #
 # linenavd.service in the source tree is a complete unit for the /usr prefix (so that

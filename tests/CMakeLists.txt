@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Test tree: unit/ mirrors the source folders; integration/, hil/, fuzz/, bench/,
 # architecture/ (the library dependency check) and support/ (shared helpers). Every folder
 # below that has a CMakeLists.txt is added, at any depth, so a new test folder needs no edit

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 install(PROGRAMS install-deps DESTINATION ${CMAKE_INSTALL_DATADIR}/linenav)
 
 # The `linenav` tool: each tools/linenav/cmd_<name>.cpp defines

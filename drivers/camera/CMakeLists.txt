@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Cameras: every *.cpp in this folder is part of linenav::camera.
 file(GLOB camera_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 linenav_add_library(NAME camera FOLDER drivers/camera

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // AravisCamera running a connection: the grab path, clock mapping, loss and reconnection
 // (the set-up is aravis_open.cpp; see aravis_device.hpp).
 #include "linenav/drivers/camera/aravis_camera.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // GenICam cameras (GigE Vision, USB3 Vision) through Aravis 0.8, behind the Camera face.
 //
 // What it guarantees:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The Aravis objects of one connection of an AravisCamera, shared by the two halves of its
 // implementation: aravis_open.cpp finds, configures and starts a device (discovery, pixel
 // format, region, rate, exposure, gain, GigE transport, the stream and its buffers);

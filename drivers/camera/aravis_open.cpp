@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // AravisCamera's connection set-up: finding the device, configuring it (pixel format,
 // region, rate, exposure, gain, GigE transport) and starting its stream; see
 // aravis_device.hpp for how the work is split.

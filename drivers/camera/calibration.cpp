@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Calibration files -> core::Intrinsics and back, and the precomputed undistortion maps.
 #include "linenav/drivers/camera/calibration.hpp"
 

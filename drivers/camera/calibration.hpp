@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Camera intrinsics from calibration files, the calibration file we write, and undistortion
 // with maps computed once. This is the one reader and writer of calibration files: the
 // cameras (calibration: in the config), `record import` and `camera calibrate` use it.

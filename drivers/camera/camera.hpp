@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The one face every camera shows the pipeline: Aravis (GigE/USB3 Vision), V4L2, a
 // recording replay and the simulated camera all implement Camera, so the daemon, the bench
 // tests and the demo run the same acquisition code whatever is behind it.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Chessboard calibration; see chessboard_calibration.hpp.
 #include "linenav/drivers/camera/chessboard_calibration.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Calibrating a camera from views of a chessboard, as `linenav camera calibrate` does:
 // OpenCV's findChessboardCorners and cornerSubPix per view, calibrateCamera over all of them
 // (pinhole + radial-tangential k1 k2 p1 p2 k3), and a refusal of a result whose RMS

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Parsing of "target?key=value&..." camera address options.
 #include "linenav/drivers/camera/device_options.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Driver options carried in a camera address after '?', e.g.
 //   aravis:192.168.1.10?exposure_us=8000&gain_db=0&packet_size=8192
 //   v4l2:/dev/video0?fourcc=MJPG&exposure=auto

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // FakeGigeCamera: ArvGvFakeCamera with a fill-pattern callback that calls a FrameSource.
 #include "linenav/drivers/camera/fake_gige.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // A GigE Vision camera in this process, serving frames from any frame source through
 // Aravis's ArvGvFakeCamera on a local interface (127.0.0.1 by default).
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Image folder -> recording; see image_import.hpp.
 #include "linenav/drivers/camera/image_import.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Importing an outside image sequence (a folder of PNG, JPEG or PGM files, e.g. from another
 // robot or a public data set) as a recording in our format (recording.hpp), so that mapping,
 // localization and replay run on it unchanged.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Camera address parsing and dispatch to the real driver for each scheme.
 #include "linenav/drivers/camera/aravis_camera.hpp"
 #include "linenav/drivers/camera/camera.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Recording writer and reader; see recording.hpp for the format.
 #include "linenav/drivers/camera/recording.hpp"
 

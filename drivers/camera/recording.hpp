@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Recordings on disk (DESIGN.md, "Data on disk"), format 2: a directory holding
 //   frames/NNNNNN.png   lossless 8-bit grey frames, numbered from 000000
 //   index.csv           frame,capture_ns,odom_x,odom_y,odom_theta,v,omega,gt_x,gt_y,gt_theta,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // index.csv and poses.csv rows; see recording_tables.hpp.
 #include "linenav/drivers/camera/recording_tables.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The two tables of a recording (recording.hpp): index.csv, one row per frame, and the
 // optional poses.csv. Writing a row and parsing a table, with errors that name the file, the
 // line and the field.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // ReplayCamera: frames of a recording, in order, optionally at the recorded pace.
 #include "linenav/drivers/camera/replay_camera.hpp"
 

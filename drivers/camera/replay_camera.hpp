@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Plays a recording back as a camera (address replay:DIR).
 //
 // Guarantees: the recording is validated when the camera opens (RecordingReader), so a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // V4l2Camera: device open, format negotiation, mmap streaming and the grab path.
 #include "linenav/drivers/camera/v4l2_camera.hpp"
 

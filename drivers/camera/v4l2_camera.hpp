@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // UVC webcams and other Video4Linux2 capture devices, behind the Camera face, for users
 // without a GenICam camera. Talks to the kernel directly (mmap streaming I/O) so frames are
 // stamped by the driver on CLOCK_MONOTONIC (= our steady clock) and written straight into

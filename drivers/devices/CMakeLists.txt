@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Devices behind one factory (linenav::devices): the registry of address schemes, the real
 # drivers' registration, openDevices() and the address checks `linenavd --check` runs.
 linenav_add_library(NAME devices FOLDER drivers/devices

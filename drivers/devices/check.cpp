@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Device address and cross-field checks for `linenavd --check`; see check.hpp.
 #include "linenav/drivers/devices/check.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // What `linenavd --check` adds to the config's own validation, without opening a device:
 // the addresses' form against the registry (camera scheme, robot port form, gamepad
 // address), device nodes and files that must exist (stat only), and the rules between

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The device registry and openDevices; see devices.hpp.
 #include "linenav/drivers/devices/devices.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Every device linenav drives, opened from its address in one place: the camera, the robot,
 // the gamepad and the teach driver, handed out as their interfaces (camera::Camera,
 // pioneer::Robot, usb::GamepadSupervisor, TeachDriver), so the daemon and the tools never

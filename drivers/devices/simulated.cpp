@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The simulated devices' registration; see simulated.hpp.
 #include "linenav/drivers/devices/simulated.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The simulated devices' registration, the one place outside drivers/sim that names them:
 //   camera sim:WORLD  the rendered world (corridor when WORLD is empty), seen from the
 //                     simulated robot's true pose when the robot is sim:, else from the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The ARCOS client; see arcos_robot.hpp.
 #include "linenav/drivers/pioneer/arcos_robot.hpp"
 

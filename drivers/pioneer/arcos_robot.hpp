@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // ArcosRobot: the Pioneer driver. It speaks ARCOS over any Transport (serial, TCP, the
 // pty of the simulated Pioneer):
 // - connect(): SYNC0/1/2 with retries and timeouts (closing a session left open by a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // ARCOS packet codec; see codec.hpp for the frame layout.
 #include "linenav/drivers/pioneer/codec.hpp"
 

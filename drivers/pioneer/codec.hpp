@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // ARCOS packet codec: bytes in, typed packets out, and back. No I/O, no allocation, no
 // dependency beyond the standard library, so the decoder can be fuzzed on its own.
 //

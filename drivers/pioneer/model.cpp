@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Model parameters and SI <-> ARCOS conversions; see model.hpp.
 #include "linenav/drivers/pioneer/model.hpp"
 

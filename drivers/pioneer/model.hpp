@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Robot model parameters and the one place where SI units meet ARCOS units.
 //
 // The controller names itself in its SYNC2 reply (name, class, subclass); the subclass

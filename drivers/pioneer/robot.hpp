@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The face every robot shows the rest of linenav: the Pioneer over ARCOS (serial or TCP),
 // and the simulated Pioneer, which is reached through the same ARCOS driver over a pty so
 // the tests and the demo run the real code path.

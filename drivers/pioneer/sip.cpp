@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // SIP parsing and encoding, SYNC2 identity, odometry; see sip.hpp.
 #include "linenav/drivers/pioneer/sip.hpp"
 

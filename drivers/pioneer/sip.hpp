@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The standard server information packet (SIP, type 0x32 stopped / 0x33 moving) that
 // ARCOS sends every ~100 ms, in robot units as it is on the wire, and the odometry that
 // turns successive SIPs into an SI pose.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Serial, TCP and file-descriptor transports; see transport.hpp.
 #include "linenav/drivers/pioneer/transport.hpp"
 

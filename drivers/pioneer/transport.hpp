@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Byte transports for ARCOS: they move bytes and report failures, nothing else (the codec
 // does the protocol). Serial (termios, raw 8N1, exclusive), TCP (simulators on 8101) and
 // the controller's end of a pseudo-terminal (the simulated Pioneer).

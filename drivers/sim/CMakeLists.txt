@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # The simulated world (linenav::sim): world files, renderer, perturbations, kinematics and
 # the teach driver. Sub-folders (e.g. pioneer/, the simulated Pioneer) are their own
 # libraries and are added at the end.

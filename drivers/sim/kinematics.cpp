@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Unicycle kinematics with acceleration limits; see kinematics.hpp.
 #include "linenav/drivers/sim/kinematics.hpp"
 

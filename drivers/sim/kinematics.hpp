@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Unicycle kinematics of a Pioneer 3DX, shared by the simulated world (ground truth for the
 // renderer) and the simulated Pioneer (the pose it reports over ARCOS).
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Perturbations: parsing, world edits, and the perturbed view.
 #include "linenav/drivers/sim/perturb.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Perturbations of the simulated world between teach and repeat, each seeded and
 // configurable, and the view that applies them: sensor noise, global exposure change and
 // drift, dead light panels (the panel goes dark and its surroundings dim), motion blur from

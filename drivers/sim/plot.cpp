@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // TopView: floors, walls, doors, posters, lights, furniture and the centre line.
 #include "linenav/drivers/sim/plot.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Top view of a simulated world as a colour image, with paths drawn over it: what
 // `linenav sim plot` writes and what the demo uses for its taught / repeated path plot.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The process-wide pose channel used by `sim:WORLD` cameras.
 #include "linenav/drivers/sim/pose_channel.hpp"
 

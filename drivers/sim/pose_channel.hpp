@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // A single-writer, many-reader snapshot of the simulated robot's state, so a simulated
 // Pioneer (or a closed-loop test) can move the robot while a SimCamera on another thread
 // renders from wherever the robot is now.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Pure pursuit along a path; see pure_pursuit.hpp.
 #include "linenav/drivers/sim/pure_pursuit.hpp"
 

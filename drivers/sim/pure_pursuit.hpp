@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The scripted teach driver's steering, the one copy: pure pursuit towards the point
 // `lookahead` further along the path's centre line, at the world file's `speed` on straight
 // parts and `turn_speed` within `turn_zone` of a corner (the paper's speeds). Far off the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Renderer: per-pixel inverse mapping of textured planar patches.
 //
 // For each patch the map from pixel (x, y) to plane coordinates (s, t) is a homography and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // CPU renderer of the simulated world: what the robot's camera sees at a robot pose.
 //
 // Guarantees:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Scripted teach driver: pure pursuit along the centre line with the paper's speed profile,
 // or with a person's speed schedule (slow-downs, stops, pauses and jiggles).
 #include "linenav/drivers/sim/teach.hpp"

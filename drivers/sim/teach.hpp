@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Teach runs in the simulated world: a scripted driver stands in for the person who drives
 // the robot along the path once. It follows the world's centre-line waypoints (pure
 // pursuit) at the paper's speeds - the world file's `speed` on straight parts and

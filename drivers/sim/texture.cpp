@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Procedural textures: plaster, tiles, doors, posters with text-like bars, light panels,
 // furniture surfaces. Drawn once with OpenCV, then mip-mapped.
 #include "linenav/drivers/sim/texture.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Procedural textures for the simulated world, pre-generated as mip-mapped float images.
 //
 // Guarantees: the same TextureSpec always gives the same pixels (seeded, no global RNG);

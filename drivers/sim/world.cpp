@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // World files: parsing and validation, scene construction, centre-line path, collisions.
 #include "linenav/drivers/sim/world.hpp"
 

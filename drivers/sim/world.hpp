@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The simulated world: a building described in a YAML file (conf/worlds/*.yaml) and the
 // scene of textured planar patches built from it.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // World generator: a layout of corridor rectangles in integer millimetres, walls from the
 // boundary of their union, then the things on and along the walls, lights, floors and
 // ceilings, lighting zones, the path and the routes, and the checks a world must pass.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Seeded world generator: plausible office, school and hospital corridors with a taught path
 // through them, so navigation is measured in buildings nobody tuned it in.
 //

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # USB devices: the gamepad that drives the robot in teach mode and carries the e-stop.
 linenav_add_library(NAME usb FOLDER drivers/usb
   SOURCES gamepad_report.cpp teleop.cpp gamepad.cpp gamepad_supervisor.cpp libusb_gamepad.cpp

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The gamepad reader thread.
 #include "linenav/drivers/usb/gamepad.hpp"
 

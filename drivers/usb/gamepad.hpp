@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // A gamepad read on its own thread: interrupt reads from a GamepadLink, reports decoded for
 // the link's model, the Teleop rules applied, and the result published through a seqlock
 // so the teach-mode loop reads (v, omega) without locks.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The transport under a gamepad: one opened device whose interrupt IN endpoint yields
 // input reports. LibusbGamepadLink is the real one; tests use a fake that replays recorded
 // reports and injects errors.

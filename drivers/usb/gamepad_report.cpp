@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Gamepad report decoding per model (layouts in gamepad_report.hpp).
 #include "linenav/drivers/usb/gamepad_report.hpp"
 

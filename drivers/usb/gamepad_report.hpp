@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Pure decoding of gamepad input reports (bytes in, typed state out; no I/O), per model:
 //
 // - Xbox 360 wired protocol (045e:028e, and a Logitech F710 switched to XInput, 046d:c21f):

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The gamepad supervisor thread: open on arrival or retry, replace a gamepad that ended.
 #include "linenav/drivers/usb/gamepad_supervisor.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Keeps a gamepad connected across unplugs: opens one when it arrives (a hotplug event, or
 // a periodic retry where hotplug is unavailable), and when it goes away the published
 // state says Disconnected at once (zero motion) until the next one reports. The e-stop

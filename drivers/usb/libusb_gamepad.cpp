@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // libusb context, hotplug, enumeration and the interrupt-endpoint GamepadLink.
 #include "linenav/drivers/usb/libusb_gamepad.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The real USB side of the gamepad, on libusb-1.0: a context with its event thread,
 // hotplug notification (or a clear "hotplug unsupported" when the platform has none),
 // enumeration, and the GamepadLink over a device's interrupt IN endpoint.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Dead-man, staleness and e-stop rules for gamepad teleoperation.
 #include "linenav/drivers/usb/teleop.hpp"
 

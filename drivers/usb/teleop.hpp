@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Gamepad state -> (v, omega) for teach-mode teleoperation, with the safety rules:
 // - motion only while the dead-man button (LB) is held AND the last report is younger
 //   than `report_timeout` (200 ms): a silent or unplugged pad stops the robot;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Errors from USB devices: a missing or unknown device, a libusb failure, a bad address.
 #pragma once
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 linenav_add_library(
   NAME features FOLDER pipeline/features
   SOURCES extractor.cpp line_geometry.cpp fast_lbd.cpp undistort.cpp

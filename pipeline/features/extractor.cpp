@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // EdgeDrawing detection, polarity orientation, geometry and description of line segments.
 #include <algorithm>
 #include <cmath>

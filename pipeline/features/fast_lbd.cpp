@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Line band descriptor with a fixed number of samples along the segment (see fast_lbd.hpp).
 #include "linenav/pipeline/features/fast_lbd.hpp"
 

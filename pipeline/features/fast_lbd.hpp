@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Our own line band descriptor after Zhang and Koch (the paper's reference [20]): the line
 // support region of m bands of w pixels each, laid across the segment, is described by the
 // mean and standard deviation, over each band's rows, of the gradient split into positive and

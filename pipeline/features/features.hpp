@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Per-frame line features: EDLines segments (cv::ximgproc::EdgeDrawing), oriented by edge
 // polarity, with their normalized (rho, theta) and a binary line band descriptor per segment.
 // An Extractor is made once per camera and keeps its buffers across frames; the Features it

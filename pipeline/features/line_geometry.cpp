@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Segment geometry and the canonical (rho, theta); conventions in line_geometry.hpp.
 #include "linenav/pipeline/features/line_geometry.hpp"
 

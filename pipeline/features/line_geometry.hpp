@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Geometry of one detected line segment: pixel endpoints, direction and length, and the
 // infinite line in normalized camera coordinates as (rho, theta) and homogeneous l.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Undistortion maps and the valid-area test; see undistort.hpp.
 #include "linenav/pipeline/features/undistort.hpp"
 

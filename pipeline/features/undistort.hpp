@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Lens undistortion in the extraction path: a camera whose intrinsics carry distortion
 // (OpenCV k1 k2 p1 p2 k3) bends straight edges, which EDLines then breaks into short
 // pieces or fits badly. The image is remapped before detection with maps computed once.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Key images, the map and localization (linenav::map): the key-image switching criteria of
 # Sec. II-D (switching.*), key image selection of Sec. II-C, the map and its store,
 # initial and successive localization, and linenav::Navigator, the repeat phase per frame.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Routes in the map's graph; see graph.hpp.
 #include "linenav/pipeline/map/graph.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The map as a graph of taught routes (map.hpp): which routes it holds, each route's chain of
 // key images, and the taught distance and time along an edge.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Key image selection (Sec. II-C, Fig. 1); see key_image_selector.hpp.
 #include "linenav/pipeline/map/key_image_selector.hpp"
 

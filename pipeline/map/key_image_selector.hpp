@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Key image selection during mapping (Sec. II-C, Fig. 1), online: one frame at a time.
 //
 // The first frame is a key image I_k. Its lines are tracked through the following frames:

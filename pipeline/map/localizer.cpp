@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Initial and successive localization (Sec. II-D); see localizer.hpp.
 #include "linenav/pipeline/map/localizer.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Localization in the map (Sec. II-D).
 //
 // Initial localization: the current image I_a is matched (two views) with every key image;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The map's graph and the intrinsics check; see map.hpp.
 #include "linenav/pipeline/map/map.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The map of a taught path (Sec. II-C, Fig. 2): key images with their line features, the
 // adjacency graph that orders them, and the intrinsics and parameters it was built with.
 //

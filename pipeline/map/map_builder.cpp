@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Online map building; see map_builder.hpp.
 #include "linenav/pipeline/map/map_builder.hpp"
 

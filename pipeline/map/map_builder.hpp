@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Builds a map from teach frames, online (frame by frame, e.g. behind the recorder or the
 // simulated teach drive) or offline (a recording): line extraction, then key image
 // selection (Sec. II-C), then the linear adjacency graph in teach order.

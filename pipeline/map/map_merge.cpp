@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Joining a route into a map where the views match; see map_merge.hpp.
 #include "linenav/pipeline/map/map_merge.hpp"
 

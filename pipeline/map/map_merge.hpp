@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Joining a newly taught route into a map (issue 20 point 3): `linenav map merge BASE NEW`.
 //
 // NEW is a map of one route, taught from a place BASE knows (and back into it, possibly).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Saving and loading maps; see map_store.hpp for the layout and the guarantees.
 #include "linenav/pipeline/map/map_store.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The map on disk (DESIGN.md, "Data on disk"):
 //
 //   MAP/map.yaml               format, version, manifest, intrinsics, parameters, key

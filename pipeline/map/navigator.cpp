@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The repeat phase per frame; see navigator.hpp.
 #include "linenav/pipeline/map/navigator.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // linenav::Navigator: the repeat phase of teach and repeat behind one call per frame.
 //
 // Load a map, feed frames (8-bit gray, of the map's intrinsics' size, with their capture

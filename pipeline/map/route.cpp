@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The taught route's progress and heading per key image; see route.hpp.
 #include "linenav/pipeline/map/route.hpp"
 

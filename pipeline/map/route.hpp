@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // What the map says about the taught route beyond its images: how far along it each key
 // image lies, and which way the robot turned between key images. The repeat uses it to slow
 // down before the end (by the taught distance left, not by how many key images are left)

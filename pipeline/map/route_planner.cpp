@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Shortest taught path through the map and its linear view; see route_planner.hpp.
 #include "linenav/pipeline/map/route_planner.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Route planning in a map of several taught routes (graph.hpp): a request (a route by name,
 // or a key image to go to) becomes the shortest path by taught distance through the graph,
 // and that path becomes a linear map, the route view, which the Localizer and the Navigator

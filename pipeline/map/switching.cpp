@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See switching.hpp.
 #include "linenav/pipeline/map/switching.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Successive localization (Sec. II-D.2) as pure logic on match counts: when to switch key
 // images, when the map ends, when localization is lost.
 //

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 linenav_add_library(
   NAME matching FOLDER pipeline/matching
   SOURCES match.cpp trifocal.cpp

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Two-view matching with geometric and topological filters, three-view chaining (match.hpp).
 #include "linenav/pipeline/matching/match.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Two- and three-view line matching after Zhang and Koch (the paper's reference [20]) and the
 // paper's Fig. 1.
 //

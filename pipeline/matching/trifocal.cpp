@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Normalized linear trifocal tensor from lines and its RANSAC wrapper (see trifocal.hpp).
 #include "linenav/pipeline/matching/trifocal.hpp"
 

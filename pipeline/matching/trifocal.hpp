@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Trifocal tensor from line triplets (paper Sec. II-B, relation (1)):
 //   (l2^T [T1, T2, T3] l3) [l1]_x = 0,
 // i.e. the line transferred into view 1, l1'_i = l2^T T_i l3, is parallel to l1. Lines are

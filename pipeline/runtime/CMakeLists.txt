@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # The runtime: stages and their wiring, the watchdog, the status snapshot and the control
 # socket (linenav::pipeline).
 #

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The control socket's client; see control_client.hpp.
 #include "linenav/pipeline/runtime/control_client.hpp"
 

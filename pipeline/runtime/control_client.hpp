@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The client side of linenavd's control socket (JSON lines over a Unix stream socket; the
 // protocol is in control_socket.hpp): one request, one reply, every step bounded in time.
 // linenavctl is built on it; it needs only POSIX and nlohmann_json (no OpenCV, no pipeline),

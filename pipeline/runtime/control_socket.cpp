@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The control socket's server; see control_socket.hpp for what it guarantees.
 #include "linenav/pipeline/runtime/control_socket.hpp"
 

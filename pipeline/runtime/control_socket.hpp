@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The daemon's status and control socket: a Unix stream socket speaking JSON lines. Each
 // request is one JSON object on one line, e.g. {"cmd":"status"}, {"cmd":"estop"},
 // {"cmd":"repeat","map":"/var/lib/linenav/maps/hall"} (optionally "route": NAME or "to": KEY,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // linenavd's wiring; see daemon.hpp.
 #include "linenav/pipeline/runtime/daemon.hpp"
 

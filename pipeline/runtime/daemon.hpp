@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // linenavd's wiring as a class, so tests run the whole daemon in-process: the devices, at
 // most one running mode, the emergency-stop latch and the armed marker (estop_latch.hpp),
 // and the requests of the control socket. linenavd's main only loads the config, opens the

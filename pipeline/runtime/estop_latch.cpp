@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The emergency-stop latch and the armed marker; see estop_latch.hpp.
 #include "linenav/pipeline/runtime/estop_latch.hpp"
 

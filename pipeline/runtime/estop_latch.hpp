@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The daemon's one emergency-stop latch, and the armed marker: the two records in state.dir
 // that make a stop outlive the process.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // FaultReason names; see fault.hpp.
 #include "linenav/pipeline/runtime/fault.hpp"
 

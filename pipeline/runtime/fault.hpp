@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The one vocabulary of why the robot was stopped, from the watchdog's verdict through the
 // e-stop latch and its file in state.dir to the status JSON and `linenavctl status`. Each
 // reason keeps its own name all the way: nothing maps two causes onto one.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // A per-frame trace of the threaded repeat pipeline, for diagnosing a run against the
 // offline loop frame by frame (tests/integration/daemon_loop): what each stage did with
 // each frame, keyed by the frame's capture time.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The live view: the frame the pipeline hands over, the overlay, the view thread; see
 // live_view.hpp.
 #include "linenav/pipeline/runtime/live_view.hpp"

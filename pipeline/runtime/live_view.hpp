@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The live view (issue 17, "see it run"): the current camera frame with its detected
 // segments, the lines matched to I_N and I_NN in colour and those key images beside it, with
 // the navigator's state and command, served as MJPEG over HTTP (view_server.hpp).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The obstacle governor's wiring into the control stage; see obstacle_stage.hpp.
 #include "linenav/pipeline/runtime/obstacle_stage.hpp"
 

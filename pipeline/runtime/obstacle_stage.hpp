@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The obstacle governor (control/obstacle_governor.hpp) in the repeat pipeline's control
 // stage: its geometry from the model of the robot that answered (pioneer::modelFor of the
 // class and subclass it named), its input from the robot's latest state (sonar ranges with

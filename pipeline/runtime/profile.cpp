@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Deadline profile formatting; see profile.hpp.
 #include "linenav/pipeline/runtime/profile.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The deadline profile of the threaded repeat pipeline as one value, and its three faces:
 // text (for a person), JSON (for machines; `linenav profile --json`) and a PNG histogram.
 //

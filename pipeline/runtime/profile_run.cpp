@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Running the deadline profile; see profile_run.hpp.
 #include "linenav/pipeline/runtime/profile_run.hpp"
 

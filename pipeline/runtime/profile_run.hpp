@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `linenav profile`: runs the full threaded repeat pipeline (RepeatPipeline: pinned stages
 // on rings, the watchdog) against the simulated bench for a given time and reports its
 // timing (profile.hpp).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The threaded repeat pipeline; see repeat_pipeline.hpp.
 #include "linenav/pipeline/runtime/repeat_pipeline.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The repeat phase as the design card's threaded pipeline (DESIGN.md, "The data path"):
 //
 //   [acquire] --FrameRef--> [extract] --features slot--> [match] --Command--> [control] -> robot

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // A fixed set of N payload slots handed from one pipeline stage (the producer) to the next
 // (the consumer) without copying a payload: the producer claims a free slot, fills it and
 // publishes it with its metadata; the consumer takes the freshest published slot, the stale

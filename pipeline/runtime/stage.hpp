@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The stages of the repeat pipeline, by name (status, the watchdog's verdicts). Header only,
 // so clients (linenavctl) can print per-stage figures without the pipeline library.
 #pragma once

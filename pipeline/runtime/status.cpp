@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Rendering the status snapshot as JSON, as chronyc-like text and as one line.
 #include "linenav/pipeline/runtime/status.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The daemon's status as one value: what `linenavctl status` prints as "Key : value" lines
 // (in the manner of chronyc tracking) and `--json` prints as one JSON object. The status
 // server assembles it on request from atomics, histograms and seqlocked snapshots, so a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Teach mode threads and recording recovery; see teach_session.hpp.
 #include "linenav/pipeline/runtime/teach_session.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Teach mode as threads (DESIGN.md: "acquisition plus a recorder stage"):
 //
 //   [acquire] --ring<TeachItem>--> [recorder] --> DIR/frames/NNNNNN.png + DIR/index.csv

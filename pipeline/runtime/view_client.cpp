@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The live view's client; see view_client.hpp.
 #include "linenav/pipeline/runtime/view_client.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The client side of the live view (view_server.hpp): reads JPEG frames from its MJPEG
 // stream over plain HTTP/1.0 with POSIX sockets, every step bounded in time. Part of
 // linenav::control_client, so linenavctl saves frames without OpenCV: the daemon sends them

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The live view's HTTP server; see view_server.hpp for what it guarantees.
 #include "linenav/pipeline/runtime/view_server.hpp"
 

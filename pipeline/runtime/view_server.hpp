@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The live view's HTTP server: ready-made JPEG frames to any number of viewers (up to a cap)
 // as an MJPEG stream, with nothing but POSIX sockets. It knows nothing of images: whoever
 // draws the view publishes the encoded frame (live_view.hpp).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Watchdog rules; see watchdog.hpp for their order.
 #include "linenav/pipeline/runtime/watchdog.hpp"
 

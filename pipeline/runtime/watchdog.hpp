@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The deadline watchdog's judgement as pure logic: given what the pipeline reports (stage
 // heartbeats, the age of the last command, deadline misses, camera, robot link, localization,
 // e-stop requests) at a time `now`, decide whether to hold the robot (zero velocity, not

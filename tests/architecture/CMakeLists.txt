@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # The allowed dependencies between linenav's libraries (docs/architecture.md, "Libraries").
 # At configure time every library's and tool's direct link dependencies are written to
 # library_edges.txt; the test compares them with allowed_dependencies.txt, so a new edge
@@ -62,3 +63,16 @@ linenav_dependency_check_refuses(TheSimulatorInProduction "core:\nsim: core\nmid
 linenav_add_gtest(NAME architecture_tests LABELS architecture
   SOURCES defaults_test.cpp
   DEPS linenav::map linenav::control)
+
+# Every source, build and script file names its licence (SPDX line in its first three lines);
+# the checker lists each file that does not.
+add_test(NAME EverySourceFileNamesItsLicence
+  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_spdx.cmake)
+set_tests_properties(EverySourceFileNamesItsLicence PROPERTIES LABELS architecture)
+# ... and the checker fails on a file without one.
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/spdx_refuses/core/unlicensed.cpp "// A file without its licence line.\n")
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/spdx_refuses/CMakeLists.txt "# SPDX-License-Identifier: MIT\n")
+add_test(NAME LicenceCheckRefusesAFileWithoutSpdx
+  COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_BINARY_DIR}/spdx_refuses -P ${CMAKE_CURRENT_SOURCE_DIR}/check_spdx.cmake)
+set_tests_properties(LicenceCheckRefusesAFileWithoutSpdx PROPERTIES LABELS architecture
+  PASS_REGULAR_EXPRESSION "1 of 2 files have no SPDX.*core/unlicensed\\.cpp")

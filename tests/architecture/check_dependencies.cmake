@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Compares the link dependencies found at configure time (EDGES: "target: dep dep ...") with
 # the table of allowed ones (ALLOWED), and checks that no production library reaches the
 # simulator (linenav::sim) through any chain of links. Fails naming every offending edge.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Parameters owned once: every library's parameter struct, default-constructed, holds what
 // the daemon runs with the shipped conf/linenavd.yaml and with an empty config, so a test or
 // a tool that builds an object with its defaults exercises what the robot does.

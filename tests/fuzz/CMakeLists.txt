@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Fuzzing the ARCOS decoder.
 # - Always: a gtest that replays tests/fuzz/corpus/decoder/* through the same property
 #   check the fuzzer runs, so CI keeps the corpus as a regression test.

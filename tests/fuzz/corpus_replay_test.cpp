@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Replays every file of the checked-in fuzz corpus through the decoder properties, so CI
 // keeps every input the fuzzer ever needed as a regression test.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Properties of the ARCOS decoder on arbitrary bytes:
 // - decodePacket always makes progress (consumes >= 1 byte unless it needs more) and
 //   never consumes more than it was given;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The ARCOS decoder property check shared by the libFuzzer target and the corpus replay
 // test: returns an empty string when every property holds, else which one broke.
 #pragma once

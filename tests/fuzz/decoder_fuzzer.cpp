@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // libFuzzer entry point for the ARCOS decoder (make fuzz).
 #include <cstdio>
 #include <cstdlib>

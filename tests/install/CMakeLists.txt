@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Installs the build into a scratch prefix, then configures, builds and runs a tiny
 # outside project that does find_package(linenav CONFIG REQUIRED).
 add_test(NAME InstallConsumerBuildsAgainstPackage

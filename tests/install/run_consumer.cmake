@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # cmake -P script: install, then build and run the consumer project against the install.
 file(REMOVE_RECURSE ${WORK_DIR})
 set(prefix ${WORK_DIR}/prefix)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # One teach per world for every closed-loop entry below (make test's budget): the fixture
 # teach.<world> teaches once, maps the frames with the defaults' builder and with
 # `profile: paper`'s, and writes both maps and the taught trajectory into

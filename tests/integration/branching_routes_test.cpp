@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Routes that branch, in closed loop (issue 20 points 3 and 4): in a generated corridor with a
 // side branch (a T-junction the world's path passes), teach A-B straight past the junction,
 // then teach a branch J-C from a place of that map (J, 1 m before the junction; the teach is

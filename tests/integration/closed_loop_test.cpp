@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Closed-loop teach and repeat in the simulated world (issue #5, "Done when"): one teach run
 // per binary (the world is LINENAV_WORLD), shared by every test; each repeat renders the view
 // at the simulated robot's ground-truth pose, feeds linenav::Navigator and drives the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Teach, map and repeat in generated worlds (issue 19, point 5): for each world a person-like
 // teach (sim::PersonTeach, seeded by the world's seed) is rendered and mapped online, then the
 // path is repeated from an offset start through linenav::Navigator, all with the closed-loop

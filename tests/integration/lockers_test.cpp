@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Issue 19 points 2-4 in closed loop, in a small world built for them
 // (tests/integration/worlds/lockers.yaml): a 2 m wide L corridor whose right turn faces a row
 // of eight identical lockers, with two identical doors before it, and whose route ends 1 m in

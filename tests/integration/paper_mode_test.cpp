@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The paper's method end to end (issue 19, point 8): `profile: paper` (core/profile.hpp), every
 // departure of the defaults set back to the paper's value, for the teach's map and for the
 // repeat, in one built-in world per binary (LINENAV_WORLD), from the offset start of the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // One teach per built-in world for all the closed-loop tests of that world (make test's
 // budget): the CTest fixture `teach.<world>` (teach_fixture_test.cpp) drives the teach once,
 // feeds every frame to two map builders - the defaults' and `profile: paper`'s - and writes

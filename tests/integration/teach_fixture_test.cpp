@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The CTest fixture teach.<world> (see shared_teach.hpp): one teach of the built-in world
 // LINENAV_WORLD, every frame mapped by the defaults' builder and by `profile: paper`'s, both
 // written under $LINENAV_TEACH_DIR/<world>/ for the closed-loop and paper-mode tests of that

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Tests on real image sequences kept outside the project (../shared/data in CI). They are
 # registered only when LINENAV_REAL_DATA names that directory at configure time (absolute,
 # or relative to the source root), so a user's `make test` needs nothing outside the

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # The real corridor through the linenav tool, the commands a user runs: record import,
 # map build, localize --json (the summary must reach the all-frames target) and map show.
 # Arguments: -DLINENAV=tool -DDATA=mononav-hallway directory -DWORK=scratch directory.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The real corridor (LINENAV_REAL_DATA/mononav-hallway: 91 colour frames of a drone flying
 // 8.8 m down a university corridor through a wide-angle, strongly distorted lens; see its
 // README): imported as a recording, mapped by key image selection (Sec. II-C) and every

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The configurations whose values a default-constructed object must have: the shipped
 // conf/linenavd.yaml and an empty file (every key at its default). Tests run from the
 // source root (linenav_add_gtest), where conf/ is found.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The pinhole camera most tests use: 640x480, fx = fy = 500 px, principal point at the image
 // centre, no distortion.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Waiting in tests for something another thread does: poll a predicate until it holds or
 // a timeout passes. Returns whether it held (checked once more at the timeout), so a test
 // asserts on the result instead of sleeping a guessed time.

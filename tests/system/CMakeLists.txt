@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Whole-binary checks of the daemon: the systemd unit verifies, a broken config is refused
 # with the key named, and a valid one passes --check.
 find_program(SYSTEMD_ANALYZE systemd-analyze REQUIRED)

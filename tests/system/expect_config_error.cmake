@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # linenavd with a bad config: exit code 2 and one line on stderr naming file, line, key and
 # rule. -DDAEMON=linenavd -DCONFIG=file [-DCHECK=ON: run --check] [-DEXPECT=regex of the
 # message after "linenavd: FILE"; default the bad-lambda case].

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # A crash while teaching: linenavd records the simulated room (the scripted driver drives
 # the world's path) and is killed with SIGKILL mid-recording. The recording must then be
 # refused as incomplete, `linenav record recover` must keep every frame whose index row was

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # systemd-analyze verify checks that ExecStart exists, so verify a copy of the unit whose
 # ExecStart points at the binary just built (the unit in the source tree names /usr/bin, the
 # installed one the install prefix); any message at all counts as a failure.

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Real-time scheduling, CPU pinning and mlockall under the restrictions of the systemd unit,
 # without systemd as PID 1 (CI and these machines have none; on a robot the same check is
 # `systemctl start linenavd` and the chrt/taskset lines below on its threads).

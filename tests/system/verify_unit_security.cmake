@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # The unit's exposure as `systemd-analyze security --offline=yes` scores it must be at most
 # MAX (issue 16: 2.0); prints the score and every point that still costs exposure.
 execute_process(COMMAND ${ANALYZE} security --offline=yes ${UNIT} RESULT_VARIABLE rc OUTPUT_VARIABLE out

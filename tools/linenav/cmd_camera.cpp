@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `linenav camera ...`: bring-up of a camera by the same address the daemon's config uses.
 //   linenav camera info DEVICE                 what the device is and what it negotiated
 //   linenav camera grab DEVICE --out f.png     grab frames, save the last, print frames/s;

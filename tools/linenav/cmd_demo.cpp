@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `linenav demo` (what `make demo` runs): teach a path in the simulated world, build the map
 // online from the rendered teach frames, repeat the path from an offset start with the loop
 // closed through linenav::Navigator, print the figures and write a top-view PNG.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `linenav localize MAP RECORDING [--json]`: initial localization (Sec. II-D) of every frame
 // of a recording against a map: per frame the chosen I_P and I_N (map ids and the teach
 // frames they came from), the match counts, and a summary. When the map was built from this

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `linenav map build RECORDING MAP [--from BASE]`: key image selection (Sec. II-C) over a teach
 // recording, saved as a map directory; with --from, the recording's first frame is localized
 // in map BASE (a branch taught from a place BASE knows) and the map remembers where.

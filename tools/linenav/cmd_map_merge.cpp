@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `linenav map merge BASE NEW --out OUT`: joins the route of map NEW into map BASE where their
 // views match (map_merge.hpp), writing the graph to OUT. `linenav map route MAP [--route NAME |
 // --to KEY] [--from KEY]`: the routes of a map and the plan a repeat would follow

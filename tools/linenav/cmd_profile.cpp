@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `linenav profile`: the deadline profile of the threaded repeat pipeline on the simulated
 // bench (pipeline/runtime/profile_run.hpp): per-stage and end-to-end latency percentiles,
 // period jitter, deadline misses, drops; as text, JSON (--json) and a PNG histogram (--png).

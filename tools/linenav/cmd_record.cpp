@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `linenav record import --images DIR --intrinsics FILE --out RECORDING [--rate HZ]
 // [--poses DIR] [--threads N]`: an outside image sequence as a recording
 // (drivers/camera/image_import.hpp), ready for `linenav map build` and `linenav localize`.

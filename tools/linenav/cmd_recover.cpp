@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `linenav record recover DIR`: completes a teach recording that linenavd did not finish
 // (a crash, a power cut): keeps every index row whose frame is on disk, drops a row the
 // crash cut short and stray frames, and writes recording.yaml from the partial header

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `linenav robot info PORT` and `linenav robot drive PORT --v 0.1 --w 0.2 --for 2s`: bring
 // up a Pioneer (PORT = /dev/ttyS0, /dev/ttyUSB0 or tcp:HOST:PORT, or sim: for the simulated
 // one on an in-process pty) with the real driver.

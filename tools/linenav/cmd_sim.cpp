@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `linenav sim view|plot|record|generate`: look at the simulated world, record teach runs in
 // it, and write generated worlds.
 //   linenav sim view --world corridor --pose X,Y,THETA --out view.png

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `linenav sim robot --listen tcp:127.0.0.1:PORT` or `--pty LINK`: run the simulated
 // Pioneer on its own until interrupted, for bringing up tools against it.
 #include <CLI/CLI.hpp>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Shared helpers for the `linenav` subcommand files (cmd_*.cpp). The conventions all three
 // tools share (exit codes, progress, --version) are in tools/common/.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `linenav`: the offline and bring-up tool (map, demo, profile, sim, robot, camera ...).
 // Subcommands live in cmd_*.cpp; see tools/CMakeLists.txt. The conventions every tool
 // shares (--version, exit codes, "did you mean", man page) are in tools/common/cli.hpp.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // linenavctl: status and control client for linenavd over its Unix socket.
 //   linenavctl status [--json]     Key : value lines (or the raw JSON)
 //   linenavctl watch [--interval]  live refresh in the terminal

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // linenavd: the navigation daemon. Loads and validates its configuration (a bad key stops
 // it with a message naming the key), opens the camera and the robot named there, and runs
 // pipeline::Daemon (idle, paused, teach, repeat; the persistent e-stop latch) behind the

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # The simulated camera (linenav::sim_camera): a camera::Camera rendering the simulated world,
 # and teach runs recorded through it. The stand-in depends on the camera interface, never the
 # other way round: linenav::camera knows nothing of the simulator.

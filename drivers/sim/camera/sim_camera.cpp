@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // SimCamera: renders the simulated world at the pose source's current robot pose.
 #include "linenav/drivers/sim/camera/sim_camera.hpp"
 

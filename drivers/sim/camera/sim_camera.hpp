@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The simulated camera: a camera::Camera that renders the simulated world from wherever
 // the robot is, so the daemon, the tests and the demo run the real acquisition path.
 //

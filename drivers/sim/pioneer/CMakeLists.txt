@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # The simulated Pioneer (linenav::sim_pioneer): the controller's side of ARCOS on a pty
 # or TCP, moving a sim::Unicycle, with its sonar hearing the world.
 linenav_add_library(NAME sim_pioneer FOLDER drivers/sim/pioneer

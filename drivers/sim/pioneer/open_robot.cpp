@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The simulated Pioneer behind the real driver; see open_robot.hpp.
 #include "linenav/drivers/sim/pioneer/open_robot.hpp"
 

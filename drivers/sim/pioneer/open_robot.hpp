@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The simulated Pioneer as a pioneer::Robot: the simulator started in-process on a pty and
 // reached through the real ArcosRobot driver, so everything above it runs the real code
 // path. drivers/devices opens it for the robot address "sim:" (every robot address is

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The simulated bench wiring; see sim_bench.hpp.
 #include "linenav/drivers/sim/pioneer/sim_bench.hpp"
 

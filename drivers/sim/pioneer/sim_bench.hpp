@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The hardware-in-the-loop bench on one machine: the simulated Pioneer on a pty reached by
 // the real ArcosRobot driver, and the simulated camera rendering the world from the
 // simulated robot's ground truth. linenavd (with sim: addresses), `linenav profile` and the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The simulated Pioneer's ARCOS server; see sim_pioneer.hpp.
 #include "linenav/drivers/sim/pioneer/sim_pioneer.hpp"
 

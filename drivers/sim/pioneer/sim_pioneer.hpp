@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The simulated Pioneer: the controller's side of ARCOS, on a pseudo-terminal (the host
 // opens the slave like a serial port, so the real driver runs) or on TCP (like MobileSim).
 //

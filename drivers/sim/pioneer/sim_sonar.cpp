@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The simulated sonar's echo model and firing order; see sim_sonar.hpp.
 #include "linenav/drivers/sim/pioneer/sim_sonar.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The simulated Pioneer's sonar: what each transducer of the robot model hears from the
 // world's obstacle segments (walls, furniture, people), and the order in which ARCOS fires
 // them.

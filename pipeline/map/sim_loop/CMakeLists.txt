@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Teach and repeat in the simulated world through linenav::Navigator (linenav::sim_loop):
 # shared by `linenav demo` and the closed-loop integration tests.
 linenav_add_library(NAME sim_loop FOLDER pipeline/map/sim_loop

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Teach and repeat in the simulated world; see closed_loop.hpp.
 #include "linenav/pipeline/map/sim_loop/closed_loop.hpp"
 

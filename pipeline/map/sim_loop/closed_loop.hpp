@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Teach and repeat in the simulated world, closing the loop through linenav::Navigator:
 // what `linenav demo` runs and what the integration tests measure.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Frames per second of `linenav record import` (camera::importImages) for 640x480 PNG
 // sequences: rendered corridor frames (realistic texture and compression, each frame a
 // different view) stored once as 8-bit grey PNG and once as colour PNG, imported into a new

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Frames per second of the simulated camera's renderer at 640x480 gray (target >= 100 on
 // one core for the corridor): poses walk along the world's centre line so every frame sees
 // a different view, as in a teach run.

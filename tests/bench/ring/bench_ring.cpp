@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // linenav's SpscRing against boost::lockfree::spsc_queue in one binary and one run:
 // throughput (items/s from a producer to a consumer on another pinned CPU) and
 // round-trip latency (ping-pong through two rings). Names BM_RingLinenav* / BM_RingBoost*.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Per-frame vision costs on 640x480 synthetic corridor images with about 300 lines, one thread:
 // detection, description (our FastLbd and OpenCV's LBD side by side), two- and three-view
 // matching, trifocal RANSAC, and the whole navigation frame (detect + describe + match against

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // percep_probe: single-frame measurement of line detection and matching on the poses of a
 // recorded repeat trace (the CSV of `linenav demo --trace PREFIX`, PREFIX_repeat.csv).
 //

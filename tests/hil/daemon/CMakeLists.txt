@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # The daemon on the bench: fault injection (each fault to zero velocity or E_STOP within
 # one deadline + 20 ms, measured on the simulated robot's side), the persistent e-stop
 # latch and teach mode through linenavctl. One binary, one ctest entry (label hil); the map of

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The daemon on the hardware-in-the-loop bench, in-process: pipeline::Daemon with the
 // simulated Pioneer on its pty driven by the real ArcosRobot driver, the simulated camera
 // rendering the room from the robot's true pose (behind a camera that can be made to fail),

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Fault injection on the bench (issue #7, "Done when"): the threaded daemon repeats the
 // room's taught path; while the robot drives, one fault is injected and the time from the
 // fault to zero velocity or E_STOP is measured on the simulated robot's side (the receive

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Bench tests: the real ArcosRobot driver against the simulated Pioneer over a pty (and
 # TCP on loopback). Timing-based, so they run serially per binary and take seconds.
 # One label: linenav_add_gtest cannot pass a label list yet (gtest_discover_tests splits it).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The Pioneer driver against the simulated Pioneer over a pty: the same code path as the
 // robot on /dev/ttyUSB0 (termios, TIOCEXCL, ARCOS), with the controller simulated.
 // Tolerances are stated at each check; the measured figures are printed.

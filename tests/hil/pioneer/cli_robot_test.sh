@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # `linenav robot info` and `linenav robot drive` against `linenav sim robot` on a free
 # loopback port (the simulator binds port 0 and prints the port it got).
 set -euo pipefail

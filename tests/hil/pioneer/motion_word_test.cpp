@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The ARCOS driver's motion setpoint and e-stop latch as one lock-free word: values survive
 // the packing to the protocol's resolution, an e-stop refuses every later command, enabling
 // the motors again restarts from zero, and no command computed before an e-stop survives it

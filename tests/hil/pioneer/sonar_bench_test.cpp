@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The simulated Pioneer's sonar through the real driver: ranges of a known wall reach
 // RobotState per transducer, a person added at run time is heard, SONAR 0 / 1 stop and
 // restart the readings on the wire, and silent or garbage sonar is survived and counted.

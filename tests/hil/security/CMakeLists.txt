@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Hostile and careless clients against the real linenavd on the simulated bench (issue 16).
 # Each TEST of security_hil_test is its own ctest entry (label hil), each with its own daemon
 # process, so they run in parallel; the three that repeat or preload a map share the room

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The real linenavd as a child process on the simulated bench (robot.port = sim:, the
 // simulated Pioneer on a pty behind the real ARCOS driver; camera sim:room following it),
 // with its control socket, state directory and log in a temporary directory. What the

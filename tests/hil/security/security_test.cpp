@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Hostile and careless clients against the real linenavd on the simulated bench (issue 16,
 // point 8). Each test starts its own daemon process (daemon_process.hpp) and asserts on
 // what it measures: the replies, the daemon's file descriptors, memory and CPU time from

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # The live view on the daemon's bench: a repeat of the room (the map the fixture hil.room_map
 # teaches) served over HTTP, frames decoded with the overlay checked, and `linenavctl view
 # --out` saving them. One ctest entry, about 10 s (most of it the bench's start and the

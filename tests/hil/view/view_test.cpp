@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The live view end to end: linenavd's Daemon on the bench (simulated Pioneer behind the real
 // ARCOS driver, the simulated camera in the room at 30 fps) repeating the room's map with
 // view.enabled; a viewer on the MJPEG stream receives JPEGs that decode, first the

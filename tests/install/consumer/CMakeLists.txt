@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # An outside project using an installed linenav.
 cmake_minimum_required(VERSION 3.25)
 project(linenav_consumer LANGUAGES CXX)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Uses a ring and the config loader through the installed headers and libraries.
 #include <linenav/core/config.hpp>
 #include <linenav/core/spsc_ring.hpp>

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # The threaded daemon repeating a taught path in real time (tests/hil/daemon/bench.hpp).
 # LINENAV_TRACE=PREFIX writes PREFIX_repeat.csv, the navigator's diagnostics frame by frame
 # in the columns of `linenav demo --trace` plus the pipeline's latencies.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The threaded daemon closes the loop in the simulated world (issue #7, "Done when"): a map
 // taught offline, linenavd's Daemon repeating it from an offset start with the simulated
 // Pioneer over its pty (real ARCOS driver) and the simulated camera at 30 fps, in real

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # The obstacle governor in the daemon (issue 20 point 4; obstacle_daemon_test.cpp): one
 # repeat of a 6 m corridor in real time with a person stepping in and standing for a
 # minute, the bumper, garbage and silent sonar. In `make test` (label "integration"),

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The obstacle governor through linenavd's real code path (issue 20 point 4): pipeline::Daemon
 // repeating a map of a short corridor (tests/integration/worlds/sonar_corridor.yaml) with the
 // simulated Pioneer on its pty behind the real ARCOS driver and the simulated camera at

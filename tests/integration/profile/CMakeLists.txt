@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # `linenav profile` end to end: teach the room, build the map, run the threaded repeat
 # pipeline on the simulated bench for 5 s and check the JSON report's shape and that
 # frames flowed. No timing bound: the machine running the tests is shared.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Runs `linenav profile --world room --seconds 5 --json --png` and checks the report:
 # every key the issue names, the per-stage percentiles, frames > 0, commands sent, the
 # robot driver's settings from the config, the PNG.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The simulated bench behind `linenav profile`: the real ArcosRobot driver over the
 // simulated Pioneer's pty, the camera following its ground truth, and the wire tap that lets
 // the profile end end-to-end where the command is written.

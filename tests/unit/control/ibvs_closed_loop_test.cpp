@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // IbvsLaw closing the loop on a simulated unicycle: a camera delta = 0.13 m ahead of the
 // rotation centre, 0.4 m high, looks down a corridor (vertical door frames on both walls,
 // wall/floor and wall/ceiling edges, horizontals on the end wall). I_N and I_NN are the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // IbvsLaw against values computed by hand, its signs, the +-epsilon rule, the median guard
 // and the refusals (too few lines, degenerate, bad input).
 #include "linenav/control/ibvs_law.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The lateral term of IbvsLaw (control/ibvs_law.hpp) on projected 3D lines of a corridor:
 // its sign, its size against eq. (8)'s d theta / d v_x = cos^2 theta / h, its invariance to
 // forward motion along the path, its small response to a heading error, and that a zero

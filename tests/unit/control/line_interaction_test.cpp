@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // eq. (8) against finite differences: random 3D lines, random planes through them, random
 // camera velocity screws; the camera is moved by +-dt, the line reprojected, and the central
 // differences of (rho, theta) compared with L_rho . u_c and L_theta . u_c. Then the robot

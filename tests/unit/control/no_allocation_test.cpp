@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The per-frame calls of the control stage allocate nothing (docs/style.md, "Real-time code"):
 // IbvsLaw::compute on its normal and guarded paths, SpeedProfile::update, SafetyGate::admit.
 // This binary replaces the global operator new to count allocations made while counting.

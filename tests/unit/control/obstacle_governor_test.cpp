@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // ObstacleGovernor: its state machine on scripted sonar ranges (clear, slowing, blocked,
 // waiting, resuming with the ramp), what it must never do (raise speed, reverse, rotate
 // near something), silent and garbage sonar; and a closed loop with the simulated sonar

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // IbvsLaw's rejection of lines inconsistent with the majority (outlier_k, ibvs_law.hpp) on
 // hand-built vertical lines (theta = 0: X = rho, J_i = 1 + rho^2): six lines of a pure
 // rotation psi = 0.02 (e_i = psi J_i) and one line whose error says the opposite, as the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The IBVS law exactly as the paper writes eq. (14), with the gains the hand-computed cases
 // in these tests assume (lambda 0.5, h1 0.6, h2 0.4): no lateral term, no outlier rejection.
 // A default IbvsParams is the shipped law (conf/linenavd.yaml), which adds both.

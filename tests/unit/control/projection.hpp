@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Test geometry for the control tests: 3D lines, their projection to (rho, theta) in
 // normalized coordinates, planes through them, and the camera of a unicycle robot.
 // World frame: x forward along the taught path, y left, z up. Camera frame: OpenCV

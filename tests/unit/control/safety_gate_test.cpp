@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // SafetyGate: commands after their deadline, under a latched stop, or not finite become
 // (0, 0), and each refusal is counted by cause.
 #include "linenav/control/safety_gate.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // SpeedProfile: ramps at the acceleration limit, the turn speed with hysteresis, stops
 // (ramped and immediate), saturation, and what it does with bad input.
 #include "linenav/control/speed_profile.hpp"

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 linenav_add_gtest(NAME core_tests LABELS core
   SOURCES spsc_ring_test.cpp frame_pool_test.cpp config_test.cpp profile_test.cpp thread_test.cpp clock_test.cpp
           latency_histogram_test.cpp yaml_scan_test.cpp durable_file_test.cpp intrinsics_yaml_test.cpp

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Clock helpers: nanosecond round trips, deadline arithmetic, and that a periodic timer
 // ticks at absolute times (checked on the tick values it returns, not on wall-clock luck).
 #include "linenav/core/clock.hpp"

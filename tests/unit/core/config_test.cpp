@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Config loading: defaults, the shipped conf/linenavd.yaml, and the exact error messages
 // for an unknown key, a wrong type and an out-of-range value, and one test per hole that
 // yaml-cpp or the old ranges let through (non-finite numbers, absurd timeouts, a CPU the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Durable writes: a replaced file holds exactly the new text and no temporary is left
 // behind; when any step fails the old file is still whole and the error, of the caller's
 // type, names the path at fault.

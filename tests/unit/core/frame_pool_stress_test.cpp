@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // FramePool across two threads, as in the pipeline: the acquiring thread lends slots
 // through a ring, the other thread checks ownership and releases them. A slot lent twice
 // at once shows up as two owners writing the same buffer.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // FramePool: every slot is lent at most once at a time, memory never moves, bad and
 // double releases are refused and counted.
 #include "linenav/core/frame_pool.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The one reader and writer of the intrinsics block of linenav's files (map.yaml,
 // recording.yaml, recording.partial.yaml): what is written reads back to the same numbers,
 // and a broken block is refused naming the key. Also the names of the enums' values.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // LatencyHistogram quantiles land within one bucket (~10%) of the exact value.
 #include "linenav/core/latency_histogram.hpp"
 

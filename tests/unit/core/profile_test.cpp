@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `profile: paper` (core/profile.hpp): every departure set back to the paper's value, keys
 // written in the sections winning over the profile, clear errors, and the README's list of
 // departures in step with the table.

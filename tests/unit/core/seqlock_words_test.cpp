@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The seqlock never hands a reader a torn snapshot.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Two-thread stress of SpscRing: 10^7 items through a small ring. The consumer checks
 // strict order and an exact checksum, so any lost, duplicated or torn item fails.
 // Labelled "concurrency" so `make sanitize` runs it under TSan.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Single-threaded semantics of SpscRing: full, empty, wrap-around, skip-to-latest, counters.
 #include "linenav/core/spsc_ring.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The thread helper pins and names threads, and when real-time scheduling is refused it
 // still runs the body at normal priority and says why. Refusal is forced for real in a
 // child process: drop CAP_SYS_NICE and CAP_IPC_LOCK, set RLIMIT_RTPRIO and RLIMIT_MEMLOCK

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The lexer that finds quotes left open and the walk that finds keys given twice: what
 // they refuse, what legal YAML they leave alone, and that every YAML file the project
 // ships passes both.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // AravisCamera against Aravis's own fake GigE Vision camera on 127.0.0.1, in this process:
 // pixel-exact frames, the delivered frame rate, Bayer conversion, ROI / exposure / gain,
 // timestamps, loss within 1 s of the camera stopping and reconnection, bad addresses.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `camera calibrate` end to end on synthetic views: chessboard images rendered with a known
 // camera (pinhole + radial-tangential lens), written as PNG files, found, calibrated,
 // written and read back; the recovered camera must be the one that rendered them.

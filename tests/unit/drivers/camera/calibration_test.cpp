@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Calibration files (OpenCV YAML as the calibration tool writes it, the JSON shapes of
 // calibration scripts, ROS camera_info), refusal of what could hide a distortion, the file
 // `camera calibrate` writes, and undistortion with precomputed maps.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Real-device camera drivers: calibration, URI parsing, V4L2, Aravis against the in-process
 # fake GigE Vision camera.
 linenav_add_gtest(NAME camera_devices_tests LABELS "drivers;camera"

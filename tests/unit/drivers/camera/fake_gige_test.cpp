@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The in-process fake GigE Vision camera: a frame source reaches a GigE Vision client
 // (AravisCamera) pixel for pixel, and the port guard refuses a second device.
 #include "linenav/drivers/camera/fake_gige.hpp"

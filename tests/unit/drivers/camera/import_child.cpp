@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Runs one image import (IMAGES INTRINSICS OUT) for import_test.cpp, which kills it half-way
 // to check that an interrupted import leaves no recording behind.
 #include <cstdio>

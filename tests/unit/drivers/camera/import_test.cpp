@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Image folder import: natural order, grey conversion, poses paired by frame number and kept
 // in full, errors that name the file, and no recording left behind by a failed or killed
 // import.

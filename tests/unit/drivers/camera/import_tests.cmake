@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Importing image folders as recordings (drivers/camera/image_import.hpp). The helper
 # binary runs an import in a separate process so the test can kill it half-way.
 add_executable(camera_import_child import_child.cpp)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Recordings round-trip exactly, and damaged, edited, truncated or swapped ones are refused
 // with the file, line or field at fault; format-1 recordings are refused until upgraded.
 #include "linenav/drivers/camera/recording.hpp"

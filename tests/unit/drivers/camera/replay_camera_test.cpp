@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // ReplayCamera gives back what was recorded, in order, then End; bad recordings fail at open.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // SimCamera renders from the pose its source reports, stamps and labels every frame, and is
 // what `sim:WORLD` opens.
 #include "linenav/drivers/sim/camera/sim_camera.hpp"

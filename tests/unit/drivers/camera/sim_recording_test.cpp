@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // A simulated teach run recorded to disk replays with the frames, odometry and ground truth
 // it was recorded with; a run that collides leaves no recording.yaml behind.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // V4L2 camera configuration and error paths (these run everywhere; grabbing from a real
 // device is v4l2_device_test.cpp, registered only where /dev/video* exists).
 #include "linenav/drivers/camera/v4l2_camera.hpp"

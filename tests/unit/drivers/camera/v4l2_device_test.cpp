@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Grabbing from the first V4L2 device found when the build was configured.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The device registry: addresses checked without opening anything (the form, and that a
 // device node exists), messages that name the key, file and line, and a simulated set
 // opened, connected and started through the same factory the daemon uses.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // ARCOS codec against frames derived by hand, round trips, and resynchronisation.
 #include <gtest/gtest.h>
 

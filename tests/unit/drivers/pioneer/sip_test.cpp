@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // SIP layout, odometry unwrapping, SYNC2 identity and model selection.
 #include "linenav/drivers/pioneer/sip.hpp"
 

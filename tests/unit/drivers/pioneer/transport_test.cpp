@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Transport errors name the device and the cause; addresses parse as DESIGN.md says.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 linenav_add_gtest(NAME sim_tests LABELS sim
   SOURCES world_test.cpp kinematics_test.cpp renderer_test.cpp edge_drawing_test.cpp teach_test.cpp
           perturb_test.cpp world_gen_test.cpp

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The rendered worlds give a line detector what a real building gives it: OpenCV's
 // EdgeDrawing (default parameters) finds many straight segments >= 20 px at fixed poses
 // along the taught paths.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Unicycle kinematics: known arcs integrate exactly; the accelerated unicycle respects the
 // Pioneer 3DX limits.
 #include <gtest/gtest.h>

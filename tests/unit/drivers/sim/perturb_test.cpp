@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Perturbations do what they say, measured on rendered frames, and bad lists are refused.
 #include <gtest/gtest.h>
 

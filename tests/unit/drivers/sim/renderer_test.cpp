@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Renderer ground truth: points land where the pinhole model puts them, edges render at
 // their projected sub-pixel position as single straight steps, nearer surfaces hide farther
 // ones, and surfaces crossing the camera plane are clipped, not wrapped around.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The simulated sonar against known geometry: a wall at a known distance gives each
 // transducer of the Pioneer 3-DX ring the range the beam geometry says, within the noise;
 // walls seen too obliquely are specular misses; people echo at any angle; the arrays fire

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The scripted teach driver drives the centre line at the paper's speeds without touching
 // anything, its odometry drifts only as configured, and a run into a wall is reported.
 #include <gtest/gtest.h>

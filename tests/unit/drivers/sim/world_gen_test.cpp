@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The world generator: the same seed gives the same building, the buildings have real sizes
 // and a drivable taught path, the seeds span easy and hard cases, the worlds round-trip
 // through world files and are addressed as gen:SEED wherever a world name is taken.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // World files: the shipped worlds have the promised shape, and bad files are refused with
 // errors that name the file, the line and the field.
 #include "linenav/drivers/sim/world.hpp"

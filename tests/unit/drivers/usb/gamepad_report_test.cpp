@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Report decoding on byte sequences as the pads send them.
 #include "linenav/drivers/usb/gamepad_report.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Re-plugging: the supervisor opens a gamepad when one arrives, reports Disconnected the
 // moment it goes, and opens the next one, keeping the e-stop count.
 #include "linenav/drivers/usb/gamepad_supervisor.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The reader thread over a fake link that replays recorded reports and injects errors.
 #include "linenav/drivers/usb/gamepad.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // libusb on this machine: the context starts, enumeration works (and finds no gamepad
 // where there is no USB stack), hotplug registers or says clearly that it cannot, and
 // addresses parse.

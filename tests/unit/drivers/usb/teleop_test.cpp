@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The dead-man / staleness / e-stop rules with an injected clock.
 #include "linenav/drivers/usb/teleop.hpp"
 

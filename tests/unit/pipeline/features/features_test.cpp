@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Line features: the (rho, theta) convention, polarity orientation, theta continuity and the
 // extractor's input checks, on drawn images whose edges are known.
 #include "linenav/pipeline/features/features.hpp"

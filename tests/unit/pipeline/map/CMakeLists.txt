@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 linenav_add_gtest(NAME map_tests LABELS map
   SOURCES switching_test.cpp navigator_degenerate_test.cpp navigator_bridge_test.cpp navigator_end_test.cpp
     map_arc_test.cpp localizer_trial_test.cpp paper_profile_test.cpp

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Crafted features for Navigator tests: three key images of the same 24 segments, 12
 // vertical and 12 horizontal, each with its own random descriptor; views of any range of
 // them, the vertical ones shifted sideways.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Key image selection (Sec. II-C) on crafted sequences: a camera panning over a synthetic
 // scene of rectangles, seen through a 640x480 window that moves a few pixels per frame.
 #include <gtest/gtest.h>

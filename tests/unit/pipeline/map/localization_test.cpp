@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Initial localization (Sec. II-D.1) on rendered views: a map taught in the simulated room,
 // then 20 random start poses along the taught path; the chosen (I_P, I_N) must bracket the
 // true position. Successive localization must advance through the key images in order.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The localizer's provisional switch (navigation.switch_trial_frames, issue 19 point 3) on
 // crafted features: key images of overlapping ranges of the crafted segments
 // (crafted_scene.hpp), a view that switches from (0, 1, 2) to (1, 2, 3), then a view that

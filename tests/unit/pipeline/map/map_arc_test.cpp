@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The taught distance per key image (KeyImage::arc_m, issue 19 point 2): the map builder
 // integrates it over every teach frame's pose, the store writes and reads it back, a map
 // written before the field gets it from its key images' poses, and a damaged one is refused

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Joining a route into a map (issue 20 point 3, map_merge.hpp) on rendered views of the
 // simulated corridor: the base map's key images every 0.5 m along its first leg, new routes
 // that start (and end) where the base was taught, one taught elsewhere, and the refusals.

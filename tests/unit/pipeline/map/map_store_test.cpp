@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The map store: a saved map loads back identical, and load refuses damaged or foreign maps
 // with an error that names the file and the field.
 #include "linenav/pipeline/map/map_store.hpp"

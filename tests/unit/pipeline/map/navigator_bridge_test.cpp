@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Navigator through a loss of localization in a turn (navigation.bridge_*): on crafted
 // features (crafted_scene.hpp), frames of all 24 lines with the vertical ones shifted make
 // the law turn; frames of 5 lines leave every key image below min_matches, and

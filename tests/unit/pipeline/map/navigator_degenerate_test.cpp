@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Navigator through a view that cannot steer (degenerate J_a): on crafted features (three key
 // images of the same 24 segments, 12 vertical and 12 horizontal, each with its own random
 // descriptor), a frame of the vertical and horizontal lines gives a usable law; a frame of

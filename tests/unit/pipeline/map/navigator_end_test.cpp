@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The end of the route (issue 19 point 2) on crafted features: the scene of crafted_scene.hpp
 // seen from further away or closer (every segment scaled about the principal point), key
 // images with taught distances (KeyImage::arc_m). The robot slows down by the taught distance

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The paper profile reaches the option structs the pipeline runs with: every fromConfig()
 // carries the departures' keys (core/profile.hpp), and the built-in config defaults are the
 // option structs' own defaults, so `profile: default` changes nothing.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Maps of several routes (issue 20 point 3): the graph's routes, route planning by taught
 // distance, the linear route view the Navigator follows, and the store's format 3 (routes,
 // joins, start) with format 2 maps loading as a single route. Crafted key images, no

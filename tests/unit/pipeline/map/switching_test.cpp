@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Key-image switching (Sec. II-D.2) on crafted sequences of match counts: one-frame blips
 // do not switch, two consecutive frames do, either criterion suffices, the end of the map
 // stops, and too few matches for long enough means lost.

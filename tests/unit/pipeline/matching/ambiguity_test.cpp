@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // matching::dropAmbiguous (issue 19 point 3) on crafted views: a row of five look-alike
 // vertical edges (a locker row: descriptors a few bits apart, 80 px apart in the image) among
 // unique lines. match2's ratio test lets the look-alikes through (each is nearest to its own

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Two- and three-view matching on synthetic corridor image triplets with known 3D edges:
 // views 0.3 m and 5 degrees apart; a match is correct when both segments image the same edge.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // A synthetic corridor with known 3D edges, rendered into any camera: the image-level ground
 // truth for line matching (tests) and the 640x480 input of the vision benchmarks.
 //

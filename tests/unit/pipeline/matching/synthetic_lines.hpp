@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Random 3D segments seen by three pinhole cameras (normalized coordinates, K = I): the
 // ground truth for the trifocal tests.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // ransacTrifocal against the exact tensor of the cameras (issue 19, point 6): random cameras,
 // 100 line triplets of which 30 are wrong, endpoint noise of sigma 0.25, 0.5 and 1 px, for a
 // 640x480 image at a focal length of 500 px and of 210 px (a wide-angle camera such as the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Trifocal tensor from lines against synthetic ground truth: random 3D segments seen by three
 // random cameras (normalized coordinates; 1 px = 1/500 for a 500 px focal length).
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Smoke test on a real image sequence: Debian's visp-images-data ships a 640x480 sequence of a
 // hand-held camera around a cube (mbt/cube/image%04d.pgm). Detection and two-view matching run
 // between consecutive frames; the mean number of matches per pair is printed and must stay

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The control server against careless and hostile clients, in-process: replies are valid
 // JSON whatever arrives, an exception in a handler is an error reply (counted), a client
 // that does not read is dropped rather than waited for, the cap closes the client idle

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The status socket: requests and replies as JSON lines, several clients, malformed input
 // answered with an error (not a dropped connection or a crash), and clear client errors
 // when no daemon listens.

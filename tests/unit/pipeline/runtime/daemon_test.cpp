@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The daemon in-process on the simulated devices (robot sim: behind the real ARCOS driver,
 // camera sim:room), without a map: estops from many threads racing releases, a crash's armed
 // marker coming back as an unclean_restart latch, release leaving the motors off, and the

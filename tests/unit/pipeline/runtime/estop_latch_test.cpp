@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The one e-stop latch: the first reason wins, a trip is recorded in state.dir and survives
 // a restart, an unreadable file counts as latched, and under concurrent trips, records and
 // releases nobody ever sees a latch without its own reason and detail. The armed marker.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The live view's parts on their own: the triple buffer the match stage writes (no torn
 // frame for the reader, no wait for the writer), the HTTP server against viewers that stop
 // reading, too many viewers and bad requests, the overlay's colours, the view config.

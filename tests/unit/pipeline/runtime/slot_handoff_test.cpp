@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The hand-off of feature sets from the extract stage to the match stage (slot_handoff.hpp):
 // slots lent once, the freshest taken and the stale ones given back, starvation counted,
 // sequence numbers in order; and a producer/consumer stress in which the payload check

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Teach recorder: frames at record_hz with the robot's odometry, a finished recording that
 // reads back, and a crashed one (the process ends without finishing, the last index row
 // torn) that the reader refuses and recoverRecording() completes with every whole row.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Watchdog rules on an injected clock: each fault latches with the right reason, a missing
 // command only holds, and precedence follows the documented order.
 #include "linenav/pipeline/runtime/watchdog.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Undistortion before line detection: straight edges seen through a strongly distorted
 // wide-angle lens (the mononav-hallway calibration) come out as single straight segments
 // on the right (rho, theta) of the undistorted camera; without the hook they do not.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The deadline profile's report formats, from histograms whose contents the test knows.
 #include <gtest/gtest.h>
 
