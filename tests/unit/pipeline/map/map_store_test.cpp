@@ -18,20 +18,12 @@
 #include "linenav/core/yaml_reader.hpp"
 #include "linenav/pipeline/features/line_geometry.hpp"
 #include "linenav/pipeline/map/navigator.hpp"
+#include "linenav/tests/support/intrinsics.hpp"
 
 namespace linenav::map {
 namespace {
 
 namespace fs = std::filesystem;
-
-core::Intrinsics testIntrinsics() {
-  core::Intrinsics K;
-  K.fx = 500.0;
-  K.fy = 500.0;
-  K.cx = 319.5;
-  K.cy = 239.5;
-  return K;
-}
 
 features::Features randomFeatures(std::mt19937& rng, const core::Intrinsics& K, int n) {
   std::uniform_real_distribution<float> x(0.0F, 639.0F);
@@ -51,7 +43,7 @@ features::Features randomFeatures(std::mt19937& rng, const core::Intrinsics& K, 
 
 Map testMap(int keys, bool images) {
   std::mt19937 rng(7);
-  const core::Intrinsics K = testIntrinsics();
+  const core::Intrinsics K = test::testIntrinsics();
   MapParams p;
   p.source = "unit test";
   p.min_three_view_matches = 21;
@@ -252,14 +244,14 @@ TEST_F(MapStoreTest, LoadRefusesAnOutOfRangeDescribeSmoothingNamingTheKey) {
 
 TEST_F(MapStoreTest, LoadRefusesAMapBuiltForOtherIntrinsics) {
   saveMap(testMap(2, false), map_dir_);
-  core::Intrinsics other = testIntrinsics();
+  core::Intrinsics other = test::testIntrinsics();
   other.fx = 520.0;
   LoadOptions o;
   o.camera = other;
   const std::string e = loadError(o);
   EXPECT_NE(e.find("intrinsics.fx"), std::string::npos) << e;
   EXPECT_NE(e.find("520"), std::string::npos) << e;
-  o.camera = testIntrinsics();
+  o.camera = test::testIntrinsics();
   EXPECT_EQ(loadError(o), "");
 }
 
@@ -285,16 +277,16 @@ TEST_F(MapStoreTest, LoadRefusesAnEdgeToAMissingKeyImage) {
 
 TEST_F(MapStoreTest, NavigatorLoadRefusesAMapBuiltForOtherIntrinsics) {
   saveMap(testMap(3, false), map_dir_);
-  core::Intrinsics other = testIntrinsics();
+  core::Intrinsics other = test::testIntrinsics();
   other.cy = 250.0;
   EXPECT_THROW((void)Navigator::load(map_dir_, other), MapError);
-  const auto nav = Navigator::load(map_dir_, testIntrinsics());
+  const auto nav = Navigator::load(map_dir_, test::testIntrinsics());
   EXPECT_EQ(nav->map().size(), 3U);
 }
 
 TEST_F(MapStoreTest, NavigatorCommandsNothingUntilInitialLocalizationSucceeds) {
   saveMap(testMap(3, false), map_dir_);
-  const auto nav = Navigator::load(map_dir_, testIntrinsics());
+  const auto nav = Navigator::load(map_dir_, test::testIntrinsics());
   const cv::Mat blank(480, 640, CV_8UC1, cv::Scalar(128));
   core::Timestamp t{};
   for (int i = 0; i < 5; ++i) {

@@ -20,23 +20,15 @@
 #include "linenav/pipeline/map/navigator.hpp"
 #include "linenav/pipeline/map/route.hpp"
 #include "linenav/pipeline/map/route_planner.hpp"
+#include "linenav/tests/support/intrinsics.hpp"
 
 namespace linenav::map {
 namespace {
 
 namespace fs = std::filesystem;
 
-core::Intrinsics intrinsics() {
-  core::Intrinsics K;
-  K.fx = 500.0;
-  K.fy = 500.0;
-  K.cx = 319.5;
-  K.cy = 239.5;
-  return K;
-}
-
 features::Features someFeatures(std::mt19937& rng) {
-  const core::Intrinsics K = intrinsics();
+  const core::Intrinsics K = test::testIntrinsics();
   std::uniform_real_distribution<float> x(0.0F, 639.0F);
   std::uniform_real_distribution<float> y(0.0F, 479.0F);
   std::uniform_int_distribution<int> byte(0, 255);
@@ -67,7 +59,7 @@ KeyImage key(std::mt19937& rng, double x, double y, double theta, double arc, do
 // arm's first step.
 Map tee() {
   std::mt19937 rng(3);
-  Map m(intrinsics(), MapParams{});
+  Map m(test::testIntrinsics(), MapParams{});
   for (int i = 0; i < 5; ++i) m.appendKeyImage(key(rng, i, 0, 0, i, 2.0 * i));
   const int a = m.addKeyImage(key(rng, 0.5, 0, 0, 0.5, 3.0));  // arc from the arm's own start
   const int b = m.addKeyImage(key(rng, 1.0, 1.0, M_PI / 2, 1.7, 9.0));
@@ -247,13 +239,13 @@ TEST_F(RouteStoreTest, RoundTripKeepsRoutesJoinsAndTheStart) {
   RouteRequest arm;
   arm.route = "arm";
   // The daemon's path: load and plan in one (Navigator::load), here without a camera check.
-  const auto nav = Navigator::load(dir_ / "map", intrinsics(), NavigatorOptions{}, arm);
+  const auto nav = Navigator::load(dir_ / "map", test::testIntrinsics(), NavigatorOptions{}, arm);
   EXPECT_EQ(nav->map().size(), 5U);
   RouteRequest bad;
   bad.route = "nowhere";
-  EXPECT_THROW((void)Navigator::load(dir_ / "map", intrinsics(), NavigatorOptions{}, bad), MapError);
+  EXPECT_THROW((void)Navigator::load(dir_ / "map", test::testIntrinsics(), NavigatorOptions{}, bad), MapError);
   // A map of several routes loaded without a request follows its first route.
-  EXPECT_EQ(Navigator::load(dir_ / "map", intrinsics())->map().size(), 5U);
+  EXPECT_EQ(Navigator::load(dir_ / "map", test::testIntrinsics())->map().size(), 5U);
 }
 
 // A route's taught distance must not go backwards along its edges; a join carries its own.
@@ -277,7 +269,7 @@ TEST_F(RouteStoreTest, LoadRefusesADistanceThatDecreasesAlongARoute) {
 // A map saved by the format 2 store (sealed, edges without route names) loads as one route.
 TEST_F(RouteStoreTest, AFormat2MapLoadsAsASingleRoute) {
   std::mt19937 rng(4);
-  Map m(intrinsics(), MapParams{});
+  Map m(test::testIntrinsics(), MapParams{});
   for (int i = 0; i < 4; ++i) m.appendKeyImage(key(rng, 0.4 * i, 0, 0, 0.4 * i, i));
   saveMap(m, dir_ / "map");
   // What format 2 wrote: version 2, {from, to} edges, nothing else changed; sealed again.
