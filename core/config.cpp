@@ -38,7 +38,9 @@ void readThread(YamlReader& parent, const std::string& key, StageThreadConfig& o
 
 }  // namespace
 
-DaemonConfig readConfig(YamlReader& root) { return readConfig(root, readProfile(root)); }
+DaemonConfig readConfig(YamlReader& root) {
+  return readConfig(root, readProfile(root));
+}
 
 DaemonConfig readConfig(YamlReader& root, DaemonConfig c) {
   {
@@ -224,10 +226,10 @@ DaemonConfig readConfig(YamlReader& root, DaemonConfig c) {
     r.get("bind", c.view.bind, Check<std::string>([](const std::string& a) {
             int parts[4];
             char tail = 0;
-            const bool dotted = std::sscanf(a.c_str(), "%d.%d.%d.%d%c", &parts[0], &parts[1], &parts[2], &parts[3],
-                                            &tail) == 4 &&
-                                std::all_of(parts, parts + 4, [](int p) { return p >= 0 && p <= 255; }) &&
-                                a.find_first_not_of("0123456789.") == std::string::npos;
+            const bool dotted =
+                std::sscanf(a.c_str(), "%d.%d.%d.%d%c", &parts[0], &parts[1], &parts[2], &parts[3], &tail) == 4 &&
+                std::all_of(parts, parts + 4, [](int p) { return p >= 0 && p <= 255; }) &&
+                a.find_first_not_of("0123456789.") == std::string::npos;
             return dotted ? std::string() : std::string("must be an IPv4 address such as 127.0.0.1");
           }));
     r.get("port", c.view.port, inRange(0, 65535));

@@ -62,9 +62,13 @@ std::string paperYaml() {
 
 }  // namespace
 
-std::span<const Departure> paperDepartures() noexcept { return kPaperDepartures; }
+std::span<const Departure> paperDepartures() noexcept {
+  return kPaperDepartures;
+}
 
-std::span<const std::string_view> profileNames() noexcept { return kProfiles; }
+std::span<const std::string_view> profileNames() noexcept {
+  return kProfiles;
+}
 
 DaemonConfig profileBase(std::string_view name) {
   if (name == "default") return DaemonConfig{};

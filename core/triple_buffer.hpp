@@ -60,9 +60,9 @@ class TripleBuffer {
   static constexpr std::uint8_t kFresh = 0x4;
 
   std::array<T, 3> buffers_{};
-  std::uint8_t back_ = 0;                  // the writer's
+  std::uint8_t back_ = 0;  // the writer's
   alignas(64) std::atomic<std::uint8_t> middle_{1};
-  alignas(64) std::uint8_t front_ = 2;     // the reader's
+  alignas(64) std::uint8_t front_ = 2;  // the reader's
   std::atomic<std::uint64_t> published_{0};
   std::atomic<std::uint64_t> taken_{0};
 };

@@ -2,12 +2,13 @@
 // Normalized linear trifocal tensor from lines and its RANSAC wrapper (see trifocal.hpp).
 #include "linenav/pipeline/matching/trifocal.hpp"
 
-#include <Eigen/Geometry>
-#include <Eigen/LU>
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <Eigen/QR>
 #include <Eigen/SVD>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -342,10 +343,10 @@ Eigen::Matrix<double, 27, 24> tensorJacobian(const Params24& p) {
     for (int j = 0; j < 3; ++j) {
       for (int m = 0; m < 3; ++m) {
         const int t = i * 9 + j * 3 + m;
-        D(t, 3 * i + j) = p(21 + m);        // d / d P2(j, i) = P3(m, 3)
-        D(t, 21 + m) = p(3 * i + j);        // d / d P3(m, 3) = P2(j, i)
-        D(t, 9 + j) = -p(12 + 3 * i + m);   // d / d P2(j, 3) = -P3(m, i)
-        D(t, 12 + 3 * i + m) = -p(9 + j);   // d / d P3(m, i) = -P2(j, 3)
+        D(t, 3 * i + j) = p(21 + m);       // d / d P2(j, i) = P3(m, 3)
+        D(t, 21 + m) = p(3 * i + j);       // d / d P3(m, 3) = P2(j, i)
+        D(t, 9 + j) = -p(12 + 3 * i + m);  // d / d P2(j, 3) = -P3(m, i)
+        D(t, 12 + 3 * i + m) = -p(9 + j);  // d / d P3(m, i) = -P2(j, 3)
       }
     }
   }
@@ -375,7 +376,7 @@ struct ViewResidual {
 // Gradient of adj(R) l1 . (the line's distance gradient) w.r.t. the rows r_i of R, from
 // adj(R) l1 = l1_0 r1 x r2 + l1_1 r2 x r0 + l1_2 r0 x r1 (see adjugateTimes).
 std::array<Eigen::Vector3d, 3> adjugateGradient(const Eigen::Matrix3d& R, const Eigen::Vector3d& l1,
-                                               const Eigen::Vector3d& dw) {
+                                                const Eigen::Vector3d& dw) {
   const Eigen::Vector3d r0 = R.row(0).transpose();
   const Eigen::Vector3d r1 = R.row(1).transpose();
   const Eigen::Vector3d r2 = R.row(2).transpose();
@@ -452,11 +453,8 @@ constexpr std::array<RefineStep, 3> kRefineSteps{{{2.0, false, 2.0, 30}, {1.5, f
 constexpr RefineStep kStablePass{1.0, true, 1.0, 30};
 // Without local_optimization: the same first passes and two more on the inliers, each pass
 // going on from the previous one's tensor (the refinement as it was before the candidates).
-constexpr std::array<RefineStep, 5> kFixedSteps{{{2.0, false, 2.0, 30},
-                                                 {1.5, false, 1.0, 30},
-                                                 {1.0, true, 1.0, 30},
-                                                 {1.0, true, 1.0, 30},
-                                                 {1.0, true, 1.0, 30}}};
+constexpr std::array<RefineStep, 5> kFixedSteps{
+    {{2.0, false, 2.0, 30}, {1.5, false, 1.0, 30}, {1.0, true, 1.0, 30}, {1.0, true, 1.0, 30}, {1.0, true, 1.0, 30}}};
 constexpr int kMaxStablePasses = 6;
 // The candidates refined with local_optimization (RansacOptions).
 constexpr std::size_t kCandidates = 8;
@@ -983,8 +981,8 @@ std::optional<RansacResult> ransacTrifocal(std::span<const LineTriplet> triplets
     finish(c);
     ++local_optimizations;
   }
-  const auto winner =
-      std::min_element(pool.begin(), pool.end(), [&](const Candidate& x, const Candidate& y) { return better(x.score, y.score); });
+  const auto winner = std::min_element(
+      pool.begin(), pool.end(), [&](const Candidate& x, const Candidate& y) { return better(x.score, y.score); });
   best = winner->score;
   best_normalized = winner->tensor;
   RansacResult result;

@@ -18,11 +18,11 @@ namespace {
 
 using namespace std::chrono_literals;
 
-const cv::Scalar kAll(0, 140, 255);       // orange: every segment of the frame
-const cv::Scalar kN(60, 220, 60);          // green: matched with I_N
-const cv::Scalar kNN(255, 150, 40);        // blue: matched with I_NN
-const cv::Scalar kBoth(255, 60, 255);      // magenta: with both (three-view)
-const cv::Scalar kKey(150, 150, 150);      // a key image's unmatched segments
+const cv::Scalar kAll(0, 140, 255);    // orange: every segment of the frame
+const cv::Scalar kN(60, 220, 60);      // green: matched with I_N
+const cv::Scalar kNN(255, 150, 40);    // blue: matched with I_NN
+const cv::Scalar kBoth(255, 60, 255);  // magenta: with both (three-view)
+const cv::Scalar kKey(150, 150, 150);  // a key image's unmatched segments
 const cv::Scalar kText(255, 255, 255);
 const cv::Scalar kBand(0, 0, 0);
 
@@ -43,14 +43,18 @@ int copyCapped(std::vector<Out>& out, const In& in, F convert) {
   return left;
 }
 
-ViewSegment toView(const features::Segment& s) { return {s.a.x, s.a.y, s.b.x, s.b.y}; }
+ViewSegment toView(const features::Segment& s) {
+  return {s.a.x, s.a.y, s.b.x, s.b.y};
+}
 
 void line(cv::Mat& img, const ViewSegment& s, cv::Point2f offset, float scale, const cv::Scalar& colour, int width) {
   cv::line(img, cv::Point2f(s.ax, s.ay) * scale + offset, cv::Point2f(s.bx, s.by) * scale + offset, colour, width,
            cv::LINE_AA);
 }
 
-cv::Point2f midpoint(const ViewSegment& s) { return {0.5F * (s.ax + s.bx), 0.5F * (s.ay + s.by)}; }
+cv::Point2f midpoint(const ViewSegment& s) {
+  return {0.5F * (s.ax + s.bx), 0.5F * (s.ay + s.by)};
+}
 
 void text(cv::Mat& img, const std::string& t, cv::Point at, double scale = 0.5) {
   cv::putText(img, t, at, cv::FONT_HERSHEY_SIMPLEX, scale, kText, 1, cv::LINE_AA);
@@ -106,8 +110,9 @@ void fillViewFrame(ViewFrame& out, cv::Mat& image, bool has_image, const feature
   const auto pair = [](const matching::Match& x) { return ViewPair{x.a, x.b}; };
   left += copyCapped(out.matched_N, matches.N, pair);
   left += copyCapped(out.matched_NN, matches.NN, pair);
-  left += copyCapped(out.triplets, matches.triplets,
-                     [](const map::ControlTriplet& t) { return ViewTriplet{t.a, t.N, t.NN}; });
+  left += copyCapped(out.triplets, matches.triplets, [](const map::ControlTriplet& t) {
+    return ViewTriplet{t.a, t.N, t.NN};
+  });
   out.left_out = left;
   out.key_images = keys;
   out.I_P = d.I_P;
@@ -282,10 +287,9 @@ void LiveView::run(std::stop_token stop) {
         last_frame = now;
         drawn_.fetch_add(1, std::memory_order_relaxed);
       } else if (now - last_frame >= kPlaceholderAfter && now - last_placeholder >= kPlaceholderAfter) {
-        picture = drawPlaceholder(slot_.width(), slot_.height(), "no repeat running: no frame for " +
-                                                                     std::to_string(static_cast<int>(core::toSeconds(
-                                                                         now - last_frame))) +
-                                                                     " s");
+        picture = drawPlaceholder(slot_.width(), slot_.height(),
+                                  "no repeat running: no frame for " +
+                                      std::to_string(static_cast<int>(core::toSeconds(now - last_frame))) + " s");
         last_placeholder = now;
         placeholders_.fetch_add(1, std::memory_order_relaxed);
       }

@@ -128,7 +128,7 @@ void fillViewFrame(ViewFrame& out, cv::Mat& image, bool has_image, const feature
 [[nodiscard]] std::string encodeJpeg(const cv::Mat& bgr, int quality);
 
 struct LiveViewStats {
-  std::string url;  // the page; the stream is url + "stream.mjpg"
+  std::string url;                     // the page; the stream is url + "stream.mjpg"
   std::uint64_t frames_published = 0;  // by the pipeline (all frames while wanted)
   std::uint64_t frames_drawn = 0;
   std::uint64_t placeholders = 0;

@@ -90,7 +90,7 @@ struct ProfileReport {
   // The live view, when attached (ProfileSpec::view): what its one viewer received.
   bool view = false;
   std::uint64_t view_frames_received = 0;
-  double view_fps = 0.0;                  // received, over the repeat
+  double view_fps = 0.0;                    // received, over the repeat
   std::uint64_t view_frames_published = 0;  // by the match stage
   std::uint64_t view_frames_dropped = 0;    // by the server for the viewer
   double view_draw_ms_max = 0.0;            // drawing and encoding one frame

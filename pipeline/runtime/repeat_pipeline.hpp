@@ -50,9 +50,9 @@
 #include "linenav/pipeline/map/navigator.hpp"
 #include "linenav/pipeline/runtime/estop_latch.hpp"
 #include "linenav/pipeline/runtime/frame_trace.hpp"
+#include "linenav/pipeline/runtime/live_view.hpp"
 #include "linenav/pipeline/runtime/obstacle_stage.hpp"
 #include "linenav/pipeline/runtime/slot_handoff.hpp"
-#include "linenav/pipeline/runtime/live_view.hpp"
 #include "linenav/pipeline/runtime/status.hpp"
 #include "linenav/pipeline/runtime/watchdog.hpp"
 
@@ -186,7 +186,7 @@ class RepeatPipeline {
   std::atomic<NavState> nav_state_{NavState::initializing};
   core::Timestamp started_{};
   std::shared_ptr<FrameTrace> trace_;
-  ViewSlot* view_ = nullptr;  // the live view, when set
+  ViewSlot* view_ = nullptr;                        // the live view, when set
   std::array<cv::Mat, kFeatureSlots> view_images_;  // per features slot: its frame, for the view
 
   std::jthread acquire_;

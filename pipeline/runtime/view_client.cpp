@@ -86,7 +86,8 @@ int connectTo(const HttpUrl& url, double timeout_s, const std::string& where) {
 }
 
 void sendAll(int fd, const std::string& bytes, double timeout_s, const std::string& where) {
-  const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timeout_s));
+  const auto until =
+      Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timeout_s));
   std::size_t off = 0;
   while (off < bytes.size()) {
     const ssize_t n = ::send(fd, bytes.data() + off, bytes.size() - off, MSG_NOSIGNAL);
@@ -188,7 +189,8 @@ std::string MjpegReader::readLine() {
 std::string MjpegReader::next() {
   std::string line = readLine();
   while (line.empty()) line = readLine();  // the CRLF after the previous part
-  if (line != "--" + boundary_) throw SocketError("live view " + where_ + ": expected the boundary, got " + line.substr(0, 80));
+  if (line != "--" + boundary_)
+    throw SocketError("live view " + where_ + ": expected the boundary, got " + line.substr(0, 80));
   std::string header;
   for (std::string l = readLine(); !l.empty(); l = readLine()) header += l + "\n";
   const std::string length = headerValue(header, "content-length");
@@ -209,7 +211,8 @@ std::string httpGet(const HttpUrl& url, double timeout_s) {
   std::string in;
   try {
     sendAll(fd, requestFor(url), timeout_s, where);
-    const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timeout_s));
+    const auto until =
+        Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timeout_s));
     char buf[64 * 1024];
     for (;;) {
       pollfd p{fd, POLLIN, 0};

@@ -33,7 +33,7 @@ class MjpegReader {
   [[nodiscard]] std::string next();
 
  private:
-  void fill();            // reads more into buffer_ (bounded by the timeout)
+  void fill();             // reads more into buffer_ (bounded by the timeout)
   std::string readLine();  // through "\r\n", without it
 
   int fd_ = -1;

@@ -36,8 +36,9 @@ const char* const kIndexPage =
     "alt=\"linenav live view\"></body></html>\n";
 
 std::string plainReply(const std::string& status, const std::string& body, const std::string& extra = {}) {
-  return "HTTP/1.0 " + status + "\r\nContent-Type: text/plain; charset=utf-8\r\nContent-Length: " +
-         std::to_string(body.size()) + "\r\n" + extra + "Connection: close\r\n\r\n" + body;
+  return "HTTP/1.0 " + status +
+         "\r\nContent-Type: text/plain; charset=utf-8\r\nContent-Length: " + std::to_string(body.size()) + "\r\n" +
+         extra + "Connection: close\r\n\r\n" + body;
 }
 
 void sendBestEffort(int fd, const std::string& bytes) {
@@ -260,9 +261,10 @@ void ViewServer::run(std::stop_token stop) {
       accepted_.fetch_add(1, std::memory_order_relaxed);
       if (static_cast<int>(clients.size()) >= options_.max_clients) {
         rejected_.fetch_add(1, std::memory_order_relaxed);
-        sendBestEffort(fd, plainReply("503 Service Unavailable",
-                                      "the live view has " + std::to_string(options_.max_clients) + " viewers already\n",
-                                      "Retry-After: 5\r\n"));
+        sendBestEffort(fd,
+                       plainReply("503 Service Unavailable",
+                                  "the live view has " + std::to_string(options_.max_clients) + " viewers already\n",
+                                  "Retry-After: 5\r\n"));
         ::close(fd);
         continue;
       }
@@ -280,14 +282,17 @@ void ViewServer::run(std::stop_token stop) {
       }
       if (c.viewer() && !c.writing() && latest && latest_seq > c.seq) {
         if (c.state == Client::State::stream) {
-          if (c.seq > 0 && latest_seq > c.seq + 1) dropped_.fetch_add(latest_seq - c.seq - 1, std::memory_order_relaxed);
-          const std::string part = std::string("--") + kBoundary + "\r\nContent-Type: image/jpeg\r\nContent-Length: " +
-                                   std::to_string(latest->size()) + "\r\n\r\n";
+          if (c.seq > 0 && latest_seq > c.seq + 1)
+            dropped_.fetch_add(latest_seq - c.seq - 1, std::memory_order_relaxed);
+          const std::string part = std::string("--") + kBoundary +
+                                   "\r\nContent-Type: image/jpeg\r\nContent-Length: " + std::to_string(latest->size()) +
+                                   "\r\n\r\n";
           c.prefix = part;
           c.suffix = "\r\n";
         } else {
-          c.prefix = "HTTP/1.0 200 OK\r\nContent-Type: image/jpeg\r\nContent-Length: " + std::to_string(latest->size()) +
-                     "\r\nCache-Control: no-cache, no-store\r\nConnection: close\r\n\r\n";
+          c.prefix =
+              "HTTP/1.0 200 OK\r\nContent-Type: image/jpeg\r\nContent-Length: " + std::to_string(latest->size()) +
+              "\r\nCache-Control: no-cache, no-store\r\nConnection: close\r\n\r\n";
           c.suffix.clear();
         }
         c.frame = c.head_only ? nullptr : latest;

@@ -39,15 +39,15 @@ struct ViewServerOptions {
 };
 
 struct ViewServerStats {
-  int clients = 0;                  // connections open now
-  int viewers = 0;                  // of those, streaming or waiting for a frame
+  int clients = 0;  // connections open now
+  int viewers = 0;  // of those, streaming or waiting for a frame
   std::uint64_t accepted = 0;
   std::uint64_t frames_published = 0;
-  std::uint64_t frames_sent = 0;    // frames written whole to a viewer
-  std::uint64_t frames_dropped = 0; // frames a viewer never got because it was still taking an older one
-  std::uint64_t slow_closed = 0;    // viewers closed for taking no byte for client_timeout_s
-  std::uint64_t rejected = 0;       // connections over max_clients (503)
-  std::uint64_t bad_requests = 0;   // 400, 404, 405, 408, 431
+  std::uint64_t frames_sent = 0;     // frames written whole to a viewer
+  std::uint64_t frames_dropped = 0;  // frames a viewer never got because it was still taking an older one
+  std::uint64_t slow_closed = 0;     // viewers closed for taking no byte for client_timeout_s
+  std::uint64_t rejected = 0;        // connections over max_clients (503)
+  std::uint64_t bad_requests = 0;    // 400, 404, 405, 408, 431
   std::uint64_t bytes_sent = 0;
 };
 

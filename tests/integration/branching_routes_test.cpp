@@ -281,8 +281,7 @@ void single(Outcome& out) {
   const TeachResult ac = teach(ac_world, sim::defaultIntrinsics(), sim::CameraMount{}, teachOptions(address + " A-C"));
   ASSERT_TRUE(ac.completed && !ac.collision) << "teach A-C";
   out.single = measure("A-C, taught in one go", t.world, ac.map, ac.trajectory);
-  std::printf("%s%s%s%s", header(address).c_str(), row(out.ab).c_str(), row(out.ac).c_str(),
-              row(*out.single).c_str());
+  std::printf("%s%s%s%s", header(address).c_str(), row(out.ab).c_str(), row(out.ac).c_str(), row(*out.single).c_str());
   std::printf("teach: A-C %.1f s (wall)\n", ac.seconds);
 }
 

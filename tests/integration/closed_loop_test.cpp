@@ -3,6 +3,8 @@
 // per binary (the world is LINENAV_WORLD), shared by every test; each repeat renders the view
 // at the simulated robot's ground-truth pose, feeds linenav::Navigator and drives the
 // unicycle with its (v, omega). Deviations are measured against the taught trajectory.
+#include "linenav/pipeline/map/sim_loop/closed_loop.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -10,7 +12,6 @@
 #include <random>
 
 #include "linenav/pipeline/map/localizer.hpp"
-#include "linenav/pipeline/map/sim_loop/closed_loop.hpp"
 #include "shared_teach.hpp"
 
 namespace linenav::sim_loop {

@@ -41,8 +41,8 @@ const PaperRun& paperRun() {
     o.navigator = NavigatorOptions::fromConfig(paper);
     out.repeat = repeat(world, K, mount, out.teach.map, reference, o);
     const RepeatResult& p = out.repeat;
-    std::printf("[%s] paper: teach %d frames over %.1f m -> %zu key images (%s)\n", kWorld.c_str(),
-                out.teach.frames, out.teach.length_m, out.teach.map.size(), source.c_str());
+    std::printf("[%s] paper: teach %d frames over %.1f m -> %zu key images (%s)\n", kWorld.c_str(), out.teach.frames,
+                out.teach.length_m, out.teach.map.size(), source.c_str());
     std::printf(
         "[%s] paper: offset start frames %d completed %d collision %s converge %s m | after 3 m: mean %.3f rms %.3f "
         "max %.3f m | stopped %.2f m before the end (state %s) | drove %.1f m | lost %d | switches %d\n",

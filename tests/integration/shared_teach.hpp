@@ -106,7 +106,8 @@ inline TeachResult loadTeach(const std::filesystem::path& dir) {
     in >> p.x >> p.y >> p.theta;
     t.trajectory.push_back(p);
   }
-  if (!in || static_cast<int>(poses) != t.frames) throw std::runtime_error(file.string() + ": truncated or inconsistent");
+  if (!in || static_cast<int>(poses) != t.frames)
+    throw std::runtime_error(file.string() + ": truncated or inconsistent");
   t.map = map::loadMap(dir / "map", map::LoadOptions{.camera = std::nullopt, .images = false});
   return t;
 }
@@ -114,7 +115,8 @@ inline TeachResult loadTeach(const std::filesystem::path& dir) {
 // The teach of `world` with `profile`'s builder: from the fixture when LINENAV_TEACH_DIR is
 // set, else taught here. `source` says which, for the log.
 inline TeachResult sharedTeach(const std::string& world_name, const sim::WorldDesc& world, const core::Intrinsics& K,
-                               const sim::CameraMount& mount, const std::string& profile, std::string* source = nullptr) {
+                               const sim::CameraMount& mount, const std::string& profile,
+                               std::string* source = nullptr) {
   if (const auto dir = sharedTeachDir(world_name, profile)) {
     if (source) *source = "shared teach " + dir->string();
     return loadTeach(*dir);

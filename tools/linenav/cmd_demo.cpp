@@ -3,8 +3,8 @@
 // online from the rendered teach frames, repeat the path from an offset start with the loop
 // closed through linenav::Navigator, print the figures and write a top-view PNG.
 #include <CLI/CLI.hpp>
-
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include <cmath>
 #include <cstdint>
@@ -12,7 +12,6 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
-#include <opencv2/imgcodecs.hpp>
 #include <string>
 
 #include "command.hpp"

@@ -15,9 +15,9 @@
 #include <CLI/CLI.hpp>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <csignal>
-#include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -138,8 +138,9 @@ int main(int argc, char** argv) {
   auto* view = app.add_subcommand(
       "view", "The live view: its URLs (open the stream in a browser or ffplay) and counters, or save frames");
   view->add_option("--out", view_out, "save frames of the stream into this directory (frame_NNNNNN.jpg)");
-  view->add_option("--frames", view_frames, "how many frames --out saves")->capture_default_str()->check(
-      CLI::Range(1, 1000000));
+  view->add_option("--frames", view_frames, "how many frames --out saves")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000));
   view->add_flag("--json", as_json, "the daemon's view reply as one JSON object");
 
   // --version, exit codes in --help, "did you mean" (tools/common/cli.hpp).

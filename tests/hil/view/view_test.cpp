@@ -6,7 +6,6 @@
 // camera picture, the lines matched to I_N (green) once navigating. `linenavctl view --out`
 // saves frames that decode too. Prints the frame rate the viewer got (a figure, not a bound).
 #include <gtest/gtest.h>
-
 #include <opencv2/imgcodecs.hpp>
 
 #include <cstdio>

@@ -213,12 +213,14 @@ TEST(ObstacleDaemon, StopsForAPersonWaitsResumesAndSurvivesBadSonar) {
   b.sim().setSonarFault(sim::SonarFault::kNone);
 
   // 7. On to the end of the map.
-  ASSERT_TRUE(runUntil([](const Sample& s) { return s.status.mode == pipeline::RunMode::idle; }, 90.0, "the end of the map"));
+  ASSERT_TRUE(
+      runUntil([](const Sample& s) { return s.status.mode == pipeline::RunMode::idle; }, 90.0, "the end of the map"));
   refresh();
   const double remaining = m.reference.length() - m.reference.project({last.truth.pose.x, last.truth.pose.y}).along;
   std::printf(
       "[obstacle] person stepped in 1.6 m ahead: stopped %.2f s later, clearance %.3f m (ground truth, body to "
-      "person), blocked %s at sonar %d, range %.2f m | waited %.1f s (status blocked_s) | resumed %.2f s after they left "
+      "person), blocked %s at sonar %d, range %.2f m | waited %.1f s (status blocked_s) | resumed %.2f s after they "
+      "left "
       "(resume_delay_s %.1f) | garbage: %llu readings dropped | silent sonar: blocked after %.2f s, stopped after "
       "%.2f s (silent_timeout_s %.1f) | ended '%s' %.2f m before the end | %.1f s in all\n",
       stop_s, min_clearance, at_stop.reason.c_str(), at_stop.transducer, at_stop.nearest_range_m, waited_s, resume_s,

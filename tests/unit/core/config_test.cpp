@@ -53,10 +53,11 @@ TEST(Config, ValuesAreRead) {
 }
 
 TEST(Config, UnknownKeyNamesFileLineAndKeyPath) {
-  EXPECT_EQ(errorOf("control:\n  lamda: 0.4\n"),
-            "test.yaml:2: control.lamda: unknown key (known here: accel, camera_offset, epsilon, h1, h2, j_a_min, lambda, "
-            "lateral_gain, max_omega, max_v, min_three_view_lines, outlier_k, turn_exit_fraction, turn_hold_s, turn_omega, "
-            "two_view_h2, v_straight, v_turn)");
+  EXPECT_EQ(
+      errorOf("control:\n  lamda: 0.4\n"),
+      "test.yaml:2: control.lamda: unknown key (known here: accel, camera_offset, epsilon, h1, h2, j_a_min, lambda, "
+      "lateral_gain, max_omega, max_v, min_three_view_lines, outlier_k, turn_exit_fraction, turn_hold_s, turn_omega, "
+      "two_view_h2, v_straight, v_turn)");
   EXPECT_EQ(errorOf("controll: {}\n").substr(0, 31), "test.yaml:1: controll: unknown ");
 }
 

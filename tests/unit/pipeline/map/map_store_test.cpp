@@ -4,13 +4,13 @@
 #include "linenav/pipeline/map/map_store.hpp"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
-#include <opencv2/imgproc.hpp>
 #include <random>
 #include <string>
 

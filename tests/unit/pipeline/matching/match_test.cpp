@@ -79,7 +79,8 @@ void runMatching(features::DescriptorKind kind, Tally& two, Tally& three, Tally&
     }
     // The paper's verification of three-view matches: trifocal tensor with RANSAC.
     const auto lines = lineTriplets(v[0].f, v[1].f, v[2].f, t);
-    const auto r = ransacTrifocal(lines, {.threshold_px = 2.0, .focal_px = testing::corridorIntrinsics().fx, .seed = seed});
+    const auto r =
+        ransacTrifocal(lines, {.threshold_px = 2.0, .focal_px = testing::corridorIntrinsics().fx, .seed = seed});
     ASSERT_TRUE(r.has_value());
     for (std::size_t i = 0; i < t.size(); ++i) {
       if (!r->inliers[i]) continue;

@@ -73,7 +73,9 @@ struct SegmentsIn {
 // How ransacTrifocal runs: linear refits only, the final geometric refinement only, or with
 // the geometric local optimization inside the loop (the default).
 enum class Mode { linear, final_refine, local };
-const char* name(Mode m) { return m == Mode::linear ? "linear" : m == Mode::final_refine ? "final-LM" : "LO-LM"; }
+const char* name(Mode m) {
+  return m == Mode::linear ? "linear" : m == Mode::final_refine ? "final-LM" : "LO-LM";
+}
 
 void runScene(std::uint64_t seed, double focal_px, double sigma_px, Mode mode, Figures& f) {
   std::mt19937_64 rng(seed);

@@ -2,14 +2,15 @@
 // The live view's parts on their own: the triple buffer the match stage writes (no torn
 // frame for the reader, no wait for the writer), the HTTP server against viewers that stop
 // reading, too many viewers and bad requests, the overlay's colours, the view config.
+#include "linenav/pipeline/runtime/live_view.hpp"
+
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
+#include <opencv2/imgcodecs.hpp>
 #include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
-#include <arpa/inet.h>
-
-#include <opencv2/imgcodecs.hpp>
 
 #include <atomic>
 #include <chrono>
@@ -18,7 +19,6 @@
 
 #include "linenav/core/config.hpp"
 #include "linenav/core/triple_buffer.hpp"
-#include "linenav/pipeline/runtime/live_view.hpp"
 #include "linenav/pipeline/runtime/view_client.hpp"
 #include "linenav/pipeline/runtime/view_server.hpp"
 
@@ -231,7 +231,7 @@ TEST(ViewServer, BadRequestsAreAnsweredAndClosed) {
       {"garbage\r\n\r\n", "400"},
       {"GET /nothing-here HTTP/1.0\r\n\r\n", "404"},
       {"GET /stream.mjpg HTTP/1.0\r\nX: " + std::string(2000, 'a'), "431"},
-      {"GET /stream.mjpg HTTP/1.0\r\n", "408"},  // never finished
+      {"GET /stream.mjpg HTTP/1.0\r\n", "408"},                      // never finished
       {std::string("\x16\x03\x01\x02\x00\x01\r\n\r\n", 10), "400"},  // a TLS hello, say
   };
   for (const Case& c : cases) {
@@ -304,11 +304,11 @@ TEST(LiveViewOverlay, DrawsEachLineInTheColourOfWhatItMatched) {
   const cv::Mat img = drawView(f);
   ASSERT_EQ(img.cols, 960);
   ASSERT_EQ(img.rows, 480);
-  EXPECT_TRUE(near(img, 200, 100, {60, 220, 60}));    // I_N: green
-  EXPECT_TRUE(near(img, 200, 200, {255, 150, 40}));   // I_NN: blue
-  EXPECT_TRUE(near(img, 150, 300, {255, 60, 255}));   // both: magenta
-  EXPECT_TRUE(near(img, 200, 400, {0, 140, 255}));    // unmatched: orange
-  EXPECT_TRUE(near(img, 20, 250, {128, 128, 128}));   // the camera image under it
+  EXPECT_TRUE(near(img, 200, 100, {60, 220, 60}));   // I_N: green
+  EXPECT_TRUE(near(img, 200, 200, {255, 150, 40}));  // I_NN: blue
+  EXPECT_TRUE(near(img, 150, 300, {255, 60, 255}));  // both: magenta
+  EXPECT_TRUE(near(img, 200, 400, {0, 140, 255}));   // unmatched: orange
+  EXPECT_TRUE(near(img, 20, 250, {128, 128, 128}));  // the camera image under it
   // I_N's panel (right, top, half scale): its matched segment 1 at y = 150 green.
   EXPECT_TRUE(near(img, 640 + 40, 150, {60, 220, 60}));
   // I_NN's panel (right, bottom): its segment 0 at y = 240 + 60 blue.
@@ -335,7 +335,8 @@ TEST(LiveViewOverlay, IndicesOutsideTheListsAreIgnored) {
 TEST(ViewConfig, ShippedAndEmptyAreTheDefaultsAndBadValuesNameTheKey) {
   const auto same = [](const core::ViewConfig& a, const core::ViewConfig& b) {
     return a.enabled == b.enabled && a.bind == b.bind && a.port == b.port && a.max_fps == b.max_fps &&
-           a.max_clients == b.max_clients && a.jpeg_quality == b.jpeg_quality && a.client_timeout_s == b.client_timeout_s;
+           a.max_clients == b.max_clients && a.jpeg_quality == b.jpeg_quality &&
+           a.client_timeout_s == b.client_timeout_s;
   };
   EXPECT_TRUE(same(core::loadConfig("conf/linenavd.yaml").view, core::ViewConfig{}));
   EXPECT_TRUE(same(core::parseConfig("", "empty.yaml").view, core::ViewConfig{}));
