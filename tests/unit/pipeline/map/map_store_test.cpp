@@ -19,27 +19,12 @@
 #include "linenav/pipeline/features/line_geometry.hpp"
 #include "linenav/pipeline/map/navigator.hpp"
 #include "linenav/tests/support/intrinsics.hpp"
+#include "linenav/tests/support/random_features.hpp"
 
 namespace linenav::map {
 namespace {
 
 namespace fs = std::filesystem;
-
-features::Features randomFeatures(std::mt19937& rng, const core::Intrinsics& K, int n) {
-  std::uniform_real_distribution<float> x(0.0F, 639.0F);
-  std::uniform_real_distribution<float> y(0.0F, 479.0F);
-  std::uniform_int_distribution<int> byte(0, 255);
-  features::Features f;
-  f.kind = features::DescriptorKind::FastLbd;
-  f.width = K.width;
-  f.height = K.height;
-  for (int i = 0; i < n; ++i) f.segments.push_back(features::makeSegment({x(rng), y(rng)}, {x(rng), y(rng)}, K));
-  f.descriptors.create(n, 36, CV_8U);
-  for (int r = 0; r < n; ++r) {
-    for (int c = 0; c < 36; ++c) f.descriptors.at<std::uint8_t>(r, c) = static_cast<std::uint8_t>(byte(rng));
-  }
-  return f;
-}
 
 Map testMap(int keys, bool images) {
   std::mt19937 rng(7);
@@ -55,7 +40,7 @@ Map testMap(int keys, bool images) {
     k.frame = 10 * i;
     k.time_s = 0.5 * i;
     if (i % 2 == 0) k.pose = core::Pose2{0.3 * i, -0.1 * i, 0.01 * i};
-    k.features = randomFeatures(rng, K, 40 + i);
+    k.features = test::randomFeatures(rng, K, 40 + i);
     if (images) {
       k.image = cv::Mat(K.height, K.width, CV_8UC1, cv::Scalar(0));
       cv::rectangle(k.image, {20 + 5 * i, 30}, {200, 300}, cv::Scalar(200), -1);

@@ -21,35 +21,19 @@
 #include "linenav/pipeline/map/route.hpp"
 #include "linenav/pipeline/map/route_planner.hpp"
 #include "linenav/tests/support/intrinsics.hpp"
+#include "linenav/tests/support/random_features.hpp"
 
 namespace linenav::map {
 namespace {
 
 namespace fs = std::filesystem;
 
-features::Features someFeatures(std::mt19937& rng) {
-  const core::Intrinsics K = test::testIntrinsics();
-  std::uniform_real_distribution<float> x(0.0F, 639.0F);
-  std::uniform_real_distribution<float> y(0.0F, 479.0F);
-  std::uniform_int_distribution<int> byte(0, 255);
-  features::Features f;
-  f.kind = features::DescriptorKind::FastLbd;
-  f.width = K.width;
-  f.height = K.height;
-  for (int i = 0; i < 12; ++i) f.segments.push_back(features::makeSegment({x(rng), y(rng)}, {x(rng), y(rng)}, K));
-  f.descriptors.create(12, 36, CV_8U);
-  for (int r = 0; r < 12; ++r) {
-    for (int c = 0; c < 36; ++c) f.descriptors.at<std::uint8_t>(r, c) = static_cast<std::uint8_t>(byte(rng));
-  }
-  return f;
-}
-
 KeyImage key(std::mt19937& rng, double x, double y, double theta, double arc, double t) {
   KeyImage k;
   k.time_s = t;
   k.pose = core::Pose2{x, y, theta};
   k.arc_m = arc;
-  k.features = someFeatures(rng);
+  k.features = test::randomFeatures(rng, test::testIntrinsics(), 12);
   return k;
 }
 
