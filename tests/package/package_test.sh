@@ -8,6 +8,8 @@
 # there without LD_LIBRARY_PATH; ldd shows they load no linenav library.
 #   package_test.sh BUILD_DIR WORK_DIR VERSION SOURCE_DIR CPACK
 set -euo pipefail
+# Output is matched with here-strings, not `cmd | grep -q`: under pipefail grep -q leaving at its
+# first match can kill the writer with SIGPIPE and turn a held check (or a found fault) around.
 build=$1 work=$2 version=$3 source=$4 cpack=$5
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
@@ -57,7 +59,7 @@ for f in "$source"/systemd/*; do
   esac
   grep -Eq "/$installed\$" "$work/contents.txt" || fail "systemd/$name is not in the package (as $installed)"
 done
-grep -E ' \./usr/bin/linenav$' "$work/contents.txt" | grep -q '^-rwxr-xr-x root/root ' \
+grep -q '^-rwxr-xr-x root/root ' <<< "$(grep -E ' \./usr/bin/linenav$' "$work/contents.txt")" \
   || fail "usr/bin/linenav is not an executable owned by root: $(grep -E ' \./usr/bin/linenav$' "$work/contents.txt")"
 if grep -Eq ' \./(usr/local|home|tmp|work)/' "$work/contents.txt"; then
   fail "the package installs outside the system prefix: $(grep -E ' \./(usr/local|home|tmp|work)/' "$work/contents.txt" | head -3)"
@@ -76,7 +78,7 @@ for script in postinst prerm postrm; do
   [ -x "$work/control/$script" ] || fail "no executable $script"
   sh -n "$work/control/$script" || fail "$script does not parse"
 done
-if grep -v '^[[:space:]]*#' "$work/control/postinst" | grep -q 'systemctl \(enable\|start\|restart\)'; then
+if grep -q 'systemctl \(enable\|start\|restart\)' <<< "$(grep -v '^[[:space:]]*#' "$work/control/postinst")"; then
   fail "postinst starts or enables linenavd: only an operator may"
 fi
 
@@ -87,12 +89,12 @@ for tool in linenav linenavd linenavctl; do
   grep -Eq "^$tool ${version//./\\.} \(commit ([0-9a-f]{7,40}(-modified)?|unknown), " <<< "$out" \
     || fail "$tool --version: '$out'"
   echo "$out"
-  if ldd "$root/usr/bin/$tool" | grep -Eq 'linenav|not found'; then
+  if grep -Eq 'linenav|not found' <<< "$(ldd "$root/usr/bin/$tool")"; then
     fail "$tool loads a linenav library or misses one: $(ldd "$root/usr/bin/$tool" | grep -E 'linenav|not found')"
   fi
 done
 cmp -s "$root/etc/linenav/linenavd.yaml" "$source/conf/linenavd.yaml" || fail "the packaged configuration differs from conf/linenavd.yaml"
-"$root/usr/bin/linenavd" --check --config "$root/etc/linenav/linenavd.yaml" | grep -q "is valid" \
+grep -q "is valid" <<< "$("$root/usr/bin/linenavd" --check --config "$root/etc/linenav/linenavd.yaml")" \
   || fail "the packaged daemon refuses the packaged configuration"
 page=$(ls "$root"/usr/share/man/man1/linenav.1*)
 case "$page" in

@@ -161,8 +161,11 @@ check_thread() {  # name policy priority cpu
   sched=$(chrt -p "$tid")
   affinity=$(taskset -pc "$tid" | sed 's/.*: //')
   echo "thread $1 ($tid): $(echo "$sched" | tr '\n' ' ') cpus $affinity"
-  echo "$sched" | grep -q "policy: $2" || fail "$1 runs $(echo "$sched" | head -1), expected $2"
-  echo "$sched" | grep -q "priority: $3\$" || fail "$1 has $(echo "$sched" | tail -1), expected priority $3"
+  # Matched in the shell, not with `echo | grep -q`: under pipefail, grep -q exiting at its first
+  # match can kill echo with SIGPIPE and fail a check that held (CI saw "runs SCHED_OTHER,
+  # expected SCHED_OTHER").
+  [[ $sched == *"policy: $2"* ]] || fail "$1 runs ${sched%%$'\n'*}, expected $2"
+  [[ $sched == *"priority: $3" ]] || fail "$1 has ${sched##*$'\n'}, expected priority $3"
   [ "$affinity" = "$4" ] || fail "$1 runs on cpus $affinity, expected $4"
 }
 check_thread arcos-io SCHED_FIFO 85 "$cpu1"
