@@ -2,6 +2,8 @@
 // Image folder -> recording; see image_import.hpp.
 #include "linenav/drivers/camera/image_import.hpp"
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <unistd.h>
 
 #include <algorithm>
@@ -14,13 +16,12 @@
 #include <fstream>
 #include <map>
 #include <mutex>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <thread>
 
 #include "linenav/core/durable_file.hpp"
 #include "linenav/drivers/camera/calibration.hpp"
+#include "linenav/drivers/camera/image_import_png.hpp"
 #include "linenav/drivers/camera/recording.hpp"
 
 namespace linenav::camera {
@@ -269,7 +270,9 @@ Prepared prepare(const fs::path& file, cv::Size size, const fs::path& first) {
     p.png = std::move(bytes);
     p.copied = true;
   } else {
-    p.png = encodeFrame(toGray(img, file));
+    // The sub filter: files as small as encodeFrame()'s at a quarter of its time
+    // (image_import_png.hpp, bench_import BM_ColourStages).
+    p.png = encodeGrayPng(toGray(img, file), PngFilter::sub);
   }
   p.fnv1a64 = core::fnv1a64(p.png);
   return p;

@@ -7,7 +7,8 @@
 // - Pixels: stored as 8-bit grey, as every recording is (colour via BGR->grey luma, 16-bit
 //   scaled to 8 bits). EXIF orientation is ignored: the calibration refers to the sensor.
 //   A source that already is an 8-bit grey PNG of the recording's size is decoded (to check
-//   it) and its bytes are stored unchanged; every other image is converted and encoded.
+//   it) and its bytes are stored unchanged; every other image is converted and encoded
+//   losslessly as grey PNG by encodeGrayPng (image_import_png.hpp).
 //   Decoding and encoding run on `threads` worker threads, the writes in frame order on the
 //   calling thread.
 // - Intrinsics: camera::readCalibration (calibration.hpp); the images' size fills in a size

@@ -9,21 +9,31 @@
 // every frame decoded and re-encoded, and each frame fsynced, renamed and its directory and
 // index fsynced (Durability::per_frame): the "before" figure on the same machine, same data.
 //
+// MB_written is the size of the recording one import leaves.
+//
 // cpu_ms_per_frame is the CPU of all the import's threads per frame: on a shared machine the
-// wall-time rate shows the load, this shows the cost.
+// wall-time rate shows the load, this shows the cost: 2000 / cpu_ms_per_frame is the rate
+// the import reaches on two idle cores (its threads keep both busy).
+//
+// BM_ColourStages times each step of a colour frame on one thread (see there): where the
+// time goes, and the encoders compared (time and bytes per frame).
 //
 // LINENAV_BENCH_IMPORT_FRAMES sets the sequence length (default 300). The frames go to
 // $TMPDIR (default /tmp); the recordings are written beside them and removed.
 #include <benchmark/benchmark.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sys/resource.h>
 #include <unistd.h>
 
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
+#include <functional>
 
+#include "linenav/core/durable_file.hpp"
 #include "linenav/drivers/camera/image_import.hpp"
+#include "linenav/drivers/camera/image_import_png.hpp"
 #include "linenav/drivers/camera/recording.hpp"
 #include "linenav/drivers/sim/renderer.hpp"
 #include "linenav/drivers/sim/world.hpp"
@@ -121,7 +131,12 @@ void importFrom(benchmark::State& state, const fs::path& images) {
     cpu += processCpuSeconds() - cpu0;
     frames += last.frames;
   }
+  double written = 0.0;
+  for (const fs::directory_entry& e : fs::recursive_directory_iterator(out)) {
+    if (e.is_regular_file()) written += static_cast<double>(e.file_size());
+  }
   fs::remove_all(out);
+  state.counters["MB_written"] = 1e-6 * written;
   state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
   state.counters["cpu_ms_per_frame"] = 1e3 * cpu / static_cast<double>(frames);
   state.counters["copied"] = static_cast<double>(last.copied);
@@ -170,11 +185,124 @@ void BM_ImportBaseline(benchmark::State& state) {
   state.counters["cpu_ms_per_frame"] = 1e3 * cpu / static_cast<double>(frames);
 }
 
+// Where a colour frame's time goes, stage by stage on one thread (ms per frame, CPU time
+// of this thread, so the load of a shared machine does not count): reading the file,
+// decoding it in colour, the BGR->grey conversion, decoding it straight to grey (libpng's
+// own conversion), and encoding the grey frame with the recorder's settings and with other
+// zlib settings, with the bytes each writes per frame.
+double threadCpuSeconds() {
+  timespec t{};
+  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+void BM_ColourStages(benchmark::State& state) {
+  const Sources& s = sources();
+  const std::vector<fs::path> files = camera::listImages(s.colour);
+  const int n = std::min<int>(static_cast<int>(files.size()), 100);
+  // The recorder's encoder (encodeFrame: cv::imencode, libpng's adaptive filters, Z_RLE),
+  // cv::imencode with other zlib settings, and the import's own (encodeGrayPng).
+  using Encode = std::function<std::vector<std::uint8_t>(const cv::Mat&)>;
+  const auto opencv = [](std::vector<int> params) -> Encode {
+    return [params](const cv::Mat& g) {
+      std::vector<std::uint8_t> png;
+      cv::imencode(".png", g, png, params);
+      return png;
+    };
+  };
+  const auto own = [](camera::PngFilter f) -> Encode {
+    return [f](const cv::Mat& g) { return camera::encodeGrayPng(g, f); };
+  };
+  struct Encoding {
+    const char* name;
+    Encode encode;
+  };
+  using camera::PngFilter;
+  const std::vector<Encoding> encodings = {
+      {"recorder", [](const cv::Mat& g) { return camera::encodeFrame(g); }},
+      {"cv_l1", opencv({cv::IMWRITE_PNG_COMPRESSION, 1})},
+      {"cv_l3", opencv({cv::IMWRITE_PNG_COMPRESSION, 3})},
+      {"cv_huffman", opencv({cv::IMWRITE_PNG_STRATEGY, cv::IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY})},
+      {"own_none", own(PngFilter::none)},
+      {"own_sub", own(PngFilter::sub)},
+      {"own_up", own(PngFilter::up)},
+      {"own_average", own(PngFilter::average)},
+      {"own_paeth", own(PngFilter::paeth)},
+  };
+  double t_read = 0, t_decode = 0, t_grey = 0, t_decode_grey = 0, t_hash = 0;
+  std::vector<double> t_enc(encodings.size(), 0.0);
+  std::vector<double> bytes_enc(encodings.size(), 0.0);
+  double source_bytes = 0;
+  double differ = 0;
+  for (auto _ : state) {
+    for (int i = 0; i < n; ++i) {
+      const fs::path& f = files[static_cast<std::size_t>(i)];
+      double t0 = threadCpuSeconds();
+      std::vector<std::uint8_t> bytes(fs::file_size(f));
+      {
+        std::FILE* in = std::fopen(f.c_str(), "rb");
+        if (in == nullptr || std::fread(bytes.data(), 1, bytes.size(), in) != bytes.size()) {
+          state.SkipWithError("cannot read a source frame");
+          return;
+        }
+        std::fclose(in);
+      }
+      source_bytes += static_cast<double>(bytes.size());
+      double t1 = threadCpuSeconds();
+      t_read += t1 - t0;
+      const cv::Mat bgr = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
+      double t2 = threadCpuSeconds();
+      t_decode += t2 - t1;
+      cv::Mat grey;
+      cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
+      double t3 = threadCpuSeconds();
+      t_grey += t3 - t2;
+      const cv::Mat direct = cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
+      double t4 = threadCpuSeconds();
+      t_decode_grey += t4 - t3;
+      // Largest per-pixel difference of libpng's grey from OpenCV's.
+      cv::Mat diff;
+      cv::absdiff(grey, direct, diff);
+      double mx = 0;
+      cv::minMaxLoc(diff, nullptr, &mx);
+      differ = std::max(differ, mx);
+      for (std::size_t e = 0; e < encodings.size(); ++e) {
+        const double a = threadCpuSeconds();
+        const std::vector<std::uint8_t> png = encodings[e].encode(grey);
+        t_enc[e] += threadCpuSeconds() - a;
+        bytes_enc[e] += static_cast<double>(png.size());
+        if (cv::norm(cv::imdecode(png, cv::IMREAD_UNCHANGED), grey, cv::NORM_INF) != 0.0) {
+          state.SkipWithError((std::string(encodings[e].name) + ": not lossless").c_str());
+          return;
+        }
+        if (e == 0) {
+          const double h = threadCpuSeconds();
+          benchmark::DoNotOptimize(core::fnv1a64(png));
+          t_hash += threadCpuSeconds() - h;
+        }
+      }
+    }
+  }
+  const double k = 1e3 / (static_cast<double>(n) * static_cast<double>(state.iterations()));
+  state.counters["read_ms"] = k * t_read;
+  state.counters["decode_bgr_ms"] = k * t_decode;
+  state.counters["bgr2grey_ms"] = k * t_grey;
+  state.counters["decode_to_grey_ms"] = k * t_decode_grey;
+  state.counters["hash_ms"] = k * t_hash;
+  state.counters["source_kB"] = 1e-6 * k * source_bytes;  // k: 1e3 / frames
+  state.counters["grey_max_diff"] = differ;
+  for (std::size_t e = 0; e < encodings.size(); ++e) {
+    state.counters[std::string("enc_") + encodings[e].name + "_ms"] = k * t_enc[e];
+    state.counters[std::string("enc_") + encodings[e].name + "_kB"] = 1e-6 * k * bytes_enc[e];
+  }
+}
+
 }  // namespace
 
 // Arg: worker threads (2 = one per core of the target laptop).
 // Rates over wall time: the import's threads and its waits for the disk are what it costs.
 BENCHMARK(BM_ImportGreyPng)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_ImportColourPng)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_ColourStages)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_ImportBaseline)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK_MAIN();
