@@ -423,7 +423,11 @@ void saveMap(const Map& map, const fs::path& dir_in, const SaveOptions& options)
   }
 }
 
-Map loadMap(const fs::path& dir, const LoadOptions& options) {
+namespace {
+
+// map.yaml of the map in `dir`, its seal verified: what is parsed is exactly what saveMap
+// wrote, without the seal.
+core::YamlReader readSealedYaml(const fs::path& dir) {
   const fs::path yaml_file = dir / "map.yaml";
   const std::string yaml_path = yaml_file.string();
   std::error_code ec;
@@ -435,8 +439,41 @@ Map loadMap(const fs::path& dir, const LoadOptions& options) {
   const std::string text(file.bytes.begin(), file.bytes.end());
   const core::SealCheck seal = core::checkSeal(text);
   if (!seal.ok) refuseUnsealed(yaml_path, text, seal);
-  // The seal is verified: what is parsed is exactly what saveMap wrote, without the seal.
-  core::YamlReader root = core::YamlReader::fromString(text.substr(0, seal.body_bytes), yaml_path);
+  return core::YamlReader::fromString(text.substr(0, seal.body_bytes), yaml_path);
+}
+
+}  // namespace
+
+StoredKeyImage readKeyImage(const fs::path& dir, int id) {
+  const std::string yaml_path = (dir / "map.yaml").string();
+  core::YamlReader root = readSealedYaml(dir);
+  core::YamlReader manifest = root.section("manifest");
+  BlobReader blobs(dir, yaml_path, manifest.sequence("blobs", false));
+  std::vector<core::YamlReader> keys = root.sequence("key_images");
+  if (id < 0 || static_cast<std::size_t>(id) >= keys.size()) {
+    throw MapError(yaml_path + ": no key image " + std::to_string(id) + " (it lists " + std::to_string(keys.size()) +
+                   ")");
+  }
+  core::YamlReader& r = keys[static_cast<std::size_t>(id)];
+  StoredKeyImage out;
+  int stored_id = -1;
+  r.require("id", stored_id);
+  if (stored_id != id) r.fail("id", "key image ids must be 0, 1, 2, ... in order; expected " + std::to_string(id));
+  r.require("frame", out.frame, core::atLeast(0));
+  r.require("segments", out.segments, core::atLeast(0));
+  std::string image_file;
+  r.get("image", image_file, core::nonEmpty());
+  if (image_file.empty()) return out;
+  const std::string field = "key_images[" + std::to_string(id) + "].image";
+  const std::vector<std::uint8_t> png = blobs.read(image_file, field);
+  out.image = cv::imdecode(png, cv::IMREAD_GRAYSCALE);
+  if (out.image.empty()) throw MapError((dir / image_file).string() + ": not a decodable PNG");
+  return out;
+}
+
+Map loadMap(const fs::path& dir, const LoadOptions& options) {
+  const std::string yaml_path = (dir / "map.yaml").string();
+  core::YamlReader root = readSealedYaml(dir);
 
   std::string format;
   root.require("format", format);

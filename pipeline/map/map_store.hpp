@@ -69,6 +69,18 @@ void saveMap(const Map& map, const std::filesystem::path& dir, const SaveOptions
 // the field at fault.
 [[nodiscard]] Map loadMap(const std::filesystem::path& dir, const LoadOptions& options = {});
 
+// One key image as map.yaml lists it, with its image when the map stores one (empty
+// otherwise): for a viewer that shows key images without loading the whole map.
+struct StoredKeyImage {
+  cv::Mat image;  // 8-bit grey
+  int frame = 0;
+  int segments = 0;
+};
+// Reads key image `id` of the map in `dir` with loadMap's checks: map.yaml's seal, the image
+// listed in the manifest, a regular file inside the map of the recorded size and checksum.
+// Throws MapError naming the file and field at fault.
+[[nodiscard]] StoredKeyImage readKeyImage(const std::filesystem::path& dir, int id);
+
 // FNV-1a 64 over the bytes.
 [[nodiscard]] std::uint64_t fnv1a64(std::span<const std::uint8_t> bytes) noexcept;
 

@@ -357,6 +357,7 @@ void Daemon::startPipelineLocked(std::unique_ptr<Navigator> fresh, const std::st
   // Run log (run_log.hpp): the pipeline fills its trace, the log's own thread writes the files.
   std::shared_ptr<RunLog> run_log = startRunLog(config_, map_dir, navigator->map(), *devices_.robot, trace);
   pipeline->setTrace(run_log ? run_log->trace() : std::move(trace));
+  if (view_) view_->setMapDirectory(map_dir);  // the key images' pixels (live_view.hpp)
   if (view_) pipeline->setLiveView(&view_->slot());
   // The marker first: a crash from here on comes back latched.
   armed_.arm("repeat " + map_dir);

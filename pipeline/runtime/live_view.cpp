@@ -11,6 +11,7 @@
 #include <cstdio>
 
 #include "linenav/core/thread.hpp"
+#include "linenav/pipeline/map/map_store.hpp"
 
 namespace linenav::pipeline {
 
@@ -60,11 +61,22 @@ void text(cv::Mat& img, const std::string& t, cv::Point at, double scale = 0.5) 
   cv::putText(img, t, at, cv::FONT_HERSHEY_SIMPLEX, scale, kText, 1, cv::LINE_AA);
 }
 
-// A key image's panel: its segments, the matched ones in `colour`.
-void drawKey(cv::Mat& canvas, cv::Rect panel, float scale, const std::vector<ViewSegment>& key,
-             const std::vector<char>& matched, const cv::Scalar& colour, const std::string& title) {
+// A key image's panel: the image scaled into it (when given), its segments over it, the
+// matched ones in `colour`.
+void drawKey(cv::Mat& canvas, cv::Rect panel, float scale, const std::shared_ptr<const cv::Mat>& image,
+             const std::vector<ViewSegment>& key, const std::vector<char>& matched, const cv::Scalar& colour,
+             const std::string& title) {
   cv::Mat roi = canvas(panel);
   roi.setTo(cv::Scalar(30, 30, 30));
+  if (image != nullptr && !image->empty()) {
+    // The key image's size is the camera's (checked by the map's intrinsics); scaled like
+    // its segments, cut to the panel.
+    cv::Mat scaled;
+    cv::resize(*image, scaled, cv::Size(), scale, scale, cv::INTER_AREA);
+    const cv::Rect fit(0, 0, std::min(scaled.cols, panel.width), std::min(scaled.rows, panel.height));
+    cv::Mat into = roi(fit);
+    cv::cvtColor(scaled(fit), into, scaled.channels() == 1 ? cv::COLOR_GRAY2BGR : cv::COLOR_BGRA2BGR);
+  }
   const cv::Point2f origin(static_cast<float>(panel.x), static_cast<float>(panel.y));
   for (std::size_t i = 0; i < key.size(); ++i) {
     const bool m = i < matched.size() && matched[i] != 0;
@@ -118,6 +130,13 @@ void fillViewFrame(ViewFrame& out, cv::Mat& image, bool has_image, const feature
   out.I_P = d.I_P;
   out.I_N = d.I_N;
   out.I_NN = d.I_NN;
+  const auto identify = [&](int k, int& frame, int& segments) {
+    const bool known = k >= 0 && k < keys;
+    frame = known ? m.key(k).frame : -1;
+    segments = known ? static_cast<int>(m.key(k).features.segments.size()) : 0;
+  };
+  identify(d.I_N, out.frame_N, out.segments_N);
+  identify(d.I_NN, out.frame_NN, out.segments_NN);
   out.state = d.state;
   out.phase = d.phase;
   out.ibvs = d.ibvs;
@@ -128,7 +147,50 @@ void fillViewFrame(ViewFrame& out, cv::Mat& image, bool has_image, const feature
   out.match_ms = match_ms;
 }
 
-cv::Mat drawView(const ViewFrame& f) {
+void KeyImageCache::setMap(std::filesystem::path dir) {
+  dir_ = std::move(dir);
+  entries_.clear();
+  note_.clear();
+}
+
+std::shared_ptr<const cv::Mat> KeyImageCache::get(int id, int frame, int segments) {
+  note_.clear();
+  if (id < 0) return nullptr;
+  if (dir_.empty()) {
+    note_ = "key images: segments only (map not from a directory)";
+    return nullptr;
+  }
+  auto it = std::find_if(entries_.begin(), entries_.end(), [id](const Entry& e) { return e.id == id; });
+  if (it == entries_.end()) {
+    Entry e;
+    e.id = id;
+    try {
+      map::StoredKeyImage k = map::readKeyImage(dir_, id);
+      ++loads_;
+      if (k.frame != frame || k.segments != segments) {
+        e.why = "key images: segments only (key " + std::to_string(id) + " in " + dir_.string() +
+                " is another key image than the navigator's)";
+      } else if (k.image.empty()) {
+        e.why = "key images: segments only (the map stores no images)";
+      } else {
+        e.image = std::make_shared<const cv::Mat>(std::move(k.image));
+      }
+    } catch (const std::exception& ex) {
+      e.why = std::string("key images: segments only (") + ex.what() + ")";
+      spdlog::warn("live view: key image {}: {}", id, ex.what());
+    }
+    entries_.insert(entries_.begin(), std::move(e));
+    if (entries_.size() > capacity_) entries_.pop_back();
+    it = entries_.begin();
+  } else if (it != entries_.begin()) {
+    std::rotate(entries_.begin(), it, it + 1);  // most recently used first
+    it = entries_.begin();
+  }
+  if (!it->image) note_ = it->why;
+  return it->image;
+}
+
+cv::Mat drawView(const ViewFrame& f, const ViewKeyImages& keys) {
   const int w = f.image.cols;
   const int h = f.image.rows;
   const int side = w / 2;
@@ -164,8 +226,9 @@ cv::Mat drawView(const ViewFrame& f) {
   const float scale = static_cast<float>(side) / static_cast<float>(w);
   const cv::Rect panel_N(w, 0, side, ph);
   const cv::Rect panel_NN(w, ph, side, h - ph);
-  drawKey(canvas, panel_N, scale, f.key_N, k_N, kN, f.I_N >= 0 ? "I_N = key " + std::to_string(f.I_N) : "I_N: none");
-  drawKey(canvas, panel_NN, scale, f.key_NN, k_NN, kNN,
+  drawKey(canvas, panel_N, scale, keys.N, f.key_N, k_N, kN,
+          f.I_N >= 0 ? "I_N = key " + std::to_string(f.I_N) : "I_N: none");
+  drawKey(canvas, panel_NN, scale, keys.NN, f.key_NN, k_NN, kNN,
           f.I_NN >= 0 ? "I_NN = key " + std::to_string(f.I_NN) : "I_NN: none");
   // The three-view lines joined to their place in I_N's panel.
   const cv::Point2f origin_N(static_cast<float>(panel_N.x), static_cast<float>(panel_N.y));
@@ -190,6 +253,7 @@ cv::Mat drawView(const ViewFrame& f) {
   text(canvas, l1, {6, 18});
   text(canvas, l2, {6, 38}, 0.45);
   if (f.left_out > 0) text(canvas, std::to_string(f.left_out) + " lines not shown", {6, h - 8}, 0.45);
+  if (!keys.note.empty()) text(canvas, keys.note, {6, h - 26}, 0.4);
   return canvas;
 }
 
@@ -218,6 +282,7 @@ nlohmann::json toJson(const LiveViewStats& s) {
           {"draw_ms_last", s.draw_ms_last},
           {"draw_ms_max", s.draw_ms_max},
           {"jpeg_bytes_last", s.jpeg_bytes_last},
+          {"key_image_loads", s.key_image_loads},
           {"clients", s.server.clients},
           {"viewers", s.server.viewers},
           {"accepted", s.server.accepted},
@@ -258,11 +323,20 @@ LiveViewStats LiveView::stats() const {
   s.draw_ms_last = draw_ms_last_.load(std::memory_order_relaxed);
   s.draw_ms_max = draw_ms_max_.load(std::memory_order_relaxed);
   s.jpeg_bytes_last = jpeg_bytes_last_.load(std::memory_order_relaxed);
+  s.key_image_loads = key_image_loads_.load(std::memory_order_relaxed);
   s.server = server_.stats();
   return s;
 }
 
+void LiveView::setMapDirectory(std::filesystem::path dir) {
+  const std::lock_guard lock(map_mutex_);
+  map_dir_ = std::move(dir);
+  ++map_generation_;
+}
+
 void LiveView::run(std::stop_token stop) {
+  KeyImageCache key_images;
+  std::uint64_t map_generation = 0;
   const core::Duration period = core::fromSeconds(1.0 / config_.max_fps);
   core::Timestamp last_frame = core::now() - kPlaceholderAfter;
   core::Timestamp last_placeholder{};
@@ -283,7 +357,21 @@ void LiveView::run(std::stop_token stop) {
     try {
       cv::Mat picture;
       if (const ViewFrame* f = slot_.buffer().take()) {
-        picture = drawView(*f);
+        {
+          const std::lock_guard lock(map_mutex_);
+          if (map_generation_ != map_generation) {
+            map_generation = map_generation_;
+            key_images.setMap(map_dir_);
+          }
+        }
+        // Read from disk here, in the view thread, only when I_N or I_NN is not cached.
+        ViewKeyImages keys;
+        keys.N = key_images.get(f->I_N, f->frame_N, f->segments_N);
+        keys.note = key_images.note();
+        keys.NN = key_images.get(f->I_NN, f->frame_NN, f->segments_NN);
+        if (keys.note.empty()) keys.note = key_images.note();
+        key_image_loads_.store(key_images.loads(), std::memory_order_relaxed);
+        picture = drawView(*f, keys);
         last_frame = now;
         drawn_.fetch_add(1, std::memory_order_relaxed);
       } else if (now - last_frame >= kPlaceholderAfter && now - last_placeholder >= kPlaceholderAfter) {

@@ -20,8 +20,13 @@
 //
 // Colours (BGR): every segment of the frame orange; matched with I_N green, with I_NN blue,
 // with both (the three-view lines eq. 14 steers on) magenta, joined to their place in I_N's
-// panel by a thin line. The key images' panels show their segments (the daemon loads maps
-// without pixels) in grey, matched ones in the same colours.
+// panel by a thin line. The key images' panels show the key image itself with its segments
+// over it, unmatched grey, matched in the same colours. The daemon loads maps without
+// pixels, so the view thread reads a key image's pixels from the map directory
+// (map::readKeyImage: seal, manifest, lstat, size and checksum checked) when I_N or I_NN
+// changes and keeps the last few (KeyImageCache); the stages never wait for it. A map saved
+// without images (or a key image that is not the one the navigator holds, e.g. a map
+// rebuilt on disk meanwhile) shows the segments only, and the text band says why.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -29,7 +34,9 @@
 
 #include <atomic>
 #include <cstdint>
+#include <filesystem>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -80,6 +87,12 @@ struct ViewFrame {
   int I_P = -1;
   int I_N = -1;
   int I_NN = -1;
+  // Which key images these are (teach frame, segment count): the view thread checks that the
+  // key image it reads from the map directory is the same one.
+  int frame_N = -1;
+  int frame_NN = -1;
+  int segments_N = 0;
+  int segments_NN = 0;
   NavState state = NavState::initializing;
   NavPhase phase = NavPhase::initializing;
   control::IbvsStatus ibvs = control::IbvsStatus::too_few_lines;
@@ -120,9 +133,45 @@ class ViewSlot {
 void fillViewFrame(ViewFrame& out, cv::Mat& image, bool has_image, const features::Features& I_a,
                    const Navigator& navigator, const NavStep& step, core::Timestamp capture, double match_ms);
 
+// Key images' pixels for the panels (either may be null: segments only), and a note for the
+// text band when there are none.
+struct ViewKeyImages {
+  std::shared_ptr<const cv::Mat> N;
+  std::shared_ptr<const cv::Mat> NN;
+  std::string note;
+};
+
+// The view thread's key images, read from the map directory (map::readKeyImage) on demand
+// and the last `capacity` kept. The view thread's own (no locking).
+class KeyImageCache {
+ public:
+  explicit KeyImageCache(std::size_t capacity = 4) : capacity_(capacity) {}
+  // The map the navigator runs on; empty: none on disk. Forgets what it held.
+  void setMap(std::filesystem::path dir);
+  // Key image `id`'s pixels when the map stores them and it is the key image with this teach
+  // frame and segment count; null otherwise, with note() saying why. The image stays valid
+  // after the cache drops it.
+  [[nodiscard]] std::shared_ptr<const cv::Mat> get(int id, int frame, int segments);
+  [[nodiscard]] const std::string& note() const noexcept { return note_; }
+  [[nodiscard]] std::uint64_t loads() const noexcept { return loads_; }
+
+ private:
+  struct Entry {
+    int id = -1;
+    std::shared_ptr<const cv::Mat> image;  // null: none (see why)
+    std::string why;
+  };
+  std::size_t capacity_;
+  std::filesystem::path dir_;
+  std::vector<Entry> entries_;  // most recently used first
+  std::string note_;
+  std::uint64_t loads_ = 0;
+};
+
 // The overlay: the frame with its lines and a text band, the key images' panels beside it
-// (BGR, frame width * 3/2 by frame height).
-[[nodiscard]] cv::Mat drawView(const ViewFrame& f);
+// (BGR, frame width * 3/2 by frame height): each panel is its key image (when given) scaled
+// to the panel, with the key image's segments over it.
+[[nodiscard]] cv::Mat drawView(const ViewFrame& f, const ViewKeyImages& keys = {});
 // A frame of the given size saying why there is no picture.
 [[nodiscard]] cv::Mat drawPlaceholder(int width, int height, const std::string& text);
 [[nodiscard]] std::string encodeJpeg(const cv::Mat& bgr, int quality);
@@ -135,6 +184,7 @@ struct LiveViewStats {
   double draw_ms_last = 0.0;  // drawing and encoding one frame
   double draw_ms_max = 0.0;
   std::size_t jpeg_bytes_last = 0;
+  std::uint64_t key_image_loads = 0;  // key images read from the map directory
   ViewServerStats server;
 };
 
@@ -154,6 +204,9 @@ class LiveView {
   [[nodiscard]] int port() const noexcept { return server_.port(); }
   [[nodiscard]] std::string url() const;
   [[nodiscard]] LiveViewStats stats() const;
+  // The directory of the map the repeat runs on, for the key images' pixels; empty: none
+  // (a map built in memory). Any thread; the view thread picks it up with its next frame.
+  void setMapDirectory(std::filesystem::path dir);
 
  private:
   void run(std::stop_token stop);
@@ -166,6 +219,10 @@ class LiveView {
   std::atomic<double> draw_ms_last_{0.0};
   std::atomic<double> draw_ms_max_{0.0};
   std::atomic<std::size_t> jpeg_bytes_last_{0};
+  std::atomic<std::uint64_t> key_image_loads_{0};
+  mutable std::mutex map_mutex_;  // guards map_dir_, map_generation_ (control thread vs view thread)
+  std::filesystem::path map_dir_;
+  std::uint64_t map_generation_ = 0;
   std::jthread thread_;
 };
 

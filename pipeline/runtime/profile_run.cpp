@@ -432,6 +432,7 @@ ProfileReport runProfile(const ProfileSpec& spec) {
     vc.bind = "127.0.0.1";
     vc.port = 0;
     view = std::make_unique<LiveView>(vc, timed_camera.intrinsics().width, timed_camera.intrinsics().height);
+    view->setMapDirectory(spec.map);  // empty for a map taught in memory: segments only
     pipeline.setLiveView(&view->slot());
     viewer = std::jthread([url = view->url() + "stream.mjpg", &view_received](std::stop_token stop) {
       try {

@@ -1,26 +1,34 @@
 // SPDX-License-Identifier: MIT
 // The live view's parts on their own: the triple buffer the match stage writes (no torn
 // frame for the reader, no wait for the writer), the HTTP server against viewers that stop
-// reading, too many viewers and bad requests, the overlay's colours, the view config.
+// reading, too many viewers and bad requests, the overlay's colours, the key images' pixels
+// read from a map directory beside the frame (and segments only from a map without images),
+// the view config.
 #include "linenav/pipeline/runtime/live_view.hpp"
 
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <random>
 #include <thread>
 #include <vector>
 
 #include "linenav/core/config.hpp"
 #include "linenav/core/triple_buffer.hpp"
+#include "linenav/pipeline/map/map_store.hpp"
 #include "linenav/pipeline/runtime/view_client.hpp"
 #include "linenav/pipeline/runtime/view_server.hpp"
+#include "linenav/tests/support/random_features.hpp"
 
 namespace linenav::pipeline {
 namespace {
@@ -328,6 +336,136 @@ TEST(LiveViewOverlay, IndicesOutsideTheListsAreIgnored) {
   f.triplets.push_back({500, -1, 7});
   const cv::Mat img = drawView(f);  // no crash, no out-of-range write
   EXPECT_EQ(img.cols, 960);
+}
+
+// --- the key images' pixels --------------------------------------------------------------
+
+// A map of three key images, each with a picture of its own (a gradient and a block whose
+// place says which key image it is), saved with or without the images.
+class KeyImageMap {
+ public:
+  explicit KeyImageMap(bool images)
+      : dir_(std::filesystem::temp_directory_path() /
+             ("linenav-view-keys-" + std::to_string(::getpid()) + (images ? "-images" : "-none"))) {
+    std::filesystem::remove_all(dir_);
+    core::Intrinsics K;
+    K.fx = K.fy = 500.0;
+    K.cx = 319.5;
+    K.cy = 239.5;
+    map::Map m(K, map::MapParams{});
+    std::mt19937 rng(11);
+    for (int i = 0; i < 3; ++i) {
+      map::KeyImage k;
+      k.frame = 10 * i;
+      k.features = test::randomFeatures(rng, K, 6 + i);
+      k.image = picture(i);
+      m.appendKeyImage(std::move(k));
+    }
+    map::saveMap(m, dir_, map::SaveOptions{images});
+  }
+  ~KeyImageMap() { std::filesystem::remove_all(dir_); }
+  KeyImageMap(const KeyImageMap&) = delete;
+  KeyImageMap& operator=(const KeyImageMap&) = delete;
+  [[nodiscard]] const std::filesystem::path& dir() const { return dir_; }
+
+  static cv::Mat picture(int i) {
+    cv::Mat img(480, 640, CV_8UC1);
+    for (int y = 0; y < img.rows; ++y) {
+      for (int x = 0; x < img.cols; ++x) img.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>((x / 3 + y / 5) % 200);
+    }
+    cv::rectangle(img, cv::Rect(100 + 150 * i, 200, 120, 160), cv::Scalar(250), cv::FILLED);
+    return img;
+  }
+
+ private:
+  std::filesystem::path dir_;
+};
+
+TEST(LiveViewKeyImages, TheKeyImagePanelShowsTheKeyImagesPixelsFromTheMap) {
+  const KeyImageMap m(true);
+  KeyImageCache cache(2);
+  cache.setMap(m.dir());
+  ViewFrame f = syntheticFrame();
+  f.I_N = 1;
+  f.I_NN = 2;
+  f.frame_N = 10;
+  f.segments_N = 7;
+  f.frame_NN = 20;
+  f.segments_NN = 8;
+  f.key_N.clear();  // no segments over the pixels: the panels are the images alone
+  f.key_NN.clear();
+  f.matched_N.clear();
+  f.matched_NN.clear();
+  f.triplets.clear();
+  ViewKeyImages keys;
+  keys.N = cache.get(f.I_N, f.frame_N, f.segments_N);
+  keys.NN = cache.get(f.I_NN, f.frame_NN, f.segments_NN);
+  ASSERT_NE(keys.N, nullptr) << cache.note();
+  ASSERT_NE(keys.NN, nullptr) << cache.note();
+  EXPECT_EQ(cache.loads(), 2U);
+  ASSERT_EQ(keys.N->type(), CV_8UC1);
+  ASSERT_EQ(keys.N->size(), cv::Size(640, 480));
+  EXPECT_EQ(cv::norm(*keys.N, KeyImageMap::picture(1), cv::NORM_INF), 0.0);
+  const cv::Mat img = drawView(f, keys);
+  // I_N's panel is x 640..959, y 0..239: key image 1 at half scale. Compare a region below
+  // the text band (y < 44 across the whole view) and above the title, in grey.
+  const cv::Rect region(10, 50, 300, 160);
+  cv::Mat expected;
+  cv::resize(KeyImageMap::picture(1), expected, cv::Size(320, 240), 0, 0, cv::INTER_AREA);
+  cv::Mat panel;
+  cv::cvtColor(img(cv::Rect(640, 0, 320, 240))(region), panel, cv::COLOR_BGR2GRAY);
+  EXPECT_LE(cv::norm(panel, expected(region), cv::NORM_INF), 1.0);
+  // And I_NN's panel (y 240..479) is key image 2, not key image 1.
+  cv::resize(KeyImageMap::picture(2), expected, cv::Size(320, 240), 0, 0, cv::INTER_AREA);
+  cv::cvtColor(img(cv::Rect(640, 240, 320, 240))(region), panel, cv::COLOR_BGR2GRAY);
+  EXPECT_LE(cv::norm(panel, expected(region), cv::NORM_INF), 1.0);
+  cv::resize(KeyImageMap::picture(1), expected, cv::Size(320, 240), 0, 0, cv::INTER_AREA);
+  EXPECT_GT(cv::norm(panel, expected(region), cv::NORM_INF), 100.0);
+  // Asked again, the images come from the cache.
+  (void)cache.get(1, 10, 7);
+  (void)cache.get(2, 20, 8);
+  EXPECT_EQ(cache.loads(), 2U);
+  // A key image that is not the navigator's (another teach frame) is not shown as if it were.
+  KeyImageCache other;
+  other.setMap(m.dir());
+  EXPECT_EQ(other.get(1, 11, 7), nullptr);
+  EXPECT_NE(other.note().find("another key image"), std::string::npos) << other.note();
+}
+
+TEST(LiveViewKeyImages, AMapWithoutImagesShowsSegmentsAndSaysSo) {
+  const KeyImageMap m(false);
+  KeyImageCache cache;
+  cache.setMap(m.dir());
+  ViewFrame f = syntheticFrame();
+  f.frame_N = 10;
+  f.segments_N = 7;
+  ViewKeyImages keys;
+  keys.N = cache.get(1, 10, 7);
+  EXPECT_EQ(keys.N, nullptr);
+  EXPECT_NE(cache.note().find("stores no images"), std::string::npos) << cache.note();
+  keys.note = cache.note();
+  const cv::Mat img = drawView(f, keys);
+  EXPECT_TRUE(near(img, 640 + 40, 150, {60, 220, 60}));  // I_N's matched segment, as before
+  // The panel's background stays the plain dark grey.
+  EXPECT_TRUE(near(img, 640 + 300, 100, {30, 30, 30}));
+}
+
+TEST(LiveViewKeyImages, ACorruptKeyImageIsRefusedWithTheStoresCheck) {
+  const KeyImageMap m(true);
+  const std::filesystem::path png = m.dir() / "keys" / "000001.png";
+  ASSERT_TRUE(std::filesystem::exists(png));
+  {
+    std::fstream io(png, std::ios::in | std::ios::out | std::ios::binary);
+    io.seekp(100);
+    io.put('\x5a');
+  }
+  EXPECT_THROW((void)map::readKeyImage(m.dir(), 1), map::MapError);
+  KeyImageCache cache;
+  cache.setMap(m.dir());
+  EXPECT_EQ(cache.get(1, 10, 7), nullptr);
+  EXPECT_NE(cache.note().find("checksum"), std::string::npos) << cache.note();
+  // The others are still shown.
+  EXPECT_NE(cache.get(0, 0, 6), nullptr) << cache.note();
 }
 
 // --- config --------------------------------------------------------------------------------
