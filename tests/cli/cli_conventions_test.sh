@@ -111,6 +111,14 @@ YAML
 run 0 "$linenav" record import --images "$work/rec/frames" --intrinsics "$work/calib.yaml" --out "$work/imported" --json
 json "images;recording;frames;intrinsics.fx;distortion_kept;poses;rate_hz" "frames=40;distortion_kept=OFF"
 grep -q '^record import: 100% (40/40 frames)' "$work/err" || fail "record import: no final progress line: $(cat "$work/err")"
+# record upgrade reports as JSON too: the imported recording made format 1 again as format 1
+# wrote it (index.csv without the frame size and checksum columns, recording.yaml without
+# manifest and seal), then checked and upgraded.
+cp -r "$work/imported" "$work/format1"
+sed -i 's/,[^,]*,[^,]*$//' "$work/format1/index.csv"
+sed -i '/^manifest:/,$d; s/^format: 2$/format: 1\nframes: 40/' "$work/format1/recording.yaml"
+run 0 "$linenav" record upgrade "$work/format1" --json
+json "recording;frames;from_format;format" "frames=40;from_format=1;format=2"
 # The taught path of a recording without poses comes from its odometry.
 run 0 "$linenav" map show "$work/map" --recording "$work/imported" --out "$work/sheet2.png" --json
 json "path.length_m" "path.source=odometry;path.poses=40"

@@ -102,10 +102,19 @@ void register_record(CLI::App& app) {
 auto* upgrade = group.add_subcommand(
     "upgrade", "Check every frame of a recording of an older format and bring it to the current one in place");
 static std::string upgrade_dir;
+static bool upgrade_json = false;
 upgrade->add_option("DIR", upgrade_dir, "recording directory")->required();
+addJsonFlag(upgrade, upgrade_json);
 upgrade->callback([] {
   try {
     const camera::UpgradeResult r = camera::upgradeRecording(upgrade_dir);
+    if (upgrade_json) {
+      printJson({{"recording", upgrade_dir},
+                 {"frames", r.frames},
+                 {"from_format", r.from_format},
+                 {"format", camera::kRecordingFormat}});
+      return;
+    }
     std::printf("%s: %lld frames checked, format %d -> %d (frames, index and metadata now carry checksums)\n",
                 upgrade_dir.c_str(), static_cast<long long>(r.frames), r.from_format, camera::kRecordingFormat);
   } catch (const std::exception& e) {
