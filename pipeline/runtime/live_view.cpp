@@ -150,6 +150,7 @@ void fillViewFrame(ViewFrame& out, cv::Mat& image, bool has_image, const feature
 void KeyImageCache::setMap(std::filesystem::path dir) {
   dir_ = std::move(dir);
   entries_.clear();
+  announced_ = false;
   note_.clear();
 }
 
@@ -178,6 +179,10 @@ std::shared_ptr<const cv::Mat> KeyImageCache::get(int id, int frame, int segment
     } catch (const std::exception& ex) {
       e.why = std::string("key images: segments only (") + ex.what() + ")";
       spdlog::warn("live view: key image {}: {}", id, ex.what());
+    }
+    if (!announced_ && (e.image || !e.why.empty())) {  // once per map: pixels, or why none
+      announced_ = true;
+      spdlog::info("live view: key images from {}: {}", dir_.string(), e.image ? "pixels" : e.why);
     }
     entries_.insert(entries_.begin(), std::move(e));
     if (entries_.size() > capacity_) entries_.pop_back();

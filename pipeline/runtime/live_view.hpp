@@ -166,6 +166,7 @@ class KeyImageCache {
   std::vector<Entry> entries_;  // most recently used first
   std::string note_;
   std::uint64_t loads_ = 0;
+  bool announced_ = false;  // logged where this map's key images come from
 };
 
 // The overlay: the frame with its lines and a text band, the key images' panels beside it
