@@ -19,7 +19,7 @@
 #include "linenav/core/durable_file.hpp"
 #include "linenav/core/intrinsics_yaml.hpp"
 #include "linenav/core/yaml_reader.hpp"
-#include "linenav/pipeline/features/line_geometry.hpp"
+#include "linenav/pipeline/map/map_blobs.hpp"
 
 namespace linenav::map {
 
@@ -31,105 +31,13 @@ std::uint64_t fnv1a64(std::span<const std::uint8_t> bytes) noexcept {
 
 namespace {
 
-constexpr char kMagic[8] = {'L', 'N', 'V', 'L', 'I', 'N', 'E', 'S'};
-constexpr std::uint32_t kLinesVersion = 1;
-constexpr std::size_t kHeaderBytes = 8 + 4 * 4 + 4 * 2;
-
 std::string errnoText() { return std::strerror(errno); }
 
 using core::hex64;
-
-void putU32(std::vector<std::uint8_t>& out, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i) out.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
-}
-void putF32(std::vector<std::uint8_t>& out, float f) {
-  std::uint32_t v;
-  std::memcpy(&v, &f, 4);
-  putU32(out, v);
-}
-std::uint32_t getU32(const std::uint8_t* p) {
-  return static_cast<std::uint32_t>(p[0]) | (static_cast<std::uint32_t>(p[1]) << 8) |
-         (static_cast<std::uint32_t>(p[2]) << 16) | (static_cast<std::uint32_t>(p[3]) << 24);
-}
-float getF32(const std::uint8_t* p) {
-  const std::uint32_t v = getU32(p);
-  float f;
-  std::memcpy(&f, &v, 4);
-  return f;
-}
-
-std::vector<std::uint8_t> encodeLines(const features::Features& f) {
-  const auto count = static_cast<std::uint32_t>(f.segments.size());
-  const auto row = static_cast<std::uint32_t>(f.descriptors.empty() ? 0 : f.descriptors.cols);
-  if (!f.descriptors.empty() && (f.descriptors.rows != static_cast<int>(count) || f.descriptors.type() != CV_8U)) {
-    throw MapError("key image features: descriptors must be CV_8U with one row per segment (" +
-                   std::to_string(f.descriptors.rows) + " rows for " + std::to_string(count) + " segments)");
-  }
-  std::vector<std::uint8_t> out;
-  out.reserve(kHeaderBytes + count * (16 + row));
-  out.insert(out.end(), kMagic, kMagic + 8);
-  putU32(out, kLinesVersion);
-  putU32(out, count);
-  putU32(out, f.kind == features::DescriptorKind::FastLbd ? 1U : 0U);
-  putU32(out, row);
-  putU32(out, static_cast<std::uint32_t>(f.width));
-  putU32(out, static_cast<std::uint32_t>(f.height));
-  for (const features::Segment& s : f.segments) {
-    putF32(out, s.a.x);
-    putF32(out, s.a.y);
-    putF32(out, s.b.x);
-    putF32(out, s.b.y);
-  }
-  for (int r = 0; r < f.descriptors.rows; ++r) {
-    const std::uint8_t* p = f.descriptors.ptr<std::uint8_t>(r);
-    out.insert(out.end(), p, p + row);
-  }
-  return out;
-}
-
-features::Features decodeLines(const std::vector<std::uint8_t>& bytes, const core::Intrinsics& K, std::size_t expected,
-                               const std::string& where) {
-  auto bad = [&](const std::string& what) -> MapError { return MapError(where + ": " + what); };
-  if (bytes.size() < kHeaderBytes) throw bad("truncated: " + std::to_string(bytes.size()) + " bytes, header needs 32");
-  if (std::memcmp(bytes.data(), kMagic, 8) != 0) throw bad("not a linenav lines file (bad magic at byte 0)");
-  const std::uint32_t version = getU32(bytes.data() + 8);
-  if (version != kLinesVersion) {
-    throw bad("lines format version " + std::to_string(version) + " (byte 8): this build reads version " +
-              std::to_string(kLinesVersion));
-  }
-  const std::uint32_t count = getU32(bytes.data() + 12);
-  const std::uint32_t kind = getU32(bytes.data() + 16);
-  const std::uint32_t row = getU32(bytes.data() + 20);
-  if (kind > 1) throw bad("descriptor kind " + std::to_string(kind) + " at byte 16: expected 0 or 1");
-  if (count != expected) {
-    throw bad(std::to_string(count) + " segments in the file (byte 12) but map.yaml says " + std::to_string(expected));
-  }
-  const std::size_t need = kHeaderBytes + static_cast<std::size_t>(count) * (16 + row);
-  if (bytes.size() != need) {
-    throw bad("size " + std::to_string(bytes.size()) + " bytes, " + std::to_string(count) + " segments of " +
-              std::to_string(row) + "-byte descriptors need " + std::to_string(need));
-  }
-  features::Features f;
-  f.kind = kind == 1 ? features::DescriptorKind::FastLbd : features::DescriptorKind::OpenCvLbd;
-  f.width = static_cast<int>(getU32(bytes.data() + 24));
-  f.height = static_cast<int>(getU32(bytes.data() + 28));
-  f.segments.reserve(count);
-  const std::uint8_t* p = bytes.data() + kHeaderBytes;
-  for (std::uint32_t i = 0; i < count; ++i, p += 16) {
-    const cv::Point2f a(getF32(p), getF32(p + 4));
-    const cv::Point2f b(getF32(p + 8), getF32(p + 12));
-    if (!std::isfinite(a.x) || !std::isfinite(a.y) || !std::isfinite(b.x) || !std::isfinite(b.y) || a == b) {
-      throw bad("segment " + std::to_string(i) + " at byte " + std::to_string(p - bytes.data()) +
-                " has degenerate or non-finite endpoints");
-    }
-    f.segments.push_back(features::makeSegment(a, b, K));
-  }
-  f.descriptors.create(static_cast<int>(count), static_cast<int>(row), CV_8U);
-  for (std::uint32_t i = 0; i < count && row > 0; ++i, p += row) {
-    std::memcpy(f.descriptors.ptr<std::uint8_t>(static_cast<int>(i)), p, row);
-  }
-  return f;
-}
+using detail::BlobReader;
+using detail::BlobWriter;
+using detail::decodeLines;
+using detail::encodeLines;
 
 void fsyncDir(const fs::path& dir) { core::syncPathOrThrow<MapError>(dir, true); }
 
@@ -143,40 +51,6 @@ void emitPose(YAML::Emitter& y, const core::Pose2& p) {
   y << YAML::Key << "pose" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "x" << YAML::Value << p.x
     << YAML::Key << "y" << YAML::Value << p.y << YAML::Key << "theta" << YAML::Value << p.theta << YAML::EndMap;
 }
-
-// The files beside map.yaml, as its manifest lists them: written (fsynced) by add(), each
-// with its size and checksum, so map.yaml's fields name a blob by its file name only.
-class BlobWriter {
- public:
-  explicit BlobWriter(fs::path dir) : dir_(std::move(dir)) {}
-
-  // Writes DIR/name and returns name, the reference map.yaml stores.
-  std::string add(const std::string& name, std::span<const std::uint8_t> bytes) {
-    if (const std::string why = core::writeWholeFile(dir_ / name, bytes, core::WriteSync::fsync); !why.empty()) {
-      throw MapError((dir_ / name).string() + ": " + why);
-    }
-    blobs_.push_back({name, bytes.size(), core::fnv1a64(bytes)});
-    return name;
-  }
-
-  void emit(YAML::Emitter& y) const {
-    y << YAML::Key << "blobs" << YAML::Value << YAML::BeginSeq;
-    for (const Blob& b : blobs_) {
-      y << YAML::Flow << YAML::BeginMap << YAML::Key << "file" << YAML::Value << b.file << YAML::Key << "bytes"
-        << YAML::Value << b.bytes << YAML::Key << "fnv1a64" << YAML::Value << hex64(b.fnv1a64) << YAML::EndMap;
-    }
-    y << YAML::EndSeq;
-  }
-
- private:
-  struct Blob {
-    std::string file;
-    std::size_t bytes;
-    std::uint64_t fnv1a64;
-  };
-  fs::path dir_;
-  std::vector<Blob> blobs_;
-};
 
 // Blob references of one key image in map.yaml (empty image: none stored).
 struct KeyBlobs {
@@ -254,83 +128,6 @@ void removeQuietly(const fs::path& p) {
   std::error_code ec;
   fs::remove_all(p, ec);
 }
-
-// The blobs map.yaml's manifest lists; each is checked (relative name inside the map, regular
-// file reached without links, recorded size) before a byte of it is read, then its checksum.
-// finish() refuses a listed blob that no field referred to.
-class BlobReader {
- public:
-  BlobReader(fs::path dir, std::string yaml, std::vector<core::YamlReader> items)
-      : dir_(std::move(dir)), yaml_(std::move(yaml)) {
-    for (std::size_t i = 0; i < items.size(); ++i) {
-      core::YamlReader& r = items[i];
-      Entry e;
-      e.field = "manifest.blobs[" + std::to_string(i) + "]";
-      r.require("file", e.file, core::nonEmpty());
-      if (const std::string why = core::checkRelativeName(e.file); !why.empty()) r.fail("file", e.file + ": " + why);
-      r.require("bytes", e.bytes);
-      r.require("fnv1a64", e.fnv1a64, core::nonEmpty());
-      r.finish();
-      if (!index_.emplace(e.file, entries_.size()).second) r.fail("file", e.file + ": listed twice");
-      entries_.push_back(std::move(e));
-    }
-  }
-
-  std::vector<std::uint8_t> read(const std::string& file, const std::string& field) {
-    Entry& e = find(file, field);
-    core::CheckedFile f = core::readRegularFile(dir_, e.file, e.bytes);
-    if (!f.error.empty()) throw MapError(f.error + " (" + where(e, field) + ")");
-    const std::string actual = hex64(core::fnv1a64(f.bytes));
-    if (actual != e.fnv1a64) {
-      throw MapError((dir_ / e.file).string() + ": checksum mismatch: its FNV-1a 64 is " + actual + " but " + yaml_ +
-                     " " + e.field + ".fnv1a64 (" + field + ") says " + e.fnv1a64 + ": the file is corrupted");
-    }
-    return std::move(f.bytes);
-  }
-
-  // The checks that need no reading: name, type, size.
-  void check(const std::string& file, const std::string& field) {
-    Entry& e = find(file, field);
-    const core::CheckedFile f = core::readRegularFile(dir_, e.file, e.bytes, /*read=*/false);
-    if (!f.error.empty()) throw MapError(f.error + " (" + where(e, field) + ")");
-  }
-
-  void finish() const {
-    for (const Entry& e : entries_) {
-      if (!e.used)
-        throw MapError(yaml_ + ": " + e.field + " = " + e.file + ": listed, but no field of the map refers to it");
-    }
-  }
-
- private:
-  struct Entry {
-    std::string file;
-    std::uint64_t bytes = 0;
-    std::string fnv1a64;
-    std::string field;
-    bool used = false;
-  };
-
-  Entry& find(const std::string& file, const std::string& field) {
-    const auto it = index_.find(file);
-    if (it == index_.end()) {
-      throw MapError(yaml_ + ": " + field + " = " + file + ": not listed in manifest.blobs (every file of the map is)");
-    }
-    Entry& e = entries_[it->second];
-    if (e.used) throw MapError(yaml_ + ": " + field + " = " + file + ": already used by another field");
-    e.used = true;
-    return e;
-  }
-
-  std::string where(const Entry& e, const std::string& field) const {
-    return "map.yaml " + e.field + ", named by " + field;
-  }
-
-  fs::path dir_;
-  std::string yaml_;
-  std::vector<Entry> entries_;
-  std::map<std::string, std::size_t> index_;
-};
 
 // The seal of map.yaml failed: a map of an older format gets told how to rebuild it.
 [[noreturn]] void refuseUnsealed(const std::string& yaml_path, const std::string& text, const core::SealCheck& seal) {
