@@ -27,7 +27,8 @@ constexpr const char* kTraceHeader =
     "t_s,frame,skipped,extract_ms,match_ms,latency_ms,state,I_P,I_N,I_NN,switched,decision,lines,n_P_a,n_a_N,"
     "n_a_NN,n_a_N_NN,n_P_a_N,initial_best,initial_matches,ibvs,control_lines,rejected_lines,three_view,two_view_NN,"
     "X_a,X_N,X_NN,J_a,error,e_lat,lateral_lines,omega_law,omega_NN,bridging,v,omega,verdict,sent_ms,truth_x,"
-    "truth_y,truth_theta,sent_v,sent_omega,obstacle,obstacle_reason,obstacle_sonar,obstacle_range,obstacle_gap\n";
+    "truth_y,truth_theta,sent_v,sent_omega,obstacle,obstacle_reason,obstacle_sonar,obstacle_range,obstacle_gap,"
+    "end_remaining,end_scale,speed_limit,end_reason\n";
 constexpr const char* kOdometryHeader = "t_s,x,y,theta,v,omega\n";
 
 // A nav record is written once its command's fate is known, or this long after it was
@@ -283,6 +284,9 @@ void RunLog::drain(bool all) {
     } else {
       o << (sent != nullptr ? "disabled" : "") << ",,,,";
     }
+    // The navigator's end of the route (map/navigator.hpp: the slow zone, the view's scale
+    // against the last key image, why it ended).
+    o << ',' << d.end_remaining << ',' << d.end_scale << ',' << d.speed_limit << ',' << linenav::toString(d.end_reason);
     o << '\n';
   }
 }
