@@ -71,6 +71,19 @@ constexpr double kOmegaAverage_s = 1.0;  // time constant of the omega a bridge 
 constexpr double kMinBridgeTurn = 0.2;
 // Frames in a row the view must have reached the last key image's (viewScale <= 1).
 constexpr int kArrivalFrames = 2;
+// The order statistic of the lines' scale ratios the arrival is judged on: an upper quartile,
+// not the median. Before the end every line of the scene ahead shows a ratio > 1; but a floor
+// or ceiling of identical tiles aliases when the distance left is near a multiple of the tile
+// length (a tile line matched to its look-alike whole tiles further on shows a ratio near 1
+// wherever the robot is), and lines receding along the path (floor-wall edges, rails) give
+// ratios that follow where the image border cuts them. Measured in the obstacle daemon test's
+// corridor (tests/integration/worlds/sonar_corridor.yaml, 0.5 m floor tiles, the look-alikes
+// 1.0 m apart): with the median, 5-9 frames between 1.08 and 0.96 m before the end read
+// 0.95-1.04, and 1 of 5 runs ended there (two such frames in a row, 0.90 m short); rendered
+// without noise along that stretch, the upper quartile read >= 1.13 on every frame and first
+// <= 1 one centimetre after the median at the real end. Arrival means the whole view has
+// reached the key image's scale: where the view is clean every quantile agrees.
+constexpr double kArrivalQuantile = 0.75;
 
 // The lines of two-view matches (I_a, key image k) for the law, with the normalized y of
 // the midpoint of k's segment (the lateral term's).
@@ -122,6 +135,19 @@ Navigator::Navigator(map::Map map, NavigatorOptions options)
     throw std::invalid_argument("navigator: the map branches (routes: " + map::routeList(*map_) +
                                 "); navigate one planned route of it (map::routeView)");
   }
+  nodes_.resize(map_->size());
+  for (std::size_t i = 0; i < nodes_.size(); ++i) nodes_[i] = static_cast<int>(i);
+  std::vector<map::Edge> along = map_->edges();  // linear: one edge out of each key image but the last
+  std::sort(along.begin(), along.end(), [](const map::Edge& a, const map::Edge& b) { return a.from < b.from; });
+  for (const map::Edge& e : along) {
+    const std::size_t at = route_name_.rfind(" > ");
+    const std::string current = at == std::string::npos ? route_name_ : route_name_.substr(at + 3);
+    if (route_name_.empty()) {
+      route_name_ = e.route;
+    } else if (e.route != current) {
+      route_name_ += " > " + e.route;
+    }
+  }
   for (const auto& [name, seconds] : {std::pair{"degenerate_hold_s", options_.degenerate_hold_s},
                                       std::pair{"degenerate_decay_s", options_.degenerate_decay_s}}) {
     if (!(seconds >= 0.0 && seconds <= 10.0)) {
@@ -172,7 +198,12 @@ std::unique_ptr<Navigator> Navigator::load(const std::filesystem::path& dir, con
   lo.images = false;
   map::Map m = map::loadMap(dir, lo);
   // A single-route map is its own route view; anything else is planned first.
-  if (!route.empty() || !map::isLinear(m) || map::routeNames(m).size() > 1) m = map::routeView(m, route).map;
+  if (!route.empty() || !map::isLinear(m) || map::routeNames(m).size() > 1) {
+    map::RouteView view = map::routeView(m, route);
+    auto navigator = std::make_unique<Navigator>(std::move(view.map), options);
+    navigator->nodes_ = std::move(view.nodes);
+    return navigator;
+  }
   return std::make_unique<Navigator>(std::move(m), options);
 }
 
@@ -341,14 +372,16 @@ bool Navigator::endOfRoute(const features::Features& I_a, const map::Placement& 
     end_driven_m_ = 0.0;
     end_bound_m_ = metres ? route_.remaining(used.I_P) : 0.0;
   }
-  end_driven_m_ += std::abs(speed_.v()) * dt;
+  // What the robot was sent (noteSentSpeed), when the stages behind the navigator say.
+  const double v_commanded = std::abs(speed_.v());
+  end_driven_m_ += (sent_v_ >= 0.0 ? std::min(v_commanded, sent_v_) : v_commanded) * dt;
   // The view against the last key image's. The ambiguous matches are kept here: viewScale
   // compares heights, which a row of identical objects side by side shares, and an end wall
   // of identical lockers leaves little else (measured: with them dropped, viewScale had too
   // few lines on most frames of the lockers world's last 0.3 m).
   const features::Features& last = map_->key(route_.last()).features;
   end_matcher_.match2(I_a, last, end_matches_);
-  if (const std::optional<double> s = map::viewScale(I_a, last, end_matches_)) {
+  if (const std::optional<double> s = map::viewScale(I_a, last, end_matches_, 4, kArrivalQuantile)) {
     end_scale_ = *s;
     arrived_frames_ = *s <= 1.0 ? arrived_frames_ + 1 : 0;
   }

@@ -56,7 +56,9 @@
 //   - within end_slow_m of the end (remaining from I_N) every frame is also matched with the
 //     last key image, and map::viewScale measures how much larger that key image shows the
 //     scene than I_a: > 1 while the robot is short of the place it was taken at, 1 there.
-//     Two measured frames at <= 1 (frames without enough lines to measure leave the count)
+//     Two measured frames at <= 1 (the upper quartile of the lines' ratios, not their median:
+//     tiled floors alias, navigator.cpp kArrivalQuantile; frames without enough lines to
+//     measure leave the count)
 //     are the arrival: end_of_map. That holds however many key images lie before the last
 //     one, and the lines it uses (near horizontal, away from the horizon, compared by
 //     elevation) do not care which of a row of identical lockers they were matched to, since
@@ -64,7 +66,8 @@
 //     matches;
 //   - when the map has taught distances, the distance commanded since entering that zone is
 //     bounded by the taught distance from the I_P of that moment to the end: beyond it the
-//     robot stops as at the end (end_reason distance) even if the view never said so;
+//     robot stops as at the end (end_reason distance) even if the view never said so (the
+//     distance commanded to the robot: noteSentSpeed);
 //   - a loss of localization (or of the law) within that zone once the scale reached 1 (the
 //     robot passed the last key image's view, e.g. facing the end wall too closely to match)
 //     is the end too (end_reason passed);
@@ -269,10 +272,28 @@ class Navigator {
   // Back to initial localization, stopped (e.g. after the robot was moved by hand).
   void restart();
 
+  // The forward speed the robot was last sent, after the stages behind the navigator (the
+  // obstacle governor, the watchdog's hold) lowered the navigator's command; the caller that
+  // sends the commands reports it before each feed() (RepeatPipeline). The end approach's
+  // distance bound counts the distance commanded to the robot, the smaller of this and the
+  // navigator's own speed: held for a person within end_slow_m of the end, the robot stands
+  // while the navigator's own command would run the bound out and end the route short.
+  // Never called (or negative): the robot is sent the navigator's command.
+  void noteSentSpeed(double v) noexcept { sent_v_ = v; }
+
   [[nodiscard]] const map::Map& map() const noexcept { return *map_; }
   [[nodiscard]] NavState state() const noexcept { return stateOf(phase_); }
   [[nodiscard]] NavPhase phase() const noexcept { return phase_; }
   [[nodiscard]] const map::Route& route() const noexcept { return route_; }
+  // Which taught route the Navigator follows, for status: the route names along its key
+  // images' edges, " > " where the plan changes route ("main > arm1"); "main" for a map of
+  // one teach.
+  [[nodiscard]] const std::string& routeName() const noexcept { return route_name_; }
+  // The map key image (graph node) of key image i of the route followed (the route view's
+  // nodes when load() planned one, else i); -1 for an index outside it.
+  [[nodiscard]] int node(int i) const noexcept {
+    return i >= 0 && static_cast<std::size_t>(i) < nodes_.size() ? nodes_[static_cast<std::size_t>(i)] : -1;
+  }
   [[nodiscard]] const NavStep& last() const noexcept { return step_; }
   [[nodiscard]] const NavigatorOptions& options() const noexcept { return options_; }
   // Of the last feed(), valid until the next: its matches with I_N and I_NN (the diagnostic
@@ -306,6 +327,8 @@ class Navigator {
   [[nodiscard]] double heldOmega() const;
 
   std::unique_ptr<map::Map> map_;  // stable address: the localizer refers to it
+  std::vector<int> nodes_;         // node(): route view key image -> map key image
+  std::string route_name_;
   NavigatorOptions options_;
   map::Route route_;
   features::Extractor extractor_;
@@ -332,6 +355,7 @@ class Navigator {
   int arrived_frames_ = 0;          // frames in a row with viewScale <= 1
   double end_scale_ = 0.0;          // the last measured viewScale (0: none yet)
   double end_driven_m_ = 0.0;       // commanded distance since entering the end zone
+  double sent_v_ = -1.0;            // noteSentSpeed(); < 0: unknown (the navigator's own)
   double end_bound_m_ = 0.0;        // the taught distance from that moment's I_P to the end
   // bridging
   map::Placement bridge_from_;      // the placement localization was lost at

@@ -61,7 +61,7 @@ std::optional<double> rotationFromLines(const features::Features& a, const featu
 }
 
 std::optional<double> viewScale(const features::Features& a, const features::Features& b,
-                                std::span<const matching::Match> matches, std::size_t min_lines) {
+                                std::span<const matching::Match> matches, std::size_t min_lines, double quantile) {
   constexpr double kMaxSlope = 0.5;       // |sin| of the segment's angle to the image rows: 30 deg
   constexpr double kMinElevation = 0.08;  // tan of the elevation, about 40 px at f = 500
   const auto elevation = [](const features::Segment& s) {
@@ -81,7 +81,12 @@ std::optional<double> viewScale(const features::Features& a, const features::Fea
     ratio.push_back(eb / ea);
   }
   if (ratio.size() < std::max<std::size_t>(min_lines, 1)) return std::nullopt;
-  const auto mid = ratio.begin() + static_cast<std::ptrdiff_t>(ratio.size() / 2);
+  // The median (ratio.size() / 2, as before the quantile was a parameter) or the nearest rank.
+  const std::size_t rank =
+      quantile == 0.5 ? ratio.size() / 2
+                      : static_cast<std::size_t>(
+                            std::lround(std::clamp(quantile, 0.0, 1.0) * static_cast<double>(ratio.size() - 1)));
+  const auto mid = ratio.begin() + static_cast<std::ptrdiff_t>(rank);
   std::nth_element(ratio.begin(), mid, ratio.end());
   return *mid;
 }

@@ -70,8 +70,11 @@ class Route {
 // about the vertical axis leaves unchanged, and a lateral shift nearly so). Driving forward
 // by d towards lines at horizontal distance D scales e by D / (D - d), so the result is > 1
 // while b was taken ahead of a, 1 at b's place and < 1 past it. nullopt with fewer than
-// min_lines such segments.
+// min_lines such segments. `quantile` in [0, 1] picks another order statistic of the ratios
+// than the median (0.5), the nearest rank: the Navigator's arrival takes an upper one (see
+// navigator.cpp, kArrivalQuantile).
 [[nodiscard]] std::optional<double> viewScale(const features::Features& a, const features::Features& b,
-                                              std::span<const matching::Match> matches, std::size_t min_lines = 4);
+                                              std::span<const matching::Match> matches, std::size_t min_lines = 4,
+                                              double quantile = 0.5);
 
 }  // namespace linenav::map

@@ -8,6 +8,7 @@
 // Also map::Route and map::viewScale, which the end relies on.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -128,6 +129,27 @@ TEST(ViewScale, MeasuresHowMuchLargerTheSecondViewShowsTheScene) {
   EXPECT_FALSE(map::viewScale(scaled(s, 1.0), scaled(s, 1.1), vertical).has_value());
 }
 
+// Lines matched to look-alikes that show them at the same height wherever the robot is (a
+// tiled floor aliasing): with four of the six floor and ceiling lines so, the median reads 1,
+// the view "reached"; the upper quartile (the Navigator's arrival) still reads the 1.15 of
+// the lines that are really closer.
+TEST(ViewScale, AnUpperQuantileIsNotFooledByLinesThatDoNotScale) {
+  const Scene s;
+  // The vertical lines (which viewScale leaves out) and the six of the floor and ceiling.
+  const features::Features a = scaled(s, 1.0, 0, 12);
+  features::Features b = scaled(s, 1.15, 0, 12);
+  const std::size_t floor0 = b.segments.size() - 6;  // the six lines withFloorAndCeiling added
+  for (std::size_t i : {floor0, floor0 + 2, floor0 + 3, floor0 + 5}) b.segments[i] = a.segments[i];
+  std::vector<matching::Match> m;
+  for (int i = 0; i < static_cast<int>(a.segments.size()); ++i) m.push_back({i, i, 0});
+  const std::optional<double> median = map::viewScale(a, b, m);
+  const std::optional<double> upper = map::viewScale(a, b, m, 4, 0.75);
+  ASSERT_TRUE(median && upper);
+  EXPECT_DOUBLE_EQ(*median, 1.0);
+  EXPECT_NEAR(*upper, 1.15, 0.03);
+  EXPECT_DOUBLE_EQ(*map::viewScale(a, b, m, 4, 0.0), 1.0) << "the least ratio";
+}
+
 NavigatorOptions endOptions() {
   NavigatorOptions o;
   o.navigation.end_approach = true;
@@ -227,6 +249,40 @@ TEST(NavigatorEnd, TheDistanceDrivenIsBoundedByTheTaughtOneWhenTheViewCannotTell
   ASSERT_EQ(nav.state(), NavState::end_of_map);
   EXPECT_EQ(nav.last().diag.end_reason, EndReason::distance);
   ASSERT_GE(placed_I_P, 0);
+  const double bound = nav.route().remaining(placed_I_P);
+  EXPECT_GE(driven, bound - 0.02);
+  EXPECT_LE(driven, bound + 0.05);
+}
+
+// Held by a stage behind the navigator (the obstacle governor stopping for a person) within
+// the slow zone, the robot is sent nothing while the navigator asks for its speed: the bound
+// counts what was sent (Navigator::noteSentSpeed), so the hold does not end the route short.
+TEST(NavigatorEnd, TheDistanceBoundCountsWhatTheRobotWasSentNotWhatTheNavigatorAsked) {
+  const Scene s;
+  const NavigatorOptions o = endOptions();
+  Navigator nav(routeMap(s, 6), o);
+  const features::Features vertical = scaled(s, 0.9, 0, 12, false);
+  double t = 0.0;
+  int placed_I_P = -1;
+  // 60 s held: far longer than the whole bound takes at the navigator's speed.
+  for (int i = 0; i < 1200; ++i, t += kDt) {
+    nav.noteSentSpeed(0.0);
+    const NavStep& st = nav.feed(vertical, at(t));
+    if (placed_I_P < 0 && st.diag.state == NavState::navigating) placed_I_P = st.diag.I_P;
+    ASSERT_NE(st.diag.state, NavState::end_of_map) << "ended while held, after " << t << " s";
+  }
+  ASSERT_GE(placed_I_P, 0);
+  ASSERT_GT(nav.last().command.v, 0.0) << "the navigator asks to drive on all the while";
+  // Released: the robot is sent the navigator's command again.
+  double driven = 0.0;
+  for (int i = 0; i < 2000 && nav.state() != NavState::end_of_map; ++i, t += kDt) {
+    const double sent = nav.last().command.v;
+    nav.noteSentSpeed(sent);
+    const NavStep& st = nav.feed(vertical, at(t));
+    driven += std::min(sent, st.command.v) * kDt;
+  }
+  ASSERT_EQ(nav.state(), NavState::end_of_map);
+  EXPECT_EQ(nav.last().diag.end_reason, EndReason::distance);
   const double bound = nav.route().remaining(placed_I_P);
   EXPECT_GE(driven, bound - 0.02);
   EXPECT_LE(driven, bound + 0.05);

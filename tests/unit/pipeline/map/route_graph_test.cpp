@@ -225,11 +225,20 @@ TEST_F(RouteStoreTest, RoundTripKeepsRoutesJoinsAndTheStart) {
   // The daemon's path: load and plan in one (Navigator::load), here without a camera check.
   const auto nav = Navigator::load(dir_ / "map", test::testIntrinsics(), NavigatorOptions{}, arm);
   EXPECT_EQ(nav->map().size(), 5U);
+  // For status: the route followed, and the map's key images (graph nodes) of the view's.
+  EXPECT_EQ(nav->routeName(), "main > arm");
+  EXPECT_EQ((std::vector<int>{nav->node(0), nav->node(1), nav->node(2), nav->node(3), nav->node(4)}),
+            (std::vector<int>{0, 1, 2, 5, 6}));
+  EXPECT_EQ(nav->node(5), -1);
+  EXPECT_EQ(nav->node(-1), -1);
   RouteRequest bad;
   bad.route = "nowhere";
   EXPECT_THROW((void)Navigator::load(dir_ / "map", test::testIntrinsics(), NavigatorOptions{}, bad), MapError);
   // A map of several routes loaded without a request follows its first route.
-  EXPECT_EQ(Navigator::load(dir_ / "map", test::testIntrinsics())->map().size(), 5U);
+  const auto first = Navigator::load(dir_ / "map", test::testIntrinsics());
+  EXPECT_EQ(first->map().size(), 5U);
+  EXPECT_EQ(first->routeName(), "main");
+  EXPECT_EQ(first->node(4), 4);
 }
 
 // A route's taught distance must not go backwards along its edges; a join carries its own.
