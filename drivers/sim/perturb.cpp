@@ -191,11 +191,18 @@ std::vector<BoxDesc> PerturbedView::people(double t) const {
   return out;
 }
 
+void PerturbedView::setStandingPeople(std::vector<BoxDesc> people) {
+  standing_ = std::move(people);
+  standing_changed_ = true;
+}
+
 const cv::Mat1f& PerturbedView::radiance(const PoseSample& sample) {
-  if (p_.people > 0) {
+  if (p_.people > 0 || standing_changed_) {
     WorldDesc crowd;
-    crowd.boxes = people(sample.time_s);
+    if (p_.people > 0) crowd.boxes = people(sample.time_s);
+    crowd.boxes.insert(crowd.boxes.end(), standing_.begin(), standing_.end());
     renderer_->setDynamic(buildScene(crowd));
+    standing_changed_ = false;
   }
   if (!p_.imageEffects()) return renderer_->renderRadiance(sample.pose);
   const core::Intrinsics& k = renderer_->intrinsics();

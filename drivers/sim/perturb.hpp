@@ -80,12 +80,18 @@ class PerturbedView {
   [[nodiscard]] const Perturbations& perturbations() const noexcept { return p_; }
   // The people's footprints at time t (for plots and collision-free checks).
   [[nodiscard]] std::vector<BoxDesc> people(double t) const;
+  // People standing in the world besides that crowd (SimulatedPioneer::setPeople reaches
+  // the camera that follows it this way), drawn from the next frame on, occluding what is
+  // behind them.
+  void setStandingPeople(std::vector<BoxDesc> people);
 
  private:
   Perturbations p_;
   std::unique_ptr<Renderer> renderer_;
   std::vector<double> people_along_;  // where each person crosses the path, m
   std::vector<double> people_phase_;
+  std::vector<BoxDesc> standing_;
+  bool standing_changed_ = false;
   const cv::Mat1f& radiance(const PoseSample& sample);
   cv::Mat1f accum_;
   cv::Mat3f colour_;

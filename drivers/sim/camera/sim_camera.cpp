@@ -45,6 +45,13 @@ camera::GrabResult SimCamera::grab(cv::Mat& out, core::Duration timeout) {
       ++counters_.underruns;
     }
   }
+  if (people_.version) {
+    const std::uint64_t version = people_.version();
+    if (version != people_seen_) {
+      people_seen_ = version;
+      view_.setStandingPeople(people_.people());
+    }
+  }
   r.capture_time = core::now();
   const PoseSample sample = source_();
   if (options_.colour) {

@@ -9,6 +9,7 @@
 // - Paced (the default) it delivers at most `fps` frames per second on absolute deadlines
 //   and returns Timeout when the next frame is not due within the timeout; unpaced it
 //   renders on every call (tests, offline recording).
+// - People set on its source (setPeopleSource) are in the frame rendered after the change.
 // - It never returns End or Lost: the world does not run out.
 #pragma once
 
@@ -16,6 +17,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "linenav/drivers/camera/camera.hpp"
 #include "linenav/drivers/camera/recording.hpp"
@@ -58,6 +60,15 @@ class SimCamera final : public camera::Camera {
 
   [[nodiscard]] PerturbedView& view() noexcept { return view_; }
 
+  // People standing in the world, drawn in every frame after they changed: `version` is
+  // read before each frame (cheap, lock-free in the simulated Pioneer), `people` only when
+  // it differs from the last one seen. cameraFollowing wires the simulated Pioneer's.
+  struct PeopleSource {
+    std::function<std::uint64_t()> version;
+    std::function<std::vector<BoxDesc>()> people;
+  };
+  void setPeopleSource(PeopleSource source) { people_ = std::move(source); }
+
  private:
   std::string world_name_;
   PoseSource source_;
@@ -67,6 +78,8 @@ class SimCamera final : public camera::Camera {
   std::uint64_t sequence_ = 0;
   camera::CameraCounters counters_;
   bool stopped_ = false;
+  PeopleSource people_;
+  std::uint64_t people_seen_ = 0;
 };
 
 // A teach run recorded to disk: drives the world's centre line (runTeach), renders every

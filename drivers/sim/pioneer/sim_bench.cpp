@@ -16,13 +16,16 @@ SimPioneerOptions pioneerAtPathStart(const WorldDesc& world, SimPioneerOptions o
 std::unique_ptr<camera::Camera> cameraFollowing(const WorldDesc& world, SimulatedRobot& robot,
                                                 SimCameraOptions options) {
   const SimulatedPioneer* sim = &robot.simulator();
-  return std::make_unique<SimCamera>(
+  auto camera = std::make_unique<SimCamera>(
       world,
       [sim] {
         const SimTruth t = sim->truth();
         return PoseSample{t.pose, t.velocity, t.pose, 0.0};
       },
       std::move(options));
+  // The people standing in the world are seen as well as heard.
+  camera->setPeopleSource({[sim] { return sim->peopleVersion(); }, [sim] { return sim->people(); }});
+  return camera;
 }
 
 void WireLog::append(const WireWrite& w) noexcept {

@@ -30,8 +30,8 @@ namespace linenav::sim {
 // already holds some).
 [[nodiscard]] SimPioneerOptions pioneerAtPathStart(const WorldDesc& world, SimPioneerOptions options = {});
 
-// A simulated camera that renders `world` from `robot`'s ground truth (the robot must
-// outlive the camera).
+// A simulated camera that renders `world` from `robot`'s ground truth, with the people set
+// on the simulator (SimulatedPioneer::setPeople) in view (the robot must outlive the camera).
 [[nodiscard]] std::unique_ptr<camera::Camera> cameraFollowing(const WorldDesc& world, SimulatedRobot& robot,
                                                               SimCameraOptions options = {});
 

@@ -135,8 +135,10 @@ struct SimulatedPioneer::Impl {
   std::size_t fired_count = 0;
   std::vector<Segment2> heard;  // options.obstacles + the dynamic ones
   std::size_t static_obstacles = 0;
-  std::mutex dynamic_mutex;  // guards dynamic and dynamic_changed; held only to swap
+  std::mutex dynamic_mutex;  // guards dynamic, people, their segments and dynamic_changed; held only to swap
   std::vector<Segment2> dynamic;
+  std::vector<BoxDesc> people;
+  std::vector<Segment2> people_segments;  // boxSegments of each person
   bool dynamic_changed = false;
   core::VelocityCommand target;  // what VEL/RVEL/VEL2 asked for (kept while motors are off)
   std::mt19937 rng;
@@ -263,6 +265,27 @@ void SimulatedPioneer::setDynamicObstacles(std::vector<Segment2> obstacles) {
   impl_->dynamic_changed = true;
 }
 
+void SimulatedPioneer::setPeople(std::vector<BoxDesc> people) {
+  std::vector<Segment2> segments;
+  for (BoxDesc& b : people) {
+    if (b.texture.empty() || b.texture == BoxDesc{}.texture) b.texture = "person";
+    const std::vector<Segment2> outline = boxSegments(b);
+    segments.insert(segments.end(), outline.begin(), outline.end());
+  }
+  {
+    const std::lock_guard<std::mutex> lock(impl_->dynamic_mutex);
+    impl_->people = std::move(people);
+    impl_->people_segments = std::move(segments);
+    impl_->dynamic_changed = true;
+  }
+  people_version_.fetch_add(1, std::memory_order_acq_rel);
+}
+
+std::vector<BoxDesc> SimulatedPioneer::people() const {
+  const std::lock_guard<std::mutex> lock(impl_->dynamic_mutex);
+  return impl_->people;
+}
+
 void SimulatedPioneer::setByteDropProbability(double p) noexcept {
   drop_ppm_.store(static_cast<std::uint32_t>(std::clamp(p, 0.0, 1.0) * 1e6), std::memory_order_release);
 }
@@ -341,6 +364,7 @@ struct Server {
     if (s.dynamic_changed) {
       s.heard.resize(s.static_obstacles);
       s.heard.insert(s.heard.end(), s.dynamic.begin(), s.dynamic.end());
+      s.heard.insert(s.heard.end(), s.people_segments.begin(), s.people_segments.end());
       s.dynamic_changed = false;
     }
   }

@@ -134,9 +134,18 @@ class SimulatedPioneer {
   void setSipDelay(core::Duration d) noexcept;
   void setHang(bool hang) noexcept { hang_.store(hang, std::memory_order_release); }
   void setSonarFault(SonarFault f) noexcept { sonar_fault_.store(f, std::memory_order_release); }
-  // Obstacles heard besides options.obstacles (e.g. a person stepping into the path),
-  // replacing the previous set; any thread.
+  // Obstacles heard besides options.obstacles, replacing the previous set; any thread. The
+  // camera does not see them (bare solids for the sonar and bumpers); people: setPeople.
   void setDynamicObstacles(std::vector<Segment2> obstacles);
+  // People standing in the world, upright boxes of their size (texture "person" when left at
+  // BoxDesc's default or empty): heard by the sonar and felt by the bumpers besides the
+  // dynamic obstacles, and seen by the simulated camera that follows this robot
+  // (cameraFollowing); replacing the previous set; any thread.
+  void setPeople(std::vector<BoxDesc> people);
+  // The people set last (any thread; a short lock), and how many times they were set (a
+  // lock-free read: the camera copies the people only when it changed).
+  [[nodiscard]] std::vector<BoxDesc> people() const;
+  [[nodiscard]] std::uint64_t peopleVersion() const noexcept { return people_version_.load(std::memory_order_acquire); }
   // Drops the connection: TCP closes the client (and keeps listening); the pty is closed
   // for good (the host sees a hang-up).
   void disconnect() noexcept { disconnect_.store(true, std::memory_order_release); }
@@ -160,6 +169,7 @@ class SimulatedPioneer {
   std::atomic<bool> hang_{false};
   std::atomic<SonarFault> sonar_fault_{SonarFault::kNone};
   std::atomic<bool> disconnect_{false};
+  std::atomic<std::uint64_t> people_version_{0};
   std::jthread thread_;
 };
 

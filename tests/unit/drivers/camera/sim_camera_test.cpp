@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <thread>
+#include <vector>
 
 #include "linenav/drivers/devices/simulated.hpp"
 
@@ -40,6 +41,65 @@ TEST(SimCamera, RendersThePoseTheSourceReportsAndLabelsIt) {
   const camera::GrabResult r2 = cam.grab(b, std::chrono::milliseconds(100));
   EXPECT_EQ(r2.sequence, r.sequence + 1);
   EXPECT_GT(cv::norm(a, b, cv::NORM_L1) / a.total(), 5.0);
+}
+
+// People set on the camera's source are drawn from the next frame on, in front of what they
+// hide, and gone again once the source drops them (SimulatedPioneer::setPeople reaches the
+// camera that follows it this way).
+TEST(SimCamera, ThePeopleOfItsSourceAreSeenInFrontOfWhatTheyHide) {
+  const WorldDesc world = loadWorld(findWorld("corridor"));
+  const core::Pose2 pose{1.0, 0.0, 0.0};
+  SimCameraOptions o;
+  o.paced = false;
+  SimCamera cam(
+      world,
+      [&] {
+        return PoseSample{pose, {}, pose, 0.0};
+      },
+      o);
+  std::uint64_t version = 0;
+  std::vector<BoxDesc> people;
+  int reads = 0;
+  cam.setPeopleSource({[&] { return version; },
+                       [&] {
+                         ++reads;
+                         return people;
+                       }});
+  Renderer reference(buildScene(world), defaultIntrinsics());
+  cv::Mat empty;
+  reference.render(pose, empty);
+  cv::Mat img;
+  ASSERT_TRUE(cam.grab(img, std::chrono::milliseconds(100)).ok());
+  EXPECT_EQ(cv::norm(img, empty, cv::NORM_INF), 0.0) << "nobody there yet";
+  EXPECT_EQ(reads, 0) << "read only when the version changes";
+
+  // A person 0.5 m wide, 1.7 m tall, 1 m ahead of the camera on the optical axis.
+  BoxDesc p;
+  p.id = "p1";
+  p.kind = "person";
+  p.texture = "person";
+  p.center = {1.0 + CameraMount{}.delta + 1.0 + 0.2, 0.0};
+  p.size = {0.4, 0.5, 1.7};
+  people = {p};
+  ++version;
+  ASSERT_TRUE(cam.grab(img, std::chrono::milliseconds(100)).ok());
+  EXPECT_EQ(reads, 1);
+  const Renderer& r = cam.view().renderer();
+  const int scene_patches = static_cast<int>(r.scene().patches.size());
+  // The person's front face (1 m ahead, 0.5 m wide: +-125 px at f = 500) covers the centre
+  // of the image and nothing beyond their outline.
+  EXPECT_GE(r.patchAt(320, 240), scene_patches) << "the person hides the corridor's end";
+  EXPECT_GE(r.patchAt(320 - 100, 240), scene_patches);
+  EXPECT_LT(r.patchAt(320 - 160, 240), scene_patches) << "beside them the corridor";
+  const cv::Rect front(320 - 110, 240 - 100, 220, 200);
+  EXPECT_GT(cv::norm(img(front), empty(front), cv::NORM_L1) / front.area(), 5.0);
+  ASSERT_TRUE(cam.grab(img, std::chrono::milliseconds(100)).ok());
+  EXPECT_EQ(reads, 1) << "not read again while unchanged";
+
+  people.clear();
+  ++version;
+  ASSERT_TRUE(cam.grab(img, std::chrono::milliseconds(100)).ok());
+  EXPECT_EQ(cv::norm(img, empty, cv::NORM_INF), 0.0) << "gone again";
 }
 
 TEST(SimCamera, PacedCameraTimesOutBeforeTheNextFrameIsDue) {
