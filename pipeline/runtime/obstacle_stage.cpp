@@ -74,4 +74,18 @@ ObstacleStatusView obstacleView(const ObstaclePublished& p) {
   return v;
 }
 
+bool heldForObstacle(const ObstaclePublished& p, core::Timestamp now, core::Duration fresh) noexcept {
+  if (!p.enabled || p.at == core::Timestamp{} || now - p.at > fresh) return false;
+  switch (p.status.state) {
+    case control::ObstacleState::slowing:
+      return true;  // an echo within slow_distance in the swept corridor
+    case control::ObstacleState::blocked:
+      return p.status.reason == control::BlockReason::obstacle || p.status.reason == control::BlockReason::bumper;
+    case control::ObstacleState::disabled:
+    case control::ObstacleState::clear:
+      return false;
+  }
+  return false;
+}
+
 }  // namespace linenav::pipeline

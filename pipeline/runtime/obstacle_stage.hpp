@@ -10,6 +10,7 @@
 // - obstacleInput() only points into the state it is given: no allocation, no copy.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -47,7 +48,32 @@ struct ObstaclePublished {
   bool enabled = false;
   control::ObstacleStatus status;
   control::ObstacleCounters counters;
+  core::Timestamp at{};  // when the governor ran
 };
+
+// A loss of localization with something in the robot's way (the loss-while-obstructed rule;
+// RepeatPipeline's watchdog applies it). What stops or slows the robot may stand in the
+// camera's view: a person in front hides most of the lines the key images share, and
+// localization is lost because the view is blocked, not because the robot strayed. The robot
+// is then stopped for a known, visible reason (the navigator commands zero while lost, and
+// the governor would not let it drive into the person): a safe state that needs no operator.
+// So:
+//   - while the governor reports an echo in the swept corridor (slowing: within
+//     slow_distance; blocked: before stop_distance) or a pressed bumper, published within
+//     `fresh` (not silent sonar: that is a fault of its own), the loss does not count towards
+//     the latch (pipeline.lost_latch_s; 0 still latches every loss at once); the status says
+//     lost_while_obstructed;
+//   - the loss counts from the moment nothing was in the way any more (after a block: the
+//     way clear for obstacle.resume_delay_s): initial localization, which ran on every frame
+//     meanwhile, must regain the route within lost_latch_s after that, or the latch trips as
+//     for any loss. The robot never moves while lost (the navigator's command is zero until
+//     initial_agreement frames agree on its place), so it never resumes blind.
+[[nodiscard]] bool heldForObstacle(const ObstaclePublished& p, core::Timestamp now, core::Duration fresh) noexcept;
+// The start of the current loss as the latch rule counts it: the later of the loss's first
+// frame and the last moment something was in the robot's way (heldForObstacle).
+[[nodiscard]] inline core::Timestamp lossClockStart(core::Timestamp lost_since, core::Timestamp last_held) noexcept {
+  return std::max(lost_since, last_held);
+}
 
 // The status snapshot's part.
 [[nodiscard]] ObstacleStatusView obstacleView(const ObstaclePublished& p);

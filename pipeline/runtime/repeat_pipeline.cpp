@@ -172,6 +172,8 @@ void RepeatPipeline::matchLoop(std::stop_token stop) {
     // A frame that went through initial localization (every key image) may take longer
     // than a deadline; only frames tracked while already navigating count as driving.
     const bool was_navigating = navigator_.state() == NavState::navigating;
+    // What the governor and the watchdog let through, for the end approach's distance bound.
+    navigator_.noteSentSpeed(sent_v_.load(std::memory_order_acquire));
     const NavStep& step = navigator_.feed(features_.payload(latest->slot), item.capture);
     // The live view reads the slot's frame and features before the slot goes back to extract.
     if (view_ != nullptr && view_->wanted()) {  // a buffer swap and a few copies, no wait
@@ -235,7 +237,7 @@ void RepeatPipeline::controlLoop(std::stop_token stop) {
       const control::GovernorOutput g = governor_->update(c.command, obstacleInput(robot, sonar_count_, core::now()));
       command = g.command;
       obstacle = g.status;
-      obstacle_.store(ObstaclePublished{true, g.status, governor_->counters()});
+      obstacle_.store(ObstaclePublished{true, g.status, governor_->counters(), core::now()});
     }
     const bool governed = governor_.has_value();
     if (latch_->tripped()) {  // the watchdog (or whoever tripped it) has stopped the robot
@@ -272,6 +274,7 @@ void RepeatPipeline::controlLoop(std::stop_token stop) {
     // `resume`) and its stops call; the command passed the latch check above and the
     // deadline gate; a trip after the check is caught by the driver's own latch.
     robot_.command(out.command);
+    sent_v_.store(out.command.v, std::memory_order_release);
     const core::Timestamp sent = core::now();
     sent_.fetch_add(1, std::memory_order_relaxed);
     last_command_capture_ns_.store(core::toNs(c.capture), std::memory_order_release);
@@ -293,6 +296,7 @@ void RepeatPipeline::watchdogLoop(std::stop_token stop) {
   params.lost_latch_after = core::fromSeconds(config_.pipeline.lost_latch_s);
   core::PeriodicTimer timer(core::fromSeconds(1.0 / config_.pipeline.watchdog_hz));
   bool holding = false;
+  core::Timestamp held_for_obstacle{};  // the last tick the governor held the robot for an obstacle
   while (!stop.stop_requested()) {
     const core::Timestamp now = timer.wait();
     WatchdogInputs in;
@@ -309,6 +313,10 @@ void RepeatPipeline::watchdogLoop(std::stop_token stop) {
     in.robot_link_ok = robot.link == pioneer::LinkState::kConnected;
     in.localization_lost = localization_lost_.load(std::memory_order_acquire);
     in.lost_since = core::fromNs(lost_since_ns_.load(std::memory_order_relaxed));
+    // The loss-while-obstructed rule (obstacle_stage.hpp): a loss with something in the
+    // robot's way counts only from the moment the way was clear.
+    if (heldForObstacle(obstacle_.load(), now, params.deadline)) held_for_obstacle = now;
+    in.lost_since = lossClockStart(in.lost_since, held_for_obstacle);
     if (in.localization_lost) in.moving_mode = true;  // lost is judged as a moving fault
 
     const WatchdogVerdict v = judge(params, in, now);
@@ -320,7 +328,11 @@ void RepeatPipeline::watchdogLoop(std::stop_token stop) {
       (void)latch_->trip(v.latch, v.detail);
     }
     // Robot::command entry point (the hold). Safe: zero velocity only.
-    if (v.hold && !holding && !latch_->tripped()) robot_.command({0.0, 0.0});
+    if (v.hold && !holding && !latch_->tripped()) {
+      robot_.command({0.0, 0.0});
+      sent_v_.store(0.0, std::memory_order_release);
+    }
+    if (v.latch != FaultReason::none) sent_v_.store(0.0, std::memory_order_release);
     holding = v.hold;
     hold_.store(v.hold, std::memory_order_release);
     if (v.healthy) sd_notify(0, "WATCHDOG=1");
@@ -346,6 +358,10 @@ StatusSnapshot RepeatPipeline::status() const {
   s.key_P = nav.I_P;
   s.key_N = nav.I_N;
   s.key_NN = nav.I_NN;
+  s.route = navigator_.routeName();
+  s.node_P = navigator_.node(nav.I_P);
+  s.node_N = navigator_.node(nav.I_N);
+  s.node_NN = navigator_.node(nav.I_NN);
   s.matches_a_N = nav.n_a_N;
   s.matches_a_N_NN = nav.n_a_N_NN;
   s.v = nav.v;
@@ -371,6 +387,8 @@ StatusSnapshot RepeatPipeline::status() const {
   s.robot = robotStatus(robot_.state());
   const ObstaclePublished obstacle = obstacle_.load();
   s.obstacle = obstacleView(obstacle);
+  s.lost_while_obstructed = localization_lost_.load(std::memory_order_relaxed) &&
+                            heldForObstacle(obstacle, core::now(), core::fromSeconds(config_.pipeline.deadline_s));
   s.uptime_s = core::toSeconds(core::now() - started_);
   return s;
 }

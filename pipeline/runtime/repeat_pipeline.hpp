@@ -16,7 +16,10 @@
 //   persistent misses, camera or robot loss or localization lost for longer than
 //   pipeline.lost_latch_s. A shorter loss only holds the robot: the navigator stops it on
 //   the first lost frame and re-runs initial localization, which regains a sound path within
-//   a few frames (the offline loop of #5 relies on that too).
+//   a few frames (the offline loop of #5 relies on that too). A loss while the obstacle
+//   governor reports something in the robot's way counts only from when the way cleared
+//   (the loss-while-obstructed rule, obstacle_stage.hpp: a person in front may hide the
+//   view; the robot waits stopped, and moves again only once re-localized).
 // - The latch is the daemon's EstopLatch (estop_latch.hpp), shared with every other source
 //   of a stop: the watchdog stops the robot (Robot::emergencyStop) and trips it; the control
 //   stage sends nothing while it is tripped. Without a daemon (linenav profile) the pipeline
@@ -178,6 +181,9 @@ class RepeatPipeline {
   std::atomic<std::uint64_t> losses_{0};
   std::atomic<bool> healthy_{true};
   std::atomic<bool> hold_{false};
+  // The forward speed last handed to the robot (control stage, zero on the watchdog's hold),
+  // reported to the navigator before each frame (Navigator::noteSentSpeed).
+  std::atomic<double> sent_v_{0.0};
   std::atomic<std::int64_t> stall_ns_{0};
   std::atomic<bool> navigator_restart_pending_{false};  // set by release(), done by match
   core::Seqlock<NavPublished> nav_;                     // for status (a normal-priority reader)

@@ -57,6 +57,10 @@ nlohmann::json toJson(const StatusSnapshot& s) {
       {"key_P", s.key_P},
       {"key_N", s.key_N},
       {"key_NN", s.key_NN},
+      {"route", s.route},
+      {"node_P", s.node_P},
+      {"node_N", s.node_N},
+      {"node_NN", s.node_NN},
       {"matches_a_N", s.matches_a_N},
       {"matches_a_N_NN", s.matches_a_N_NN},
       {"v", s.v},
@@ -73,6 +77,7 @@ nlohmann::json toJson(const StatusSnapshot& s) {
       {"bridging", s.bridging},
       {"bridges", s.bridges},
       {"hold", s.hold},
+      {"lost_while_obstructed", s.lost_while_obstructed},
       {"estop", s.estop},
       {"estop_reason", toString(s.estop_reason)},
       {"estop_detail", s.estop_detail},
@@ -106,6 +111,10 @@ StatusSnapshot fromJson(const nlohmann::json& j) {
   s.key_P = j.value("key_P", -1);
   s.key_N = j.value("key_N", -1);
   s.key_NN = j.value("key_NN", -1);
+  s.route = j.value("route", "");
+  s.node_P = j.value("node_P", -1);
+  s.node_N = j.value("node_N", -1);
+  s.node_NN = j.value("node_NN", -1);
   s.matches_a_N = j.value("matches_a_N", 0);
   s.matches_a_N_NN = j.value("matches_a_N_NN", 0);
   s.v = j.value("v", 0.0);
@@ -127,6 +136,7 @@ StatusSnapshot fromJson(const nlohmann::json& j) {
   s.bridging = j.value("bridging", false);
   s.bridges = j.value("bridges", 0);
   s.hold = j.value("hold", false);
+  s.lost_while_obstructed = j.value("lost_while_obstructed", false);
   s.estop = j.value("estop", false);
   s.estop_reason = faultReasonFromString(j.value("estop_reason", "none")).value_or(FaultReason::unknown);
   s.estop_detail = j.value("estop_detail", "");
@@ -161,11 +171,17 @@ std::string toText(const StatusSnapshot& s) {
   if (!s.map.empty()) line("Map", s.map);
   if (!s.recording.empty()) line("Recording", s.recording);
   if (!s.last_event.empty()) line("Last event", s.last_event);
-  line("Navigation", std::string(s.nav_state ? toString(*s.nav_state) : "-") +
-                         (s.bridging ? " (bridging a loss in a turn)" : "") + ", localization lost " +
-                         std::to_string(s.localization_losses) + " times, " + std::to_string(s.bridges) + " bridges");
+  line("Navigation",
+       std::string(s.nav_state ? toString(*s.nav_state) : "-") + (s.bridging ? " (bridging a loss in a turn)" : "") +
+           (s.lost_while_obstructed ? " (the view may be hidden by the obstacle: waiting, no latch)" : "") +
+           ", localization lost " + std::to_string(s.localization_losses) + " times, " + std::to_string(s.bridges) +
+           " bridges");
+  if (!s.route.empty()) line("Route", s.route);
   line("Key images", std::to_string(s.key_images) + " (P " + std::to_string(s.key_P) + ", N " +
-                         std::to_string(s.key_N) + ", NN " + std::to_string(s.key_NN) + ")");
+                         std::to_string(s.key_N) + ", NN " + std::to_string(s.key_NN) + ")" +
+                         (s.route.empty() ? ""
+                                          : "; map nodes P " + std::to_string(s.node_P) + ", N " +
+                                                std::to_string(s.node_N) + ", NN " + std::to_string(s.node_NN)));
   line("Matches", "n(a,N) " + std::to_string(s.matches_a_N) + ", n(a,N,NN) " + std::to_string(s.matches_a_N_NN));
   line("Velocity", num(s.v, "%.3f m/s") + ", omega " + num(s.omega, "%.3f rad/s") + " (navigator)");
   line("Robot velocity", num(s.robot.v, "%.3f m/s") + ", omega " + num(s.robot.omega, "%.3f rad/s") + " (measured)");

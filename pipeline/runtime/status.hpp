@@ -146,6 +146,12 @@ struct StatusSnapshot {
   int key_P = -1;
   int key_N = -1;
   int key_NN = -1;
+  // The route followed (Navigator::routeName: "main", "main > arm1" across a join) and the map
+  // key images (graph node ids) of I_P, I_N, I_NN; key_P.. index the route's own key images.
+  std::string route;
+  int node_P = -1;
+  int node_N = -1;
+  int node_NN = -1;
   int matches_a_N = 0;     // n(I_a, I_N)
   int matches_a_N_NN = 0;  // n(I_a, I_N, I_NN)
   double v = 0.0;      // the navigator's command (before the safety gate; not sent while latched)
@@ -162,6 +168,10 @@ struct StatusSnapshot {
   bool bridging = false;  // rotating in place through a loss in a turn, re-localizing (navigation.bridge_*)
   int bridges = 0;        // such bridges since the repeat started
   bool hold = false;
+  // Localization is lost while the obstacle governor reports something in the robot's way
+  // (which may hide the view; obstacle_stage.hpp): the robot waits without a latch until the
+  // way clears, then initial localization must succeed within pipeline.lost_latch_s.
+  bool lost_while_obstructed = false;
   bool estop = false;
   FaultReason estop_reason = FaultReason::none;
   std::string estop_detail;

@@ -163,6 +163,37 @@ TEST(StatusText, ABridgeInProgressIsShownWithTheCountOfBridges) {
   EXPECT_EQ(back.bridges, 2);
 }
 
+// The route a repeat follows and the map's key images (graph nodes) of I_P, I_N, I_NN; a loss
+// while the way is blocked says the robot waits without a latch.
+TEST(StatusText, TheRouteItsMapNodesAndALossWhileBlocked) {
+  StatusSnapshot s;
+  s.mode = RunMode::repeat;
+  s.nav_state = core::NavState::lost;
+  s.key_images = 5;
+  s.key_P = 2;
+  s.key_N = 3;
+  s.key_NN = 4;
+  s.route = "main > arm";
+  s.node_P = 2;
+  s.node_N = 5;
+  s.node_NN = 6;
+  s.lost_while_obstructed = true;
+  const std::string text = toText(s);
+  EXPECT_NE(text.find("Route               : main > arm\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("Key images          : 5 (P 2, N 3, NN 4); map nodes P 2, N 5, NN 6\n"), std::string::npos)
+      << text;
+  EXPECT_NE(text.find("lost (the view may be hidden by the obstacle: waiting, no latch)"), std::string::npos) << text;
+  const StatusSnapshot back = fromJson(toJson(s));
+  EXPECT_EQ(back.route, "main > arm");
+  EXPECT_EQ(back.node_P, 2);
+  EXPECT_EQ(back.node_N, 5);
+  EXPECT_EQ(back.node_NN, 6);
+  EXPECT_TRUE(back.lost_while_obstructed);
+  // Idle: neither.
+  EXPECT_EQ(toText(StatusSnapshot{}).find("Route"), std::string::npos);
+  EXPECT_FALSE(fromJson(toJson(StatusSnapshot{})).lost_while_obstructed);
+}
+
 // The obstacle governor's state says why the robot waits, in the text and through the JSON.
 TEST(StatusText, TheObstacleGovernorSaysWhyTheRobotWaits) {
   StatusSnapshot s;
