@@ -57,6 +57,7 @@
 #include "linenav/drivers/devices/devices.hpp"
 #include "linenav/drivers/pioneer/robot.hpp"
 #include "linenav/pipeline/map/navigator.hpp"
+#include "linenav/pipeline/runtime/access_policy.hpp"
 #include "linenav/pipeline/runtime/control_socket.hpp"
 #include "linenav/pipeline/runtime/estop_latch.hpp"
 #include "linenav/pipeline/runtime/live_view.hpp"
@@ -71,32 +72,6 @@ namespace linenav::pipeline {
 // (connected), the camera (started), the gamepad and the teach driver, as interfaces; a
 // simulated set's ground truth and recording description through its SimulationControl.
 using DaemonDevices = devices::Devices;
-
-// Who may run operator commands and where teach and repeat may write and read
-// (access.* in the config).
-class AccessPolicy {
- public:
-  static AccessPolicy fromConfig(const core::DaemonConfig& config);
-  [[nodiscard]] bool isOperator(const Peer& peer) const noexcept;
-  // "uid 0 or the group linenav", for the "permission denied" reply.
-  [[nodiscard]] const std::string& operators() const noexcept { return operators_; }
-  // The path with symbolic links resolved, when it lies inside one of the roots; else
-  // std::runtime_error saying why. A relative path is refused (the client resolves it
-  // against its own working directory). must_exist: the path itself must exist (a map);
-  // otherwise its parent must (a new recording).
-  [[nodiscard]] std::string confine(const std::string& path, bool must_exist) const;
-  [[nodiscard]] const std::vector<std::string>& roots() const noexcept { return roots_; }
-
- private:
-  std::optional<uid_t> uid_;
-  std::optional<gid_t> gid_;
-  bool owner_ = true;
-  std::string operators_;
-  std::vector<std::string> roots_;  // resolved
-};
-
-// The control socket's options from the config (client cap, idle timeout, roles).
-[[nodiscard]] ControlServerOptions controlServerOptions(const core::DaemonConfig& config, const AccessPolicy& access);
 
 class Daemon {
  public:

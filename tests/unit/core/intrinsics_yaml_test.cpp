@@ -1,16 +1,14 @@
 // SPDX-License-Identifier: MIT
 // The one reader and writer of the intrinsics block of linenav's files (map.yaml,
 // recording.yaml, recording.partial.yaml): what is written reads back to the same numbers,
-// and a broken block is refused naming the key. Also the names of the enums' values.
+// and a broken block is refused naming the key.
 #include "linenav/core/intrinsics_yaml.hpp"
 
 #include <gtest/gtest.h>
 
-#include <set>
 #include <string>
 
 #include "linenav/core/config.hpp"
-#include "linenav/core/nav_state.hpp"
 
 namespace linenav::core {
 namespace {
@@ -92,20 +90,6 @@ TEST(IntrinsicsYaml, ABrokenBlockIsRefusedNamingTheKey) {
   EXPECT_NE(with("k1: 0", "k1: .inf").find("k1"), std::string::npos);
   EXPECT_NE(with("k3: 0", "k3: 0, k4: 0.1").find("k4"), std::string::npos) << "a coefficient we do not model";
   EXPECT_NE(with("cy: 239.5, ", "").find("cy"), std::string::npos) << "missing";
-}
-
-// Every value of an enum with a name table has its own name, which parses back to it.
-TEST(EnumNames, EveryNavigationStateHasADistinctNameThatParsesBack) {
-  std::set<std::string> seen;
-  for (std::size_t i = 0; i < kNavStateNames.size(); ++i) {
-    const auto s = static_cast<NavState>(i);
-    const std::string name = toString(s);
-    EXPECT_TRUE(seen.insert(name).second) << name << " twice";
-    EXPECT_EQ(kNavStateNames.parse(name), s) << name;
-  }
-  EXPECT_EQ(std::string(toString(static_cast<NavState>(200))), "unknown");
-  EXPECT_FALSE(kNavStateNames.parse("tracking").has_value());
-  EXPECT_FALSE(kNavStateNames.parse("").has_value());
 }
 
 }  // namespace

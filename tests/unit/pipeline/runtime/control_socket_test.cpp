@@ -227,22 +227,20 @@ TEST(StatusJson, ModesAndNavigationStatesTravelByNameAndComeBackAsTheSameValue) 
   EXPECT_EQ(toJson(none).at("nav_state"), "") << "no navigation outside repeat";
   EXPECT_FALSE(fromJson(toJson(none)).nav_state.has_value());
 
-  nlohmann::json bad = toJson(none);
-  bad["mode"] = "docking";
-  try {
-    (void)fromJson(bad);
-    ADD_FAILURE() << "an unknown mode was accepted";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("mode = 'docking'"), std::string::npos) << e.what();
-  }
-  bad = toJson(none);
-  bad["nav_state"] = "tracking";
-  try {
-    (void)fromJson(bad);
-    ADD_FAILURE() << "an unknown navigation state was accepted";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("nav_state = 'tracking'"), std::string::npos) << e.what();
-  }
+  // The error reading a status whose `key` is `name`; empty when it was accepted.
+  const auto refusal = [&none](const char* key, const char* name) -> std::string {
+    nlohmann::json bad = toJson(none);
+    bad[key] = name;
+    try {
+      (void)fromJson(bad);
+    } catch (const std::runtime_error& e) {
+      return e.what();
+    }
+    return {};
+  };
+  EXPECT_NE(refusal("mode", "docking").find("mode = 'docking'"), std::string::npos) << refusal("mode", "docking");
+  EXPECT_NE(refusal("nav_state", "tracking").find("nav_state = 'tracking'"), std::string::npos)
+      << refusal("nav_state", "tracking");
 }
 
 }  // namespace
