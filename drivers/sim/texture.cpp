@@ -189,7 +189,10 @@ cv::Mat1f cabinet(cv::RNG& rng, int w, int h) {
   img += fineNoise(w, h, 1.5, rng);
   if (h > 60 && w > 30) {
     const int drawers = std::max(2, h / 120);
-    for (int i = 1; i < drawers; ++i) fillRect(img, 0, h * i / drawers - 2, w, h * i / drawers + 2, 55.0f);
+    for (int i = 1; i < drawers; ++i) {
+      const int y = h * i / drawers;  // whole pixels: the gaps between drawers fall on rows
+      fillRect(img, 0, y - 2, w, y + 2, 55.0f);
+    }
     for (int i = 0; i < drawers; ++i) {
       const double cy = h * (i + 0.3) / drawers;
       fillRect(img, w * 0.4, cy, w * 0.6, cy + 5, 200.0f);
