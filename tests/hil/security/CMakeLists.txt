@@ -4,7 +4,7 @@
 # process, so they run in parallel; the three that repeat or preload a map share the room
 # map that the fixture test hil.room_map teaches once (fixture hil_room_map), which the
 # daemon's fault tests (tests/hil/daemon) load too instead of teaching it again.
-add_executable(security_hil_test security_test.cpp)
+add_executable(security_hil_test security_clients_test.cpp security_motion_test.cpp security_support.cpp)
 target_link_libraries(security_hil_test PRIVATE linenav::pipeline linenav::sim_loop GTest::gtest GTest::gtest_main)
 set(LINENAV_HIL_ROOM_MAP ${PROJECT_BINARY_DIR}/tests/hil/maps/room CACHE INTERNAL "the hil benches' room map")
 target_compile_definitions(security_hil_test PRIVATE LINENAVD="$<TARGET_FILE:linenavd>"
