@@ -42,7 +42,9 @@
 #include <thread>
 #include <vector>
 
+#include "linenav/core/clock.hpp"
 #include "linenav/pipeline/runtime/control_client.hpp"
+#include "linenav/pipeline/runtime/server_counters.hpp"
 #include "linenav/pipeline/runtime/status.hpp"
 
 namespace linenav::pipeline {
@@ -74,6 +76,10 @@ struct ControlServerOptions {
   std::string operator_description = "an operator";
 };
 
+// The protocol's replies: {"ok": true, "message": ...} and {"ok": false, "error": ...}.
+[[nodiscard]] nlohmann::json okReply(const std::string& message);
+[[nodiscard]] nlohmann::json errorReply(const std::string& error);
+
 class ControlServer {
  public:
   // Binds `path` (removing a stale socket file first), chmod, chgrp. Throws SocketError
@@ -84,12 +90,29 @@ class ControlServer {
   ControlServer& operator=(const ControlServer&) = delete;
 
   [[nodiscard]] const std::string& path() const noexcept { return path_; }
-  [[nodiscard]] std::uint64_t requests() const noexcept { return requests_.load(std::memory_order_relaxed); }
+  [[nodiscard]] std::uint64_t requests() const noexcept { return counters_.load().requests; }
   [[nodiscard]] ServerStatus stats() const noexcept;
 
  private:
-  struct Client;
-  struct Job {
+  // A connection, owned by the I/O thread.
+  struct Client {
+    int fd = -1;
+    std::uint64_t id = 0;
+    Peer peer;
+    std::string in;   // received, not yet a whole line
+    std::string out;  // replies not yet taken by the client
+    core::Timestamp last_activity{};
+    core::Timestamp accepted_at{};
+    std::uint64_t served = 0;        // requests answered
+    bool in_flight = false;          // a request is with the worker
+    bool read_closed = false;        // the client shut down its side
+    bool close_after_flush = false;  // answered a fatal error: close once it is sent
+    bool dead = false;               // close now
+  };
+  // clang-tidy's exception-escape follows nlohmann::json's move constructor into the union
+  // value's constructors, which allocate for objects; the library declares it noexcept and it
+  // only assigns the moved-from value a null.
+  struct Job {  // NOLINT(bugprone-exception-escape)
     std::uint64_t client = 0;
     nlohmann::json request;
     Peer peer;
@@ -120,18 +143,9 @@ class ControlServer {
   std::deque<Job> jobs_;
   std::vector<Done> done_;
 
-  std::atomic<std::uint64_t> requests_{0};
-  std::atomic<int> clients_{0};
-  std::atomic<std::uint64_t> accepted_{0};
-  std::atomic<std::uint64_t> evicted_{0};
-  std::atomic<std::uint64_t> idle_closed_{0};
-  std::atomic<std::uint64_t> slow_dropped_{0};
-  std::atomic<std::uint64_t> oversized_{0};
-  std::atomic<std::uint64_t> malformed_{0};
-  std::atomic<std::uint64_t> denied_{0};
-  std::atomic<std::uint64_t> busy_{0};
+  // Written by the I/O thread; errors_ by both threads (logError).
+  ServerCounters<ServerStatus> counters_;
   std::atomic<std::uint64_t> errors_{0};
-  std::atomic<std::uint64_t> fd_exhausted_{0};
 
   // Log rate limit (I/O thread and worker): a burst, then a few lines a second.
   std::mutex log_mutex_;

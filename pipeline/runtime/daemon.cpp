@@ -24,13 +24,6 @@ using namespace std::chrono_literals;
 
 constexpr auto kSupervisorPeriod = 10ms;
 
-json okReply(const std::string& message) {
-  return {{"ok", true}, {"message", message}};
-}
-json errorReply(const std::string& error) {
-  return {{"ok", false}, {"error", error}};
-}
-
 }  // namespace
 
 Daemon::Daemon(core::DaemonConfig config, DaemonDevices devices)
@@ -213,7 +206,7 @@ std::string Daemon::startRepeat(const std::string& map_dir, const map::RouteRequ
   // Loading and planning first: a map or a route that cannot be followed changes nothing.
   auto navigator =
       Navigator::load(map_dir, devices_.camera->intrinsics(), NavigatorOptions::fromConfig(config_), route);
-  const std::string plan = map::describe(route) + ": " + std::to_string(navigator->map().size()) + " key images";
+  std::string plan = map::describe(route) + ": " + std::to_string(navigator->map().size()) + " key images";
   if (!route.empty()) spdlog::info("repeat {}: {}", map_dir, plan);
   stopModeLocked("", false);
   startPipelineLocked(std::move(navigator), map_dir, std::move(trace));

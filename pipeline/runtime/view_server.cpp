@@ -121,17 +121,8 @@ void ViewServer::publish(std::shared_ptr<const std::string> jpeg) {
 }
 
 ViewServerStats ViewServer::stats() const noexcept {
-  ViewServerStats s;
-  s.clients = clients_.load(std::memory_order_relaxed);
-  s.viewers = viewers_.load(std::memory_order_relaxed);
-  s.accepted = accepted_.load(std::memory_order_relaxed);
+  ViewServerStats s = counters_.load();
   s.frames_published = published_.load(std::memory_order_relaxed);
-  s.frames_sent = sent_.load(std::memory_order_relaxed);
-  s.frames_dropped = dropped_.load(std::memory_order_relaxed);
-  s.slow_closed = slow_closed_.load(std::memory_order_relaxed);
-  s.rejected = rejected_.load(std::memory_order_relaxed);
-  s.bad_requests = bad_requests_.load(std::memory_order_relaxed);
-  s.bytes_sent = bytes_sent_.load(std::memory_order_relaxed);
   return s;
 }
 
@@ -143,7 +134,7 @@ void ViewServer::run(std::stop_token stop) {
   const auto request_timeout = core::fromSeconds(options_.request_timeout_s);
 
   const auto refuse = [this](Client& c, const std::string& reply) {
-    bad_requests_.fetch_add(1, std::memory_order_relaxed);
+    counters_.add(&ViewServerStats::bad_requests);
     sendBestEffort(c.fd, reply);
     c.state = Client::State::closing;
   };
@@ -258,9 +249,9 @@ void ViewServer::run(std::stop_token stop) {
     for (int k = 0; k < kAcceptsPerPass && (fds[0].revents & POLLIN) != 0; ++k) {
       const int fd = ::accept4(listen_fd_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
       if (fd < 0) break;
-      accepted_.fetch_add(1, std::memory_order_relaxed);
+      counters_.add(&ViewServerStats::accepted);
       if (static_cast<int>(clients.size()) >= options_.max_clients) {
-        rejected_.fetch_add(1, std::memory_order_relaxed);
+        counters_.add(&ViewServerStats::rejected);
         sendBestEffort(fd,
                        plainReply("503 Service Unavailable",
                                   "the live view has " + std::to_string(options_.max_clients) + " viewers already\n",
@@ -283,7 +274,7 @@ void ViewServer::run(std::stop_token stop) {
       if (c.viewer() && !c.writing() && latest && latest_seq > c.seq) {
         if (c.state == Client::State::stream) {
           if (c.seq > 0 && latest_seq > c.seq + 1)
-            dropped_.fetch_add(latest_seq - c.seq - 1, std::memory_order_relaxed);
+            counters_.add(&ViewServerStats::frames_dropped, latest_seq - c.seq - 1);
           const std::string part = std::string("--") + kBoundary +
                                    "\r\nContent-Type: image/jpeg\r\nContent-Length: " + std::to_string(latest->size()) +
                                    "\r\n\r\n";
@@ -322,9 +313,9 @@ void ViewServer::run(std::stop_token stop) {
         if (n > 0) {
           c.offset += static_cast<std::size_t>(n);
           c.progress = now;
-          bytes_sent_.fetch_add(static_cast<std::uint64_t>(n), std::memory_order_relaxed);
+          counters_.add(&ViewServerStats::bytes_sent, static_cast<std::uint64_t>(n));
           if (!c.writing()) {
-            if (c.frame) sent_.fetch_add(1, std::memory_order_relaxed);
+            if (c.frame) counters_.add(&ViewServerStats::frames_sent);
             c.frame.reset();  // the viewer holds no frame it has taken
             if (c.state == Client::State::single) c.state = Client::State::closing;
           }
@@ -333,10 +324,10 @@ void ViewServer::run(std::stop_token stop) {
           c.offset = c.total();
         }
         if (c.writing() && now - c.progress > client_timeout) {
-          slow_closed_.fetch_add(1, std::memory_order_relaxed);
+          counters_.add(&ViewServerStats::slow_closed);
           // The frames published since the one it could not take: it never got them.
           if (c.state == Client::State::stream && latest_seq > c.seq) {
-            dropped_.fetch_add(latest_seq - c.seq, std::memory_order_relaxed);
+            counters_.add(&ViewServerStats::frames_dropped, latest_seq - c.seq);
           }
           c.state = Client::State::closing;
           c.offset = c.total();
@@ -355,12 +346,12 @@ void ViewServer::run(std::stop_token stop) {
       if (it->viewer()) ++viewers;
       ++it;
     }
-    clients_.store(static_cast<int>(clients.size()), std::memory_order_relaxed);
-    viewers_.store(viewers, std::memory_order_relaxed);
+    counters_.set(&ViewServerStats::clients, static_cast<int>(clients.size()));
+    counters_.set(&ViewServerStats::viewers, viewers);
   }
   for (Client& c : clients) ::close(c.fd);
-  clients_.store(0, std::memory_order_relaxed);
-  viewers_.store(0, std::memory_order_relaxed);
+  counters_.set(&ViewServerStats::clients, 0);
+  counters_.set(&ViewServerStats::viewers, 0);
 }
 
 }  // namespace linenav::pipeline

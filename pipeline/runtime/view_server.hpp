@@ -27,6 +27,8 @@
 #include <string>
 #include <thread>
 
+#include "linenav/pipeline/runtime/server_counters.hpp"
+
 namespace linenav::pipeline {
 
 struct ViewServerOptions {
@@ -64,7 +66,7 @@ class ViewServer {
   // Any thread, never blocks: the newest frame (JPEG bytes).
   void publish(std::shared_ptr<const std::string> jpeg);
   // Viewers streaming or waiting for a frame: while 0 nobody needs one drawn.
-  [[nodiscard]] int viewers() const noexcept { return viewers_.load(std::memory_order_relaxed); }
+  [[nodiscard]] int viewers() const noexcept { return counters_.load().viewers; }
   [[nodiscard]] ViewServerStats stats() const noexcept;
 
  private:
@@ -80,16 +82,9 @@ class ViewServer {
   std::shared_ptr<const std::string> latest_;
   std::uint64_t latest_seq_ = 0;
 
-  std::atomic<int> clients_{0};
-  std::atomic<int> viewers_{0};
-  std::atomic<std::uint64_t> accepted_{0};
+  // Written by the I/O thread; published_ by publish() (any thread).
+  ServerCounters<ViewServerStats> counters_;
   std::atomic<std::uint64_t> published_{0};
-  std::atomic<std::uint64_t> sent_{0};
-  std::atomic<std::uint64_t> dropped_{0};
-  std::atomic<std::uint64_t> slow_closed_{0};
-  std::atomic<std::uint64_t> rejected_{0};
-  std::atomic<std::uint64_t> bad_requests_{0};
-  std::atomic<std::uint64_t> bytes_sent_{0};
 
   std::jthread thread_;
 };
