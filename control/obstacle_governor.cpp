@@ -23,34 +23,6 @@ constexpr double kMaxCurvature = 20.0;  // 1/m: arcs tighter than 5 cm are a rot
 
 }  // namespace
 
-const char* toString(ObstacleState s) noexcept {
-  switch (s) {
-    case ObstacleState::disabled:
-      return "disabled";
-    case ObstacleState::clear:
-      return "clear";
-    case ObstacleState::slowing:
-      return "slowing";
-    case ObstacleState::blocked:
-      return "blocked";
-  }
-  return "unknown";
-}
-
-const char* toString(BlockReason r) noexcept {
-  switch (r) {
-    case BlockReason::none:
-      return "none";
-    case BlockReason::obstacle:
-      return "obstacle";
-    case BlockReason::bumper:
-      return "bumper";
-    case BlockReason::sonar_silent:
-      return "sonar_silent";
-  }
-  return "unknown";
-}
-
 std::optional<std::string> ObstacleGovernorParams::validate() const {
   if (!(finite(stop_distance) && stop_distance > 0.0)) return fault("stop_distance", stop_distance, "must be > 0 m");
   if (!(finite(slow_distance) && slow_distance > stop_distance)) {
@@ -79,21 +51,7 @@ std::optional<std::string> ObstacleGovernorParams::validate() const {
 }
 
 ObstacleGovernorParams ObstacleGovernorParams::fromConfig(const core::ObstacleConfig& c) noexcept {
-  ObstacleGovernorParams p;
-  p.enabled = c.enabled;
-  p.slow_distance = c.slow_distance;
-  p.stop_distance = c.stop_distance;
-  p.corridor_margin = c.corridor_margin;
-  p.creep_speed = c.creep_speed;
-  p.deceleration = c.deceleration;
-  p.reaction_time = c.reaction_time;
-  p.resume_distance = c.resume_distance;
-  p.resume_delay_s = c.resume_delay_s;
-  p.resume_accel = c.resume_accel;
-  p.rotate_margin = c.rotate_margin;
-  p.silent_timeout_s = c.silent_timeout_s;
-  p.cone_spread = c.cone_spread;
-  return p;
+  return ObstacleGovernorParams{c};
 }
 
 ObstacleGovernor::ObstacleGovernor(ObstacleGovernorParams params, ObstacleGeometry geometry)

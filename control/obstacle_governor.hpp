@@ -36,6 +36,7 @@
 
 #include "linenav/core/clock.hpp"
 #include "linenav/core/config.hpp"
+#include "linenav/core/obstacle_state.hpp"
 #include "linenav/core/types.hpp"
 
 namespace linenav::control {
@@ -58,31 +59,19 @@ struct ObstacleGeometry {
   double radius = 0.250;             // m, circumscribed radius about the rotation centre
 };
 
-struct ObstacleGovernorParams {
-  bool enabled = true;
-  double slow_distance = 1.2;     // m of gap below which speed is lowered
-  double stop_distance = 0.45;    // m of gap the robot stops before (plus its braking distance)
-  double corridor_margin = 0.10;  // m beyond the half width, either side of the swept arc
-  double creep_speed = 0.05;      // m/s, the cap at the stop distance while slowing
-  double deceleration = 0.3;      // m/s^2 the robot brakes with (its ramp)
-  double reaction_time = 0.35;    // s driven before braking starts (sonar refresh + control period)
-  double resume_distance = 0.20;  // m beyond stop_distance the gap must reach to count as clear
-  double resume_delay_s = 2.0;    // s clear (and bumpers released) before moving again
-  double resume_accel = 0.3;      // m/s^2, the ramp of the speed cap after a block
-  double rotate_margin = 0.10;    // m beyond the radius that must be free to rotate in place
-  double silent_timeout_s = 1.0;  // s without a reading from any front transducer: blocked
-  double cone_spread = 0.5;       // fraction of the half beam width an echo is spread over, [0, 1]
-
+// The config's obstacle section itself (core::ObstacleConfig: its fields, and defaults that
+// are the shipped ones, documented in conf/linenavd.yaml), with the governor's checks.
+struct ObstacleGovernorParams : core::ObstacleConfig {
   // The first parameter at fault as "obstacle.NAME = VALUE: must be ...", or nothing.
   [[nodiscard]] std::optional<std::string> validate() const;
   // The config's obstacle section (conf/linenavd.yaml); validate() still applies.
   [[nodiscard]] static ObstacleGovernorParams fromConfig(const core::ObstacleConfig& c) noexcept;
 };
 
-enum class ObstacleState : std::uint8_t { disabled, clear, slowing, blocked };
-enum class BlockReason : std::uint8_t { none, obstacle, bumper, sonar_silent };
-[[nodiscard]] const char* toString(ObstacleState s) noexcept;
-[[nodiscard]] const char* toString(BlockReason r) noexcept;
+// The state and the reason, with their names (core/obstacle_state.hpp).
+using core::BlockReason;
+using core::ObstacleState;
+using core::toString;
 
 // One cycle's sonar and bumper data; spans index by sonar number.
 struct ObstacleInput {
