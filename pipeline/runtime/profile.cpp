@@ -45,32 +45,22 @@ LatencyProfile latencyProfile(std::string name, std::string what, const core::La
   return l;
 }
 
+// The report's plain fields, each under its own name; the latency profiles, the capture
+// interval and the live view's figures (only when it ran) are added by toJson.
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ProfileReport, source, requested_s, measured_s, navigating_s, end_state, fps,
+                                   deadline_s, command_period_s, link_timeout_s, frames, commands_sent, deadline_misses,
+                                   longest_miss_run, drops, skipped, wire_measured, wire_unpaired, wire_deadline_misses,
+                                   realtime_granted, realtime_note, memory_locked, stress_threads, render_mean_s,
+                                   render_max_s, render_cpu_mean_s, latches, latch_reasons, load_average, view)
+
 nlohmann::json toJson(const ProfileReport& r) {
-  nlohmann::json j;
-  j["source"] = r.source;
-  j["requested_s"] = r.requested_s;
-  j["measured_s"] = r.measured_s;
-  j["navigating_s"] = r.navigating_s;
-  j["end_state"] = r.end_state;
-  j["fps"] = r.fps;
-  j["deadline_s"] = r.deadline_s;
-  j["command_period_s"] = r.command_period_s;
-  j["link_timeout_s"] = r.link_timeout_s;
-  j["frames"] = r.frames;
-  j["commands_sent"] = r.commands_sent;
-  j["deadline_misses"] = r.deadline_misses;
-  j["longest_miss_run"] = r.longest_miss_run;
-  j["drops"] = r.drops;
-  j["skipped"] = r.skipped;
+  nlohmann::json j = r;
   // The camera-to-wire figures at the top level (end_to_end_p50_s ... end_to_end_count).
   // Held in a local: items() refers to its json, and a temporary would be gone before the loop.
   const nlohmann::json end_to_end = percentilesJson(r.end_to_end.p);
   for (const auto& [key, value] : end_to_end.items()) j["end_to_end_" + key] = value;
   j["end_to_end_ends"] = r.end_to_end.what;
   j["end_to_end_pipeline"] = percentilesJson(r.end_to_end_pipeline.p);
-  j["wire_measured"] = r.wire_measured;
-  j["wire_unpaired"] = r.wire_unpaired;
-  j["wire_deadline_misses"] = r.wire_deadline_misses;
   nlohmann::json stages = nlohmann::json::object();
   for (const LatencyProfile& s : r.stages) {
     nlohmann::json st = percentilesJson(s.p);
@@ -83,17 +73,6 @@ nlohmann::json toJson(const ProfileReport& r) {
   const ProfileReport::Interval& ci = r.capture_interval;
   j["capture_interval"] = {{"mean_s", ci.mean_s}, {"stddev_s", ci.stddev_s},         {"min_s", ci.min_s},
                            {"max_s", ci.max_s},   {"max_jitter_s", ci.max_jitter_s}, {"count", ci.count}};
-  j["realtime_granted"] = r.realtime_granted;
-  j["realtime_note"] = r.realtime_note;
-  j["memory_locked"] = r.memory_locked;
-  j["stress_threads"] = r.stress_threads;
-  j["render_mean_s"] = r.render_mean_s;
-  j["render_max_s"] = r.render_max_s;
-  j["render_cpu_mean_s"] = r.render_cpu_mean_s;
-  j["latches"] = r.latches;
-  j["latch_reasons"] = r.latch_reasons;
-  j["load_average"] = r.load_average;
-  j["view"] = r.view;
   if (r.view) {
     j["view_frames_received"] = r.view_frames_received;
     j["view_fps"] = r.view_fps;

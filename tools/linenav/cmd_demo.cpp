@@ -143,16 +143,10 @@ constexpr double kAheadRad = 0.05;
 // lateral term): omega_per_m = d omega / d y and y_ss_omega_m.
 int runProbe(const DemoArgs& a, const sim::WorldDesc& world, const core::Intrinsics& K, const sim::CameraMount& mount,
              const sim_loop::TeachResult& taught, const sim::Path& reference) {
+  // The law's figures at each taught frame, when the navigator was navigating with a law.
   struct Row {
     bool ok = false;
-    int I_N = -1;
-    double error = 0.0;
-    double omega = 0.0;
-    int lines = 0;
-    bool three_view = false;
-    double X_a = 0.0, X_N = 0.0, X_NN = 0.0, J_a = 0.0;
-    double e_lat = 0.0;
-    int lateral_lines = 0;
+    NavDiagnostics d;
   };
   const std::size_t n = taught.trajectory.size();
   std::vector<std::vector<Row>> rows(3, std::vector<Row>(n));
@@ -170,17 +164,7 @@ int runProbe(const DemoArgs& a, const sim::WorldDesc& world, const core::Intrins
       Row& r = rows[static_cast<std::size_t>(k)][static_cast<std::size_t>(i)];
       r.ok = d.state == NavState::navigating &&
              (d.ibvs == control::IbvsStatus::ok || d.ibvs == control::IbvsStatus::guarded);
-      r.I_N = d.I_N;
-      r.error = d.error;
-      r.omega = d.omega_law;
-      r.lines = d.control_lines;
-      r.three_view = d.three_view;
-      r.X_a = d.X_a;
-      r.X_N = d.X_N;
-      r.X_NN = d.X_NN;
-      r.J_a = d.J_a;
-      r.e_lat = d.e_lat;
-      r.lateral_lines = d.lateral_lines;
+      r.d = d;
     };
     (void)sim_loop::probeTaught(world, K, mount, taught.map, taught.trajectory, po);
   }
@@ -199,21 +183,21 @@ int runProbe(const DemoArgs& a, const sim::WorldDesc& world, const core::Intrins
     const core::Pose2& p = taught.trajectory[i];
     const double along = reference.project({p.x, p.y}).along;
     const double corner = scene.path.distanceToCorner(scene.path.project({p.x, p.y}).along);
-    const bool same = ry.ok && rp.ok && ry.I_N == r0.I_N && rp.I_N == r0.I_N;
-    const double b = same ? (ry.error - r0.error) / dy : 0.0;
-    const double sa = same ? (rp.error - r0.error) / dpsi : 0.0;
-    csv << i << ',' << along << ',' << corner << ',' << r0.I_N << ',' << r0.lines << ',' << r0.three_view << ','
-        << r0.X_a << ',' << r0.X_N << ',' << r0.X_NN << ',' << r0.J_a << ',' << r0.error << ',' << r0.omega << ','
-        << (same ? ry.error : 0.0) << ',' << (same ? rp.error : 0.0) << ',' << b << ',' << sa << ','
-        << (same && b != 0.0 ? -r0.error / b : 0.0) << ',' << r0.lateral_lines << ',' << r0.e_lat << ','
-        << (same ? ry.e_lat : 0.0) << ',' << (same ? rp.e_lat : 0.0) << '\n';
+    const bool same = ry.ok && rp.ok && ry.d.I_N == r0.d.I_N && rp.d.I_N == r0.d.I_N;
+    const double b = same ? (ry.d.error - r0.d.error) / dy : 0.0;
+    const double sa = same ? (rp.d.error - r0.d.error) / dpsi : 0.0;
+    csv << i << ',' << along << ',' << corner << ',' << r0.d.I_N << ',' << r0.d.control_lines << ',' << r0.d.three_view
+        << ',' << r0.d.X_a << ',' << r0.d.X_N << ',' << r0.d.X_NN << ',' << r0.d.J_a << ',' << r0.d.error << ','
+        << r0.d.omega_law << ',' << (same ? ry.d.error : 0.0) << ',' << (same ? rp.d.error : 0.0) << ',' << b << ','
+        << sa << ',' << (same && b != 0.0 ? -r0.d.error / b : 0.0) << ',' << r0.d.lateral_lines << ',' << r0.d.e_lat
+        << ',' << (same ? ry.d.e_lat : 0.0) << ',' << (same ? rp.d.e_lat : 0.0) << '\n';
     if (!same || corner < 1.5) continue;
-    sum_e += r0.error;
-    sum_abs_e += std::abs(r0.error);
-    sum_w += r0.omega;
+    sum_e += r0.d.error;
+    sum_abs_e += std::abs(r0.d.error);
+    sum_w += r0.d.omega_law;
     sum_b += b;
     sum_a += sa;
-    sum_wy += (ry.omega - r0.omega) / dy;
+    sum_wy += (ry.d.omega_law - r0.d.omega_law) / dy;
     ++m;
   }
   nlohmann::json j;
@@ -446,6 +430,12 @@ int runDemo(const DemoArgs& a) {
   return r.completed && !r.collision ? 0 : 1;
 }
 
+// An option that shows its default in --help and is refused outside [lo, hi].
+template <typename T, typename Bound>
+void addBounded(CLI::App* cmd, const std::string& name, T& value, const std::string& what, Bound lo, Bound hi) {
+  cmd->add_option(name, value, what)->capture_default_str()->check(CLI::Range(lo, hi));
+}
+
 }  // namespace
 
 // --paper: the teach and the repeat start from the paper profile, and so do the defaults of the
@@ -473,63 +463,43 @@ void register_demo(CLI::App& app) {
   cmd->add_option("--plot", a.plot, "top-view PNG (default demo_WORLD.png)");
   cmd->add_option("--save-map", a.save_map, "also save the map to this directory");
   cmd->add_option("--trace", a.trace, "write per-frame CSV traces PREFIX_teach.csv and PREFIX_repeat.csv");
-  cmd->add_option("--teach-fps", a.teach_fps, "teach camera rate")->capture_default_str()->check(CLI::Range(1.0, 60.0));
-  cmd->add_option("--fps", a.fps, "repeat camera rate")->capture_default_str()->check(CLI::Range(1.0, 60.0));
+  addBounded(cmd, "--teach-fps", a.teach_fps, "teach camera rate", 1.0, 60.0);
+  addBounded(cmd, "--fps", a.fps, "repeat camera rate", 1.0, 60.0);
   cmd->add_option("--lateral", a.lateral, "start offset to the left of the taught path, m")->capture_default_str();
   cmd->add_option("--heading", a.heading_deg, "start heading offset, deg")->capture_default_str();
   cmd->add_option("--start-along", a.start_along, "start this far along the taught path, m")->capture_default_str();
   cmd->add_option("--lambda", a.lambda, "IBVS gain of eq. (14)")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--min-three-view", a.min_three_view, "key image criterion of Sec. II-C: fewer three-view matches")
-      ->capture_default_str()
-      ->check(CLI::Range(13, 1000));
+  addBounded(cmd, "--min-three-view", a.min_three_view, "key image criterion of Sec. II-C: fewer three-view matches",
+             13, 1000);
   cmd->add_option("--turn-omega", a.turn_omega, "|omega| above this means turning, rad/s")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd->add_option("--v-turn", a.v_turn, "speed while turning, m/s")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--degenerate-decay", a.degenerate_decay_s,
-                  "time constant the omega held through a degenerate J_a decays with, s; 0 = held as is")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 10.0));
-  cmd->add_option("--lateral-gain", a.lateral_gain, "gain of the lateral term beyond eq. (14), 1/s; 0 = the paper")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 20.0));
-  cmd->add_option("--outlier-k", a.outlier_k,
-                  "leave out lines whose error is this many robust scales from the majority's; 0 = the paper")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 100.0));
-  cmd->add_option("--min-three-view-lines", a.min_three_view_lines,
-                  "fewer lines matched in I_a, I_N and I_NN: eq. (13) on I_N's matches; 3 = the paper")
-      ->capture_default_str()
-      ->check(CLI::Range(3, 1000));
-  cmd->add_option("--two-view-h2", a.two_view_h2,
-                  "weight of I_NN's own eq. (13) when the law falls back to two views; 0 = I_N alone")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 1.0));
-  cmd->add_option("--bridge-rad", a.bridge_rad,
-                  "a loss while turning first rotates in place up to this angle, re-localizing; 0 = stop at once")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 3.2));
+  addBounded(cmd, "--degenerate-decay", a.degenerate_decay_s,
+             "time constant the omega held through a degenerate J_a decays with, s; 0 = held as is", 0.0, 10.0);
+  addBounded(cmd, "--lateral-gain", a.lateral_gain, "gain of the lateral term beyond eq. (14), 1/s; 0 = the paper", 0.0,
+             20.0);
+  addBounded(cmd, "--outlier-k", a.outlier_k,
+             "leave out lines whose error is this many robust scales from the majority's; 0 = the paper", 0.0, 100.0);
+  addBounded(cmd, "--min-three-view-lines", a.min_three_view_lines,
+             "fewer lines matched in I_a, I_N and I_NN: eq. (13) on I_N's matches; 3 = the paper", 3, 1000);
+  addBounded(cmd, "--two-view-h2", a.two_view_h2,
+             "weight of I_NN's own eq. (13) when the law falls back to two views; 0 = I_N alone", 0.0, 1.0);
+  addBounded(cmd, "--bridge-rad", a.bridge_rad,
+             "a loss while turning first rotates in place up to this angle, re-localizing; 0 = stop at once", 0.0, 3.2);
   cmd->add_flag("--end-approach,!--no-end-approach", a.end_approach,
                 "drive on to the last key image's view and stop there; --no-end-approach = the paper "
                 "(stop once I_N is the last key image)");
-  cmd->add_option("--end-slow", a.end_slow_m,
-                  "slow down over this much taught distance before the end, m; 0 = the paper")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 10.0));
-  cmd->add_option("--end-speed", a.end_speed, "speed of the last centimetres, m/s")
-      ->capture_default_str()
-      ->check(CLI::Range(0.005, 1.2));
-  cmd->add_option("--ambiguity", a.ambiguity_ratio,
-                  "a match with a look-alike within 1/RATIO of its descriptor distance does not vote; 0 = the paper")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 1.0));
-  cmd->add_option("--switch-trial", a.switch_trial_frames,
-                  "frames a key image switch stays provisional (taken back if I_N's matches collapse); 0 = the paper")
-      ->capture_default_str()
-      ->check(CLI::Range(0, 100));
-  cmd->add_option("--h1", a.h1, "weight of X_a - X_N in eq. (14); h2 = 1 - h1")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 1.0));
+  addBounded(cmd, "--end-slow", a.end_slow_m,
+             "slow down over this much taught distance before the end, m; 0 = the paper", 0.0, 10.0);
+  addBounded(cmd, "--end-speed", a.end_speed, "speed of the last centimetres, m/s", 0.005, 1.2);
+  addBounded(cmd, "--ambiguity", a.ambiguity_ratio,
+             "a match with a look-alike within 1/RATIO of its descriptor distance does not vote; 0 = the paper", 0.0,
+             1.0);
+  addBounded(cmd, "--switch-trial", a.switch_trial_frames,
+             "frames a key image switch stays provisional (taken back if I_N's matches collapse); 0 = the paper", 0,
+             100);
+  addBounded(cmd, "--h1", a.h1, "weight of X_a - X_N in eq. (14); h2 = 1 - h1", 0.0, 1.0);
   cmd->add_option("--probe", a.probe,
                   "instead of a repeat, probe the law on the taught path (and shifted/turned) into this CSV");
   cmd->add_option("--probe-lateral", a.probe_lateral, "probe's lateral shift, m")->capture_default_str();
