@@ -10,17 +10,12 @@
 
 #include <string>
 
+#include "linenav/tests/support/config_error.hpp"
+
 namespace linenav::core {
 namespace {
 
-std::string errorOf(const std::string& yaml) {
-  try {
-    (void)parseConfig(yaml, "test.yaml");
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "no error";
-}
+using test::errorOf;
 
 TEST(Config, EmptyFileGivesDefaults) {
   const DaemonConfig c = parseConfig("", "empty.yaml");

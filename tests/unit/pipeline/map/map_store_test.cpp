@@ -82,6 +82,21 @@ class MapStoreTest : public ::testing::Test {
   }
 
   // The message of the MapError or ConfigError that loading throws ("" if none).
+  // map.yaml with one text replaced, resealed: only the edit is wrong in it.
+  void editResealed(const std::string& from, const std::string& to) const {
+    std::string y = unsealed();
+    replaceOnce(y, from, to);
+    writeResealed(y);
+  }
+  // A saved map of two key images, edited as editResealed does, is refused with a message
+  // naming each of `parts`.
+  void expectEditRefused(const std::string& from, const std::string& to,
+                         std::initializer_list<const char*> parts) const {
+    saveMap(testMap(2, false), map_dir_);
+    editResealed(from, to);
+    const std::string e = loadError();
+    for (const char* part : parts) EXPECT_NE(e.find(part), std::string::npos) << e;
+  }
   std::string loadError(const LoadOptions& o = {}) const {
     try {
       (void)loadMap(map_dir_, o);
@@ -197,34 +212,20 @@ TEST_F(MapStoreTest, LoadRefusesACorruptedKeyImagePng) {
 }
 
 TEST_F(MapStoreTest, LoadRefusesAnUnknownFormatVersion) {
-  saveMap(testMap(2, false), map_dir_);
-  std::string y = unsealed();
-  replaceOnce(y, "version: 3", "version: 7");
-  writeResealed(y);
-  const std::string e = loadError();
-  EXPECT_NE(e.find("map.yaml"), std::string::npos) << e;
-  EXPECT_NE(e.find("version"), std::string::npos) << e;
-  EXPECT_NE(e.find("unknown map format version 7"), std::string::npos) << e;
+  expectEditRefused("version: 3", "version: 7", {"map.yaml", "version", "unknown map format version 7"});
 }
 
 // Maps written before descriptors could be smoothed have no describe_smoothing_px: they were
 // described unsmoothed, and a repeat must describe its frames the same way.
 TEST_F(MapStoreTest, AMapWithoutDescribeSmoothingLoadsAsUnsmoothed) {
   saveMap(testMap(2, false), map_dir_);
-  std::string y = unsealed();
-  replaceOnce(y, "  describe_smoothing_px: 2.5\n", "");
-  writeResealed(y);
+  editResealed("  describe_smoothing_px: 2.5\n", "");
   EXPECT_DOUBLE_EQ(loadMap(map_dir_).params().describe_smoothing_px, 0.0);
 }
 
 TEST_F(MapStoreTest, LoadRefusesAnOutOfRangeDescribeSmoothingNamingTheKey) {
-  saveMap(testMap(2, false), map_dir_);
-  std::string y = unsealed();
-  replaceOnce(y, "describe_smoothing_px: 2.5", "describe_smoothing_px: -1");
-  writeResealed(y);
-  const std::string e = loadError();
-  EXPECT_NE(e.find("map.yaml"), std::string::npos) << e;
-  EXPECT_NE(e.find("parameters.describe_smoothing_px"), std::string::npos) << e;
+  expectEditRefused("describe_smoothing_px: 2.5", "describe_smoothing_px: -1",
+                    {"map.yaml", "parameters.describe_smoothing_px"});
 }
 
 TEST_F(MapStoreTest, LoadRefusesAMapBuiltForOtherIntrinsics) {
@@ -241,23 +242,11 @@ TEST_F(MapStoreTest, LoadRefusesAMapBuiltForOtherIntrinsics) {
 }
 
 TEST_F(MapStoreTest, LoadRefusesASegmentCountThatDisagreesWithTheFile) {
-  saveMap(testMap(2, false), map_dir_);
-  std::string y = unsealed();
-  replaceOnce(y, "segments: 40", "segments: 41");
-  writeResealed(y);
-  const std::string e = loadError();
-  EXPECT_NE(e.find("000000.lines"), std::string::npos) << e;
-  EXPECT_NE(e.find("map.yaml says 41"), std::string::npos) << e;
+  expectEditRefused("segments: 40", "segments: 41", {"000000.lines", "map.yaml says 41"});
 }
 
 TEST_F(MapStoreTest, LoadRefusesAnEdgeToAMissingKeyImage) {
-  saveMap(testMap(2, false), map_dir_);
-  std::string y = unsealed();
-  replaceOnce(y, "{from: 0, to: 1, route: main}", "{from: 0, to: 5, route: main}");
-  writeResealed(y);
-  const std::string e = loadError();
-  EXPECT_NE(e.find("edges[0]"), std::string::npos) << e;
-  EXPECT_NE(e.find("out of range"), std::string::npos) << e;
+  expectEditRefused("{from: 0, to: 1, route: main}", "{from: 0, to: 5, route: main}", {"edges[0]", "out of range"});
 }
 
 TEST_F(MapStoreTest, NavigatorLoadRefusesAMapBuiltForOtherIntrinsics) {
