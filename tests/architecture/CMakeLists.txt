@@ -76,3 +76,19 @@ add_test(NAME LicenceCheckRefusesAFileWithoutSpdx
   COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_BINARY_DIR}/spdx_refuses -P ${CMAKE_CURRENT_SOURCE_DIR}/check_spdx.cmake)
 set_tests_properties(LicenceCheckRefusesAFileWithoutSpdx PROPERTIES LABELS architecture
   PASS_REGULAR_EXPRESSION "1 of 2 files have no SPDX.*core/unlicensed\\.cpp")
+
+# No C++ source file is longer than 600 lines (issue 18); the checker names each longer one.
+add_test(NAME NoSourceFileIsLongerThan600Lines
+  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -DMAX_LINES=600
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_file_length.cmake)
+set_tests_properties(NoSourceFileIsLongerThan600Lines PROPERTIES LABELS architecture)
+# ... and the checker fails on a file one line over the limit, not on one at the limit.
+string(REPEAT "int x;\n" 601 over)
+string(REPEAT "int x;\n" 600 at)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/length_refuses/core/long.cpp "${over}")
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/length_refuses/core/at_limit.hpp "${at}")
+add_test(NAME LengthCheckRefusesAFileOver600Lines
+  COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_BINARY_DIR}/length_refuses -DMAX_LINES=600
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_file_length.cmake)
+set_tests_properties(LengthCheckRefusesAFileOver600Lines PROPERTIES LABELS architecture
+  PASS_REGULAR_EXPRESSION "1 of 2 C\\+\\+ files are longer than 600 lines.*601 core/long\\.cpp")
