@@ -57,8 +57,8 @@ control::ObstacleInput obstacleInput(const pioneer::RobotState& state, std::size
 ObstacleStatusView obstacleView(const ObstaclePublished& p) {
   ObstacleStatusView v;
   v.present = true;
-  v.state = p.enabled ? control::toString(p.status.state) : "disabled";
-  v.reason = control::toString(p.status.reason);
+  v.state = p.enabled ? p.status.state : core::ObstacleState::disabled;
+  v.reason = p.status.reason;
   v.transducer = p.status.transducer;
   v.nearest_range_m = p.status.nearest_range;
   v.nearest_gap_m = p.status.nearest_gap;

@@ -195,11 +195,11 @@ std::string toText(const StatusSnapshot& s) {
   }
   if (s.obstacle.present) {
     const ObstacleStatusView& o = s.obstacle;
-    std::string text = o.state;
-    if (o.state == "blocked") {
-      text = "BLOCKED: " + o.reason + " for " + num(o.blocked_s, "%.1f s");
+    std::string text = toString(o.state);
+    if (o.state == core::ObstacleState::blocked) {
+      text = "BLOCKED: " + std::string(toString(o.reason)) + " for " + num(o.blocked_s, "%.1f s");
       if (o.clear_s > 0.0) text += ", clear " + num(o.clear_s, "%.1f s");
-    } else if (o.state == "slowing") {
+    } else if (o.state == core::ObstacleState::slowing) {
       text = "slowing to " + num(o.speed_factor * 100.0, "%.0f%%");
     }
     if (o.resuming) text += ", resuming";
@@ -231,7 +231,9 @@ std::string toText(const StatusSnapshot& s) {
 std::string oneLine(const StatusSnapshot& s) {
   std::string text = toString(s.mode);
   if (s.estop) text += ", E-STOP " + std::string(toString(s.estop_reason));
-  if (s.obstacle.present && s.obstacle.state == "blocked") text += ", blocked: " + s.obstacle.reason;
+  if (s.obstacle.present && s.obstacle.state == core::ObstacleState::blocked) {
+    text += ", blocked: " + std::string(toString(s.obstacle.reason));
+  }
   text += ", key " + std::to_string(s.key_P) + "/" + std::to_string(s.key_N) + ", v " + num(s.v, "%.2f") +
           ", omega " + num(s.omega, "%.2f") + ", misses " + std::to_string(s.deadline_misses);
   return text;

@@ -13,10 +13,12 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include "linenav/core/enum_names.hpp"
 #include "linenav/core/nav_state.hpp"
+#include "linenav/core/obstacle_state.hpp"
 #include "linenav/drivers/pioneer/robot.hpp"
 #include "linenav/pipeline/runtime/fault.hpp"
 #include "linenav/pipeline/runtime/stage.hpp"
@@ -88,8 +90,8 @@ struct SimTruthStatus {
 // thread last published it; present only while repeating.
 struct ObstacleStatusView {
   bool present = false;
-  std::string state = "disabled";  // disabled | clear | slowing | blocked
-  std::string reason = "none";     // while blocked: obstacle | bumper | sonar_silent
+  core::ObstacleState state = core::ObstacleState::disabled;
+  core::BlockReason reason = core::BlockReason::none;  // why blocked (none otherwise)
   int transducer = -1;             // sonar index of the nearest echo in the swept corridor, -1 none
   double nearest_range_m = -1.0;   // its range (-1 none)
   double nearest_gap_m = -1.0;     // free way ahead of the body to it along the arc (-1 none)
@@ -120,6 +122,30 @@ struct ServerStatus {
   std::uint64_t errors = 0;        // exceptions caught in the server loop
   std::uint64_t fd_exhausted = 0;  // accept() found no file descriptor (EMFILE/ENFILE)
 };
+
+// An enum with a names table (core/enum_names.hpp) travels in JSON as its name; a name the
+// table does not have is refused naming it (a daemon newer than this client).
+template <class E, const auto& Names>
+struct EnumNameJson {
+  static void to_json(nlohmann::json& j, E e) { j = Names.name(e); }
+  static void from_json(const nlohmann::json& j, E& e) {
+    const std::string name = j.get<std::string>();
+    const std::optional<E> v = Names.parse(name);
+    if (!v) throw std::runtime_error("status: '" + name + "' is not a value this client knows");
+    e = *v;
+  }
+};
+
+}  // namespace linenav::pipeline
+
+template <>
+struct nlohmann::adl_serializer<linenav::core::ObstacleState>
+    : linenav::pipeline::EnumNameJson<linenav::core::ObstacleState, linenav::core::kObstacleStateNames> {};
+template <>
+struct nlohmann::adl_serializer<linenav::core::BlockReason>
+    : linenav::pipeline::EnumNameJson<linenav::core::BlockReason, linenav::core::kBlockReasonNames> {};
+
+namespace linenav::pipeline {
 
 // Each part's JSON object has a key per field, named as the field (present: whether the
 // object is there at all); missing keys keep the defaults. One list per struct, for both

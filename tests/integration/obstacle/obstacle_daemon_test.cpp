@@ -92,8 +92,8 @@ TEST(ObstacleDaemon, StopsForAPersonWaitsResumesAndSurvivesBadSonar) {
       std::this_thread::sleep_for(20ms);
     }
     ADD_FAILURE() << what << ": not within " << limit_s << " s (x " << last.truth.pose.x << ", v "
-                  << last.truth.velocity.v << ", obstacle " << last.status.obstacle.state << "/"
-                  << last.status.obstacle.reason << ")";
+                  << last.truth.velocity.v << ", obstacle " << toString(last.status.obstacle.state) << "/"
+                  << toString(last.status.obstacle.reason) << ")";
     return false;
   };
   const auto refresh = [&] { last.status = b.daemon->status(); };
@@ -111,8 +111,8 @@ TEST(ObstacleDaemon, StopsForAPersonWaitsResumesAndSurvivesBadSonar) {
   ASSERT_TRUE(runUntil(
       [&](const Sample& s) {
         min_clearance = std::min(min_clearance, sim::clearance(sim::Scene{}, s.truth.pose, body, p));
-        slowed = slowed || s.status.obstacle.state == "slowing";
-        return std::abs(s.truth.velocity.v) < 1e-3 && s.status.obstacle.state == "blocked";
+        slowed = slowed || s.status.obstacle.state == core::ObstacleState::slowing;
+        return std::abs(s.truth.velocity.v) < 1e-3 && s.status.obstacle.state == core::ObstacleState::blocked;
       },
       20.0, "stopping for the person"));
   const double stop_s = seconds(appeared);
@@ -136,8 +136,8 @@ TEST(ObstacleDaemon, StopsForAPersonWaitsResumesAndSurvivesBadSonar) {
         if (polls % 50 == 0) {  // once a second, as an operator would: over the socket
           const pipeline::StatusSnapshot st = pipeline::fromJson(b.statusJson());
           ++checks;
-          if (st.obstacle.state == "blocked" && st.obstacle.reason == "obstacle" && st.obstacle.transducer >= 0 &&
-              st.obstacle.nearest_range_m > 0.0 && st.obstacle.nearest_range_m < 1.0) {
+          if (st.obstacle.state == core::ObstacleState::blocked && st.obstacle.reason == core::BlockReason::obstacle &&
+              st.obstacle.transducer >= 0 && st.obstacle.nearest_range_m > 0.0 && st.obstacle.nearest_range_m < 1.0) {
             ++blocked_checks;
           }
           text = pipeline::toText(st);
@@ -158,8 +158,10 @@ TEST(ObstacleDaemon, StopsForAPersonWaitsResumesAndSurvivesBadSonar) {
   p = person(last.truth.pose.x + body.front + 0.2 + 0.005, 0.0);
   b.sim().setDynamicObstacles(p);
   ASSERT_TRUE(runUntil(
-      [](const Sample& s) { return s.status.robot.front_bumpers != 0 && s.status.obstacle.reason == "bumper"; }, 3.0,
-      "the bumper"));
+      [](const Sample& s) {
+        return s.status.robot.front_bumpers != 0 && s.status.obstacle.reason == core::BlockReason::bumper;
+      },
+      3.0, "the bumper"));
   EXPECT_NE(last.truth.front_bumpers, 0);
   EXPECT_EQ(last.truth.rear_bumpers, 0);
 
@@ -191,12 +193,14 @@ TEST(ObstacleDaemon, StopsForAPersonWaitsResumesAndSurvivesBadSonar) {
   EXPECT_EQ(last.status.mode, pipeline::RunMode::repeat);
 
   // 6. Silent sonar while driving: stopped after silent_timeout_s.
-  ASSERT_TRUE(
-      runUntil([](const Sample& s) { return s.truth.velocity.v > 0.05 && s.status.obstacle.state != "blocked"; }, 15.0,
-               "moving again after the garbage"));
+  ASSERT_TRUE(runUntil(
+      [](const Sample& s) {
+        return s.truth.velocity.v > 0.05 && s.status.obstacle.state != core::ObstacleState::blocked;
+      },
+      15.0, "moving again after the garbage"));
   b.sim().setSonarFault(sim::SonarFault::kSilent);
   const core::Timestamp silenced = core::now();
-  ASSERT_TRUE(runUntil([](const Sample& s) { return s.status.obstacle.reason == "sonar_silent"; }, 5.0,
+  ASSERT_TRUE(runUntil([](const Sample& s) { return s.status.obstacle.reason == core::BlockReason::sonar_silent; }, 5.0,
                        "blocking for silent sonar"));
   const double silent_block_s = seconds(silenced);
   ASSERT_TRUE(
@@ -207,7 +211,7 @@ TEST(ObstacleDaemon, StopsForAPersonWaitsResumesAndSurvivesBadSonar) {
   EXPECT_GE(silent_block_s, oc.silent_timeout_s - 0.1) << "not before the timeout";
   std::this_thread::sleep_for(1s);
   refresh();
-  EXPECT_EQ(last.status.obstacle.reason, "sonar_silent");
+  EXPECT_EQ(last.status.obstacle.reason, core::BlockReason::sonar_silent);
   EXPECT_GE(last.status.obstacle.silent_blocks, 1u);
   EXPECT_LT(std::abs(b.sim().truth().velocity.v), 1e-3);
   b.sim().setSonarFault(sim::SonarFault::kNone);

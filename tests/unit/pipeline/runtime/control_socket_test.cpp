@@ -168,8 +168,8 @@ TEST(StatusText, TheObstacleGovernorSaysWhyTheRobotWaits) {
   StatusSnapshot s;
   s.mode = RunMode::repeat;
   s.obstacle.present = true;
-  s.obstacle.state = "blocked";
-  s.obstacle.reason = "obstacle";
+  s.obstacle.state = core::ObstacleState::blocked;
+  s.obstacle.reason = core::BlockReason::obstacle;
   s.obstacle.transducer = 3;
   s.obstacle.nearest_range_m = 0.62;
   s.obstacle.nearest_gap_m = 0.45;
@@ -188,8 +188,13 @@ TEST(StatusText, TheObstacleGovernorSaysWhyTheRobotWaits) {
   EXPECT_NE(oneLine(s).find("blocked: obstacle"), std::string::npos);
   const StatusSnapshot back = fromJson(toJson(s));
   EXPECT_TRUE(back.obstacle.present);
-  EXPECT_EQ(back.obstacle.state, "blocked");
-  EXPECT_EQ(back.obstacle.reason, "obstacle");
+  EXPECT_EQ(back.obstacle.state, core::ObstacleState::blocked);
+  EXPECT_EQ(back.obstacle.reason, core::BlockReason::obstacle);
+  EXPECT_EQ(toJson(s)["obstacle"]["state"], "blocked");  // names only in the JSON
+  EXPECT_EQ(toJson(s)["obstacle"]["reason"], "obstacle");
+  nlohmann::json newer = toJson(s);
+  newer["obstacle"]["state"] = "hovering";
+  EXPECT_THROW((void)fromJson(newer), std::runtime_error);
   EXPECT_EQ(back.obstacle.transducer, 3);
   EXPECT_DOUBLE_EQ(back.obstacle.nearest_range_m, 0.62);
   EXPECT_DOUBLE_EQ(back.obstacle.blocked_s, 12.5);
