@@ -145,7 +145,7 @@ void RecordingWriter::write(const cv::Mat& image, RecordingRow row) {
     throw RecordingError(dir_ + ": frame " + std::to_string(next_) + ": expected an 8-bit grey image");
   }
   const std::vector<std::uint8_t> png = encodeFrame(image);
-  writeEncoded(png, std::move(row));
+  writeEncoded(png, row);
 }
 
 void RecordingWriter::writeEncoded(std::span<const std::uint8_t> png, RecordingRow row,
