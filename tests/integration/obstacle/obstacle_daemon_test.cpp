@@ -119,7 +119,7 @@ TEST(ObstacleDaemon, StopsForAPersonWaitsResumesAndSurvivesBadSonar) {
   const core::Timestamp stopped = core::now();
   refresh();
   const pipeline::ObstacleStatusView at_stop = last.status.obstacle;
-  EXPECT_EQ(at_stop.reason, "obstacle");
+  EXPECT_EQ(at_stop.reason, core::BlockReason::obstacle);
   EXPECT_GE(at_stop.transducer, 2) << "a front sonar looking ahead";
   EXPECT_LE(at_stop.transducer, 5);
   EXPECT_TRUE(slowed) << "slowed down before stopping";
@@ -227,7 +227,7 @@ TEST(ObstacleDaemon, StopsForAPersonWaitsResumesAndSurvivesBadSonar) {
       "left "
       "(resume_delay_s %.1f) | garbage: %llu readings dropped | silent sonar: blocked after %.2f s, stopped after "
       "%.2f s (silent_timeout_s %.1f) | ended '%s' %.2f m before the end | %.1f s in all\n",
-      stop_s, min_clearance, at_stop.reason.c_str(), at_stop.transducer, at_stop.nearest_range_m, waited_s, resume_s,
+      stop_s, min_clearance, toString(at_stop.reason), at_stop.transducer, at_stop.nearest_range_m, waited_s, resume_s,
       oc.resume_delay_s, static_cast<unsigned long long>(malformed), silent_block_s, silent_stop_s, oc.silent_timeout_s,
       last.status.last_event.c_str(), remaining, seconds(t0));
   EXPECT_GE(min_clearance, 0.3) << "body to person on ground truth";
