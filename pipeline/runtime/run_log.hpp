@@ -184,9 +184,9 @@ struct CsvTable {
 // Throws RunLogError naming the file and line of a row with the wrong number of cells.
 [[nodiscard]] CsvTable readCsv(const std::filesystem::path& file);
 
-// NOLINTNEXTLINE(bugprone-exception-escape): nlohmann::json's moves are noexcept (see
-// ControlServer::Job); clang-tidy follows them into the allocating value constructors.
-struct RunData {
+// clang-tidy's exception-escape follows nlohmann::json's noexcept move into its allocating
+// value constructors (see ControlServer::Job).
+struct RunData {  // NOLINT(bugprone-exception-escape)
   std::filesystem::path dir;
   nlohmann::json meta;     // run.json
   CsvTable trace;          // trace.csv
