@@ -140,8 +140,7 @@ void addBox(Scene& scene, const BoxDesc& box) {
   } else {
     solid(0, 0, hx, hy, 0.0, box.size.z(), spec, true);
   }
-  const Eigen::Vector2d q[4] = {corner(-hx, -hy), corner(hx, -hy), corner(hx, hy), corner(-hx, hy)};
-  for (int i = 0; i < 4; ++i) addSegment(scene, q[i], q[(i + 1) % 4], box.kind + " " + box.id);
+  for (Segment2& edge : boxSegments(box)) scene.obstacles.push_back(std::move(edge));
 }
 
 // Brightness factor of the lighting zones at a point (1 outside every zone's reach).
