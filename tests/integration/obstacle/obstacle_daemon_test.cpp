@@ -115,8 +115,8 @@ TEST(ObstacleDaemon, StopsForAPersonWaitsResumesAndSurvivesBadSonar) {
       std::this_thread::sleep_for(20ms);
     }
     ADD_FAILURE() << what << ": not within " << limit_s << " s (x " << last.truth.pose.x << ", v "
-                  << last.truth.velocity.v << ", obstacle " << last.status.obstacle.state << "/"
-                  << last.status.obstacle.reason << ")";
+                  << last.truth.velocity.v << ", obstacle " << toString(last.status.obstacle.state) << "/"
+                  << toString(last.status.obstacle.reason) << ")";
     return false;
   };
   const auto refresh = [&] { last.status = b.daemon->status(); };
@@ -134,11 +134,11 @@ TEST(ObstacleDaemon, StopsForAPersonWaitsResumesAndSurvivesBadSonar) {
   ASSERT_TRUE(runUntil(
       [&](const Sample& s) {
         min_clearance = std::min(min_clearance, sim::clearance(sim::Scene{}, s.truth.pose, body, p));
-        slowed = slowed || s.status.obstacle.state == "slowing";
+        slowed = slowed || s.status.obstacle.state == core::ObstacleState::slowing;
         // Stopped by the governor before the person, or by the navigator when the person
         // hid the view (lost) with them in the way: either way stopped, and not latched.
         return std::abs(s.truth.velocity.v) < 1e-3 &&
-               (s.status.obstacle.state == "blocked" || s.status.lost_while_obstructed);
+               (s.status.obstacle.state == core::ObstacleState::blocked || s.status.lost_while_obstructed);
       },
       20.0, "stopping for the person"));
   const double stop_s = seconds(appeared);
@@ -147,7 +147,7 @@ TEST(ObstacleDaemon, StopsForAPersonWaitsResumesAndSurvivesBadSonar) {
   const pipeline::ObstacleStatusView at_stop = last.status.obstacle;
   const bool lost_at_stop = last.status.lost_while_obstructed;
   if (!lost_at_stop) {
-    EXPECT_EQ(at_stop.reason, "obstacle");
+    EXPECT_EQ(at_stop.reason, core::BlockReason::obstacle);
   }
   EXPECT_GE(at_stop.transducer, 2) << "a front sonar looking ahead";
   EXPECT_LE(at_stop.transducer, 5);
@@ -169,7 +169,8 @@ TEST(ObstacleDaemon, StopsForAPersonWaitsResumesAndSurvivesBadSonar) {
           const pipeline::StatusSnapshot st = pipeline::fromJson(b.statusJson());
           ++checks;
           // Why it waits: blocked by the person, or lost with the person in the way.
-          const bool blocked = st.obstacle.state == "blocked" && st.obstacle.reason == "obstacle";
+          const bool blocked =
+              st.obstacle.state == core::ObstacleState::blocked && st.obstacle.reason == core::BlockReason::obstacle;
           if ((blocked || st.lost_while_obstructed) && st.obstacle.transducer >= 0 &&
               st.obstacle.nearest_range_m > 0.0 && st.obstacle.nearest_range_m < 1.6) {
             ++blocked_checks;
@@ -188,7 +189,7 @@ TEST(ObstacleDaemon, StopsForAPersonWaitsResumesAndSurvivesBadSonar) {
   EXPECT_EQ(blocked_checks, checks) << "every status while the person stood said why the robot waited";
   EXPECT_GE(checks, 50);
   EXPECT_LT(max_v_waiting, 0.005) << "the robot waited";
-  const bool blocked_at_end = last.status.obstacle.state == "blocked";
+  const bool blocked_at_end = last.status.obstacle.state == core::ObstacleState::blocked;
   const double waited_s = blocked_at_end ? last.status.obstacle.blocked_s : seconds(stopped);
   EXPECT_GE(waited_s, 59.0);
   if (blocked_at_end) {
@@ -207,8 +208,10 @@ TEST(ObstacleDaemon, StopsForAPersonWaitsResumesAndSurvivesBadSonar) {
   p = sim::boxSegments(person(bumper_x, 0.0));
   b.sim().setPeople({person(bumper_x, 0.0)});
   ASSERT_TRUE(runUntil(
-      [](const Sample& s) { return s.status.robot.front_bumpers != 0 && s.status.obstacle.reason == "bumper"; }, 3.0,
-      "the bumper"));
+      [](const Sample& s) {
+        return s.status.robot.front_bumpers != 0 && s.status.obstacle.reason == core::BlockReason::bumper;
+      },
+      3.0, "the bumper"));
   EXPECT_NE(last.truth.front_bumpers, 0);
   EXPECT_EQ(last.truth.rear_bumpers, 0);
   // Filling the view: lost within lost_after_frames (a third of a second), and no latch for
@@ -263,12 +266,14 @@ TEST(ObstacleDaemon, StopsForAPersonWaitsResumesAndSurvivesBadSonar) {
   EXPECT_EQ(last.status.mode, pipeline::RunMode::repeat);
 
   // 6. Silent sonar while driving: stopped after silent_timeout_s.
-  ASSERT_TRUE(
-      runUntil([](const Sample& s) { return s.truth.velocity.v > 0.05 && s.status.obstacle.state != "blocked"; }, 15.0,
-               "moving again after the garbage"));
+  ASSERT_TRUE(runUntil(
+      [](const Sample& s) {
+        return s.truth.velocity.v > 0.05 && s.status.obstacle.state != core::ObstacleState::blocked;
+      },
+      15.0, "moving again after the garbage"));
   b.sim().setSonarFault(sim::SonarFault::kSilent);
   const core::Timestamp silenced = core::now();
-  ASSERT_TRUE(runUntil([](const Sample& s) { return s.status.obstacle.reason == "sonar_silent"; }, 5.0,
+  ASSERT_TRUE(runUntil([](const Sample& s) { return s.status.obstacle.reason == core::BlockReason::sonar_silent; }, 5.0,
                        "blocking for silent sonar"));
   const double silent_block_s = seconds(silenced);
   ASSERT_TRUE(
@@ -279,7 +284,7 @@ TEST(ObstacleDaemon, StopsForAPersonWaitsResumesAndSurvivesBadSonar) {
   EXPECT_GE(silent_block_s, oc.silent_timeout_s - 0.1) << "not before the timeout";
   std::this_thread::sleep_for(1s);
   refresh();
-  EXPECT_EQ(last.status.obstacle.reason, "sonar_silent");
+  EXPECT_EQ(last.status.obstacle.reason, core::BlockReason::sonar_silent);
   EXPECT_GE(last.status.obstacle.silent_blocks, 1u);
   EXPECT_LT(std::abs(b.sim().truth().velocity.v), 1e-3);
   b.sim().setSonarFault(sim::SonarFault::kNone);
@@ -297,7 +302,7 @@ TEST(ObstacleDaemon, StopsForAPersonWaitsResumesAndSurvivesBadSonar) {
       "%.2f s (silent_timeout_s %.1f) | ended '%s' %.2f m before the end | %.1f s in all | camera: localization "
       "lost in %d of %d status checks while the person stood, %s at the bumper, localized again %.2f s after they "
       "left; %s at the stop\n",
-      stop_s, min_clearance, at_stop.reason.c_str(), at_stop.transducer, at_stop.nearest_range_m, waited_s, resume_s,
+      stop_s, min_clearance, toString(at_stop.reason), at_stop.transducer, at_stop.nearest_range_m, waited_s, resume_s,
       oc.resume_delay_s, static_cast<unsigned long long>(malformed), silent_block_s, silent_stop_s, oc.silent_timeout_s,
       last.status.last_event.c_str(), remaining, seconds(t0), lost_checks, checks, lost_at_bumper ? "lost" : "not lost",
       relocalized_s, lost_at_stop ? "lost (the person hid the view)" : "localized");

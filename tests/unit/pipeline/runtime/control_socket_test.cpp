@@ -199,8 +199,8 @@ TEST(StatusText, TheObstacleGovernorSaysWhyTheRobotWaits) {
   StatusSnapshot s;
   s.mode = RunMode::repeat;
   s.obstacle.present = true;
-  s.obstacle.state = "blocked";
-  s.obstacle.reason = "obstacle";
+  s.obstacle.state = core::ObstacleState::blocked;
+  s.obstacle.reason = core::BlockReason::obstacle;
   s.obstacle.transducer = 3;
   s.obstacle.nearest_range_m = 0.62;
   s.obstacle.nearest_gap_m = 0.45;
@@ -219,8 +219,13 @@ TEST(StatusText, TheObstacleGovernorSaysWhyTheRobotWaits) {
   EXPECT_NE(oneLine(s).find("blocked: obstacle"), std::string::npos);
   const StatusSnapshot back = fromJson(toJson(s));
   EXPECT_TRUE(back.obstacle.present);
-  EXPECT_EQ(back.obstacle.state, "blocked");
-  EXPECT_EQ(back.obstacle.reason, "obstacle");
+  EXPECT_EQ(back.obstacle.state, core::ObstacleState::blocked);
+  EXPECT_EQ(back.obstacle.reason, core::BlockReason::obstacle);
+  EXPECT_EQ(toJson(s)["obstacle"]["state"], "blocked");  // names only in the JSON
+  EXPECT_EQ(toJson(s)["obstacle"]["reason"], "obstacle");
+  nlohmann::json newer = toJson(s);
+  newer["obstacle"]["state"] = "hovering";
+  EXPECT_THROW((void)fromJson(newer), std::runtime_error);
   EXPECT_EQ(back.obstacle.transducer, 3);
   EXPECT_DOUBLE_EQ(back.obstacle.nearest_range_m, 0.62);
   EXPECT_DOUBLE_EQ(back.obstacle.blocked_s, 12.5);
@@ -258,22 +263,20 @@ TEST(StatusJson, ModesAndNavigationStatesTravelByNameAndComeBackAsTheSameValue) 
   EXPECT_EQ(toJson(none).at("nav_state"), "") << "no navigation outside repeat";
   EXPECT_FALSE(fromJson(toJson(none)).nav_state.has_value());
 
-  nlohmann::json bad = toJson(none);
-  bad["mode"] = "docking";
-  try {
-    (void)fromJson(bad);
-    ADD_FAILURE() << "an unknown mode was accepted";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("mode = 'docking'"), std::string::npos) << e.what();
-  }
-  bad = toJson(none);
-  bad["nav_state"] = "tracking";
-  try {
-    (void)fromJson(bad);
-    ADD_FAILURE() << "an unknown navigation state was accepted";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("nav_state = 'tracking'"), std::string::npos) << e.what();
-  }
+  // The error reading a status whose `key` is `name`; empty when it was accepted.
+  const auto refusal = [&none](const char* key, const char* name) -> std::string {
+    nlohmann::json bad = toJson(none);
+    bad[key] = name;
+    try {
+      (void)fromJson(bad);
+    } catch (const std::runtime_error& e) {
+      return e.what();
+    }
+    return {};
+  };
+  EXPECT_NE(refusal("mode", "docking").find("mode = 'docking'"), std::string::npos) << refusal("mode", "docking");
+  EXPECT_NE(refusal("nav_state", "tracking").find("nav_state = 'tracking'"), std::string::npos)
+      << refusal("nav_state", "tracking");
 }
 
 }  // namespace
