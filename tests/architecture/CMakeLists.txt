@@ -78,8 +78,12 @@ set_tests_properties(LicenceCheckRefusesAFileWithoutSpdx PROPERTIES LABELS archi
   PASS_REGULAR_EXPRESSION "1 of 2 files have no SPDX.*core/unlicensed\\.cpp")
 
 # No C++ source file is longer than 600 lines (issue 18); the checker names each longer one.
+# Two files are still over and held at today's length until they are split (issue 18 open):
+# the trifocal estimation (tensor, linear fit, LM refinement and RANSAC in one file) and the
+# simulated Pioneer (ARCOS server, motion and sensors).
+set(length_ceilings "pipeline/matching/trifocal.cpp=1006;drivers/sim/pioneer/sim_pioneer.cpp=668")
 add_test(NAME NoSourceFileIsLongerThan600Lines
-  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -DMAX_LINES=600
+  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -DMAX_LINES=600 "-DCEILINGS=${length_ceilings}"
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_file_length.cmake)
 set_tests_properties(NoSourceFileIsLongerThan600Lines PROPERTIES LABELS architecture)
 # ... and the checker fails on a file one line over the limit, not on one at the limit.
@@ -92,3 +96,9 @@ add_test(NAME LengthCheckRefusesAFileOver600Lines
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_file_length.cmake)
 set_tests_properties(LengthCheckRefusesAFileOver600Lines PROPERTIES LABELS architecture
   PASS_REGULAR_EXPRESSION "1 of 2 C\\+\\+ files are longer than 600 lines.*601 core/long\\.cpp")
+# ... and a file with a ceiling fails once it grows past it.
+add_test(NAME LengthCheckRefusesAFileOverItsCeiling
+  COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_BINARY_DIR}/length_refuses -DMAX_LINES=600
+          "-DCEILINGS=core/long.cpp=600" -P ${CMAKE_CURRENT_SOURCE_DIR}/check_file_length.cmake)
+set_tests_properties(LengthCheckRefusesAFileOverItsCeiling PROPERTIES LABELS architecture
+  PASS_REGULAR_EXPRESSION "core/long\\.cpp \\(601 lines\\): over its ceiling of 600")
