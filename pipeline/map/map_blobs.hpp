@@ -4,14 +4,14 @@
 // (written with size and checksum; read only after name, type, size and checksum are checked).
 #pragma once
 
+#include <yaml-cpp/yaml.h>
+
 #include <cstdint>
 #include <filesystem>
 #include <map>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <yaml-cpp/yaml.h>
 
 #include "linenav/core/durable_file.hpp"
 #include "linenav/core/types.hpp"
