@@ -32,6 +32,12 @@ foreach(name
   add_test(NAME hil.security.${name} COMMAND security_hil_test --gtest_filter=Security.${name})
   set_tests_properties(hil.security.${name} PROPERTIES LABELS hil TIMEOUT 120 WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endforeach()
+# Fifty hostile clients take both cores of a CI machine; beside another heavy test, without the
+# SCHED_FIFO the unit grants the robot port's thread (containers refuse it), the simulated
+# robot's SIPs then starve past link_timeout, the link is lost (reconnect: never) and no E_STOP
+# can reach the robot (seen 3 of 3 with three copies at once, on main as well). Run alone, it
+# measures what it is about: the daemon under its own hostile load.
+set_tests_properties(hil.security.FiftyClientsThatNeverReadDoNotDelayEstop PROPERTIES RUN_SERIAL TRUE)
 set_tests_properties(hil.security.ReleaseAfterAnEstopInRepeatLeavesTheRobotStoppedUntilResume
                      hil.security.AStartWithNavigationMapSetNeverDrives
                      hil.security.KilledDuringARepeatTheDaemonComesBackLatchedAndTheRobotNeverMoves
