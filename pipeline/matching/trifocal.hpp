@@ -11,7 +11,7 @@
 // normal is (0, +-1), fill corridors). ransacTrifocal wraps it with an adaptive number of
 // iterations, a line-transfer residual and a final re-estimate on the inliers, then (by
 // default) a Levenberg-Marquardt refinement of that estimate on the geometric transfer error of
-// its inliers (trifocal.cpp, "Nonlinear refinement"), since the linear fits minimise an
+// its inliers (trifocal_refine.cpp), since the linear fits minimise an
 // algebraic error that under endpoint noise keeps a tensor rejecting many true triplets.
 #pragma once
 

@@ -79,9 +79,9 @@ set_tests_properties(LicenceCheckRefusesAFileWithoutSpdx PROPERTIES LABELS archi
 
 # No C++ source file is longer than 600 lines (issue 18); the checker names each longer one.
 # Two files are still over and held at today's length until they are split (issue 18 open):
-# the trifocal estimation (tensor, linear fit, LM refinement and RANSAC in one file) and the
-# simulated Pioneer (ARCOS server, motion and sensors).
-set(length_ceilings "pipeline/matching/trifocal.cpp=1006;drivers/sim/pioneer/sim_pioneer.cpp=668")
+# the trifocal estimation (tensor, linear fit and RANSAC; its LM refinement is in
+# trifocal_refine.cpp) and the simulated Pioneer (ARCOS server, motion and sensors).
+set(length_ceilings "pipeline/matching/trifocal.cpp=671;drivers/sim/pioneer/sim_pioneer.cpp=668")
 add_test(NAME NoSourceFileIsLongerThan600Lines
   COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -DMAX_LINES=600 "-DCEILINGS=${length_ceilings}"
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_file_length.cmake)
