@@ -2,8 +2,6 @@
 // Normalized linear trifocal tensor from lines and its RANSAC wrapper (see trifocal.hpp).
 #include "linenav/pipeline/matching/trifocal.hpp"
 
-#include "linenav/pipeline/matching/trifocal_refine.hpp"
-
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
@@ -17,6 +15,8 @@
 #include <numeric>
 #include <stdexcept>
 #include <string>
+
+#include "linenav/pipeline/matching/trifocal_refine.hpp"
 
 namespace linenav::matching {
 

@@ -100,7 +100,6 @@ bool distanceGradient(const Eigen::Vector3d& w, const Eigen::Vector2d& x, double
   return true;
 }
 
-
 // Gradient of adj(R) l1 . (the line's distance gradient) w.r.t. the rows r_i of R, from
 // adj(R) l1 = l1_0 r1 x r2 + l1_1 r2 x r0 + l1_2 r0 x r1 (see adjugateTimes).
 std::array<Eigen::Vector3d, 3> adjugateGradient(const Eigen::Matrix3d& R, const Eigen::Vector3d& l1,
@@ -234,7 +233,6 @@ class TransferCost {
   double c2_;
   bool best2_;
 };
-
 
 }  // namespace
 

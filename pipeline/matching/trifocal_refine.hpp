@@ -52,7 +52,8 @@ struct NormalizedTriplet {
 // The three transfer errors in original units (each view's distances divided by its scale).
 // The same transfers as TrifocalTensor::transfer, transferTo2 and transferTo3, sharing the
 // products T_i l3 between the first two.
-inline std::array<double, 3> errorsNormalized(const TrifocalTensor& T, const NormalizedTriplet& t, const double inv_s[3]) {
+inline std::array<double, 3> errorsNormalized(const TrifocalTensor& T, const NormalizedTriplet& t,
+                                              const double inv_s[3]) {
   Eigen::Matrix3d M3;  // rows (T_i l3)^T
   Eigen::Matrix3d M2;  // rows l2^T T_i
   for (int i = 0; i < 3; ++i) {
