@@ -78,11 +78,7 @@ void addSegment(Scene& scene, const Eigen::Vector2d& a, const Eigen::Vector2d& b
 }
 
 void addBox(Scene& scene, const BoxDesc& box) {
-  const double c = std::cos(box.yaw);
-  const double s = std::sin(box.yaw);
-  auto corner = [&](double dx, double dy) {
-    return Eigen::Vector2d(box.center.x() + c * dx - s * dy, box.center.y() + s * dx + c * dy);
-  };
+  auto corner = [&](double dx, double dy) { return boxPoint(box, dx, dy); };
   const double hx = box.size.x() / 2;
   const double hy = box.size.y() / 2;
   const std::string tag = "box:" + box.id;

@@ -263,6 +263,9 @@ struct Footprint {
   [[nodiscard]] std::array<Eigen::Vector2d, 4> corners(const core::Pose2& pose) const;  // counter-clockwise
 };
 
+// A point of the floor given in a box's own frame: (dx, dy) from its centre, x along its yaw.
+[[nodiscard]] Eigen::Vector2d boxPoint(const BoxDesc& box, double dx, double dy);
+
 // The outline of a box on the floor as four segments (what the scene's obstacles hold for
 // it), for solids that are not in the scene: people walking (PerturbedView::people).
 [[nodiscard]] std::vector<Segment2> boxSegments(const BoxDesc& box);

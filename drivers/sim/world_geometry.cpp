@@ -123,12 +123,14 @@ std::array<Eigen::Vector2d, 4> Footprint::corners(const core::Pose2& pose) const
   return {at(-rear, -half_width), at(front, -half_width), at(front, half_width), at(-rear, half_width)};
 }
 
-std::vector<Segment2> boxSegments(const BoxDesc& box) {
+Eigen::Vector2d boxPoint(const BoxDesc& box, double dx, double dy) {
   const double c = std::cos(box.yaw);
   const double s = std::sin(box.yaw);
-  auto corner = [&](double dx, double dy) {
-    return Eigen::Vector2d(box.center.x() + c * dx - s * dy, box.center.y() + s * dx + c * dy);
-  };
+  return {box.center.x() + c * dx - s * dy, box.center.y() + s * dx + c * dy};
+}
+
+std::vector<Segment2> boxSegments(const BoxDesc& box) {
+  auto corner = [&](double dx, double dy) { return boxPoint(box, dx, dy); };
   const double hx = box.size.x() / 2;
   const double hy = box.size.y() / 2;
   const Eigen::Vector2d q[4] = {corner(-hx, -hy), corner(hx, -hy), corner(hx, hy), corner(-hx, hy)};

@@ -129,6 +129,17 @@ void removeQuietly(const fs::path& p) {
   fs::remove_all(p, ec);
 }
 
+// A {x, y, theta} section of map.yaml (a key image's pose, an edge's step), every field required.
+core::Pose2 readPose(core::YamlReader& r, const char* key) {
+  core::Pose2 pose;
+  core::YamlReader pr = r.section(key);
+  pr.require("x", pose.x);
+  pr.require("y", pose.y);
+  pr.require("theta", pose.theta);
+  pr.finish();
+  return pose;
+}
+
 // The seal of map.yaml failed: a map of an older format gets told how to rebuild it.
 [[noreturn]] void refuseUnsealed(const std::string& yaml_path, const std::string& text, const core::SealCheck& seal) {
   const std::string rebuild = "rebuild it from its recording: linenav map build RECORDING MAP";
@@ -325,15 +336,7 @@ Map loadMap(const fs::path& dir, const LoadOptions& options) {
     if (id != static_cast<int>(i)) r.fail("id", "key image ids must be 0, 1, 2, ... in order; expected " + std::to_string(i));
     r.require("frame", k.frame, core::atLeast(0));
     r.get("time_s", k.time_s);
-    if (r.has("pose")) {
-      core::Pose2 pose;
-      core::YamlReader pr = r.section("pose");
-      pr.require("x", pose.x);
-      pr.require("y", pose.y);
-      pr.require("theta", pose.theta);
-      pr.finish();
-      k.pose = pose;
-    }
+    if (r.has("pose")) k.pose = readPose(r, "pose");
     // Taught distance; absent from maps written before the field (filled in below).
     if (r.has("arc_m")) {
       double arc = 0.0;
@@ -397,15 +400,7 @@ Map loadMap(const fs::path& dir, const LoadOptions& options) {
         r.require("time_s", v, core::atLeast(0.0));
         e.time_s = v;
       }
-      if (r.has("step")) {
-        core::Pose2 step;
-        core::YamlReader sr = r.section("step");
-        sr.require("x", step.x);
-        sr.require("y", step.y);
-        sr.require("theta", step.theta);
-        sr.finish();
-        e.step = step;
-      }
+      if (r.has("step")) e.step = readPose(r, "step");
     }
     r.finish();
     try {
